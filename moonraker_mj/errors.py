@@ -1,0 +1,33 @@
+"""Errors that are the user's to fix.
+
+A :class:`MoonrakerError` carries a one-line message naming the parameter, the value and
+the valid range; the command line prints it without a traceback and exits non-zero.
+"""
+
+
+class MoonrakerError(ValueError):
+    """A user's mistake or an impossible request (bad input, unknown set, bad file)."""
+
+
+def check_range(name, value, lo, hi, *, unit="", where="", lo_open=False, hi_open=False):
+    """Return ``float(value)`` if it is finite and inside [lo, hi], else raise.
+
+    ``where`` prefixes the message (e.g. a file and key). Open ends are written with
+    parentheses in the message so that the valid range reads exactly as enforced.
+    """
+    prefix = f"{where}: " if where else ""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise MoonrakerError(f"{prefix}{name} = {value!r} is not a number") from None
+    lb = "(" if lo_open else "["
+    rb = ")" if hi_open else "]"
+    u = f" {unit}" if unit else ""
+    rng = f"{lb}{lo:g}, {hi:g}{rb}{u}"
+    if v != v or v in (float("inf"), float("-inf")):
+        raise MoonrakerError(f"{prefix}{name} = {value!r} is not finite; valid range {rng}")
+    too_low = v <= lo if lo_open else v < lo
+    too_high = v >= hi if hi_open else v > hi
+    if too_low or too_high:
+        raise MoonrakerError(f"{prefix}{name} = {v:g}{u} is outside the valid range {rng}")
+    return v

@@ -1,0 +1,294 @@
+"""Parameter sets: soils, wheels and rovers as TOML data files with units and provenance.
+
+Where sets are found, in order:
+
+1. a path (anything ending in ``.toml`` or containing a path separator);
+2. the user folder ``$MOONRAKER_MJ_HOME/<kind>/NAME.toml`` (default ``~/.moonraker_mj``);
+   fitted sets written by ``moonraker diagnose`` go there;
+3. the built-in sets in ``moonraker_mj/parameters/data/<kind>/``.
+
+A user set may not reuse the name of a built-in set (fitted sets never overwrite or
+shadow literature sets).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from .._io import canonical_hash
+from ..errors import MoonrakerError, check_range
+from .schema import (
+    KINDS,
+    SCHEMAS,
+    UNIT_FACTORS,
+    RoverParameters,
+    SetMeta,
+    SoilParameters,
+    WheelParameters,
+    field_specs,
+)
+
+__all__ = [
+    "ParameterSet",
+    "SoilParameters",
+    "WheelParameters",
+    "RoverParameters",
+    "load_soil",
+    "load_wheel",
+    "load_rover",
+    "load_set",
+    "available_sets",
+    "user_dir",
+    "builtin_dir",
+]
+
+_BUILTIN = Path(__file__).parent / "data"
+
+
+def builtin_dir(kind: str) -> Path:
+    return _BUILTIN / kind
+
+
+def user_dir(kind: str | None = None) -> Path:
+    base = Path(os.environ.get("MOONRAKER_MJ_HOME", Path.home() / ".moonraker_mj"))
+    return base / kind if kind else base
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """A loaded set: SI values, provenance and a content hash of the values."""
+
+    kind: str  # soil | wheel | rover
+    meta: SetMeta
+    values: SoilParameters | WheelParameters | RoverParameters
+
+    @property
+    def name(self) -> str:
+        return self.meta.name
+
+    @property
+    def content_hash(self) -> str:
+        return canonical_hash({"kind": self.kind, "name": self.meta.name, "values": self.si_dict()})
+
+    def si_dict(self) -> dict:
+        """The values in SI as plain JSON-able types (None for absent optional fields)."""
+        out = {}
+        for k, v in dataclasses.asdict(self.values).items():
+            out[k] = _plain(v)
+        return out
+
+    def provenance(self) -> dict:
+        return {
+            "name": self.meta.name,
+            "kind": self.meta.kind,
+            "set_kind": self.kind,
+            "source": self.meta.source,
+            "path": self.meta.path,
+            "content_hash": self.content_hash,
+            "made_for": dict(self.meta.made_for),
+        }
+
+
+def _plain(v):
+    if isinstance(v, (tuple, list)):
+        return [_plain(x) for x in v]
+    return v
+
+
+def available_sets(kind: str) -> dict[str, Path]:
+    """Names of the sets of ``kind`` (built-in and user) and their files."""
+    _check_kind(kind)
+    found = {p.stem: p for p in sorted(builtin_dir(kind).glob("*.toml"))}
+    udir = user_dir(kind)
+    if udir.is_dir():
+        for p in sorted(udir.glob("*.toml")):
+            found.setdefault(p.stem, p)
+    return found
+
+
+def _check_kind(kind):
+    if kind not in SCHEMAS:
+        raise MoonrakerError(f"unknown parameter-set kind {kind!r}; valid: {', '.join(SCHEMAS)}")
+
+
+def _resolve(kind: str, name_or_path: str | os.PathLike) -> Path:
+    s = str(name_or_path)
+    if s.endswith(".toml") or os.sep in s or "/" in s:
+        p = Path(s).expanduser()
+        if not p.is_file():
+            raise MoonrakerError(f"{kind} parameter file {s!r} does not exist")
+        return p
+    builtin = builtin_dir(kind) / f"{s}.toml"
+    user = user_dir(kind) / f"{s}.toml"
+    if user.is_file() and builtin.is_file():
+        raise MoonrakerError(
+            f"user {kind} set {user} shadows the built-in set {s!r}; rename the user file "
+            "(fitted sets never replace literature sets)"
+        )
+    if user.is_file():
+        return user
+    if builtin.is_file():
+        return builtin
+    names = ", ".join(available_sets(kind)) or "none"
+    raise MoonrakerError(f"unknown {kind} set {s!r}; available: {names} (or pass a path to a .toml file)")
+
+
+def load_set(kind: str, name_or_path) -> ParameterSet:
+    """Load, convert to SI and range-check one parameter set."""
+    _check_kind(kind)
+    path = _resolve(kind, name_or_path)
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise MoonrakerError(f"{path}: not valid TOML ({e})") from None
+    return parse_set(kind, doc, path=str(path), default_name=path.stem)
+
+
+def parse_set(kind: str, doc: dict, *, path: str = "<memory>", default_name: str = "") -> ParameterSet:
+    """Build a :class:`ParameterSet` from an already parsed TOML document."""
+    cls = SCHEMAS[kind]
+    specs = field_specs(cls)
+    meta = _parse_meta(doc, path, default_name)
+    values_doc = doc.get("values")
+    if not isinstance(values_doc, dict):
+        raise MoonrakerError(f"{path}: missing [values] table")
+    kwargs = {}
+    for key, raw in values_doc.items():
+        if key not in specs:
+            raise MoonrakerError(f"{path}: unknown key values.{key}; known keys: {', '.join(specs)}")
+        kwargs[key] = _parse_value(path, key, raw, specs[key])
+    for key, spec in specs.items():
+        if spec.required and key not in kwargs:
+            raise MoonrakerError(f"{path}: missing required key values.{key} ({spec.description}, {spec.unit})")
+    try:
+        values = cls(**kwargs)
+    except TypeError as e:  # pragma: no cover - guarded by the loop above
+        raise MoonrakerError(f"{path}: {e}") from None
+    _check_consistency(kind, values, path)
+    return ParameterSet(kind, meta, values)
+
+
+def _parse_meta(doc, path, default_name) -> SetMeta:
+    name = doc.get("name", default_name)
+    kind = doc.get("kind")
+    if kind not in KINDS:
+        raise MoonrakerError(f"{path}: kind = {kind!r}; valid: {', '.join(KINDS)}")
+    made_for = doc.get("made_for", {})
+    if not isinstance(made_for, dict):
+        raise MoonrakerError(f"{path}: made_for must be a table of model options")
+    return SetMeta(
+        name=str(name),
+        kind=kind,
+        title=str(doc.get("title", "")),
+        source=str(doc.get("source", "")),
+        made_for=dict(made_for),
+        notes=str(doc.get("notes", "")),
+        path=path,
+        fitted_from=tuple(doc.get("fitted_from", ())),
+    )
+
+
+def _parse_value(path, key, raw, spec):
+    where = f"{path}: values.{key}"
+    if isinstance(raw, dict):
+        if "value" not in raw:
+            raise MoonrakerError(f"{where}: inline table needs 'value'")
+        value, unit = raw["value"], raw.get("unit", spec.unit)
+    else:
+        value, unit = raw, spec.unit
+    if spec.unit == "":  # a name (rover.wheel_set)
+        if not isinstance(value, str) or not value:
+            raise MoonrakerError(f"{where} must be a non-empty string")
+        return value
+    factors = UNIT_FACTORS[spec.unit]
+    if unit not in factors:
+        raise MoonrakerError(f"{where}: unit {unit!r} not accepted; use one of {', '.join(factors)}")
+    f = factors[unit]
+    lo, hi = spec.lo / f, spec.hi / f  # range stated in the file's unit
+    if spec.shape:
+        arr = _as_nested(value, spec.shape, where)
+        flat = [check_range(key, v, lo, hi, unit=unit, where=where, lo_open=spec.lo_open, hi_open=spec.hi_open) * f
+                for v in _flatten(arr)]
+        if len(spec.shape) == 1:
+            return tuple(flat)
+        m = spec.shape[1]
+        return tuple(tuple(flat[i * m:(i + 1) * m]) for i in range(spec.shape[0]))
+    if spec.unit == "count":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise MoonrakerError(f"{where} = {value!r} must be an integer")
+        return int(check_range(key, value, lo, hi, where=where))
+    return check_range(key, value, lo, hi, unit=unit, where=where, lo_open=spec.lo_open, hi_open=spec.hi_open) * f
+
+
+def _as_nested(value, shape, where):
+    def ok(v, shp):
+        if not shp:
+            return isinstance(v, (int, float)) and not isinstance(v, bool)
+        return isinstance(v, list) and len(v) == shp[0] and all(ok(x, shp[1:]) for x in v)
+
+    if not ok(value, shape):
+        dims = " x ".join(map(str, shape))
+        raise MoonrakerError(f"{where} must be an array of {dims} numbers, got {value!r}")
+    return value
+
+
+def _flatten(v):
+    if isinstance(v, list):
+        for x in v:
+            yield from _flatten(x)
+    else:
+        yield v
+
+
+def _check_consistency(kind, v, path):
+    """Cross-field checks the per-field ranges cannot express."""
+    if kind == "soil":
+        if v.k_phi_prime is None and v.k_phi is None:
+            raise MoonrakerError(f"{path}: give Reece (k_c_prime, k_phi_prime) or Bekker (k_c, k_phi) moduli")
+        if v.k_x0 is None and v.k_iso is None:
+            raise MoonrakerError(f"{path}: give anisotropic (k_x0, k_y0) or isotropic (k_iso) shear moduli")
+        if (v.k_x0 is None) != (v.k_y0 is None):
+            raise MoonrakerError(f"{path}: k_x0 and k_y0 go together")
+        if v.k_x0 is not None:
+            bmax = v.beta_clip
+            for name, k0, k1, k2 in (("kx", v.k_x0, v.k_x1, v.k_x2), ("ky", v.k_y0, v.k_y1, v.k_y2)):
+                kmin = min(k0 + k1 * b + k2 * b * b for b in [bmax * i / 50 for i in range(51)])
+                if kmin < 1e-4:
+                    raise MoonrakerError(
+                        f"{path}: {name}(β) falls to {kmin:.3g} m for |β| ≤ {math.degrees(bmax):g}°; "
+                        "it must stay ≥ 1e-4 m (lower beta_clip or change the coefficients)"
+                    )
+        if v.kappa_poly is not None:
+            k0, k1, k2 = v.kappa_poly
+            vals = [k0 + k1 * s + k2 * s * s for s in [i / 50 for i in range(51)]]
+            if min(vals) <= 0 or max(vals) > 2:
+                raise MoonrakerError(f"{path}: kappa_poly gives κ(s) outside (0, 2] for s in [0, 1]")
+    elif kind == "wheel":
+        if v.grouser_count > 0 and v.grouser_height <= 0:
+            raise MoonrakerError(f"{path}: grouser_count = {v.grouser_count} needs grouser_height > 0")
+        if v.grouser_height > 0.5 * v.r:
+            raise MoonrakerError(f"{path}: grouser_height = {v.grouser_height:g} m exceeds half the radius")
+    elif kind == "rover":
+        for i, p in enumerate(v.wheel_positions, start=1):
+            if (i in (1, 4)) != (p[0] > 0) or (i in (1, 2)) != (p[1] > 0):
+                raise MoonrakerError(
+                    f"{path}: wheel_positions row {i} = {list(p)} does not match the numbering "
+                    "1 front-left, 2 rear-left, 3 rear-right, 4 front-right (x forward, y left)"
+                )
+
+
+def load_soil(name_or_path="toyoura") -> ParameterSet:
+    return load_set("soil", name_or_path)
+
+
+def load_wheel(name_or_path="pfm2") -> ParameterSet:
+    return load_set("wheel", name_or_path)
+
+
+def load_rover(name_or_path="moonraker") -> ParameterSet:
+    return load_set("rover", name_or_path)

@@ -1,0 +1,153 @@
+"""Parameter-set schemas: every field with its symbol, SI unit, meaning and valid range.
+
+A parameter set is a TOML file (see ``parameters/data/*/``).  Values are given either as
+a bare number in the field's SI unit or as an inline table
+``{ value = 38.0, unit = "deg", source = "..." }``; the loader converts to SI once, checks
+the range and names file, key, value and range on any error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+DEG = math.pi / 180.0
+
+# Accepted units per canonical SI unit: factor to SI.
+UNIT_FACTORS: dict[str, dict[str, float]] = {
+    "Pa": {"Pa": 1.0, "kPa": 1e3},
+    "rad": {"rad": 1.0, "deg": DEG},
+    "m": {"m": 1.0, "cm": 1e-2, "mm": 1e-3},
+    "m/rad": {"m/rad": 1.0},
+    "m/rad^2": {"m/rad^2": 1.0},
+    "1": {"1": 1.0, "-": 1.0},
+    "kg/m^3": {"kg/m^3": 1.0, "g/cm^3": 1e3},
+    "N/m^(n+1)": {"N/m^(n+1)": 1.0, "kN/m^(n+1)": 1e3},
+    "N/m^(n+2)": {"N/m^(n+2)": 1.0, "kN/m^(n+2)": 1e3},
+    "kg": {"kg": 1.0},
+    "kg*m^2": {"kg*m^2": 1.0},
+    "count": {"count": 1.0},
+}
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """Metadata of one parameter: symbol, SI unit, meaning, valid range, source equation."""
+
+    symbol: str
+    unit: str
+    description: str
+    lo: float
+    hi: float
+    required: bool = True
+    lo_open: bool = False
+    hi_open: bool = False
+    shape: tuple[int, ...] = ()  # () scalar, (3,) vector, (4, 3) matrix
+    equation: str = ""
+
+
+def _f(symbol, unit, description, lo, hi, required=True, **kw) -> Any:
+    return field(
+        default=None if not required else dataclasses.MISSING,
+        metadata={"spec": FieldSpec(symbol, unit, description, lo, hi, required, **kw)},
+    )
+
+
+@dataclass(frozen=True)
+class SetMeta:
+    """Provenance of a parameter set."""
+
+    name: str
+    kind: str  # literature | measured | fitted
+    title: str = ""
+    source: str = ""
+    made_for: dict = field(default_factory=dict)  # model options the set was made for
+    notes: str = ""
+    path: str = ""  # file it was loaded from
+    fitted_from: tuple = ()
+
+
+KINDS = ("literature", "measured", "fitted")
+
+
+@dataclass(frozen=True)
+class SoilParameters:
+    """Soil parameters (SI).  Pressure law: Reece (k'c, k'phi) and/or Bekker (kc, kphi)."""
+
+    c: float = _f("c", "Pa", "cohesion", 0.0, 1e5, equation="eq 14")
+    phi: float = _f("φ", "rad", "internal friction angle", 0.0, 60 * DEG, lo_open=True, equation="eq 14")
+    n: float = _f("n", "1", "pressure-sinkage exponent", 0.2, 3.0, equation="eq 2-3")
+    rho: float = _f("ρ", "kg/m^3", "bulk (mass) density; weight density γ = ρ g", 100.0, 4000.0, equation="eq 3, 24")
+    a0: float = _f("a0", "1", "max-stress angle coefficient", 0.0, 1.0, equation="eq 13")
+    a1: float = _f("a1", "1", "max-stress angle slip coefficient", -1.0, 1.0, equation="eq 13")
+    kappa: float = _f("κ", "1", "rear/front sinkage ratio (constant)", 0.0, 2.0, lo_open=True, equation="eq 9")
+    k_x0: float = _f("kx0", "m", "longitudinal shear modulus at β = 0", 1e-4, 1.0, required=False, equation="eq 15")
+    k_x1: float = _f("kx1", "m/rad", "kx(β) linear coefficient in |β|", -1.0, 1.0, required=False)
+    k_x2: float = _f("kx2", "m/rad^2", "kx(β) quadratic coefficient", -1.0, 1.0, required=False)
+    k_y0: float = _f("ky0", "m", "lateral shear modulus at β = 0", 1e-4, 1.0, required=False, equation="eq 18")
+    k_y1: float = _f("ky1", "m/rad", "ky(β) linear coefficient in |β|", -1.0, 1.0, required=False)
+    k_y2: float = _f("ky2", "m/rad^2", "ky(β) quadratic coefficient", -1.0, 1.0, required=False)
+    beta_clip: float = _f("β_clip", "rad", "|β| at which kx(β), ky(β) stop changing", 0.0, 90 * DEG, required=False)
+    k_iso: float = _f("K", "m", "isotropic shear modulus", 1e-4, 1.0, required=False, equation="eq 14")
+    k_c_prime: float = _f("k'c", "1", "Reece cohesive modulus", 0.0, 1e6, required=False, equation="eq 3")
+    k_phi_prime: float = _f("k'φ", "1", "Reece frictional modulus (used with γ = ρg)", 0.0, 1e6, required=False, equation="eq 3")
+    k_c: float = _f("kc", "N/m^(n+1)", "Bekker cohesive modulus", -1e8, 1e9, required=False, equation="eq 2")
+    k_phi: float = _f("kφ", "N/m^(n+2)", "Bekker frictional modulus", 0.0, 1e12, required=False, equation="eq 2")
+    kappa_poly: tuple = _f(
+        "κ(s)", "1", "slip-dependent rear ratio κ0 + κ1 s + κ2 s² (s ≥ 0)", -10.0, 10.0, required=False, shape=(3,)
+    )
+    X_c: float = _f("Xc", "rad", "soil destructive angle (default 45° − φ/2)", 0.0, 90 * DEG, required=False, lo_open=True, equation="eq 25")
+
+    def __post_init__(self):
+        if self.k_x1 is None:
+            object.__setattr__(self, "k_x1", 0.0)
+        for k in ("k_x2", "k_y1", "k_y2"):
+            if getattr(self, k) is None:
+                object.__setattr__(self, k, 0.0)
+        if self.beta_clip is None:
+            object.__setattr__(self, "beta_clip", 90 * DEG)
+        if self.X_c is None:
+            object.__setattr__(self, "X_c", math.pi / 4 - self.phi / 2)
+        if self.k_c_prime is None and self.k_phi_prime is not None:
+            object.__setattr__(self, "k_c_prime", 0.0)
+        if self.k_c is None and self.k_phi is not None:
+            object.__setattr__(self, "k_c", 0.0)
+
+
+@dataclass(frozen=True)
+class WheelParameters:
+    """Rigid wheel geometry (SI)."""
+
+    r: float = _f("r", "m", "rim radius", 0.01, 2.0)
+    b: float = _f("b", "m", "wheel width", 0.005, 2.0)
+    grouser_count: int = _f("N", "count", "number of grousers (0: smooth)", 0, 200)
+    grouser_height: float = _f("h_g", "m", "grouser height", 0.0, 0.5)
+    grouser_thickness: float = _f("t_g", "m", "grouser thickness (documentation only)", 0.0, 0.1, required=False)
+
+
+@dataclass(frozen=True)
+class RoverParameters:
+    """Rigid 5-body rover: main body and four identical wheels (thesis Tables 2, 3)."""
+
+    wheel_set: str = field(metadata={"spec": FieldSpec("", "", "name of the wheel set", 0, 0)})
+    body_mass: float = _f("m0", "kg", "main-body mass", 0.01, 1e4)
+    body_inertia: tuple = _f("I0", "kg*m^2", "main-body principal inertias (x, y, z)", 1e-8, 1e4, shape=(3,), lo_open=True)
+    wheel_mass: float = _f("m_w", "kg", "mass of one wheel", 1e-3, 1e3)
+    wheel_inertia: tuple = _f("I_w", "kg*m^2", "wheel principal inertias (x, y, z)", 1e-9, 1e3, shape=(3,), lo_open=True)
+    wheel_positions: tuple = _f(
+        "x̃_i", "m", "wheel centres in the body frame: 1 FL, 2 RL, 3 RR, 4 FR", -5.0, 5.0, shape=(4, 3)
+    )
+    body_size: tuple = _f("", "m", "main-body box full size (x, y, z), for drawing and the belly collider", 0.01, 5.0, shape=(3,), required=False)
+
+    @property
+    def total_mass(self) -> float:
+        return self.body_mass + 4 * self.wheel_mass
+
+
+SCHEMAS = {"soil": SoilParameters, "wheel": WheelParameters, "rover": RoverParameters}
+
+
+def field_specs(cls) -> dict[str, FieldSpec]:
+    return {f.name: f.metadata["spec"] for f in dataclasses.fields(cls)}

@@ -1,0 +1,459 @@
+"""Compiled assembly of the wheel–soil model (spec §4 steps 2–7) from the laws.
+
+The laws are the plain NumPy functions of the sibling modules, compiled here unchanged
+with numba (``njit(law)``): one source for the physics, fast enough for a table build
+(no Python loop per point) and for a per-step direct evaluation inside the simulator.
+
+Frame and signs: wheel frame x forward, y left along the axle, z up the terrain normal;
+forces and moments of the soil on the wheel, moments about the wheel centre. The kernel
+works with |β| and applies the exact lateral symmetry at the end (Fy, Mx, Mz odd in β).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba as nb
+import numpy as np
+
+from . import bulldozing as _bd
+from . import grousers as _gr
+from . import kinematics as _km
+from . import pressure_sinkage as _ps
+from . import shear as _sh
+
+
+def _jit(f):
+    return nb.njit(cache=True, inline="never")(f)
+
+
+# the laws, compiled
+pressure_sinkage = _jit(_ps.pressure_sinkage)
+entry_angle = _jit(_ps.entry_angle)
+exit_angle = _jit(_ps.exit_angle)
+max_stress_angle = _jit(_ps.max_stress_angle)
+wong_reece_front_depth = _jit(_ps.wong_reece_front_depth)
+wong_reece_rear_depth = _jit(_ps.wong_reece_rear_depth)
+mohr_coulomb_shear_strength = _jit(_sh.mohr_coulomb_shear_strength)
+janosi_hanamoto_shear = _jit(_sh.janosi_hanamoto_shear)
+longitudinal_shear_displacement = _jit(_sh.longitudinal_shear_displacement)
+lateral_shear_displacement = _jit(_sh.lateral_shear_displacement)
+ishigami_shear_modulus = _jit(_sh.ishigami_shear_modulus)
+hegedus_bulldozing_resistance = _jit(_bd.hegedus_bulldozing_resistance)
+bulldozing_ishigami_code = _jit(_bd.bulldozing_ishigami_code)
+bulldozing_jfr07 = _jit(_bd.bulldozing_jfr07)
+bulldozing_thesis_eq26 = _jit(_bd.bulldozing_thesis_eq26)
+sutoh_grouser_force = _jit(_gr.sutoh_grouser_force)
+sutoh_grouser_moment = _jit(_gr.sutoh_grouser_moment)
+kinematic_lengths = _jit(_km.kinematic_lengths)
+rear_ratio_slip_dependent = _jit(_km.rear_ratio_slip_dependent)
+slip_ratio = _jit(_km.slip_ratio)
+slip_angle = _jit(_km.slip_angle)
+needs_mirror = _jit(_km.needs_mirror)
+standstill_factor = _jit(_km.standstill_factor)
+
+# option codes (strings of options.OPTIONS -> ints for the compiled code)
+CODES = {
+    "shear": {"anisotropic": 0, "isotropic": 1},
+    "rear_ratio": {"constant": 0, "slip_dependent": 1},
+    "bulldozing": {"ishigami_code": 0, "jfr07": 1, "thesis_eq26": 2, "none": 3},
+    "yaw_moment": {"exact": 0, "theta_m_lever": 1},
+    "grousers": {"none": 0, "full_revolution": 1, "thesis_window": 2},
+    "grouser_lever": {"exact": 0, "two_thirds": 1},
+}
+
+# output layout of one evaluation
+OUTPUTS = (
+    "sinkage_m", "theta_f", "theta_r", "theta_m",
+    "Fx", "Fy", "Fz", "Mx", "My", "Mz",
+    "Fu", "Fs", "Fx_sigma", "Fxg", "Fzg", "Myg", "status",
+)
+NOUT = len(OUTPUTS)
+(I_H, I_THF, I_THR, I_THM, I_FX, I_FY, I_FZ, I_MX, I_MY, I_MZ,
+ I_FU, I_FS, I_FXSIG, I_FXG, I_FZG, I_MYG, I_STATUS) = range(NOUT)
+
+# status values (bit flags)
+OK, NO_CONTACT, BOGGED = 0, 1, 2
+
+H_MAX_FRACTION = 0.999  # sinkage is solved on (0, 0.999 r)
+
+
+class KernelParams(NamedTuple):
+    """Everything the compiled kernel needs, SI, with option codes (see :data:`CODES`)."""
+
+    r: float          # rim radius [m]
+    b: float          # width [m]
+    r_e: float        # slip radius: r, or the grouser effective radius [m]
+    n_g: float        # number of grousers
+    h_g: float        # grouser height [m]
+    c: float          # cohesion [Pa]
+    phi: float        # friction angle [rad]
+    n: float          # sinkage exponent
+    k: float          # pressure modulus, p = k h^n [Pa/m^n]
+    gamma: float      # weight density ρg [N/m^3]
+    a0: float
+    a1: float
+    kappa: float
+    kp0: float        # κ(s) polynomial
+    kp1: float
+    kp2: float
+    kx0: float
+    kx1: float
+    kx2: float
+    ky0: float
+    ky1: float
+    ky2: float
+    beta_clip: float
+    k_iso: float
+    D1: float
+    D2: float
+    N_phi: float
+    beta0: float      # smoothing angle of the jfr07 bulldozing form [rad]
+    shear: int
+    rear: int
+    bulldozing: int
+    yaw: int
+    grousers: int
+    lever: int
+    gl_x: np.ndarray  # Gauss–Legendre nodes on [-1, 1]
+    gl_w: np.ndarray  # and weights
+
+
+@nb.njit(cache=True)
+def _stress(P, th, thf, thr, thm):
+    """σ(θ), Wong–Reece: front branch on [θm, θf], rear branch on [θr, θm)."""
+    if th >= thm:
+        hq = wong_reece_front_depth(th, thf, P.r)
+    else:
+        hq = wong_reece_rear_depth(th, thf, thr, thm, P.r)
+    return pressure_sinkage(hq, P.k, P.n)
+
+
+@nb.njit(cache=True)
+def _grouser_terms(P, sig, s_plus, th):
+    """(fg cosθ, fg sinθ, axle-moment magnitude) of one grouser at angle θ."""
+    fg = sutoh_grouser_force(sig, s_plus, P.b, P.h_g, P.c, P.gamma, P.N_phi)
+    if P.lever == 0:
+        tg = sutoh_grouser_moment(sig, s_plus, P.b, P.r, P.h_g, P.c, P.gamma, P.N_phi)
+    else:
+        tg = (P.r + 2.0 * P.h_g / 3.0) * fg
+    return fg * math.cos(th), fg * math.sin(th), tg
+
+
+@nb.njit(cache=True)
+def _evaluate(P, s, ab, rho, mu, muy, h, out, full):
+    """All outputs at slip s, |slip angle| ab, rim sinkage h (spec §4 steps 3–7).
+
+    rho, mu, muy are the kinematic lengths of :func:`shear.longitudinal_shear_displacement`
+    (ρ = rω/ω_c, μ = vx/ω_c, μ_y = |vy|/ω_c); the outputs are for β ≥ 0 and forward
+    rolling (the callers apply the lateral symmetry and the reverse mirror).
+    ``full=False`` computes only what the sinkage balance needs (Fz + Fzg).
+    """
+    for i in range(NOUT):
+        out[i] = 0.0
+    out[I_H] = h
+    if h <= 0.0:
+        out[I_STATUS] = NO_CONTACT
+        return
+    # step 3: angles
+    thf = entry_angle(h, P.r)
+    kap = P.kappa if P.rear == 0 else rear_ratio_slip_dependent(s, P.kp0, P.kp1, P.kp2)
+    thr = exit_angle(h, P.r, kap)
+    thm = max_stress_angle(thf, thr, s, P.a0, P.a1, 1e-9)
+    out[I_THF] = thf
+    out[I_THR] = thr
+    out[I_THM] = thm
+    if thf - thr < 1e-9:
+        out[I_STATUS] = NO_CONTACT
+        return
+    # step 4: shear moduli, stresses on Gauss–Legendre nodes split at θm
+    if P.shear == 0:
+        kx = ishigami_shear_modulus(ab, P.kx0, P.kx1, P.kx2, P.beta_clip)
+        ky = ishigami_shear_modulus(ab, P.ky0, P.ky1, P.ky2, P.beta_clip)
+    else:
+        kx = P.k_iso
+        ky = P.k_iso
+    grousers = P.grousers != 0 and P.n_g > 0.0 and s > 0.0
+    window = False
+    if grousers and P.grousers == 2:
+        window = 2.0 * math.pi / P.n_g < thf - thr
+    s_plus = min(max(s, 0.0), 1.0)
+    fx_tau = 0.0
+    fx_sig = 0.0
+    fz = 0.0
+    fu = 0.0
+    t_int = 0.0
+    mz_int = 0.0
+    mx_int = 0.0
+    fs = 0.0
+    gx = 0.0
+    gz = 0.0
+    gm = 0.0
+    nn = P.gl_x.shape[0]
+    for seg in range(2):
+        lo = thr if seg == 0 else thm
+        hi = thm if seg == 0 else thf
+        half = 0.5 * (hi - lo)
+        mid = 0.5 * (hi + lo)
+        for i in range(nn):
+            th = mid + half * P.gl_x[i]
+            w = half * P.gl_w[i]
+            cth = math.cos(th)
+            sth = math.sin(th)
+            sig = _stress(P, th, thf, thr, thm)
+            tmax = mohr_coulomb_shear_strength(sig, P.c, P.phi)
+            jx = longitudinal_shear_displacement(th, thf, rho, mu)
+            jy = lateral_shear_displacement(th, thf, muy)
+            if P.shear == 0:
+                tx = janosi_hanamoto_shear(tmax, jx, kx)
+                ty = -janosi_hanamoto_shear(tmax, jy, ky)
+            else:
+                # isotropic: magnitude from |j|, direction along the slip velocity
+                tau = janosi_hanamoto_shear(tmax, math.sqrt(jx * jx + jy * jy), kx)
+                vsx = rho - mu * cth
+                vsy = muy
+                nrm = math.sqrt(vsx * vsx + vsy * vsy)
+                if nrm > 0.0:
+                    tx = tau * vsx / nrm
+                    ty = -tau * vsy / nrm
+                else:
+                    tx = 0.0
+                    ty = 0.0
+            fx_tau += w * tx * cth
+            fx_sig -= w * sig * sth
+            fz += w * (tx * sth + sig * cth)
+            if full:
+                fu += w * ty
+                t_int += w * tx
+                mz_int += w * ty * sth
+                mx_int += w * ty * cth
+                if P.bulldozing != 3:
+                    hg = wong_reece_front_depth(th, thf, P.r)
+                    fs += w * hegedus_bulldozing_resistance(hg, P.c, P.gamma, P.D1, P.D2) * (P.r - hg * cth)
+            if grousers and not window:
+                a, bz, m = _grouser_terms(P, sig, s_plus, th)
+                gx += w * a
+                gz += w * bz
+                gm += w * m
+    if window:
+        # thesis eq 36, second case: one grouser pitch centred on θm, inside the contact
+        lo = max(thm - math.pi / P.n_g, thr)
+        hi = min(thm + math.pi / P.n_g, thf)
+        half = 0.5 * (hi - lo)
+        mid = 0.5 * (hi + lo)
+        for i in range(nn):
+            th = mid + half * P.gl_x[i]
+            w = half * P.gl_w[i]
+            a, bz, m = _grouser_terms(P, _stress(P, th, thf, thr, thm), s_plus, th)
+            gx += w * a
+            gz += w * bz
+            gm += w * m
+    rb = P.r * P.b
+    avg = P.n_g / (2.0 * math.pi)
+    out[I_FZG] = avg * gz
+    out[I_FZ] = rb * fz + out[I_FZG]
+    if not full:
+        return
+    # step 5: forces and moments of the stresses
+    out[I_FXSIG] = rb * fx_sig
+    out[I_FXG] = avg * gx
+    out[I_MYG] = -avg * gm
+    fu *= rb
+    fx = rb * (fx_tau + fx_sig) + out[I_FXG]
+    my = -P.r * rb * t_int + out[I_MYG]
+    mz = P.r * rb * mz_int
+    mx = P.r * rb * mx_int
+    # step 6: side-wall bulldozing
+    fs_tot = fs
+    fbx = 0.0
+    fby = 0.0
+    if P.bulldozing == 0:
+        fbx, fby = bulldozing_ishigami_code(fs_tot, ab)
+    elif P.bulldozing == 1:
+        fbx, fby = bulldozing_jfr07(fs_tot, ab, P.beta0)
+    elif P.bulldozing == 2:
+        fbx, fby = bulldozing_thesis_eq26(fs_tot, ab)
+    fy = fu + fby
+    fx += fbx
+    # bulldozing resultant taken at the rim point of θm (lever r sinθm for Mz, r cosθm for Mx)
+    mx += fby * P.r * math.cos(thm)
+    if P.yaw == 0:
+        mz += fby * P.r * math.sin(thm)
+    else:
+        mz = fy * P.r * math.sin(thm)
+    out[I_FX] = fx
+    out[I_FY] = fy
+    out[I_MX] = mx
+    out[I_MY] = my
+    out[I_MZ] = mz
+    out[I_FU] = fu
+    out[I_FS] = fs_tot
+
+
+@nb.njit(cache=True)
+def _flip(out, lateral, longitudinal):
+    """Lateral symmetry (Fy, Mx, Mz, Fu odd in β) and reverse mirror (Fx, My, Mz odd in x)."""
+    if lateral:
+        out[I_FY] = -out[I_FY]
+        out[I_MX] = -out[I_MX]
+        out[I_MZ] = -out[I_MZ]
+        out[I_FU] = -out[I_FU]
+    if longitudinal:
+        for i in (I_FX, I_MY, I_MZ, I_FXSIG, I_FXG, I_MYG):
+            out[i] = -out[i]
+
+
+@nb.njit(cache=True)
+def slip_kinematics(P, s, beta):
+    """(|β|, ρ, μ, μ_y) of a forward-rolling wheel at slip s, slip angle β (table axes)."""
+    ab = abs(beta)
+    mu, muy = kinematic_lengths(s, ab, P.r_e)
+    return ab, P.r, mu, muy
+
+
+@nb.njit(cache=True)
+def velocity_kinematics(P, vx, vy, omega, v_eps):
+    """Slip variables and kinematic lengths from wheel-frame velocities (spec §4 steps 0–1).
+
+    Returns (mirror, lateral_flip, s, |β|, ρ, μ, μ_y, standstill weight). The contact time
+    uses ω_c = max(ω, v_ε/r_e), so that the shear displacements vanish at standstill and a
+    locked or slowly turning wheel saturates smoothly.
+    """
+    mirror = needs_mirror(omega, vx)
+    if mirror:
+        vx = -vx
+        omega = -omega
+    s = slip_ratio(P.r_e * omega, vx, v_eps)
+    ab = abs(slip_angle(vx, vy, v_eps))
+    w_c = max(omega, v_eps / P.r_e)
+    wgt = standstill_factor(vx, P.r_e * omega, v_eps)
+    return mirror, vy < 0.0, s, ab, P.r * omega / w_c, vx / w_c, abs(vy) / w_c, wgt
+
+
+@nb.njit(cache=True)
+def _fz(P, s, ab, rho, mu, muy, h, work):
+    _evaluate(P, s, ab, rho, mu, muy, h, work, False)
+    return work[I_FZ]
+
+
+@nb.njit(cache=True)
+def solve_sinkage(P, s, ab, rho, mu, muy, W, h_guess, work):
+    """Rim sinkage h with Fz(h) + Fzg(h) = W (spec §4 step 2), and a status flag.
+
+    Safeguarded secant on log Fz against log h (nearly linear, so 2–4 evaluations from a
+    warm start), falling back to bisection in log h inside the bracket (0, 0.999 r).
+    If even h = 0.999 r cannot carry W, returns that h with status BOGGED.
+    """
+    if not W > 0.0:
+        return 0.0, NO_CONTACT
+    h_max = H_MAX_FRACTION * P.r
+    x_hi = math.log(h_max)
+    x_lo = math.log(1e-9 * P.r)
+    f_hi_known = False
+    x = math.log(h_guess) if (h_guess > 0.0 and h_guess < h_max) else math.log(0.1 * P.r)
+    x_prev = 0.0
+    g_prev = 0.0
+    have_prev = False
+    p_est = P.n + 0.5  # Fz ~ h^(n + 1/2) for small sinkage (Bekker)
+    for _ in range(100):
+        F = _fz(P, s, ab, rho, mu, muy, math.exp(x), work)
+        if F > W:
+            x_hi = x
+            f_hi_known = True
+        else:
+            x_lo = x
+        if abs(F - W) <= 1e-11 * W:
+            return math.exp(x), OK
+        if F > 0.0:
+            g = math.log(F / W)
+            slope = p_est
+            if have_prev and x != x_prev:
+                sl = (g - g_prev) / (x - x_prev)
+                if sl > 0.0:
+                    slope = sl
+            x_new = x - g / slope
+            x_prev = x
+            g_prev = g
+            have_prev = True
+        else:
+            x_new = x + 1.0
+            have_prev = False
+        if not f_hi_known and x_new >= x_hi:
+            # test the deepest admissible sinkage once
+            F_max = _fz(P, s, ab, rho, mu, muy, h_max, work)
+            if F_max < W:
+                return h_max, BOGGED
+            f_hi_known = True
+        if not (x_lo < x_new < x_hi):
+            x_new = 0.5 * (x_lo + x_hi)
+        if abs(x_new - x) < 1e-14:
+            return math.exp(x_new), OK
+        x = x_new
+    return math.exp(x), OK
+
+
+@nb.njit(cache=True)
+def _at_load(P, s, ab, rho, mu, muy, W, h_guess, out):
+    h, status = solve_sinkage(P, s, ab, rho, mu, muy, W, h_guess, out)
+    if status == NO_CONTACT:
+        for i in range(NOUT):
+            out[i] = 0.0
+        out[I_STATUS] = NO_CONTACT
+        return
+    _evaluate(P, s, ab, rho, mu, muy, h, out, True)
+    out[I_STATUS] = status
+
+
+@nb.njit(cache=True)
+def point_at_load(P, s, beta, W, h_guess, out):
+    """Slip form: solve the sinkage for load W, then evaluate everything there."""
+    ab, rho, mu, muy = slip_kinematics(P, s, beta)
+    _at_load(P, s, ab, rho, mu, muy, W, h_guess, out)
+    _flip(out, beta < 0.0, False)
+
+
+@nb.njit(cache=True)
+def point_at_sinkage(P, s, beta, h, out):
+    """Slip form at a given sinkage."""
+    ab, rho, mu, muy = slip_kinematics(P, s, beta)
+    _evaluate(P, s, ab, rho, mu, muy, h, out, True)
+    _flip(out, beta < 0.0, False)
+
+
+@nb.njit(cache=True)
+def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
+    """Velocity form (direct simulation): load W (h = initial guess) or, if W < 0, sinkage h.
+
+    Applies the standstill fade of the normal-stress part of Fx (spec §3.2 item 9).
+    """
+    mirror, lat, s, ab, rho, mu, muy, wgt = velocity_kinematics(P, vx, vy, omega, v_eps)
+    if W >= 0.0:
+        _at_load(P, s, ab, rho, mu, muy, W, h, out)
+    else:
+        _evaluate(P, s, ab, rho, mu, muy, h, out, True)
+    out[I_FX] -= (1.0 - wgt) * out[I_FXSIG]
+    out[I_FXSIG] *= wgt
+    _flip(out, lat, mirror)
+    return s, ab if not lat else -ab
+
+
+@nb.njit(cache=True, parallel=True)
+def many_at_load(P, s, beta, W, h_guess, out):
+    """``point_at_load`` over 1-D arrays (threads over points)."""
+    for i in nb.prange(s.shape[0]):
+        point_at_load(P, s[i], beta[i], W[i], h_guess[i], out[i])
+
+
+@nb.njit(cache=True, parallel=True)
+def many_at_sinkage(P, s, beta, h, out):
+    for i in nb.prange(s.shape[0]):
+        point_at_sinkage(P, s[i], beta[i], h[i], out[i])
+
+
+@nb.njit(cache=True, parallel=True)
+def many_velocity(P, vx, vy, omega, W, h, v_eps, out, slip):
+    for i in nb.prange(vx.shape[0]):
+        s, b = point_velocity(P, vx[i], vy[i], omega[i], W[i], h[i], v_eps, out[i])
+        slip[i, 0] = s
+        slip[i, 1] = b

@@ -1,0 +1,76 @@
+"""Wheel kinematics: slip ratio, slip angle, rear sinkage ratio and the reverse mirror.
+
+Inputs in the wheel frame: centre velocity (vx, vy) [m/s], spin ω [rad/s] about +y
+(ω > 0 rolls forward). All regularised so they stay finite through ω → 0, vx → 0,
+β = ±90° and a locked wheel (spec §4 steps 0–1, step 9).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+V_EPS = 2e-3  # [m/s] regularising speed (rover speeds are 10-100 mm/s; spec suggests 1-5 mm/s)
+
+
+def slip_ratio(r_omega, v_x, v_eps=V_EPS):
+    r"""Longitudinal slip ratio, thesis eq 10 in one regularised expression:
+
+    .. math:: s = \mathrm{clip}\left(\frac{r\omega - v_x}{\max(|r\omega|, |v_x|, v_\varepsilon)}, -1, 1\right)
+
+    Driving (rω > vx): s = (rω − vx)/rω ∈ (0, 1]; braking: s = (rω − vx)/vx ∈ [−1, 0).
+    Below v_ε the slip becomes proportional to the slip speed (regularised Coulomb), so a
+    resting wheel has s → 0 instead of 0/0. For a grousered wheel pass r_eff·ω.
+    """
+    den = np.maximum(np.maximum(np.abs(r_omega), np.abs(v_x)), v_eps)
+    return np.minimum(np.maximum((r_omega - v_x) / den, -1.0), 1.0)
+
+
+def slip_angle(v_x, v_y, v_eps=V_EPS):
+    r"""Slip angle :math:`\beta = \operatorname{atan2}(v_y, \max(|v_x|, v_\varepsilon))` [rad],
+    thesis eq 11 regularised (singular at vx = 0 as written). Positive counter-clockwise
+    about z: β > 0 when the wheel slides to its left. Range (−90°, 90°)."""
+    return np.arctan2(v_y, np.maximum(np.abs(v_x), v_eps))
+
+
+def kinematic_lengths(s, beta, r_e):
+    r"""Kinematic lengths μ = vx/ω and μ_y = vy/ω [m] implied by slip s and slip angle β:
+
+    * driving (s ≥ 0): vx = r_e ω(1 − s)   → μ = r_e(1 − s);
+    * braking (s < 0): rω = vx(1 + s)      → μ = r_e/(1 + s) (→ ∞ locked, capped at 1e30 r_e);
+    * vy = |vx| tanβ                        → μ_y = μ tanβ.
+
+    r_e is the slip radius (rim radius, or the grouser effective radius).
+    """
+    mu = r_e * (1.0 - np.maximum(s, 0.0)) / np.maximum(1.0 + np.minimum(s, 0.0), 1e-30)
+    return mu, mu * np.tan(beta)
+
+
+def rear_ratio_slip_dependent(s, k0, k1, k2):
+    r"""Slip-dependent rear sinkage ratio (Ishigami's 2012 Terradyn, ``calc_dFb``):
+
+    .. math:: \kappa(s) = \kappa_0 + \kappa_1 s + \kappa_2 s^2 \quad (s \ge 0),
+              \qquad \kappa(s) = \kappa_0 (1 + s) \quad (s < 0)
+
+    Toyoura: 2.1033s² − 1.9494s + 0.8151. For braking Ishigami's main.cpp uses κ = 1 + s;
+    here it is scaled by κ0 so that κ is continuous at s = 0 (deriv.).
+    """
+    sp = np.maximum(s, 0.0)
+    sn = np.minimum(s, 0.0)
+    return (k0 + k1 * sp + k2 * sp * sp) * (1.0 + sn)
+
+
+def needs_mirror(omega, v_x):
+    r"""Reverse mirror (spec §4 step 0): a wheel rolling backward (ω < 0, or ω = 0 with
+    vx < 0) is evaluated as its mirror image x → −x (vx, ω → −vx, −ω), after which
+    Fx, My, Mz change sign and Fy, Fz, Mx keep it."""
+    return (omega < 0.0) | ((omega == 0.0) & (v_x < 0.0))
+
+
+def standstill_factor(v_x, r_omega, v_eps=V_EPS):
+    r"""Weight of the normal-stress part of Fx near standstill, :math:`\tanh(\max(|v_x|, |r\omega|)/v_\varepsilon)`.
+
+    The Wong–Reece distribution is asymmetric (κ < 1, θm > 0) even for a resting wheel,
+    which gives a spurious horizontal push −rb∫σ sinθ dθ (≈ −2.5 N for PFM2; spec §3.2
+    item 9). It is faded out, friction-like, when neither the centre nor the rim moves.
+    """
+    return np.tanh(np.maximum(np.abs(v_x), np.abs(r_omega)) / v_eps)

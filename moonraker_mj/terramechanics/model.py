@@ -1,0 +1,283 @@
+"""The wheel–soil model: parameter sets + options → forces and moments, vectorised.
+
+>>> from moonraker_mj.terramechanics import WheelSoilModel
+>>> m = WheelSoilModel("toyoura", "pfm2-smooth", "b0")
+>>> r = m.at_load(s=0.2, beta=0.0, W=16.985)          # quasi-static: solve Fz(h) = W
+>>> round(float(r.sinkage_m) * 1e3, 3)                 # spec §3.4 row s = 0.2: 14.657 mm
+14.657
+
+Inputs broadcast against each other (NumPy rules); a table build evaluates ~10⁴ points in
+one call, threaded over points, with no Python loop per point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from ..errors import MoonrakerError
+from ..parameters import ParameterSet, load_soil, load_wheel
+from . import kernel as K
+from .bulldozing import hegedus_bulldozing_coefficients
+from .grousers import grouser_effective_radius, passive_earth_pressure_coefficient
+from .kinematics import V_EPS
+from .options import resolve_options
+from .pressure_sinkage import bekker_pressure_modulus, pressure_sinkage, reece_pressure_modulus
+
+STANDARD_GRAVITY = 9.80665  # [m/s²] the soil parameters were measured on Earth
+# Bumped whenever the physics changes the numbers (it is part of every force-table id).
+MODEL_REVISION = "2026-12-14.1"
+JFR07_SMOOTHING = math.radians(2.0)  # β0 of the smoothed JFR 2007 bulldozing form
+
+
+@dataclass(frozen=True)
+class WheelSoilResult:
+    """Outputs of the wheel–soil model (arrays of the broadcast input shape).
+
+    Forces [N] and moments [N·m] of the soil on the wheel, wheel frame (x forward,
+    y left, z up), moments about the wheel centre.
+    """
+
+    sinkage_m: np.ndarray   # rim sinkage h [m]
+    theta_f: np.ndarray     # entry angle [rad]
+    theta_r: np.ndarray     # exit angle [rad] (≤ 0)
+    theta_m: np.ndarray     # max-stress angle [rad]
+    Fx: np.ndarray          # drawbar pull (incl. grousers, bulldozing) [N]
+    Fy: np.ndarray          # side force (shear + bulldozing) [N]
+    Fz: np.ndarray          # vertical force (incl. grousers) [N]
+    Mx: np.ndarray          # roll moment [N·m]
+    My: np.ndarray          # axle moment [N·m] (−Ty: the motor supplies +Ty in steady state)
+    Mz: np.ndarray          # yaw moment [N·m]
+    Fu: np.ndarray          # lateral shear force r b ∫τy dθ [N]
+    Fs: np.ndarray          # bulldozing magnitude ∫Rb (r − h cosθ) dθ [N] (before the β combination)
+    Fx_sigma: np.ndarray    # normal-stress part of Fx, −r b ∫σ sinθ dθ [N]
+    Fxg: np.ndarray         # grouser drawbar pull [N]
+    Fzg: np.ndarray         # grouser vertical force [N]
+    Myg: np.ndarray         # grouser axle moment [N·m]
+    status: np.ndarray      # 0 ok, 1 no contact, 2 bogged (cannot carry the load)
+
+    @property
+    def Ty(self):
+        """Resistance torque magnitude, thesis eq 28 (Ty = −My)."""
+        return -self.My
+
+    def to_dict(self, degrees: bool = True) -> dict:
+        """Scalar results as a JSON-able dict with unit-suffixed keys (CLI ``--json``)."""
+        d = {
+            "sinkage_m": self.sinkage_m, "Fx_N": self.Fx, "Fy_N": self.Fy, "Fz_N": self.Fz,
+            "Mx_Nm": self.Mx, "My_Nm": self.My, "Mz_Nm": self.Mz,
+            "Fu_N": self.Fu, "Fs_N": self.Fs, "Fx_sigma_N": self.Fx_sigma,
+            "Fxg_N": self.Fxg, "Fzg_N": self.Fzg, "Myg_Nm": self.Myg,
+        }
+        for k in ("theta_f", "theta_r", "theta_m"):
+            v = getattr(self, k)
+            d[f"{k}_deg" if degrees else f"{k}_rad"] = np.degrees(v) if degrees else v
+        d = {k: _py(v) for k, v in d.items()}
+        d["status"] = STATUS_NAMES.get(int(np.max(self.status)), "?") if np.ndim(self.status) == 0 else [
+            STATUS_NAMES[int(x)] for x in np.ravel(self.status)]
+        return d
+
+
+STATUS_NAMES = {K.OK: "ok", K.NO_CONTACT: "no_contact", K.BOGGED: "bogged"}
+
+
+def _py(v):
+    a = np.asarray(v)
+    return float(a) if a.ndim == 0 else a.tolist()
+
+
+def _as_set(kind, s):
+    if isinstance(s, ParameterSet):
+        return s
+    return load_soil(s) if kind == "soil" else load_wheel(s)
+
+
+class WheelSoilModel:
+    """A wheel on a soil with a complete choice of model options.
+
+    Parameters
+    ----------
+    soil, wheel : parameter-set names, paths or :class:`ParameterSet`
+    options : preset name (``"b0"``), dict of options, or None for the default preset
+    gravity : local gravity [m/s²] for the weight density γ = ρg (default: standard, 9.80665)
+    """
+
+    def __init__(self, soil="toyoura", wheel="pfm2", options=None, *, gravity=STANDARD_GRAVITY):
+        self.soil = _as_set("soil", soil)
+        self.wheel = _as_set("wheel", wheel)
+        self.options = resolve_options(options) if not isinstance(options, dict) else resolve_options(options)
+        if not (math.isfinite(gravity) and 0.1 <= gravity <= 30.0):
+            raise MoonrakerError(f"gravity = {gravity!r} m/s² is outside the valid range [0.1, 30]")
+        self.gravity = float(gravity)
+        self.params = self._pack()
+
+    # --- set-up -----------------------------------------------------------------------
+    def _pack(self) -> K.KernelParams:
+        s, w, o = self.soil.values, self.wheel.values, self.options
+        gamma = s.rho * self.gravity
+        if o["pressure"] == "reece":
+            if s.k_phi_prime is None:
+                raise MoonrakerError(
+                    f"soil {self.soil.name!r} has no Reece moduli (k_c_prime, k_phi_prime); "
+                    "use the model option pressure=bekker")
+            k = reece_pressure_modulus(s.c, s.k_c_prime, s.k_phi_prime, gamma, w.b, s.n)
+        else:
+            if s.k_phi is None:
+                raise MoonrakerError(
+                    f"soil {self.soil.name!r} has no Bekker moduli (k_c, k_phi); use the model option pressure=reece")
+            k = bekker_pressure_modulus(s.k_c, s.k_phi, w.b)
+        if not k > 0:
+            raise MoonrakerError(f"soil {self.soil.name!r}: pressure modulus k = {k:g} Pa/m^n must be positive for b = {w.b} m")
+        if o["shear"] == "anisotropic" and s.k_x0 is None:
+            raise MoonrakerError(f"soil {self.soil.name!r} has no anisotropic moduli (k_x0, k_y0); use shear=isotropic")
+        if o["shear"] == "isotropic" and s.k_iso is None:
+            raise MoonrakerError(f"soil {self.soil.name!r} has no isotropic modulus k_iso; use shear=anisotropic")
+        if o["rear_ratio"] == "slip_dependent" and s.kappa_poly is None:
+            raise MoonrakerError(f"soil {self.soil.name!r} has no kappa_poly; use rear_ratio=constant")
+        D1, D2 = hegedus_bulldozing_coefficients(s.phi, s.X_c)
+        N = w.grouser_count
+        r_e = float(grouser_effective_radius(w.r, w.grouser_height, N)) if N > 0 else w.r
+        x, wt = np.polynomial.legendre.leggauss(int(o["nodes"]))
+        kp = s.kappa_poly or (s.kappa, 0.0, 0.0)
+        aniso = s.k_x0 is not None
+        return K.KernelParams(
+            r=w.r, b=w.b, r_e=r_e, n_g=float(N), h_g=w.grouser_height,
+            c=s.c, phi=s.phi, n=s.n, k=float(k), gamma=gamma, a0=s.a0, a1=s.a1, kappa=s.kappa,
+            kp0=kp[0], kp1=kp[1], kp2=kp[2],
+            kx0=s.k_x0 if aniso else 0.0, kx1=s.k_x1, kx2=s.k_x2,
+            ky0=s.k_y0 if aniso else 0.0, ky1=s.k_y1, ky2=s.k_y2,
+            beta_clip=s.beta_clip, k_iso=s.k_iso if s.k_iso is not None else 0.0,
+            D1=float(D1), D2=float(D2), N_phi=float(passive_earth_pressure_coefficient(s.phi)),
+            beta0=JFR07_SMOOTHING,
+            shear=K.CODES["shear"][o["shear"]], rear=K.CODES["rear_ratio"][o["rear_ratio"]],
+            bulldozing=K.CODES["bulldozing"][o["bulldozing"]], yaw=K.CODES["yaw_moment"][o["yaw_moment"]],
+            grousers=K.CODES["grousers"][o["grousers"]], lever=K.CODES["grouser_lever"][o["grouser_lever"]],
+            gl_x=np.ascontiguousarray(x), gl_w=np.ascontiguousarray(wt),
+        )
+
+    @property
+    def slip_radius(self) -> float:
+        """Radius in the slip ratio: r, or the grouser effective radius r_eff (eqs 37–41)."""
+        return self.params.r_e
+
+    def provenance(self) -> dict:
+        return {
+            "soil": self.soil.provenance(),
+            "wheel": self.wheel.provenance(),
+            "options": dict(self.options),
+            "gravity_m_s2": self.gravity,
+        }
+
+    # --- evaluation -------------------------------------------------------------------
+    def at_load(self, s, beta, W, *, h_guess=None, on_bogged="flag") -> WheelSoilResult:
+        """Quasi-static evaluation: the sinkage is solved from Fz(h) + Fzg(h) = W.
+
+        s slip ratio [-] in [−1, 1]; beta slip angle [rad] in [−π/2, π/2]; W load [N] ≥ 0.
+        ``on_bogged="raise"`` raises when the soil cannot carry W (h would exceed 0.999 r).
+        """
+        s, beta, W = _check_inputs(s=s, beta=beta, W=W)
+        shape = np.broadcast_shapes(s.shape, beta.shape, W.shape)
+        sf, bf, Wf = (np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (s, beta, W))
+        hg = np.zeros_like(sf) if h_guess is None else np.ascontiguousarray(
+            np.broadcast_to(np.asarray(h_guess, float), shape)).ravel()
+        out = np.empty((sf.size, K.NOUT))
+        K.many_at_load(self.params, sf, bf, Wf, hg, out)
+        res = self._result(out, shape)
+        if on_bogged == "raise" and np.any(res.status == K.BOGGED):
+            Wmax = float(self.max_load(float(np.ravel(sf)[0]), float(np.ravel(bf)[0])))
+            raise MoonrakerError(
+                f"load W = {float(np.max(Wf)):g} N is beyond what soil {self.soil.name!r} can carry under wheel "
+                f"{self.wheel.name!r} (sinkage would exceed {K.H_MAX_FRACTION:g} r; maximum ≈ {Wmax:.4g} N)")
+        return res
+
+    def at_sinkage(self, s, beta, h) -> WheelSoilResult:
+        """Forces at a given rim sinkage h [m] (geometric sinkage; no load balance)."""
+        s, beta, h = _check_inputs(s=s, beta=beta, h=(h, self.wheel.values.r))
+        shape = np.broadcast_shapes(s.shape, beta.shape, h.shape)
+        sf, bf, hf = (np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (s, beta, h))
+        out = np.empty((sf.size, K.NOUT))
+        K.many_at_sinkage(self.params, sf, bf, hf, out)
+        return self._result(out, shape)
+
+    def at_velocity(self, vx, vy, omega, *, W=None, h=None, v_eps=V_EPS):
+        """Velocity form, as the direct simulation uses it (spec §4 steps 0–9).
+
+        vx, vy: wheel-centre velocity in the wheel frame [m/s]; omega: spin about +y [rad/s]
+        (relative to the ground). Give the load W [N] (sinkage solved) or the sinkage h [m].
+        Returns (result, s, β): the regularised slip ratio and slip angle [rad] used.
+        """
+        if (W is None) == (h is None):
+            raise MoonrakerError("give exactly one of W (load) or h (sinkage)")
+        vx, vy, omega = _check_inputs(vx=vx, vy=vy, omega=omega)
+        load = _check_inputs(W=W)[0] if W is not None else None
+        sink = _check_inputs(h=(h, self.wheel.values.r))[0] if h is not None else None
+        other = load if load is not None else sink
+        shape = np.broadcast_shapes(vx.shape, vy.shape, omega.shape, other.shape)
+        flat = [np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (vx, vy, omega, other)]
+        Wf = flat[3] if load is not None else np.full(flat[0].size, -1.0)
+        hf = np.zeros_like(Wf) if load is not None else flat[3]
+        out = np.empty((flat[0].size, K.NOUT))
+        slip = np.empty((flat[0].size, 2))
+        K.many_velocity(self.params, flat[0], flat[1], flat[2], Wf, hf, float(v_eps), out, slip)
+        return self._result(out, shape), slip[:, 0].reshape(shape), slip[:, 1].reshape(shape)
+
+    def max_load(self, s=0.0, beta=0.0) -> float:
+        """Largest load the soil carries at (s, β) before the sinkage reaches 0.999 r [N]."""
+        h = K.H_MAX_FRACTION * self.wheel.values.r
+        return float(self.at_sinkage(s, beta, h).Fz)
+
+    def _result(self, out, shape) -> WheelSoilResult:
+        cols = {name: out[:, i].reshape(shape) for i, name in enumerate(K.OUTPUTS)}
+        cols["status"] = cols["status"].astype(np.int8)
+        return WheelSoilResult(**{f.name: cols[f.name] for f in fields(WheelSoilResult)})
+
+    # --- static sinkage (thesis eqs 4–7) ----------------------------------------------
+    def static_sinkage(self, W, nodes=400):
+        """Static sinkage of thesis eqs 4–7: symmetric contact (θr = −θs), pressure only.
+
+        Solves W = ∫_{−θs}^{θs} p(r(cosθ − cosθs)) b r cosθ dθ for θs (to 1e-12 rad).
+        Returns (h_s [m], θs [rad]).
+        """
+        from scipy.optimize import brentq
+
+        r, b = self.wheel.values.r, self.wheel.values.b
+        k, n = self.params.k, self.params.n
+        x, w = np.polynomial.legendre.leggauss(nodes)
+
+        def load(ts):
+            th = ts * x
+            return ts * np.sum(w * pressure_sinkage(r * (np.cos(th) - np.cos(ts)), k, n) * b * r * np.cos(th))
+
+        W = float(W)
+        hi = math.acos(1.0 - K.H_MAX_FRACTION)
+        if not 0.0 < W <= load(hi):
+            raise MoonrakerError(f"static load W = {W:g} N outside (0, {load(hi):.4g}] N for this soil and wheel")
+        ts = brentq(lambda t: load(t) - W, 1e-9, hi, xtol=1e-14, rtol=1e-15)
+        return r * (1.0 - math.cos(ts)), ts
+
+
+def _check_inputs(**kw):
+    """Validate s ∈ [−1, 1], β ∈ [−π/2, π/2], W ≥ 0, 0 ≤ h ≤ r, all finite."""
+    out = []
+    for name, v in kw.items():
+        bound = None
+        if isinstance(v, tuple):
+            v, bound = v
+        a = np.asarray(v, dtype=float)
+        if not np.all(np.isfinite(a)):
+            bad = a[~np.isfinite(a)].ravel()[0]
+            raise MoonrakerError(f"{_LABEL[name]} = {bad} is not finite")
+        lo, hi = _RANGES[name] if bound is None else (0.0, bound)
+        if a.size and (a.min() < lo or a.max() > hi):
+            bad = a[(a < lo) | (a > hi)].ravel()[0]
+            raise MoonrakerError(f"{_LABEL[name]} = {bad:g} is outside the valid range [{lo:g}, {hi:g}]")
+        out.append(a)
+    return out
+
+
+_LABEL = {"s": "slip ratio s", "beta": "slip angle beta [rad]", "W": "load W [N]", "h": "sinkage h [m]",
+          "vx": "velocity vx [m/s]", "vy": "velocity vy [m/s]", "omega": "spin omega [rad/s]"}
+_RANGES = {"s": (-1.0, 1.0), "beta": (-math.pi / 2, math.pi / 2), "W": (0.0, math.inf),
+           "vx": (-math.inf, math.inf), "vy": (-math.inf, math.inf), "omega": (-math.inf, math.inf)}

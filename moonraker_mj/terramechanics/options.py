@@ -1,0 +1,135 @@
+"""Model options: one table of allowed values, and named presets.
+
+Extending the model means adding a value here (and its submodel), never editing a law.
+A preset is a complete, named choice of every option; ``resolve_options`` starts from a
+preset and applies overrides, checking every name and value.
+"""
+
+from __future__ import annotations
+
+from ..errors import MoonrakerError
+
+# option -> {value: description}; the first value is not implied to be the default.
+OPTIONS: dict[str, dict[str, str]] = {
+    "pressure": {
+        "reece": "Reece (1965) p = (c k'c + γ b k'φ)(h/b)^n, thesis eq 3 with γ = ρg",
+        "bekker": "Bekker (1956) p = (kc/b + kφ) h^n, thesis eq 2",
+    },
+    "shear": {
+        "anisotropic": "Janosi–Hanamoto per direction with kx(β), ky (Ishigami, Terradyn 2005)",
+        "isotropic": "one modulus K on |j| = √(jx²+jy²), along the slip velocity (Terradyn 2012)",
+    },
+    "rear_ratio": {
+        "constant": "κ from the soil set",
+        "slip_dependent": "κ(s) polynomial of the soil set (Terradyn 2012)",
+    },
+    "bulldozing": {
+        "ishigami_code": "Fs|sinβ| against the travel direction (Terradyn code; zero at β = 0)",
+        "jfr07": "Fy += −Fs tanh(β/2°) (JFR 2007 / J05, smoothed), no Fx part",
+        "thesis_eq26": "Fx −= Fs cosβ, Fy −= Fs sinβ (thesis eq 26; spurious drag at β = 0)",
+        "none": "no side-wall bulldozing",
+    },
+    "yaw_moment": {
+        "exact": "Mz = r²b∫τy sinθ dθ + F_by r sinθm",
+        "theta_m_lever": "Mz = Fy r sinθm (Ishigami; thesis eq 29 corrected from Ty to Fy)",
+    },
+    "grousers": {
+        "full_revolution": "Sutoh grouser force averaged over a revolution: (N/2π)∫_{θr}^{θf}",
+        "thesis_window": "thesis eq 36: (N/2π)∫ over θm ± π/N when 2π/N < θf − θr",
+        "none": "ignore grousers (the rim alone; slip still uses r_eff)",
+    },
+    "grouser_lever": {
+        "exact": "axle moment with the exact lever r + z over the grouser height",
+        "two_thirds": "lever r + 2h_g/3 (thesis eq 36, triangular pressure)",
+    },
+}
+
+# numeric options: name -> (default, lo, hi, description)
+NUMERIC_OPTIONS: dict[str, tuple[float, float, float, str]] = {
+    "nodes": (20, 4, 2000, "Gauss–Legendre nodes per segment [θr, θm], [θm, θf]"),
+}
+
+PRESETS: dict[str, dict] = {
+    # Configuration B0 of spec §3.4: the combination cross-checked against Ishigami's code.
+    "b0": {
+        "pressure": "reece",
+        "shear": "anisotropic",
+        "rear_ratio": "constant",
+        "bulldozing": "ishigami_code",
+        "yaw_moment": "exact",
+        "grousers": "full_revolution",
+        "grouser_lever": "exact",
+        "nodes": 20,
+    },
+    # The thesis's own modelling choices, with its errors corrected (signs, ρ → γ, Fy in eq 29).
+    "thesis": {
+        "pressure": "reece",
+        "shear": "anisotropic",
+        "rear_ratio": "constant",
+        "bulldozing": "thesis_eq26",
+        "yaw_moment": "theta_m_lever",
+        "grousers": "thesis_window",
+        "grouser_lever": "two_thirds",
+        "nodes": 20,
+    },
+    # Ishigami's 2012 Terradyn variant: isotropic shear and κ(s).
+    "terradyn2012": {
+        "pressure": "reece",
+        "shear": "isotropic",
+        "rear_ratio": "slip_dependent",
+        "bulldozing": "ishigami_code",
+        "yaw_moment": "exact",
+        "grousers": "full_revolution",
+        "grouser_lever": "exact",
+        "nodes": 20,
+    },
+}
+PRESETS["bekker"] = {**PRESETS["b0"], "pressure": "bekker"}
+
+DEFAULT_PRESET = "b0"
+
+
+def resolve_options(preset: str | dict | None = None, **overrides) -> dict:
+    """A complete, validated option dict from a preset name (or dict) plus overrides."""
+    if preset is None:
+        preset = DEFAULT_PRESET
+    if isinstance(preset, str):
+        if preset not in PRESETS:
+            raise MoonrakerError(f"unknown model preset {preset!r}; valid: {', '.join(PRESETS)}")
+        opts = dict(PRESETS[preset])
+    else:
+        opts = {**PRESETS[DEFAULT_PRESET], **dict(preset)}
+    opts.update({k: v for k, v in overrides.items() if v is not None})
+    for k, v in opts.items():
+        if k in OPTIONS:
+            if v not in OPTIONS[k]:
+                raise MoonrakerError(f"model option {k} = {v!r} is not valid; valid: {', '.join(OPTIONS[k])}")
+        elif k in NUMERIC_OPTIONS:
+            _, lo, hi, _ = NUMERIC_OPTIONS[k]
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise MoonrakerError(f"model option {k} = {v!r} must be an integer in [{lo}, {hi}]")
+        else:
+            known = ", ".join([*OPTIONS, *NUMERIC_OPTIONS])
+            raise MoonrakerError(f"unknown model option {k!r}; known: {known}")
+    return opts
+
+
+def parse_option_string(text: str) -> dict:
+    """``"b0"`` or ``"b0,shear=isotropic,nodes=40"`` → resolved options (CLI ``--model``)."""
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    preset = None
+    overrides = {}
+    for p in parts:
+        if "=" in p:
+            k, v = (x.strip() for x in p.split("=", 1))
+            if k in NUMERIC_OPTIONS:
+                try:
+                    v = int(v)
+                except ValueError:
+                    raise MoonrakerError(f"model option {k} = {v!r} must be an integer") from None
+            overrides[k] = v
+        elif preset is None:
+            preset = p
+        else:
+            raise MoonrakerError(f"--model: two presets given ({preset!r}, {p!r})")
+    return resolve_options(preset, **overrides)

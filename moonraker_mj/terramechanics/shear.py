@@ -1,0 +1,64 @@
+"""Shear laws: Mohr–Coulomb strength, Janosi–Hanamoto mobilisation, shear displacements.
+
+Sign convention (soil on wheel, wheel frame): τx > 0 pushes the wheel forward (driving,
+the rim slips backward over the soil); τy opposes the lateral sliding, τy < 0 for vy > 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MIN_SHEAR_MODULUS = 1e-4  # [m]; spec §4 step 9: keep k ≥ 1e-4 m
+
+
+def mohr_coulomb_shear_strength(sigma, c, phi):
+    r"""Maximum shear stress :math:`\tau_{max} = c + \sigma\tan\phi` [Pa] (thesis eq 14;
+    Coulomb 1776, Terzaghi). σ normal stress [Pa], c cohesion [Pa], φ friction angle [rad]."""
+    return c + sigma * np.tan(phi)
+
+
+def janosi_hanamoto_shear(tau_max, j, k):
+    r"""Janosi & Hanamoto (1961) shear mobilisation, odd in the displacement:
+
+    .. math:: \tau = \tau_{max}\,\mathrm{sgn}(j)\,\left(1 - e^{-|j|/k}\right)
+
+    Thesis eqs 14–15, 18 **corrected**: applied to |j| with sgn(j); the literal form
+    :math:`1 - e^{-j/k}` diverges exponentially for j < 0 (braking). j, k in [m]; τ in [Pa].
+    """
+    return tau_max * np.sign(j) * (1.0 - np.exp(-np.abs(j) / k))
+
+
+def longitudinal_shear_displacement(theta, theta_f, rho, mu):
+    r"""Longitudinal shear displacement of the soil at angle θ [m]:
+
+    .. math:: j_x(\theta) = \rho\,(\theta_f - \theta) - \mu\,(\sin\theta_f - \sin\theta),
+              \qquad \rho = r\omega/\omega_c,\ \mu = v_x/\omega_c\ \ [m]
+
+    The time integral of the rim slip velocity rω − vx cosθ over the contact time
+    (θf − θ)/ω_c (thesis eqs 16–17; J05 eq 11) in its general form, valid for driving and
+    braking. Exact: ω_c = ω, so ρ = r and μ = vx/ω. With driving slip μ = r(1 − s) gives the
+    thesis's :math:`r[\theta_f-\theta-(1-s)(\sin\theta_f-\sin\theta)]`; with the braking slip
+    of eq 10, μ = r/(1 + s) (spec §1 rows 16–17); a locked wheel has μ → ∞. Below a
+    regularising spin rate ω_c = max(ω, ω_ε) (spec §4 step 9), so that j → 0 at standstill.
+    """
+    return rho * (theta_f - theta) - mu * (np.sin(theta_f) - np.sin(theta))
+
+
+def lateral_shear_displacement(theta, theta_f, mu_y):
+    r"""Lateral shear displacement :math:`j_y(\theta) = \mu_y(\theta_f - \theta)` [m],
+    :math:`\mu_y = v_y/\omega_c` [m] (thesis eq 19 with its typo v cosβ = vx; J05 eq 12).
+    In slip variables μ_y = μ tanβ, i.e. r(1 − s) tanβ when driving; ω_c as in
+    :func:`longitudinal_shear_displacement`."""
+    return mu_y * (theta_f - theta)
+
+
+def ishigami_shear_modulus(beta, k0, k1, k2, beta_clip):
+    r"""Slip-angle dependent shear deformation modulus (Ishigami's Terradyn code):
+
+    .. math:: k(\beta) = k_0 + k_1|\beta_c| + k_2\beta_c^2,\quad |\beta_c| = \min(|\beta|, \beta_{clip})
+
+    For Toyoura kx(β) = 0.07 − 0.0403|β| − 0.0073β² [m] with |β| clipped at 45° (spec §2.1);
+    a constant modulus is k1 = k2 = 0. Floored at 1e-4 m (spec §4 step 9). β in [rad].
+    """
+    bc = np.minimum(np.abs(beta), beta_clip)
+    return np.maximum(k0 + k1 * bc + k2 * bc * bc, MIN_SHEAR_MODULUS)
