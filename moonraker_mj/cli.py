@@ -31,9 +31,9 @@ def _add_model_args(p, *, wheel_default="pfm2"):
 
 
 def _options(args):
-    from .terramechanics.options import parse_option_string, resolve_options
+    from .terramechanics.options import resolve_options
 
-    return parse_option_string(args.model) if args.model else resolve_options(None)
+    return resolve_options(args.model)
 
 
 def _gravity_kw(args):

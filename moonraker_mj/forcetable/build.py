@@ -104,7 +104,7 @@ def interpolation_error(table: ForceTable, model: WheelSoilModel, nominal_load: 
     ref = model.at_load(s, b, W)
     got = table.lookup(s, b, W)
     r = model.wheel.values.r
-    scale = {"Fx": W, "Fy": W, "Fx_sigma": W, "Mx": W * r, "My": W * r, "Mz": W * r, "sinkage_m": r}
+    scale = {"Fx": W, "Fy": W, "Mx": W * r, "My": W * r, "Mz": W * r, "sinkage_m": r}
     out = {}
     for name in TABLE_OUTPUTS:
         e = np.abs(got[name] - getattr(ref, name)) / scale[name]

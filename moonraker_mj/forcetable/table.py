@@ -24,10 +24,10 @@ from .grid import TableGrid
 
 FORMAT = "moonraker_mj.forcetable/1"
 # outputs stored per grid point; Fy, Mx, Mz are odd in β (flipped for β < 0)
-TABLE_OUTPUTS = ("Fx", "Fy", "Mx", "My", "Mz", "sinkage_m", "Fx_sigma")
+TABLE_OUTPUTS = ("Fx", "Fy", "Mx", "My", "Mz", "sinkage_m")
 ODD_IN_BETA = ("Fy", "Mx", "Mz")
-UNITS = {"Fx": "N", "Fy": "N", "Mx": "N*m", "My": "N*m", "Mz": "N*m", "sinkage_m": "m", "Fx_sigma": "N"}
-T_FX, T_FY, T_MX, T_MY, T_MZ, T_H, T_FXSIG = range(len(TABLE_OUTPUTS))
+UNITS = {"Fx": "N", "Fy": "N", "Mx": "N*m", "My": "N*m", "Mz": "N*m", "sinkage_m": "m"}
+T_FX, T_FY, T_MX, T_MY, T_MZ, T_H = range(len(TABLE_OUTPUTS))
 ODD_MASK = np.array([name in ODD_IN_BETA for name in TABLE_OUTPUTS])
 
 

@@ -195,6 +195,7 @@ def _parse_meta(doc, path, default_name) -> SetMeta:
 
 def _parse_value(path, key, raw, spec):
     where = f"{path}: values.{key}"
+    label = f"values.{key}"
     if isinstance(raw, dict):
         if "value" not in raw:
             raise MoonrakerError(f"{where}: inline table needs 'value'")
@@ -210,9 +211,10 @@ def _parse_value(path, key, raw, spec):
         raise MoonrakerError(f"{where}: unit {unit!r} not accepted; use one of {', '.join(factors)}")
     f = factors[unit]
     lo, hi = spec.lo / f, spec.hi / f  # range stated in the file's unit
+    shown = "" if unit in ("1", "-", "count") else unit
     if spec.shape:
         arr = _as_nested(value, spec.shape, where)
-        flat = [check_range(key, v, lo, hi, unit=unit, where=where, lo_open=spec.lo_open, hi_open=spec.hi_open) * f
+        flat = [check_range(label, v, lo, hi, unit=shown, where=path, lo_open=spec.lo_open, hi_open=spec.hi_open) * f
                 for v in _flatten(arr)]
         if len(spec.shape) == 1:
             return tuple(flat)
@@ -221,8 +223,8 @@ def _parse_value(path, key, raw, spec):
     if spec.unit == "count":
         if isinstance(value, bool) or not isinstance(value, int):
             raise MoonrakerError(f"{where} = {value!r} must be an integer")
-        return int(check_range(key, value, lo, hi, where=where))
-    return check_range(key, value, lo, hi, unit=unit, where=where, lo_open=spec.lo_open, hi_open=spec.hi_open) * f
+        return int(check_range(label, value, lo, hi, where=path))
+    return check_range(label, value, lo, hi, unit=shown, where=path, lo_open=spec.lo_open, hi_open=spec.hi_open) * f
 
 
 def _as_nested(value, shape, where):

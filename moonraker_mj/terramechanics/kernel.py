@@ -142,12 +142,12 @@ def _grouser_terms(P, sig, s_plus, th):
 
 
 @nb.njit(cache=True)
-def _evaluate(P, s, ab, rho, mu, muy, h, out, full):
+def _evaluate(P, s, ab, mu, muy, h, out, full):
     """All outputs at slip s, |slip angle| ab, rim sinkage h (spec §4 steps 3–7).
 
-    rho, mu, muy are the kinematic lengths of :func:`shear.longitudinal_shear_displacement`
-    (ρ = rω/ω_c, μ = vx/ω_c, μ_y = |vy|/ω_c); the outputs are for β ≥ 0 and forward
-    rolling (the callers apply the lateral symmetry and the reverse mirror).
+    mu, muy are the kinematic lengths μ = vx/ω, μ_y = |vy|/ω of :mod:`.shear`; the outputs
+    are for β ≥ 0 and forward rolling (the callers apply the lateral symmetry and the
+    reverse mirror).
     ``full=False`` computes only what the sinkage balance needs (Fz + Fzg).
     """
     for i in range(NOUT):
@@ -203,7 +203,7 @@ def _evaluate(P, s, ab, rho, mu, muy, h, out, full):
             sth = math.sin(th)
             sig = _stress(P, th, thf, thr, thm)
             tmax = mohr_coulomb_shear_strength(sig, P.c, P.phi)
-            jx = longitudinal_shear_displacement(th, thf, rho, mu)
+            jx = longitudinal_shear_displacement(th, thf, P.r, mu)
             jy = lateral_shear_displacement(th, thf, muy)
             if P.shear == 0:
                 tx = janosi_hanamoto_shear(tmax, jx, kx)
@@ -211,7 +211,7 @@ def _evaluate(P, s, ab, rho, mu, muy, h, out, full):
             else:
                 # isotropic: magnitude from |j|, direction along the slip velocity
                 tau = janosi_hanamoto_shear(tmax, math.sqrt(jx * jx + jy * jy), kx)
-                vsx = rho - mu * cth
+                vsx = P.r - mu * cth
                 vsy = muy
                 nrm = math.sqrt(vsx * vsx + vsy * vsy)
                 if nrm > 0.0:
@@ -238,17 +238,19 @@ def _evaluate(P, s, ab, rho, mu, muy, h, out, full):
                 gm += w * m
     if window:
         # thesis eq 36, second case: one grouser pitch centred on θm, inside the contact
-        lo = max(thm - math.pi / P.n_g, thr)
-        hi = min(thm + math.pi / P.n_g, thf)
-        half = 0.5 * (hi - lo)
-        mid = 0.5 * (hi + lo)
-        for i in range(nn):
-            th = mid + half * P.gl_x[i]
-            w = half * P.gl_w[i]
-            a, bz, m = _grouser_terms(P, _stress(P, th, thf, thr, thm), s_plus, th)
-            gx += w * a
-            gz += w * bz
-            gm += w * m
+        # (split at θm, where σ has its kink)
+        for seg in range(2):
+            lo = max(thm - math.pi / P.n_g, thr) if seg == 0 else thm
+            hi = thm if seg == 0 else min(thm + math.pi / P.n_g, thf)
+            half = 0.5 * (hi - lo)
+            mid = 0.5 * (hi + lo)
+            for i in range(nn):
+                th = mid + half * P.gl_x[i]
+                w = half * P.gl_w[i]
+                a, bz, m = _grouser_terms(P, _stress(P, th, thf, thr, thm), s_plus, th)
+                gx += w * a
+                gz += w * bz
+                gm += w * m
     rb = P.r * P.b
     avg = P.n_g / (2.0 * math.pi)
     out[I_FZG] = avg * gz
@@ -306,19 +308,21 @@ def _flip(out, lateral, longitudinal):
 
 @nb.njit(cache=True)
 def slip_kinematics(P, s, beta):
-    """(|β|, ρ, μ, μ_y) of a forward-rolling wheel at slip s, slip angle β (table axes)."""
+    """(|β|, μ, μ_y) of a forward-rolling wheel at slip s, slip angle β (table axes)."""
     ab = abs(beta)
     mu, muy = kinematic_lengths(s, ab, P.r_e)
-    return ab, P.r, mu, muy
+    return ab, mu, muy
 
 
 @nb.njit(cache=True)
 def velocity_kinematics(P, vx, vy, omega, v_eps):
     """Slip variables and kinematic lengths from wheel-frame velocities (spec §4 steps 0–1).
 
-    Returns (mirror, lateral_flip, s, |β|, ρ, μ, μ_y, standstill weight). The contact time
-    uses ω_c = max(ω, v_ε/r_e), so that the shear displacements vanish at standstill and a
-    locked or slowly turning wheel saturates smoothly.
+    Returns (mirror, lateral_flip, s, |β|, μ, μ_y, standstill weight).
+    Longitudinally μ follows from the regularised slip ratio, exactly as in the slip form
+    of the tables (so a locked sliding wheel saturates and a resting one does not);
+    laterally μ_y = |vy|/max(ω, v_ε/r_e), which equals μ tanβ whenever |vx| > v_ε and
+    also covers a spinning wheel sliding sideways (s → 1), which (s, β) cannot express.
     """
     mirror = needs_mirror(omega, vx)
     if mirror:
@@ -326,19 +330,20 @@ def velocity_kinematics(P, vx, vy, omega, v_eps):
         omega = -omega
     s = slip_ratio(P.r_e * omega, vx, v_eps)
     ab = abs(slip_angle(vx, vy, v_eps))
-    w_c = max(omega, v_eps / P.r_e)
+    mu, _ = kinematic_lengths(s, ab, P.r_e)
+    muy = abs(vy) / max(omega, v_eps / P.r_e)
     wgt = standstill_factor(vx, P.r_e * omega, v_eps)
-    return mirror, vy < 0.0, s, ab, P.r * omega / w_c, vx / w_c, abs(vy) / w_c, wgt
+    return mirror, vy < 0.0, s, ab, mu, muy, wgt
 
 
 @nb.njit(cache=True)
-def _fz(P, s, ab, rho, mu, muy, h, work):
-    _evaluate(P, s, ab, rho, mu, muy, h, work, False)
+def _fz(P, s, ab, mu, muy, h, work):
+    _evaluate(P, s, ab, mu, muy, h, work, False)
     return work[I_FZ]
 
 
 @nb.njit(cache=True)
-def solve_sinkage(P, s, ab, rho, mu, muy, W, h_guess, work):
+def solve_sinkage(P, s, ab, mu, muy, W, h_guess, work):
     """Rim sinkage h with Fz(h) + Fzg(h) = W (spec §4 step 2), and a status flag.
 
     Safeguarded secant on log Fz against log h (nearly linear, so 2–4 evaluations from a
@@ -357,7 +362,7 @@ def solve_sinkage(P, s, ab, rho, mu, muy, W, h_guess, work):
     have_prev = False
     p_est = P.n + 0.5  # Fz ~ h^(n + 1/2) for small sinkage (Bekker)
     for _ in range(100):
-        F = _fz(P, s, ab, rho, mu, muy, math.exp(x), work)
+        F = _fz(P, s, ab, mu, muy, math.exp(x), work)
         if F > W:
             x_hi = x
             f_hi_known = True
@@ -381,7 +386,7 @@ def solve_sinkage(P, s, ab, rho, mu, muy, W, h_guess, work):
             have_prev = False
         if not f_hi_known and x_new >= x_hi:
             # test the deepest admissible sinkage once
-            F_max = _fz(P, s, ab, rho, mu, muy, h_max, work)
+            F_max = _fz(P, s, ab, mu, muy, h_max, work)
             if F_max < W:
                 return h_max, BOGGED
             f_hi_known = True
@@ -394,30 +399,30 @@ def solve_sinkage(P, s, ab, rho, mu, muy, W, h_guess, work):
 
 
 @nb.njit(cache=True)
-def _at_load(P, s, ab, rho, mu, muy, W, h_guess, out):
-    h, status = solve_sinkage(P, s, ab, rho, mu, muy, W, h_guess, out)
+def _at_load(P, s, ab, mu, muy, W, h_guess, out):
+    h, status = solve_sinkage(P, s, ab, mu, muy, W, h_guess, out)
     if status == NO_CONTACT:
         for i in range(NOUT):
             out[i] = 0.0
         out[I_STATUS] = NO_CONTACT
         return
-    _evaluate(P, s, ab, rho, mu, muy, h, out, True)
+    _evaluate(P, s, ab, mu, muy, h, out, True)
     out[I_STATUS] = status
 
 
 @nb.njit(cache=True)
 def point_at_load(P, s, beta, W, h_guess, out):
     """Slip form: solve the sinkage for load W, then evaluate everything there."""
-    ab, rho, mu, muy = slip_kinematics(P, s, beta)
-    _at_load(P, s, ab, rho, mu, muy, W, h_guess, out)
+    ab, mu, muy = slip_kinematics(P, s, beta)
+    _at_load(P, s, ab, mu, muy, W, h_guess, out)
     _flip(out, beta < 0.0, False)
 
 
 @nb.njit(cache=True)
 def point_at_sinkage(P, s, beta, h, out):
     """Slip form at a given sinkage."""
-    ab, rho, mu, muy = slip_kinematics(P, s, beta)
-    _evaluate(P, s, ab, rho, mu, muy, h, out, True)
+    ab, mu, muy = slip_kinematics(P, s, beta)
+    _evaluate(P, s, ab, mu, muy, h, out, True)
     _flip(out, beta < 0.0, False)
 
 
@@ -425,15 +430,23 @@ def point_at_sinkage(P, s, beta, h, out):
 def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
     """Velocity form (direct simulation): load W (h = initial guess) or, if W < 0, sinkage h.
 
-    Applies the standstill fade of the normal-stress part of Fx (spec §3.2 item 9).
+    Near standstill (weight w < 1, :func:`kinematics.standstill_factor`) the free-rolling
+    forces F(0, 0) at the same load are subtracted with weight 1 − w (spec §3.2 item 9).
+    Returns the regularised (s, β) used.
     """
-    mirror, lat, s, ab, rho, mu, muy, wgt = velocity_kinematics(P, vx, vy, omega, v_eps)
+    mirror, lat, s, ab, mu, muy, wgt = velocity_kinematics(P, vx, vy, omega, v_eps)
     if W >= 0.0:
-        _at_load(P, s, ab, rho, mu, muy, W, h, out)
+        _at_load(P, s, ab, mu, muy, W, h, out)
     else:
-        _evaluate(P, s, ab, rho, mu, muy, h, out, True)
-    out[I_FX] -= (1.0 - wgt) * out[I_FXSIG]
-    out[I_FXSIG] *= wgt
+        _evaluate(P, s, ab, mu, muy, h, out, True)
+    if wgt < 1.0:
+        free = np.empty(NOUT)
+        if W >= 0.0:
+            _at_load(P, 0.0, 0.0, P.r_e, 0.0, W, out[I_H], free)
+        else:
+            _evaluate(P, 0.0, 0.0, P.r_e, 0.0, h, free, True)
+        for i in (I_FX, I_MY, I_FXSIG):
+            out[i] -= (1.0 - wgt) * free[i]
     _flip(out, lat, mirror)
     return s, ab if not lat else -ab
 

@@ -67,10 +67,12 @@ def needs_mirror(omega, v_x):
 
 
 def standstill_factor(v_x, r_omega, v_eps=V_EPS):
-    r"""Weight of the normal-stress part of Fx near standstill, :math:`\tanh(\max(|v_x|, |r\omega|)/v_\varepsilon)`.
+    r"""Weight of motion near standstill, :math:`w = \tanh(\max(|v_x|, |r\omega|)/v_\varepsilon)`.
 
-    The Wong–Reece distribution is asymmetric (κ < 1, θm > 0) even for a resting wheel,
-    which gives a spurious horizontal push −rb∫σ sinθ dθ (≈ −2.5 N for PFM2; spec §3.2
-    item 9). It is faded out, friction-like, when neither the centre nor the rim moves.
+    At rest the slip variables regularise to s = 0, β = 0, which is *free rolling*: the
+    model then returns the rolling resistance (Fx ≈ −2 N for PFM2, from the asymmetric
+    Wong–Reece stress and the rolling shear; spec §3.2 item 9), which would push a resting
+    rover. The simulator subtracts (1 − w) times the free-rolling forces F(0, 0, W), so a
+    wheel at rest carries no tangential force and a moving one (w → 1) is unchanged.
     """
     return np.tanh(np.maximum(np.abs(v_x), np.abs(r_omega)) / v_eps)

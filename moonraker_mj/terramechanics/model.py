@@ -107,7 +107,7 @@ class WheelSoilModel:
     def __init__(self, soil="toyoura", wheel="pfm2", options=None, *, gravity=STANDARD_GRAVITY):
         self.soil = _as_set("soil", soil)
         self.wheel = _as_set("wheel", wheel)
-        self.options = resolve_options(options) if not isinstance(options, dict) else resolve_options(options)
+        self.options = resolve_options(options)
         if not (math.isfinite(gravity) and 0.1 <= gravity <= 30.0):
             raise MoonrakerError(f"gravity = {gravity!r} m/s² is outside the valid range [0.1, 30]")
         self.gravity = float(gravity)

@@ -90,13 +90,14 @@ DEFAULT_PRESET = "b0"
 
 
 def resolve_options(preset: str | dict | None = None, **overrides) -> dict:
-    """A complete, validated option dict from a preset name (or dict) plus overrides."""
+    """A complete, validated option dict from a preset name, an option string such as
+    ``"b0,shear=isotropic"``, or a dict (on top of the default preset), plus overrides."""
     if preset is None:
         preset = DEFAULT_PRESET
+    if isinstance(preset, str) and ("," in preset or "=" in preset):
+        return resolve_options(parse_option_string(preset), **overrides)
     if isinstance(preset, str):
-        if preset not in PRESETS:
-            raise MoonrakerError(f"unknown model preset {preset!r}; valid: {', '.join(PRESETS)}")
-        opts = dict(PRESETS[preset])
+        opts = dict(PRESETS[_known(preset)])
     else:
         opts = {**PRESETS[DEFAULT_PRESET], **dict(preset)}
     opts.update({k: v for k, v in overrides.items() if v is not None})
@@ -116,6 +117,8 @@ def resolve_options(preset: str | dict | None = None, **overrides) -> dict:
 
 def parse_option_string(text: str) -> dict:
     """``"b0"`` or ``"b0,shear=isotropic,nodes=40"`` → resolved options (CLI ``--model``)."""
+    if not isinstance(text, str):
+        raise MoonrakerError(f"model options must be a string, got {text!r}")
     parts = [p.strip() for p in text.split(",") if p.strip()]
     preset = None
     overrides = {}
@@ -132,4 +135,10 @@ def parse_option_string(text: str) -> dict:
             preset = p
         else:
             raise MoonrakerError(f"--model: two presets given ({preset!r}, {p!r})")
-    return resolve_options(preset, **overrides)
+    return resolve_options({**PRESETS[_known(preset)], **overrides} if preset else overrides)
+
+
+def _known(preset):
+    if preset not in PRESETS:
+        raise MoonrakerError(f"unknown model preset {preset!r}; valid: {', '.join(PRESETS)}")
+    return preset

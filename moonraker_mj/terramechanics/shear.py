@@ -28,27 +28,26 @@ def janosi_hanamoto_shear(tau_max, j, k):
     return tau_max * np.sign(j) * (1.0 - np.exp(-np.abs(j) / k))
 
 
-def longitudinal_shear_displacement(theta, theta_f, rho, mu):
+def longitudinal_shear_displacement(theta, theta_f, r, mu):
     r"""Longitudinal shear displacement of the soil at angle θ [m]:
 
-    .. math:: j_x(\theta) = \rho\,(\theta_f - \theta) - \mu\,(\sin\theta_f - \sin\theta),
-              \qquad \rho = r\omega/\omega_c,\ \mu = v_x/\omega_c\ \ [m]
+    .. math:: j_x(\theta) = r(\theta_f - \theta) - \mu\,(\sin\theta_f - \sin\theta),
+              \qquad \mu = v_x/\omega\ \ [m]
 
     The time integral of the rim slip velocity rω − vx cosθ over the contact time
-    (θf − θ)/ω_c (thesis eqs 16–17; J05 eq 11) in its general form, valid for driving and
-    braking. Exact: ω_c = ω, so ρ = r and μ = vx/ω. With driving slip μ = r(1 − s) gives the
-    thesis's :math:`r[\theta_f-\theta-(1-s)(\sin\theta_f-\sin\theta)]`; with the braking slip
-    of eq 10, μ = r/(1 + s) (spec §1 rows 16–17); a locked wheel has μ → ∞. Below a
-    regularising spin rate ω_c = max(ω, ω_ε) (spec §4 step 9), so that j → 0 at standstill.
+    (θf − θ)/ω (thesis eqs 16–17; J05 eq 11) in its general form, valid for driving and
+    braking. With driving slip μ = r(1 − s) gives the thesis's
+    :math:`r[\theta_f-\theta-(1-s)(\sin\theta_f-\sin\theta)]`; with the braking slip of eq 10,
+    μ = r/(1 + s) (spec §1 rows 16–17); a locked wheel has μ → ∞ (full mobilisation).
     """
-    return rho * (theta_f - theta) - mu * (np.sin(theta_f) - np.sin(theta))
+    return r * (theta_f - theta) - mu * (np.sin(theta_f) - np.sin(theta))
 
 
 def lateral_shear_displacement(theta, theta_f, mu_y):
     r"""Lateral shear displacement :math:`j_y(\theta) = \mu_y(\theta_f - \theta)` [m],
     :math:`\mu_y = v_y/\omega_c` [m] (thesis eq 19 with its typo v cosβ = vx; J05 eq 12).
-    In slip variables μ_y = μ tanβ, i.e. r(1 − s) tanβ when driving; ω_c as in
-    :func:`longitudinal_shear_displacement`."""
+    In slip variables μ_y = μ tanβ, i.e. r(1 − s) tanβ when driving. Below a regularising
+    spin rate ω_c = max(ω, ω_ε) replaces ω (spec §4 step 9)."""
     return mu_y * (theta_f - theta)
 
 

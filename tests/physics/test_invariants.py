@@ -1,0 +1,187 @@
+"""Physical invariants (spec §3.2) for every value of every model option.
+
+Each test runs over the cartesian product of all option values on a soil that carries every
+modulus (Reece and Bekker, anisotropic and isotropic, constant and slip-dependent κ), a
+smooth and a grousered wheel, and checks a property that any correct implementation has.
+"""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from moonraker_mj.parameters import load_soil, parse_set
+from moonraker_mj.terramechanics import OPTIONS, WheelSoilModel
+
+from ..conftest import W_NOMINAL
+
+_combos = [dict(zip(OPTIONS, vals)) for vals in itertools.product(*OPTIONS.values())]
+# grouser options only matter with grousers: keep the product small but complete per option
+COMBOS = [c for c in _combos if c["grouser_lever"] == "exact" or c["grousers"] != "none"]
+
+
+def _all_moduli_soil():
+    t = load_soil("toyoura")
+    v = {k: getattr(t.values, k) for k in ("c", "phi", "n", "rho", "a0", "a1", "kappa", "k_x0", "k_x1", "k_x2",
+                                          "k_y0", "beta_clip", "k_iso", "k_c_prime", "k_phi_prime", "X_c")}
+    v["c"] = 300.0  # some cohesion exercises the c-terms
+    v["kappa_poly"] = list(t.values.kappa_poly)
+    v["k_c"] = 0.0
+    v["k_phi"] = 1.0587e7  # Bekker equivalent of Toyoura for b = 0.08 (spec 2.1)
+    return parse_set("soil", {"kind": "literature", "values": v}, default_name="all-moduli")
+
+
+SOIL = _all_moduli_soil()
+
+
+@pytest.fixture(scope="module", params=["pfm2-smooth", "pfm2"])
+def wheel(request):
+    return request.param
+
+
+def _models(wheel):
+    for c in COMBOS:
+        yield c, WheelSoilModel(SOIL, wheel, c)
+
+
+S = np.array([-1.0, -0.6, -0.2, 0.0, 0.05, 0.2, 0.5, 0.8, 1.0])
+B = np.radians([0.0, 3.0, 10.0, 30.0, 60.0, 89.0, 90.0])
+
+
+def test_everything_finite_and_load_balanced(wheel):
+    s, b = np.meshgrid(S, B, indexing="ij")
+    for c, m in _models(wheel):
+        for sign in (1, -1):
+            r = m.at_load(s, sign * b, W_NOMINAL)
+            for name in ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "sinkage_m"):
+                assert np.all(np.isfinite(getattr(r, name))), (c, name)
+            assert np.allclose(r.Fz, W_NOMINAL, rtol=1e-9), c
+            assert np.all(r.status == 0), c
+
+
+def test_lateral_symmetry(wheel):
+    """Fx, Fz, My even in β; Fy, Mx, Mz odd; Fy = Mz = 0 at β = 0."""
+    s, b = np.meshgrid(S, B, indexing="ij")
+    for c, m in _models(wheel):
+        p, n = m.at_load(s, b, W_NOMINAL), m.at_load(s, -b, W_NOMINAL)
+        for even in ("Fx", "Fz", "My", "sinkage_m"):
+            assert np.array_equal(getattr(p, even), getattr(n, even)), (c, even)
+        for odd in ("Fy", "Mx", "Mz"):
+            assert np.array_equal(getattr(p, odd), -getattr(n, odd)), (c, odd)
+        z = m.at_load(S, 0.0, W_NOMINAL)
+        assert np.all(z.Fy == 0) and np.all(z.Mz == 0) and np.all(z.Mx == 0), c
+
+
+def test_side_force_opposes_sliding(wheel):
+    for c, m in _models(wheel):
+        r = m.at_load(np.array([0.0, 0.2, 0.5]), np.radians(10.0), W_NOMINAL)
+        assert np.all(r.Fy < 0), c
+
+
+def test_reverse_mirror_and_rate_independence(wheel):
+    """(vx, ω) → (−vx, −ω) flips Fx, My, Mz; scaling all velocities by λ changes nothing."""
+    for c, m in _models(wheel):
+        vx, vy, om = 0.024, 0.004, 0.03 / m.slip_radius
+        a, s_a, b_a = m.at_velocity(vx, vy, om, W=W_NOMINAL)
+        b, s_b, b_b = m.at_velocity(-vx, vy, -om, W=W_NOMINAL)
+        assert s_a == s_b and b_a == b_b
+        for name in ("Fx", "My", "Mz"):
+            assert getattr(b, name) == pytest.approx(-getattr(a, name), rel=1e-12, abs=1e-15), (c, name)
+        for name in ("Fy", "Fz", "Mx", "sinkage_m"):
+            assert getattr(b, name) == pytest.approx(getattr(a, name), rel=1e-12, abs=1e-15), (c, name)
+        big, _, _ = m.at_velocity(10 * vx, 10 * vy, 10 * om, W=W_NOMINAL)
+        for name in ("Fx", "Fy", "My", "Mz", "sinkage_m"):
+            assert getattr(big, name) == pytest.approx(getattr(a, name), rel=1e-12, abs=1e-15), (c, name)
+
+
+def test_velocity_form_equals_slip_form_when_moving(wheel):
+    """Away from the regularisation (|vx| ≫ v_ε) both forms are the same function."""
+    for c, m in _models(wheel):
+        vx, beta = 0.03, math.radians(12.0)
+        for s in (-0.4, 0.0, 0.3):
+            om = vx / (m.slip_radius * (1 - s)) if s >= 0 else vx * (1 + s) / m.slip_radius
+            v, s_v, b_v = m.at_velocity(vx, vx * math.tan(beta), om, W=W_NOMINAL)
+            ref = m.at_load(s, beta, W_NOMINAL)
+            assert s_v == pytest.approx(s, abs=1e-12) and b_v == pytest.approx(beta, abs=1e-12)
+            for name in ("Fx", "Fy", "Mx", "My", "Mz"):
+                assert getattr(v, name) == pytest.approx(getattr(ref, name), rel=1e-9, abs=1e-9), (c, name)
+
+
+def test_drawbar_pull_monotonic_and_rolling_resistance(wheel):
+    """Fx(s = 0) < 0 (smooth wheel) and Fx grows with s on [0, 0.8].
+
+    Not checked: a grousered wheel with grousers ignored, where the slip radius r_eff > r
+    makes the rim brake at small s; with isotropic shear the slip-velocity direction then
+    flips under an accumulated displacement and Fx dips near s = 1 − r/r_eff (a known
+    property of the Terradyn 2012 form, README "Known limitations")."""
+    s = np.linspace(0.0, 0.8, 33)
+    for c, m in _models(wheel):
+        if wheel == "pfm2" and c["grousers"] == "none":
+            continue
+        r = m.at_load(s, 0.0, W_NOMINAL)
+        if wheel == "pfm2-smooth":
+            assert r.Fx[0] < 0, c
+        assert np.all(np.diff(r.Fx) > 0), c
+
+
+def test_vertical_force_monotonic_in_sinkage(wheel):
+    h = np.linspace(0.002, 0.06, 60)
+    for c, m in _models(wheel):
+        for s, b in ((0.0, 0.0), (0.3, 0.2), (-0.5, 0.0), (1.0, 1.2)):
+            fz = m.at_sinkage(s, b, h).Fz
+            assert np.all(np.diff(fz) > 0), (c, s, b)
+
+
+def test_locked_wheel_full_mobilisation(wheel):
+    """ω = 0, vx > 0: τx = −τmax everywhere, the soil spins the wheel forward (My > 0)."""
+    for c, m in _models(wheel):
+        r, s, _ = m.at_velocity(0.03, 0.0, 0.0, W=W_NOMINAL)
+        assert s == -1.0
+        assert r.My > 0 and r.Fx < 0, c
+        same = m.at_load(-1.0, 0.0, W_NOMINAL)
+        assert r.Fx == pytest.approx(same.Fx, rel=1e-9), c
+
+
+def test_pure_lateral_sliding_finite(wheel):
+    for c, m in _models(wheel):
+        for om in (0.0, 0.1):
+            r, s, beta = m.at_velocity(0.0, 0.01, om, W=W_NOMINAL)
+            assert np.isfinite([r.Fx, r.Fy, r.Mx, r.My, r.Mz]).all(), c
+            assert r.Fy < 0, c
+
+
+def test_zero_shear_gives_zero_torque(wheel):
+    """Without friction and cohesion there is no shear: My only from grousers, Fy only from
+    bulldozing (which also vanishes with φ → 0 and c = 0 once Rb's γ term is removed)."""
+    soil = parse_set("soil", {"kind": "literature", "values": {
+        "c": 0.0, "phi": {"value": 1e-7, "unit": "rad"}, "n": 1.2, "rho": 1500, "a0": 0.4, "a1": 0.1,
+        "kappa": 0.5, "k_x0": 0.02, "k_y0": 0.02, "k_phi_prime": 100.0}}, default_name="frictionless")
+    m = WheelSoilModel(soil, "pfm2-smooth", {"bulldozing": "none"})
+    r = m.at_load(np.array([0.0, 0.5, 1.0]), np.radians(20.0), W_NOMINAL)
+    assert np.allclose(r.My, 0.0, atol=1e-6) and np.allclose(r.Fy, 0.0, atol=1e-6)
+
+
+QUADRATURE_COMBOS = [c for c in COMBOS if c["bulldozing"] == "ishigami_code" and c["yaw_moment"] == "exact"
+                     and c["grouser_lever"] == "exact"]  # the options that change the integrands
+
+
+def test_quadrature_converges(wheel):
+    """20 against 800 Gauss–Legendre nodes per segment: agreement to 1e-6 of W (forces),
+    W·r (moments) and r (sinkage) for every integrand option (spec §3.2 item 10), |β| ≤ 60°.
+
+    Near β = 90° while braking the lateral mobilisation has a boundary layer of width
+    ky/|μ_y| at θf that 20 nodes do not resolve: the error there is 3e-5 W (checked below).
+    """
+    s, b = np.meshgrid(np.array([-0.9, 0.0, 0.2, 0.7, 1.0]), np.radians([0.0, 7.0, 30.0, 60.0]), indexing="ij")
+    for c in QUADRATURE_COMBOS:
+        a = WheelSoilModel(SOIL, wheel, {**c, "nodes": 20}).at_load(s, b, W_NOMINAL)
+        ref = WheelSoilModel(SOIL, wheel, {**c, "nodes": 800}).at_load(s, b, W_NOMINAL)
+        r = 0.09
+        for name, scale in (("Fx", W_NOMINAL), ("Fy", W_NOMINAL), ("Mx", W_NOMINAL * r), ("My", W_NOMINAL * r),
+                            ("Mz", W_NOMINAL * r), ("sinkage_m", r)):
+            err = np.max(np.abs(getattr(a, name) - getattr(ref, name))) / scale
+            assert err < 1e-6, (c, name, err)
+        corner = [WheelSoilModel(SOIL, wheel, {**c, "nodes": n}).at_load(-0.9, np.radians(89.0), W_NOMINAL).Fy
+                  for n in (20, 800)]
+        assert abs(corner[0] - corner[1]) < 1e-4 * W_NOMINAL, c

@@ -1,0 +1,84 @@
+"""The command line: JSON keys other tools rely on, and one-line errors for mistakes."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from moonraker_mj.cli import main
+
+WHEEL_KEYS = {"sinkage_m", "Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm", "theta_f_deg", "theta_r_deg",
+              "theta_m_deg"}
+
+
+def run(capsys, *argv):
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_wheel_json_b0_row(capsys):
+    rc, out, err = run(capsys, "wheel", "--soil", "toyoura", "--wheel", "pfm2-smooth", "--load", "16.9851",
+                       "--slip", "0.2", "--slip-angle", "10", "--model", "b0", "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert WHEEL_KEYS <= set(d)
+    assert d["sinkage_m"] == pytest.approx(0.014650, abs=5e-7)
+    assert d["Fy_N"] == pytest.approx(-2.1990, abs=5e-5)
+    assert d["Fz_N"] == pytest.approx(16.9851, rel=1e-9)
+
+
+def test_wheel_text_and_grousered(capsys):
+    rc, out, _ = run(capsys, "wheel", "--load", "16.985", "--slip", "0.2", "--slip-angle", "10")
+    assert rc == 0 and "Fxg (grousers)" in out and "toyoura / pfm2" in out
+
+
+@pytest.mark.parametrize("argv, pattern", [
+    (["wheel", "--soil", "mud", "--load", "10"], "unknown soil set 'mud'"),
+    (["wheel", "--wheel", "nope", "--load", "10"], "unknown wheel set 'nope'"),
+    (["wheel", "--load", "0"], "--load = 0 N must be > 0"),
+    (["wheel", "--load", "-3"], "must be > 0"),
+    (["wheel", "--load", "5000"], "beyond what soil 'toyoura' can carry"),
+    (["wheel", "--load", "10", "--slip", "1.5"], r"slip ratio s = 1.5 is outside the valid range \[-1, 1\]"),
+    (["wheel", "--load", "10", "--slip", "nan"], "slip ratio s = nan is not finite"),
+    (["wheel", "--load", "nan"], "must be > 0"),
+    (["wheel", "--load", "10", "--slip-angle", "95"], r"--slip-angle = 95 deg is outside the valid range \[-90, 90\]"),
+    (["wheel", "--load", "10", "--model", "c7"], "unknown model preset 'c7'"),
+    (["wheel", "--load", "10", "--model", "b0,shear=foo"], "model option shear = 'foo' is not valid"),
+    (["wheel", "--load", "10", "--model", "b0,colour=red"], "unknown model option 'colour'"),
+    (["wheel", "--soil", "cmu-lab-sand", "--load", "10"], "no Reece moduli"),
+    (["wheel"], "give --load"),
+    (["table", "--soil", "mud"], "unknown soil set"),
+])
+def test_user_mistakes_exit_2_with_one_line(capsys, argv, pattern):
+    import re
+
+    rc, out, err = run(capsys, *argv)
+    assert rc == 2
+    lines = [ln for ln in err.strip().splitlines() if ln]
+    assert len(lines) == 1 and re.search(pattern, lines[0]), err
+    assert "Traceback" not in err
+
+
+def test_argparse_errors_are_one_line_too():
+    p = subprocess.run([sys.executable, "-m", "moonraker_mj", "wheel", "--load", "abc"], capture_output=True, text=True)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "invalid float value" in p.stderr
+
+
+def test_table_json(capsys, tmp_path):
+    rc, out, err = run(capsys, "table", "--soil", "toyoura", "--wheel", "pfm2", "--dir", str(tmp_path), "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert {"path", "table_id", "points", "build_s"} <= set(d)
+    assert d["cached"] is False and d["points"] > 10000
+    assert "force table" in err  # progress on stderr
+    rc, out, _ = run(capsys, "table", "--dir", str(tmp_path), "--json", "--quiet")
+    d2 = json.loads(out)
+    assert d2["cached"] is True and d2["table_id"] == d["table_id"] and d2["build_s"] == 0.0
+
+
+def test_sets_listing(capsys):
+    rc, out, _ = run(capsys, "sets", "--json")
+    d = json.loads(out)
+    assert {"toyoura", "cmu-lab-sand", "jsme2005-regolith"} <= {s["name"] for s in d["soil"]}

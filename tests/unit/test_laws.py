@@ -1,0 +1,175 @@
+"""Each law on scalars and arrays, against hand-computed values (spec §3.1 e, §1)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from moonraker_mj.terramechanics import bulldozing as bd
+from moonraker_mj.terramechanics import grousers as gr
+from moonraker_mj.terramechanics import kinematics as km
+from moonraker_mj.terramechanics import pressure_sinkage as ps
+from moonraker_mj.terramechanics import shear as sh
+
+PHI = math.radians(38.0)
+XC = math.radians(26.0)
+
+
+def test_derived_constants_toyoura():
+    D1, D2 = bd.hegedus_bulldozing_coefficients(PHI, XC)
+    assert D1 == pytest.approx(4.100608, abs=1e-6)
+    assert D2 == pytest.approx(5.334630, abs=1e-6)
+    N_phi = gr.passive_earth_pressure_coefficient(PHI)
+    assert N_phi == pytest.approx(4.203746, abs=1e-6)
+    assert math.sqrt(N_phi) == pytest.approx(1 / math.tan(XC), abs=1e-6)  # √Nφ = cot Xc
+
+
+def test_derived_constants_j05_regolith():
+    D1, D2 = bd.hegedus_bulldozing_coefficients(math.radians(37.2), math.radians(26.4))
+    assert D1 == pytest.approx(4.02897, abs=1e-5)
+    assert D2 / 2 == pytest.approx(2.54740, abs=1e-5)  # J05 Table 1 tabulates D2/2 = 2.55
+
+
+@pytest.mark.parametrize(
+    "r, hg, N, r_eff",
+    [(0.09, 0.02, 15, 0.109198), (0.10, 0.0225, 15, 0.121606), (0.125, 0.025, 12, 0.148292),
+     (0.09, 0.005, 8, 0.092761)],
+)
+def test_grouser_effective_radius(r, hg, N, r_eff):
+    assert gr.grouser_effective_radius(r, hg, N) == pytest.approx(r_eff, abs=1e-6)
+
+
+def test_grouser_effective_radius_limits_and_continuity():
+    # smooth wheel → rim radius; N → ∞ → r + h_g
+    assert gr.grouser_effective_radius(0.09, 0.0, 0) == 0.09
+    assert gr.grouser_effective_radius(0.09, 0.02, 5000) == pytest.approx(0.11, rel=1e-6)
+    # continuous where the polygon mode switches to rim+tips (N treated as continuous)
+    r, hg = 0.09, 0.005
+    R = r + hg
+    n_star = math.pi / math.asin(math.sqrt(R * R - r * r) / R)  # l_t = l_u
+    lo, hi = gr.grouser_effective_radius(r, hg, [n_star - 1e-7, n_star + 1e-7])
+    assert abs(hi - lo) < 1e-9
+    vals = gr.grouser_effective_radius(r, hg, np.arange(3, 60))
+    assert np.all(np.diff(vals) > 0) and np.all((vals >= r) & (vals <= R))
+
+
+def test_janosi_hanamoto_is_odd_and_saturates():
+    j = np.array([-1.0, -0.01, 0.0, 0.01, 1.0])
+    tau = sh.janosi_hanamoto_shear(10.0, j, 0.02)
+    assert np.allclose(tau, -tau[::-1])
+    assert tau[2] == 0.0
+    assert tau[-1] == pytest.approx(10.0, rel=1e-12)
+    # the thesis-literal form diverges for j < 0; the corrected one stays bounded
+    assert np.all(np.abs(tau) <= 10.0)
+    assert sh.janosi_hanamoto_shear(10.0, 0.02, 0.02) == pytest.approx(10 * (1 - math.exp(-1)))
+
+
+def test_shear_displacement_matches_thesis_form_for_driving():
+    r, thf, s = 0.09, math.radians(33), 0.3
+    th = np.linspace(-0.3, thf, 7)
+    jx = sh.longitudinal_shear_displacement(th, thf, r, r * (1 - s))
+    thesis = r * (thf - th - (1 - s) * (math.sin(thf) - np.sin(th)))  # eq 17
+    assert np.allclose(jx, thesis, rtol=0, atol=1e-15)
+    assert np.all(jx >= -1e-15)  # driving: soil displaced backward everywhere
+    beta = math.radians(10)
+    jy = sh.lateral_shear_displacement(th, thf, r * (1 - s) * math.tan(beta))
+    assert np.allclose(jy, r * (thf - th) * (1 - s) * math.tan(beta))  # eq 19
+
+
+def test_ishigami_shear_modulus_toyoura():
+    kx = lambda b: sh.ishigami_shear_modulus(math.radians(b), 0.07, -0.0403, -0.0073, math.radians(45))
+    assert kx(0) == pytest.approx(0.07)
+    assert kx(30) == pytest.approx(0.0469, abs=1e-4)  # spec 2.1
+    assert kx(-30) == kx(30)
+    assert kx(80) == kx(45)  # clipped
+    assert sh.ishigami_shear_modulus(1.5, 0.001, -1.0, 0.0, 1.5) == sh.MIN_SHEAR_MODULUS
+
+
+def test_contact_angles():
+    r, h = 0.09, 0.0143
+    thf = ps.entry_angle(h, r)
+    assert math.cos(thf) == pytest.approx(1 - h / r)
+    thr = ps.exit_angle(h, r, 0.5)
+    assert thr < 0 and math.cos(thr) == pytest.approx(1 - 0.5 * h / r)
+    assert ps.exit_angle(h, r, 0.0) == 0.0
+    assert ps.entry_angle(2 * r, r) == pytest.approx(math.pi / 2)  # h clipped to r: no NaN
+    thm = ps.max_stress_angle(thf, thr, 1.0, 0.9, 0.9)
+    assert thr < thm < thf
+
+
+def test_wong_reece_stress_continuous_and_zero_at_edges():
+    r, thf, thr, thm, k, n = 0.09, 0.57, -0.40, 0.23, 1.0e7, 1.703
+    th = np.linspace(thr, thf, 2001)
+    sig = ps.wong_reece_normal_stress(th, thf, thr, thm, r, k, n)
+    assert sig[0] == 0.0 and sig[-1] == pytest.approx(0.0, abs=1e-9)
+    assert np.argmax(sig) == pytest.approx(np.searchsorted(th, thm), abs=2)
+    assert np.max(np.abs(np.diff(sig))) < 0.01 * sig.max()  # no jump at θm
+    assert np.all(ps.wong_reece_normal_stress(np.array([-1.0, 1.0]), thf, thr, thm, r, k, n) == 0.0)
+
+
+def test_reece_modulus_uses_weight_density():
+    # Reece with n = 1, c = 0: p = γ k'φ h
+    k = ps.reece_pressure_modulus(0.0, 0.0, 122.7, 14612.0, 0.08, 1.0)
+    assert ps.pressure_sinkage(0.01, k, 1.0) == pytest.approx(14612.0 * 122.7 * 0.01)
+    assert ps.pressure_sinkage(-0.01, k, 1.7) == 0.0
+    assert ps.bekker_pressure_modulus(1.37e3, 8.14e5, 0.1) == pytest.approx(1.37e4 + 8.14e5)
+
+
+def test_slip_ratio_and_angle_regularised():
+    assert km.slip_ratio(0.1, 0.08) == pytest.approx(0.2)  # driving
+    assert km.slip_ratio(0.08, 0.1) == pytest.approx(-0.2)  # braking: (rω - v)/v
+    assert km.slip_ratio(0.1, 0.0) == 1.0
+    assert km.slip_ratio(0.0, 0.1) == -1.0  # locked
+    assert km.slip_ratio(0.0, 0.0) == 0.0  # standstill: finite
+    assert km.slip_ratio(0.1, -0.1) == 1.0  # opposite signs: clipped
+    assert km.slip_angle(0.0, 0.1) < math.pi / 2  # finite at vx = 0
+    assert km.slip_angle(0.1, 0.1) == pytest.approx(math.pi / 4)
+    assert km.slip_angle(-0.1, 0.1) == pytest.approx(math.pi / 4)  # |vx|: backward rolling mirrored
+    a = km.slip_ratio(np.array([0.1, 0.08]), np.array([0.08, 0.1]))
+    assert a.shape == (2,)
+
+
+def test_kinematic_lengths():
+    mu, muy = km.kinematic_lengths(0.2, math.radians(10), 0.09)
+    assert mu == pytest.approx(0.09 * 0.8)
+    assert muy == pytest.approx(0.09 * 0.8 * math.tan(math.radians(10)))
+    mu, _ = km.kinematic_lengths(-0.5, 0.0, 0.09)
+    assert mu == pytest.approx(0.09 / 0.5)
+    mu, _ = km.kinematic_lengths(-1.0, 0.0, 0.09)
+    assert np.isfinite(mu) and mu > 1e20  # locked: capped, never inf/NaN
+
+
+def test_rear_ratio_slip_dependent_toyoura():
+    k = lambda s: km.rear_ratio_slip_dependent(s, 0.8151, -1.9494, 2.1033)
+    assert k(0) == pytest.approx(0.8151)
+    assert k(0.2) == pytest.approx(0.509, abs=1e-3)
+    assert k(0.46) == pytest.approx(0.363, abs=1e-3)
+    assert k(1.0) == pytest.approx(0.969, abs=1e-3)
+    assert k(-1e-12) == pytest.approx(k(0.0))  # continuous at s = 0
+    assert k(-1.0) == 0.0
+
+
+def test_bulldozing_combinations():
+    Fs = 1.5
+    fx, fy = bd.bulldozing_ishigami_code(Fs, 0.0)
+    assert fx == 0.0 and fy == 0.0  # no spurious drag at β = 0
+    b = math.radians(30)
+    fx, fy = bd.bulldozing_ishigami_code(Fs, b)
+    assert fx == pytest.approx(-Fs * 0.5 * math.cos(b)) and fy == pytest.approx(-Fs * 0.25)
+    fx, fy = bd.bulldozing_ishigami_code(Fs, -b)
+    assert fy == pytest.approx(Fs * 0.25)  # opposes the sliding
+    fx, fy = bd.bulldozing_thesis_eq26(Fs, 0.0)
+    assert fx == -Fs  # the thesis's spurious drag, kept only as an option
+    _, fy = bd.bulldozing_jfr07(Fs, math.radians(30), math.radians(2))
+    assert fy == pytest.approx(-Fs, rel=1e-6)
+    assert bd.hegedus_bulldozing_resistance(-0.01, 0, 1e4, 4, 5) == 0.0
+
+
+def test_grouser_force_and_moment():
+    b, hg, gam, N = 0.08, 0.02, 14612.0, 4.2037
+    assert gr.sutoh_grouser_force(0.0, 0.0, b, hg, 0.0, gam, N) == 0.0  # no slip, no force
+    fg = gr.sutoh_grouser_force(1000.0, 0.5, b, hg, 0.0, gam, N)
+    assert fg == pytest.approx(0.5 * b * (0.5 * gam * hg**2 * N + 1000 * hg * N))
+    # exact lever lies between r and r + h_g
+    tg = gr.sutoh_grouser_moment(1000.0, 0.5, b, 0.09, hg, 0.0, gam, N)
+    assert 0.09 * fg < tg < 0.11 * fg

@@ -1,0 +1,127 @@
+"""Parameter sets: names other tools use, units, ranges, provenance, user sets, bad files."""
+
+import math
+
+import pytest
+
+from moonraker_mj import MoonrakerError
+from moonraker_mj.parameters import available_sets, load_rover, load_set, load_soil, load_wheel
+
+SOILS = ("toyoura", "cmu-lab-sand", "jsme2005-regolith")
+WHEELS = ("pfm2", "pfm2-smooth", "thesis-test-wheel", "cmu-k10-smooth")
+
+
+def test_builtin_names_exist():
+    assert set(SOILS) <= set(available_sets("soil"))
+    assert set(WHEELS) <= set(available_sets("wheel"))
+    assert "moonraker" in available_sets("rover")
+
+
+@pytest.mark.parametrize("kind, name", [("soil", s) for s in SOILS] + [("wheel", w) for w in WHEELS]
+                         + [("rover", "moonraker")])
+def test_every_set_has_provenance(kind, name):
+    s = load_set(kind, name)
+    assert s.meta.kind in ("literature", "measured", "fitted")
+    assert s.meta.source.strip()
+    assert len(s.content_hash) == 16
+    if kind == "soil":
+        assert set(s.meta.made_for) >= {"pressure", "shear", "rear_ratio"}
+
+
+def test_toyoura_is_table1_read_correctly():
+    v = load_soil("toyoura").values
+    assert v.phi == pytest.approx(math.radians(38.0))
+    assert v.rho * 9.80665 * v.k_phi_prime == pytest.approx(1490 * 1203.54, rel=1e-12)  # γ k'φ
+    assert (v.k_x0, v.k_x1, v.k_x2, v.k_y0) == (0.07, -0.0403, -0.0073, 0.0306667)
+    assert v.kappa == 0.5 and v.k_iso == 0.028329167
+    assert v.X_c == pytest.approx(math.radians(26.0))
+
+
+def test_units_are_converted_to_si():
+    cmu = load_soil("cmu-lab-sand").values
+    assert cmu.c == 1000.0 and cmu.k_phi == 8.0e6 and cmu.rho == 1330.0
+    assert load_wheel("cmu-k10-smooth").values.r == 0.058
+    assert load_wheel("pfm2").values.grouser_count == 15
+
+
+def test_rover_matches_thesis_tables():
+    v = load_rover("moonraker").values
+    assert v.total_mass == pytest.approx(6.928)
+    assert v.wheel_positions[0] == (0.19, 0.24, -0.06) and v.wheel_positions[2] == (-0.17, -0.24, -0.06)
+    assert v.body_inertia == (0.138, 0.142, 0.230) and v.wheel_inertia == (0.001, 0.00154, 0.001)
+
+
+def _write(tmp_path, text, name="bad.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+GOOD_SOIL = """kind = "measured"
+source = "test"
+[values]
+c = 0.0
+phi = { value = 35, unit = "deg" }
+n = 1.1
+rho = 1500
+a0 = 0.4
+a1 = 0.1
+kappa = 0.6
+k_x0 = 0.02
+k_y0 = 0.02
+k_phi_prime = 100
+"""
+
+
+def test_path_loading_and_error_names_file_key_value_range(tmp_path):
+    s = load_soil(_write(tmp_path, GOOD_SOIL, "mine.toml"))
+    assert s.name == "mine" and s.values.phi == pytest.approx(math.radians(35))
+    bad = _write(tmp_path, GOOD_SOIL.replace("phi = { value = 35", "phi = { value = 75"))
+    with pytest.raises(MoonrakerError, match=r"bad\.toml.*values\.phi.*75.*\(0, 60\] deg"):
+        load_soil(bad)
+
+
+@pytest.mark.parametrize("change, pattern", [
+    (("n = 1.1", "n = nan"), r"values\.n.*not finite"),
+    (("n = 1.1", "n = 'abc'"), r"values\.n.*not a number"),
+    (("n = 1.1", "n = 9"), r"values\.n = 9 is outside the valid range \[0\.2, 3\]"),
+    (("n = 1.1", "n = 1.1\nfoo = 1"), r"unknown key values\.foo"),
+    (("rho = 1500\n", ""), r"missing required key values\.rho"),
+    (('unit = "deg"', 'unit = "furlong"'), r"unit 'furlong' not accepted"),
+    (('kind = "measured"', 'kind = "guess"'), r"kind = 'guess'"),
+    (("k_phi_prime = 100", ""), r"Reece.*or Bekker"),
+    (("k_y0 = 0.02\n", ""), r"k_x0 and k_y0 go together"),
+    (("[values]", "[values"), r"not valid TOML"),
+])
+def test_bad_soil_files(tmp_path, change, pattern):
+    with pytest.raises(MoonrakerError, match=pattern):
+        load_soil(_write(tmp_path, GOOD_SOIL.replace(*change)))
+
+
+def test_wheel_and_rover_consistency_checks(tmp_path):
+    w = 'kind = "literature"\nsource = "t"\n[values]\nr = 0.09\nb = 0.08\ngrouser_count = 12\ngrouser_height = 0.0\n'
+    with pytest.raises(MoonrakerError, match="grouser_count = 12 needs grouser_height > 0"):
+        load_wheel(_write(tmp_path, w))
+    with pytest.raises(MoonrakerError, match="grouser_count.*must be an integer"):
+        load_wheel(_write(tmp_path, w.replace("grouser_count = 12", "grouser_count = 1.5")))
+    text = (load_rover().meta.path and open(load_rover().meta.path).read())
+    swapped = text.replace("[[0.19, 0.24, -0.06], [-0.17, 0.24", "[[-0.17, 0.24, -0.06], [0.19, 0.24")
+    with pytest.raises(MoonrakerError, match="row 1.*numbering 1 front-left"):
+        load_rover(_write(tmp_path, swapped))
+
+
+def test_unknown_set_lists_the_available_ones():
+    with pytest.raises(MoonrakerError, match="unknown soil set 'mud'; available: .*toyoura"):
+        load_soil("mud")
+    with pytest.raises(MoonrakerError, match="does not exist"):
+        load_soil("/nonexistent/x.toml")
+
+
+def test_user_folder_adds_sets_and_may_not_shadow_builtins(user_home):
+    (user_home / "soil").mkdir(parents=True)
+    (user_home / "soil" / "my-sand.toml").write_text(GOOD_SOIL)
+    assert "my-sand" in available_sets("soil")
+    assert load_soil("my-sand").values.n == 1.1
+    (user_home / "soil" / "toyoura.toml").write_text(GOOD_SOIL)
+    with pytest.raises(MoonrakerError, match="shadows the built-in set 'toyoura'"):
+        load_soil("toyoura")
