@@ -24,7 +24,8 @@ class _Parser(argparse.ArgumentParser):
 
 def _add_model_args(p, *, wheel_default="pfm2"):
     p.add_argument("--soil", default="toyoura", help="soil set name or .toml path (default: toyoura)")
-    p.add_argument("--wheel", default=wheel_default, help=f"wheel set name or .toml path (default: {wheel_default})")
+    p.add_argument("--wheel", default=wheel_default,
+                   help=f"wheel set name or .toml path (default: {wheel_default or 'the rover wheel, pfm2'})")
     p.add_argument("--model", default=None,
                    help="model preset and options, e.g. 'b0' or 'b0,shear=isotropic' (default: b0)")
     p.add_argument("--gravity", type=float, default=None, help="gravity for γ = ρg [m/s²] (default 9.80665)")
@@ -102,6 +103,79 @@ def cmd_table(args) -> int:
     return 0
 
 
+# --- run -------------------------------------------------------------------------------
+RUN_KEYS = ("slope_deg", "heading_deg", "duration_s", "distance_m", "side_slip_m", "drift_angle_deg",
+            "side_slip_ratio", "mean_slip", "mean_slip_angle_deg", "status", "table_id", "wall_s", "rtf")
+
+
+def cmd_run(args) -> int:
+    from .sim import RunConfig, simulate
+    from .sim.output import write_csv
+
+    cfg = RunConfig(
+        slope_deg=args.slope, heading_deg=args.heading, speed=args.speed, duration=args.duration,
+        input=args.input, wheel_rate_law=args.wheel_rate_law, slip_ref=args.slip_ref,
+        heading_hold=args.heading_hold, initial_speed=args.initial_speed, soil=args.soil, wheel=args.wheel,
+        model=args.model, direct=args.direct, gravity=args.gravity if args.gravity is not None else 9.80665,
+        dt=args.dt, record_hz=args.record_hz, table_dir=args.table_dir,
+    ).validate()
+    if args.out:
+        _check_writable(args.out, (".csv", ".npz"), "--out")
+    if args.rrd:
+        _check_writable(args.rrd, (".rrd",), "--rrd")
+    res = simulate(cfg, progress=not args.quiet)
+    written = {}
+    if args.out:
+        written["out"] = str(write_csv(res, args.out))
+    if args.rrd:
+        from .viz import write_recording
+
+        written["rrd"] = str(write_recording(res, args.rrd))
+    s = res.summary
+    if args.json:
+        print(json.dumps(_json_clean({**s, **written})))
+        return 0
+    print(f"traverse: slope {s['slope_deg']:g} deg, heading {s['heading_deg']:g} deg, "
+          f"{s['speed_m_s']:g} m/s for {s['duration_s']:g} s ({s['mode']} mode, {cfg.input} input) -> {s['status']}")
+    if "distance_m" in s:
+        print(f"  distance {s['distance_m']:.3f} m, side slip {s['side_slip_m']:.3f} m "
+              f"({100 * s['side_slip_ratio']:.1f} % of distance), drift angle {s['drift_angle_deg']:.2f} deg")
+        print(f"  mean slip {s['mean_slip']:.3f}, slip angle {s['mean_slip_angle_deg']:.2f} deg, "
+              f"heading creep {s.get('heading_creep_deg_s', 0.0):.3f} deg/s, energy {s['energy_J']:.2f} J")
+    print(f"  wall {s['wall_s']:.2f} s ({s['rtf']:.0f}x real time), table {s['table_id']}")
+    for k, v in written.items():
+        print(f"  wrote {v}")
+    return 0
+
+
+def _check_writable(path, suffixes, flag):
+    from pathlib import Path
+
+    p = Path(path)
+    if p.suffix.lower() not in suffixes:
+        raise MoonrakerError(f"{flag} {path}: the file name must end in {' or '.join(suffixes)}")
+    parent = p.parent if str(p.parent) else Path(".")
+    if parent.exists() and not parent.is_dir():
+        raise MoonrakerError(f"{flag} {path}: {parent} is not a folder")
+
+
+def _json_clean(d):
+    import math as _m
+
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, float) and not _m.isfinite(v):
+            v = None
+        out[k] = v
+    return out
+
+
+def cmd_replay(args) -> int:
+    from .viz import replay
+
+    return replay(args.file, web=args.web, bind=args.bind, web_port=args.web_port, grpc_port=args.port)
+
+
 # --- sets --------------------------------------------------------------------------------
 def cmd_sets(args) -> int:
     from .parameters import available_sets, load_set
@@ -145,6 +219,38 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.add_argument("--json", action="store_true")
     t.set_defaults(func=cmd_table)
+
+    r = sub.add_parser("run", help="simulate a slope traverse (MuJoCo + terramechanics)")
+    r.add_argument("--slope", type=float, default=20.0, help="slope angle alpha [deg] (default 20)")
+    r.add_argument("--heading", type=float, default=0.0,
+                   help="initial heading gamma from the traverse axis, nose up-slope > 0 [deg]")
+    r.add_argument("--speed", type=float, default=0.03, help="desired speed [m/s] (default 0.03)")
+    r.add_argument("--duration", type=float, default=60.0, help="simulated time [s] (default 60)")
+    r.add_argument("--input", choices=["velocity", "torque"], default="velocity",
+                   help="velocity: wheel-rate law; torque: the thesis's PD law (eq 56) on the speed")
+    r.add_argument("--wheel-rate-law", default="open_loop", choices=["open_loop", "eq57", "feedback"],
+                   help="velocity input law (default open_loop: w = v/(r_e (1 - s_ref) cos gamma))")
+    r.add_argument("--slip-ref", type=float, default=0.2, help="reference slip of the wheel-rate law")
+    r.add_argument("--heading-hold", action="store_true", help="hold the initial heading by skid steering")
+    r.add_argument("--initial-speed", type=float, default=None, help="initial speed [m/s] (default: --speed)")
+    _add_model_args(r, wheel_default=None)
+    r.add_argument("--direct", action="store_true", help="evaluate the wheel-soil model every step (no table)")
+    r.add_argument("--dt", type=float, default=1e-3, help="time step [s] (default 0.001)")
+    r.add_argument("--record-hz", type=float, default=100.0, help="trajectory sampling rate [Hz]")
+    r.add_argument("--table-dir", default=None, help="force-table cache folder")
+    r.add_argument("--rrd", default=None, help="write a Rerun recording (.rrd)")
+    r.add_argument("--out", default=None, help="write the trajectory (.csv or .npz) and FILE.json metadata")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    r.set_defaults(func=cmd_run)
+
+    rp = sub.add_parser("replay", help="open a Rerun recording in the viewer")
+    rp.add_argument("file", help="recording (.rrd)")
+    rp.add_argument("--web", action="store_true", help="serve the web viewer instead (works without a display)")
+    rp.add_argument("--bind", default="127.0.0.1", help="address to serve on with --web")
+    rp.add_argument("--web-port", type=int, default=9090)
+    rp.add_argument("--port", type=int, default=9876, help="data port with --web")
+    rp.set_defaults(func=cmd_replay)
 
     s = sub.add_parser("sets", help="list the parameter sets (built-in and user)")
     s.add_argument("--kind", choices=["soil", "wheel", "rover"])

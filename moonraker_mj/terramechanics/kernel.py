@@ -470,3 +470,18 @@ def many_velocity(P, vx, vy, omega, W, h, v_eps, out, slip):
         s, b = point_velocity(P, vx[i], vy[i], omega[i], W[i], h[i], v_eps, out[i])
         slip[i, 0] = s
         slip[i, 1] = b
+
+
+def _guard_cache():
+    from pathlib import Path
+
+    from .._jitcache import guard
+
+    here = Path(__file__).parent
+    guard(__file__, [v for v in globals().values() if hasattr(v, "_cache") and hasattr(v, "py_func")
+                     and v.py_func.__module__ == __name__],
+          [here / f for f in ("kernel.py", "pressure_sinkage.py", "shear.py", "bulldozing.py", "grousers.py",
+                              "kinematics.py")])
+
+
+_guard_cache()

@@ -67,12 +67,16 @@ def needs_mirror(omega, v_x):
 
 
 def standstill_factor(v_x, r_omega, v_eps=V_EPS):
-    r"""Weight of motion near standstill, :math:`w = \tanh(\max(|v_x|, |r\omega|)/v_\varepsilon)`.
+    r"""Weight of motion near standstill: a C¹ smoothstep of the larger of |vx| and |rω|,
+
+    .. math:: w = 3u^2 - 2u^3,\qquad u = \min\left(\frac{\max(|v_x|, |r\omega|)}{3 v_\varepsilon}, 1\right)
 
     At rest the slip variables regularise to s = 0, β = 0, which is *free rolling*: the
     model then returns the rolling resistance (Fx ≈ −2 N for PFM2, from the asymmetric
     Wong–Reece stress and the rolling shear; spec §3.2 item 9), which would push a resting
     rover. The simulator subtracts (1 − w) times the free-rolling forces F(0, 0, W), so a
-    wheel at rest carries no tangential force and a moving one (w → 1) is unchanged.
+    wheel at rest carries no tangential force, and one moving faster than 3 v_ε (6 mm/s)
+    is untouched (w = 1 exactly).
     """
-    return np.tanh(np.maximum(np.abs(v_x), np.abs(r_omega)) / v_eps)
+    u = np.minimum(np.maximum(np.abs(v_x), np.abs(r_omega)) / (3.0 * v_eps), 1.0)
+    return u * u * (3.0 - 2.0 * u)

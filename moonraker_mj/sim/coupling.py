@@ -1,0 +1,375 @@
+"""Per-step coupling of MuJoCo and the wheel–soil model, compiled with numba.
+
+The whole time loop runs in compiled code (``mj_step1`` → wheel wrenches at the current
+state → controller → ``mj_step2``), so a table-driven traverse costs little more than bare
+``mj_step`` (README "Speed"). Recipe of spec §5.3, hybrid variant: MuJoCo's frictionless
+contact carries the load; each wheel's load W is its contact normal force (touch sensor,
+one step old); the soil wrench (Fx, Fy, Mx, My, Mz) goes into ``xfrc_applied`` at the
+wheel centre (= the wheel body's centre of mass).
+
+Contact frame per wheel (ground normal n = +z_world):
+  x_c = normalize(a × n) (forward, in the ground plane), y_c = n × x_c (left), z_c = n,
+with a the world-frame hinge axis. Spin relative to the ground ω = ω_wheel,world · a.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ..forcetable.table import lookup_point
+from ..terramechanics import kernel as K
+from . import _mujoco_c as C
+
+# --- control parameter vector (float64) ------------------------------------------------
+(CP_INPUT, CP_LAW, CP_VDES, CP_SREF, CP_OMEGA0, CP_HOLD, CP_KPSI, CP_GREF, CP_KP, CP_KD, CP_KI,
+ CP_DWHEEL, CP_IMPLICIT, CP_IMPL_EVERY, CP_VEPS, CP_DT, CP_RE, CP_HMAX, CP_STALL_T, CP_SLIDE_T, CP_TIP_COS,
+ CP_TURN_RATE, CP_TURN_T) = range(23)
+N_CP = 23
+INPUT_VELOCITY, INPUT_TORQUE = 0, 1
+LAW_OPEN_LOOP, LAW_EQ57, LAW_FEEDBACK = 0, 1, 2
+MODE_TABLE, MODE_DIRECT = 0, 1
+
+# --- run status ---------------------------------------------------------------------------
+OK, UNSTABLE, TIPPED, SUNK, STALLED, SLID_AWAY = range(6)
+STATUS_NAMES = ("ok", "unstable", "tipped_over", "sunk", "stalled", "slid_away")
+
+# --- record layout ------------------------------------------------------------------------
+BODY_COLS = ("time_s", "x_m", "y_m", "z_m", "qw", "qx", "qy", "qz",
+             "vx_m_s", "vy_m_s", "vz_m_s", "wx_rad_s", "wy_rad_s", "wz_rad_s", "yaw_rad")
+WHEEL_COLS = ("slip", "slip_angle_rad", "load_N", "Fx_N", "Fy_N", "Mx_Nm", "My_Nm", "Mz_Nm", "sinkage_m",
+              "omega_rad_s", "torque_Nm", "power_W", "cmd_rad_s", "px_m", "py_m", "pz_m", "pqw", "pqx", "pqy", "pqz")
+NB_COLS = len(BODY_COLS)
+NW_COLS = len(WHEEL_COLS)
+N_COLS = NB_COLS + 4 * NW_COLS
+(W_S, W_B, W_W, W_FX, W_FY, W_MX, W_MY, W_MZ, W_H, W_OM, W_TAU, W_P, W_CMD,
+ W_PX, W_PY, W_PZ, W_QW, W_QX, W_QY, W_QZ) = range(NW_COLS)
+
+# --- loop state / summary vector ------------------------------------------------------------
+(ST_H0, ST_H1, ST_H2, ST_H3, ST_E0, ST_E1, ST_E2, ST_E3, ST_CLIP, ST_STALL, ST_SLIDE, ST_INT, ST_VPREV,
+ ST_MAXLOAD, ST_BOGGED, ST_STEPS) = range(16)
+N_ST = 16
+
+
+@nb.njit(cache=True)
+def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev, v_eps, out, tab, free):
+    """Soil wrench on one wheel in its contact frame: out = (Fx, Fy, Mx, My, Mz, h).
+
+    Returns (s, β, clipped, bogged). Table mode looks up (s, β, W) and applies the same
+    reverse mirror and standstill treatment as the direct (velocity-form) evaluation.
+    """
+    clipped = 0
+    bogged = False
+    if mode == MODE_DIRECT:
+        s, beta = K.point_velocity(P, vx, vy, omega, W, h_prev, v_eps, tab)
+        out[0] = tab[K.I_FX]
+        out[1] = tab[K.I_FY]
+        out[2] = tab[K.I_MX]
+        out[3] = tab[K.I_MY]
+        out[4] = tab[K.I_MZ]
+        out[5] = tab[K.I_H]
+        bogged = tab[K.I_STATUS] == K.BOGGED
+        return s, beta, clipped, bogged
+    mirror, lat, s, ab, mu, muy, wgt = K.velocity_kinematics(P, vx, vy, omega, v_eps)
+    beta = -ab if lat else ab
+    clipped = lookup_point(s_ax, b_ax, w_ax, vals, odd, s, beta, W, tab)
+    for c in range(6):
+        out[c] = tab[c]
+    if wgt < 1.0:
+        lookup_point(s_ax, b_ax, w_ax, vals, odd, 0.0, 0.0, W, free)
+        out[0] -= (1.0 - wgt) * free[0]
+        out[3] -= (1.0 - wgt) * free[3]
+    if mirror:
+        out[0] = -out[0]
+        out[3] = -out[3]
+        out[4] = -out[4]
+    return s, beta, clipped, bogged
+
+
+@nb.njit(cache=True)
+def slip_damping(mode, P, s_ax, b_ax, w_ax, vals, odd, s, beta, W, h, tab):
+    """(∂Fx/∂s, ∂Fy/∂β) at the current wheel state, by a one-sided difference away from
+    the nearer bound (table lookups, or the kernel at the current sinkage)."""
+    ds = 0.01 if s < 0.99 else -0.01
+    db = 0.01 if abs(beta) < 1.5 else -0.01
+    sb = beta if beta >= 0.0 else -beta
+    if mode == MODE_DIRECT:
+        ab, mu, muy = K.slip_kinematics(P, s, sb)
+        K._evaluate(P, s, ab, mu, muy, h, tab, True)
+        fx0 = tab[K.I_FX]
+        fy0 = tab[K.I_FY]
+        ab, mu, muy = K.slip_kinematics(P, s + ds, sb)
+        K._evaluate(P, s + ds, ab, mu, muy, h, tab, True)
+        fx1 = tab[K.I_FX]
+        ab, mu, muy = K.slip_kinematics(P, s, sb + db)
+        K._evaluate(P, s, ab, mu, muy, h, tab, True)
+        fy1 = tab[K.I_FY]
+    else:
+        lookup_point(s_ax, b_ax, w_ax, vals, odd, s, sb, W, tab)
+        fx0 = tab[0]
+        fy0 = tab[1]
+        lookup_point(s_ax, b_ax, w_ax, vals, odd, s + ds, sb, W, tab)
+        fx1 = tab[0]
+        lookup_point(s_ax, b_ax, w_ax, vals, odd, s, sb + db, W, tab)
+        fy1 = tab[1]
+    return abs((fx1 - fx0) / ds), abs((fy1 - fy0) / db)
+
+
+@nb.njit(cache=True)
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@nb.njit(cache=True)
+def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
+                  xpos, xquat, xmat, xaxis, cvel, subtree_com, sensordata, qpos, qvel, ctrl, xfrc, qfrc,
+                  root_body, root_qpos, root_dof, wb, wj, wdof, wqpos, load_adr, kv, dof_damping,
+                  mode, P, s_ax, b_ax, w_ax, vals, odd, cp, st):
+    """Advance ``n_steps`` steps of dt, recording every ``rec_every`` steps into ``rec``.
+
+    Returns (status, steps done, records written). ``st`` carries the warm-start sinkage,
+    energy per wheel, counters and the controller state (see ``ST_*``).
+    """
+    dt = cp[CP_DT]
+    v_eps = cp[CP_VEPS]
+    wr = np.zeros(6)
+    tab = np.zeros(K.NOUT)
+    free = np.zeros(K.NOUT)
+    slip = np.zeros(4)
+    beta = np.zeros(4)
+    cmd = np.zeros(4)
+    tau = np.zeros(4)
+    n_rec = 0
+    status = OK
+    steps = 0
+    jrow = np.zeros(7)
+    dmp = np.zeros(7 * 4 + 6)  # per-step implicit damping: 6 root dofs, then a hinge per wheel
+    impl_every = max(1, int(cp[CP_IMPL_EVERY]))
+    hold_steps_stall = int(cp[CP_STALL_T] / dt)
+    hold_steps_slide = int(cp[CP_SLIDE_T] / dt)
+    for k in range(n_steps):
+        C.mj_step1(mp, dp)
+        # chassis attitude: yaw γ from x_h toward y_h, body forward speed
+        R0 = xmat[root_body, 0]
+        R3 = xmat[root_body, 3]
+        gamma = math.atan2(R3, R0)
+        vlong = qvel[root_dof] * R0 + qvel[root_dof + 1] * R3
+        c0 = subtree_com[root_body]
+        update_d = cp[CP_IMPLICIT] > 0.0 and (k % impl_every) == 0
+        if update_d:
+            for j in range(6):
+                dmp[j] = 0.0
+        sum_s = 0.0
+        sum_b = 0.0
+        for i in range(4):
+            b = wb[i]
+            ax = xaxis[wj[i], 0]
+            ay = xaxis[wj[i], 1]
+            az = xaxis[wj[i], 2]
+            nrm = math.sqrt(ax * ax + ay * ay)
+            if nrm < 1e-6:  # wheel on its side: no soil wrench
+                for c in range(6):
+                    xfrc[b, c] = 0.0
+                continue
+            xcx = ay / nrm
+            xcy = -ax / nrm
+            ycx = -xcy
+            ycy = xcx
+            wx = cvel[b, 0]
+            wy = cvel[b, 1]
+            wz = cvel[b, 2]
+            rx = xpos[b, 0] - c0[0]
+            ry = xpos[b, 1] - c0[1]
+            rz = xpos[b, 2] - c0[2]
+            vxw = cvel[b, 3] + wy * rz - wz * ry
+            vyw = cvel[b, 4] + wz * rx - wx * rz
+            vx = vxw * xcx + vyw * xcy
+            vy = vxw * ycx + vyw * ycy
+            om = wx * ax + wy * ay + wz * az
+            W = sensordata[load_adr[i]]
+            if W > st[ST_MAXLOAD]:
+                st[ST_MAXLOAD] = W
+            s_i, b_i, clipped, bogged = wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, om, W,
+                                                     st[ST_H0 + i], v_eps, wr, tab, free)
+            if clipped > 0:
+                st[ST_CLIP] += 1.0
+            if bogged or wr[5] > cp[CP_HMAX]:
+                st[ST_BOGGED] = 1.0
+            st[ST_H0 + i] = wr[5]
+            slip[i] = s_i
+            beta[i] = b_i
+            sum_s += s_i
+            sum_b += abs(b_i)
+            if update_d:
+                # linearly implicit slip forces: the slip damping c_x, c_y at the contact point,
+                # bounded per dof (Gershgorin) and added as implicit dof damping, cancelled
+                # explicitly below, so that the step is stable where the explicit one is not
+                dfx, dfy = slip_damping(mode, P, s_ax, b_ax, w_ax, vals, odd, s_i, b_i, W, wr[5], free)
+                den = max(max(abs(P.r_e * om), abs(vx)), v_eps)
+                cx = cp[CP_IMPLICIT] * dfx / den
+                cy = cp[CP_IMPLICIT] * dfy / max(abs(vx), v_eps)
+                dmp[6 + i] = 0.0
+                for kk in range(2):
+                    ex = xcx if kk == 0 else ycx
+                    ey = xcy if kk == 0 else ycy
+                    ck = cx if kk == 0 else cy
+                    # contact point p_c = wheel centre - r n, relative to the chassis origin
+                    dx_ = xpos[b, 0] - xpos[root_body, 0]
+                    dy_ = xpos[b, 1] - xpos[root_body, 1]
+                    dz_ = xpos[b, 2] - P.r - xpos[root_body, 2]
+                    # translation (world), rotation (body frame: R^T (d x e)), hinge (e . (a x -r n))
+                    jrow[0] = ex
+                    jrow[1] = ey
+                    jrow[2] = 0.0
+                    cxw = dy_ * 0.0 - dz_ * ey
+                    cyw = dz_ * ex - dx_ * 0.0
+                    czw = dx_ * ey - dy_ * ex
+                    for j in range(3):
+                        jrow[3 + j] = xmat[root_body, j] * cxw + xmat[root_body, 3 + j] * cyw + xmat[root_body, 6 + j] * czw
+                    jrow[6] = -P.r * (ex * ay - ey * ax)
+                    rs = 0.0
+                    for j in range(7):
+                        rs += abs(jrow[j])
+                    for j in range(6):
+                        dmp[j] += ck * abs(jrow[j]) * rs
+                    dmp[6 + i] += ck * abs(jrow[6]) * rs
+            xfrc[b, 0] = wr[0] * xcx + wr[1] * ycx
+            xfrc[b, 1] = wr[0] * xcy + wr[1] * ycy
+            xfrc[b, 2] = 0.0
+            xfrc[b, 3] = wr[2] * xcx + wr[3] * ycx
+            xfrc[b, 4] = wr[2] * xcy + wr[3] * ycy
+            xfrc[b, 5] = wr[4]
+            if (k % rec_every) == 0 and n_rec < rec.shape[0]:
+                o = NB_COLS + i * NW_COLS
+                rec[n_rec, o + W_S] = s_i
+                rec[n_rec, o + W_B] = b_i
+                rec[n_rec, o + W_W] = W
+                rec[n_rec, o + W_FX] = wr[0]
+                rec[n_rec, o + W_FY] = wr[1]
+                rec[n_rec, o + W_MX] = wr[2]
+                rec[n_rec, o + W_MY] = wr[3]
+                rec[n_rec, o + W_MZ] = wr[4]
+                rec[n_rec, o + W_H] = wr[5]
+                rec[n_rec, o + W_OM] = om
+        # controller
+        if cp[CP_INPUT] == INPUT_VELOCITY:
+            cg = max(math.cos(_wrap(gamma)), 0.1)
+            for i in range(4):
+                if cp[CP_LAW] == LAW_OPEN_LOOP:
+                    w_i = cp[CP_OMEGA0]
+                elif cp[CP_LAW] == LAW_EQ57:
+                    w_i = cp[CP_VDES] / (max(1.0 - (cp[CP_SREF] - slip[i]), 0.05) * cg * cp[CP_RE])
+                else:
+                    w_i = cp[CP_VDES] / (max(1.0 - slip[i], 0.05) * cg * cp[CP_RE])
+                cmd[i] = w_i
+            if cp[CP_HOLD] > 0.0:
+                dw = cp[CP_KPSI] * _wrap(cp[CP_GREF] - gamma)
+                cmd[0] -= dw
+                cmd[1] -= dw
+                cmd[2] += dw
+                cmd[3] += dw
+            if cp[CP_TURN_T] > 0.0 and k * dt < cp[CP_TURN_T]:
+                # spot turn: left and right wheels at opposite rates
+                cmd[0] = -cp[CP_TURN_RATE]
+                cmd[1] = -cp[CP_TURN_RATE]
+                cmd[2] = cp[CP_TURN_RATE]
+                cmd[3] = cp[CP_TURN_RATE]
+            for i in range(4):
+                ctrl[i] = cmd[i]
+                tau[i] = kv[i] * (cmd[i] - qvel[wdof[i]])
+        else:
+            # thesis eq 56: PD on the longitudinal velocity (plus an optional integral term)
+            dv = cp[CP_VDES] - vlong
+            acc = (vlong - st[ST_VPREV]) / dt if k > 0 else 0.0
+            st[ST_INT] += dv * dt
+            t_i = cp[CP_KP] * dv - cp[CP_KD] * acc + cp[CP_KI] * st[ST_INT]
+            for i in range(4):
+                tau[i] = t_i
+                cmd[i] = 0.0
+                ctrl[i] = 0.0
+                qfrc[wdof[i]] = t_i
+        st[ST_VPREV] = vlong
+        # implicit damping (slip forces, and the base hinge damping), cancelled explicitly:
+        # mj_step1 already applied -D qvel with the damping in the model at that time, so
+        # cancel with that D; the new D only enters the implicit integration in mj_step2
+        for j in range(6):
+            qfrc[root_dof + j] = dof_damping[root_dof + j] * qvel[root_dof + j]
+        for i in range(4):
+            if cp[CP_INPUT] == INPUT_VELOCITY:
+                qfrc[wdof[i]] = dof_damping[wdof[i]] * qvel[wdof[i]]
+            else:
+                qfrc[wdof[i]] += dof_damping[wdof[i]] * qvel[wdof[i]]
+        if update_d:
+            for j in range(6):
+                dof_damping[root_dof + j] = dmp[j]
+            for i in range(4):
+                dof_damping[wdof[i]] = cp[CP_DWHEEL] + dmp[6 + i]
+        if (k % rec_every) == 0 and n_rec < rec.shape[0]:
+            r = rec[n_rec]
+            r[0] = t0 + k * dt
+            for j in range(3):
+                r[1 + j] = qpos[root_qpos + j]
+            for j in range(4):
+                r[4 + j] = qpos[root_qpos + 3 + j]
+            for j in range(6):
+                r[8 + j] = qvel[root_dof + j]
+            r[14] = gamma
+            for i in range(4):
+                o = NB_COLS + i * NW_COLS
+                r[o + W_TAU] = tau[i]
+                r[o + W_P] = tau[i] * qvel[wdof[i]]
+                r[o + W_CMD] = cmd[i]
+                for j in range(3):
+                    r[o + W_PX + j] = xpos[wb[i], j]
+                for j in range(4):
+                    r[o + W_QW + j] = xquat[wb[i], j]
+            n_rec += 1
+        C.mj_step2(mp, dp)
+        steps += 1
+        for i in range(4):
+            st[ST_E0 + i] += tau[i] * qvel[wdof[i]] * dt
+        # run checks
+        finite = True
+        for j in range(7):
+            if not math.isfinite(qpos[root_qpos + j]):
+                finite = False
+        for j in range(6):
+            if not math.isfinite(qvel[root_dof + j]):
+                finite = False
+        if not finite or abs(qvel[root_dof]) > 100.0 or abs(qvel[root_dof + 1]) > 100.0:
+            status = UNSTABLE
+            break
+        if xmat[root_body, 8] < cp[CP_TIP_COS]:
+            status = TIPPED
+            break
+        if st[ST_BOGGED] > 0.0:
+            status = SUNK
+            break
+        if cp[CP_TURN_T] <= 0.0 or k * dt >= cp[CP_TURN_T]:
+            st[ST_STALL] = st[ST_STALL] + 1.0 if sum_s > 4 * 0.95 else 0.0
+            st[ST_SLIDE] = st[ST_SLIDE] + 1.0 if sum_b > 4 * math.radians(60.0) else 0.0
+        if st[ST_STALL] > hold_steps_stall:
+            status = STALLED
+            break
+        if st[ST_SLIDE] > hold_steps_slide:
+            status = SLID_AWAY
+            break
+    st[ST_STEPS] += steps
+    return status, steps, n_rec
+
+
+def _guard_cache():
+    from pathlib import Path
+
+    from .._jitcache import guard
+
+    pkg = Path(__file__).parents[1]
+    guard(__file__, [v for v in globals().values() if hasattr(v, "_cache") and hasattr(v, "py_func")
+                     and v.py_func.__module__ == __name__],
+          [Path(__file__), pkg / "forcetable" / "table.py", pkg / "sim" / "_mujoco_c.py",
+           *sorted((pkg / "terramechanics").glob("*.py"))])
+
+
+_guard_cache()

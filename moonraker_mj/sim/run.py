@@ -1,0 +1,284 @@
+"""One slope traverse: configuration, simulation, trajectory and summary.
+
+>>> from moonraker_mj.sim import RunConfig, simulate
+>>> res = simulate(RunConfig(slope_deg=20, heading_deg=0, speed=0.03, duration=30))
+>>> res.summary["status"], round(res.summary["side_slip_ratio"], 3)   # doctest: +SKIP
+
+Frames: the world frame is the horizon frame (x_h along the traverse, y_h up-slope, z_h the
+terrain normal); yaw γ is measured from x_h toward y_h. Side slip is the down-slope
+displacement (positive down-slope), the drift angle the angle of the travel direction
+below x_h, and the thesis's error metric is side slip / travelled distance.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import __version__
+from .._progress import Progress
+from ..errors import MoonrakerError, check_range
+from ..parameters import load_rover, load_wheel
+from ..terramechanics import WheelSoilModel
+from ..terramechanics.kinematics import V_EPS
+from . import coupling as CP
+from .scene import WHEEL_NAMES, load_scene, place_rover
+
+INPUTS = ("velocity", "torque")
+WHEEL_RATE_LAWS = {
+    "open_loop": "ω = v_des / (r_e (1 − s_ref) cos γ0), constant (spec §5.2 item 5)",
+    "eq57": "thesis eq 57 as printed: ω_i = v_des / ((1 − (s_ref − s_i)) cos γ r_e), fed back",
+    "feedback": "ω_i = v_des / (r_e (1 − s_i) cos γ), fed back (spec §5.2 item 5)",
+}
+LAW_CODES = {"open_loop": CP.LAW_OPEN_LOOP, "eq57": CP.LAW_EQ57, "feedback": CP.LAW_FEEDBACK}
+
+
+@dataclass
+class RunConfig:
+    """Everything that defines a traverse (SI inside; the ``*_deg`` fields are degrees)."""
+
+    slope_deg: float = 20.0            # slope α
+    heading_deg: float = 0.0           # initial heading γ0 from x_h toward y_h (nose up-slope > 0)
+    speed: float = 0.03                # desired speed v_des [m/s]
+    duration: float = 60.0             # [s]
+    input: str = "velocity"            # velocity | torque
+    wheel_rate_law: str = "open_loop"  # velocity input: open_loop | eq57 | feedback
+    slip_ref: float = 0.2              # reference slip s_ref of the wheel-rate law
+    heading_hold: bool = False         # skid-steer heading hold (off: the thesis's open loop)
+    heading_gain: float = 2.0          # heading hold Δω = K (γ_ref − γ) [rad/s per rad]
+    initial_speed: float | None = None  # [m/s]; None: start at the desired speed
+    soil: str = "toyoura"
+    wheel: str | None = None           # None: the rover's wheel set
+    rover: str = "moonraker"
+    model: str | dict | None = None    # model preset/options (default preset)
+    direct: bool = False               # evaluate the wheel–soil model every step (no table)
+    gravity: float = 9.80665           # [m/s²]
+    dt: float = 1e-3                   # time step [s]
+    record_hz: float = 100.0           # trajectory sampling [Hz]
+    v_eps: float = V_EPS               # regularising speed [m/s]
+    kp: float = 60.0                   # torque input, eq 56: [N·m per m/s]
+    kd: float = 0.0                    # [N·m per m/s²]
+    ki: float = 300.0                  # integral term (0 = eq 56 exactly) [N·m per m]
+    wheel_damping: float = 15.0        # torque input: implicit hinge damping, cancelled [N·m·s]
+    implicit_slip: float = 1.0         # factor on the linearly implicit slip damping (0: explicit)
+    table_dir: str | None = None
+    spot_turn_rate: float = 0.0        # internal: spot-turn wheel rate [rad/s] for spot_turn_s
+    spot_turn_s: float = 0.0
+
+    def validate(self) -> "RunConfig":
+        check_range("--slope", self.slope_deg, -90.0, 90.0, unit="deg", lo_open=True, hi_open=True)
+        check_range("--heading", self.heading_deg, -180.0, 180.0, unit="deg")
+        check_range("--speed", self.speed, 0.0, 1.0, unit="m/s", lo_open=True)
+        check_range("--duration", self.duration, 0.0, 7200.0, unit="s", lo_open=True)
+        check_range("--dt", self.dt, 1e-5, 5e-3, unit="s")
+        check_range("--record-hz", self.record_hz, 1.0, 1.0 / self.dt, unit="Hz")
+        check_range("--slip-ref", self.slip_ref, 0.0, 0.9)
+        check_range("heading_gain", self.heading_gain, 0.0, 100.0)
+        check_range("--gravity", self.gravity, 0.1, 30.0, unit="m/s^2")
+        check_range("v_eps", self.v_eps, 1e-5, 0.05, unit="m/s")
+        if self.initial_speed is not None:
+            check_range("--initial-speed", self.initial_speed, 0.0, 1.0, unit="m/s")
+        if self.input not in INPUTS:
+            raise MoonrakerError(f"--input {self.input!r} is not valid; valid: {', '.join(INPUTS)}")
+        if self.wheel_rate_law not in WHEEL_RATE_LAWS:
+            raise MoonrakerError(f"--wheel-rate-law {self.wheel_rate_law!r} is not valid; valid: "
+                                 f"{', '.join(WHEEL_RATE_LAWS)}")
+        if self.input == "torque" and self.heading_hold:
+            raise MoonrakerError("--heading-hold works with --input velocity only")
+        return self
+
+
+@dataclass
+class RunResult:
+    config: RunConfig
+    columns: tuple
+    data: np.ndarray           # (n_records, n_columns), SI
+    summary: dict
+    meta: dict = field(default_factory=dict)
+
+    def column(self, name) -> np.ndarray:
+        return self.data[:, self.columns.index(name)]
+
+    def wheel(self, quantity, i) -> np.ndarray:
+        """Column ``quantity`` of wheel i (1..4, thesis numbering)."""
+        return self.column(f"{quantity}_{i}")
+
+
+def record_columns() -> tuple:
+    cols = list(CP.BODY_COLS)
+    for i in range(1, 5):
+        cols += [f"{c}_{i}" for c in CP.WHEEL_COLS]
+    return tuple(cols)
+
+
+def _resolve_wheel(cfg, rover):
+    wheel = load_wheel(cfg.wheel or rover.values.wheel_set)
+    return wheel
+
+
+def prepare(cfg: RunConfig, *, progress=True, table=None):
+    """Model, force table and scene for a run (shared by single and batched runs)."""
+    cfg.validate()
+    rover = load_rover(cfg.rover)
+    if rover.name != "moonraker":
+        raise MoonrakerError(f"rover {rover.name!r}: only the Moonraker MJCF model exists (models/moonraker)")
+    wheel = _resolve_wheel(cfg, rover)
+    model = WheelSoilModel(cfg.soil, wheel, cfg.model, gravity=cfg.gravity)
+    if table is None and not cfg.direct:
+        from ..forcetable import get_table
+
+        table, _, _ = get_table(model.soil, model.wheel, model.options, rover=rover, directory=cfg.table_dir,
+                                gravity=cfg.gravity, progress=progress)
+    scene = load_scene(math.radians(cfg.slope_deg), gravity=cfg.gravity, timestep=cfg.dt)
+    if abs(scene.wheel_radius - wheel.values.r) > 1e-9:
+        raise MoonrakerError(f"wheel set {wheel.name!r} has r = {wheel.values.r:g} m but the Moonraker model's "
+                             f"wheels have r = {scene.wheel_radius:g} m; use pfm2 or pfm2-smooth")
+    return rover, model, table, scene
+
+
+def control_vector(cfg: RunConfig, model: WheelSoilModel, scene) -> np.ndarray:
+    cp = np.zeros(CP.N_CP)
+    r_e = model.slip_radius
+    g0 = math.radians(cfg.heading_deg)
+    cp[CP.CP_INPUT] = CP.INPUT_VELOCITY if cfg.input == "velocity" else CP.INPUT_TORQUE
+    cp[CP.CP_LAW] = LAW_CODES[cfg.wheel_rate_law]
+    cp[CP.CP_VDES] = cfg.speed
+    cp[CP.CP_SREF] = cfg.slip_ref
+    cp[CP.CP_OMEGA0] = cfg.speed / (r_e * (1.0 - cfg.slip_ref) * max(math.cos(g0), 0.1))
+    cp[CP.CP_HOLD] = 1.0 if cfg.heading_hold else 0.0
+    cp[CP.CP_KPSI] = cfg.heading_gain
+    cp[CP.CP_GREF] = g0
+    cp[CP.CP_KP], cp[CP.CP_KD], cp[CP.CP_KI] = cfg.kp, cfg.kd, cfg.ki
+    cp[CP.CP_DWHEEL] = cfg.wheel_damping if cfg.input == "torque" else 0.0
+    cp[CP.CP_IMPLICIT] = cfg.implicit_slip
+    cp[CP.CP_IMPL_EVERY] = 10 if cfg.direct else 5  # the slip damping changes slowly
+    cp[CP.CP_VEPS] = cfg.v_eps
+    cp[CP.CP_DT] = cfg.dt
+    cp[CP.CP_RE] = r_e
+    cp[CP.CP_HMAX] = 0.9 * scene.wheel_radius
+    cp[CP.CP_STALL_T] = 3.0
+    cp[CP.CP_SLIDE_T] = 3.0
+    cp[CP.CP_TIP_COS] = math.cos(math.radians(60.0))
+    cp[CP.CP_TURN_RATE] = cfg.spot_turn_rate
+    cp[CP.CP_TURN_T] = cfg.spot_turn_s
+    return cp
+
+
+def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) -> RunResult:
+    """Run one traverse. Keyword arguments override fields of ``cfg`` (or the defaults)."""
+    cfg = dataclasses.replace(cfg or RunConfig(), **kw)
+    rover, model, table, scene = prepare(cfg, progress=progress, table=table)
+    m, d = scene.model, scene.data
+    cp = control_vector(cfg, model, scene)
+    v0 = cfg.speed if cfg.initial_speed is None else cfg.initial_speed
+    omega_init = cp[CP.CP_OMEGA0] * (v0 / cfg.speed) if cfg.input == "velocity" else v0 / model.slip_radius
+    if cfg.spot_turn_s > 0:
+        v0, omega_init = 0.0, 0.0
+    place_rover(scene, math.radians(cfg.heading_deg), v0, omega_init)
+    if cfg.input == "torque":
+        m.actuator_gainprm[scene.wheel_act, 0] = 0.0
+        m.actuator_biasprm[scene.wheel_act, 1:3] = 0.0
+    kv = m.actuator_gainprm[scene.wheel_act, 0].copy()
+    if table is not None:
+        s_ax, b_ax, w_ax, vals, odd = table.arrays
+    else:
+        s_ax = b_ax = w_ax = np.zeros(2)
+        vals = np.zeros((2, 2, 2, 6))
+        odd = np.zeros(6, dtype=np.bool_)
+    mode = CP.MODE_DIRECT if cfg.direct else CP.MODE_TABLE
+    n_steps = int(round(cfg.duration / cfg.dt))
+    rec_every = max(1, int(round(1.0 / (cfg.record_hz * cfg.dt))))
+    rec = np.zeros((n_steps // rec_every + 2, CP.N_COLS))
+    st = np.zeros(CP.N_ST)
+    st[CP.ST_H0:CP.ST_H0 + 4] = 0.0
+    chunk = rec_every * max(1, int(round(1.0 / (cfg.dt * rec_every))))  # ~1 s of simulated time
+    bar = Progress(n_steps, f"traverse {cfg.slope_deg:g} deg", enabled=progress)
+
+    def advance(n, t0, out):
+        return CP.simulate_loop(
+            m._address, d._address, n, rec_every, t0, out,
+            d.xpos, d.xquat, d.xmat, d.xaxis, d.cvel, d.subtree_com, d.sensordata, d.qpos, d.qvel, d.ctrl,
+            d.xfrc_applied, d.qfrc_applied,
+            scene.root_body, scene.root_qpos, scene.root_dof, scene.wheel_body, scene.wheel_joint, scene.wheel_dof,
+            scene.wheel_qpos, scene.load_adr, kv, m.dof_damping, mode, model.params, s_ax, b_ax, w_ax, vals, odd, cp, st)
+
+    advance(0, 0.0, rec)  # load the compiled loop before timing (zero steps: no state change)
+    t_wall = time.perf_counter()
+    done = n_rec = 0
+    status = CP.OK
+    while done < n_steps and status == CP.OK:
+        status, k, nr = advance(min(chunk, n_steps - done), done * cfg.dt, rec[n_rec:])
+        done += k
+        n_rec += nr
+        bar.update(k)
+    wall = time.perf_counter() - t_wall
+    data = rec[:n_rec].copy()
+    cols = record_columns()
+    res = RunResult(cfg, cols, data, {})
+    res.summary = summarize(res, status=CP.STATUS_NAMES[status], steps=done, wall_s=wall, st=st,
+                            mass=rover.values.total_mass)
+    res.meta = {
+        "code_version": __version__,
+        "config": dataclasses.asdict(cfg),
+        "table_id": None if table is None else table.table_id,
+        "mode": "direct" if cfg.direct else "table",
+        "model": model.provenance(),
+        "rover": rover.provenance(),
+        "wheel_names": {i + 1: n for i, n in enumerate(WHEEL_NAMES)},
+        "slip_radius_m": model.slip_radius,
+    }
+    res.summary["table_id"] = res.meta["table_id"]
+    return res
+
+
+def summarize(res: RunResult, *, status: str, steps: int, wall_s: float, st: np.ndarray, mass: float) -> dict:
+    cfg = res.config
+    t = res.column("time_s")
+    x, y = res.column("x_m"), res.column("y_m")
+    yaw = np.unwrap(res.column("yaw_rad"))
+    sim_s = steps * cfg.dt
+    out = {
+        "slope_deg": cfg.slope_deg, "heading_deg": cfg.heading_deg, "speed_m_s": cfg.speed,
+        "duration_s": sim_s, "requested_duration_s": cfg.duration, "status": status,
+        "input": cfg.input, "mode": "direct" if cfg.direct else "table",
+        "wall_s": wall_s, "rtf": sim_s / wall_s if wall_s > 0 else float("inf"),
+        "clipped_lookups": int(st[CP.ST_CLIP]), "max_load_N": float(st[CP.ST_MAXLOAD]),
+        "energy_J": float(np.sum(st[CP.ST_E0:CP.ST_E0 + 4])),
+        "energy_per_wheel_J": [float(e) for e in st[CP.ST_E0:CP.ST_E0 + 4]],
+    }
+    if len(t) < 2:
+        out.update({"distance_m": 0.0, "side_slip_m": 0.0, "drift_angle_deg": 0.0, "side_slip_ratio": 0.0,
+                    "mean_slip": float("nan"), "mean_slip_angle_deg": float("nan")})
+        return out
+    dx, dy = x[-1] - x[0], y[-1] - y[0]
+    dist = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
+    steady = t >= t[0] + 0.5 * (t[-1] - t[0])
+    slips = np.stack([res.wheel("slip", i) for i in range(1, 5)], axis=1)
+    betas = np.stack([res.wheel("slip_angle_rad", i) for i in range(1, 5)], axis=1)
+    ts = t[steady]
+    # steady drift from the velocity direction over the second half
+    sx, sy = x[steady], y[steady]
+    drift_steady = math.degrees(math.atan2(-(sy[-1] - sy[0]), sx[-1] - sx[0])) if len(ts) > 1 else float("nan")
+    yaw_rate = float(np.polyfit(ts, np.degrees(yaw[steady]), 1)[0]) if len(ts) > 2 else 0.0
+    out.update({
+        "distance_m": dist,
+        "displacement_x_m": float(dx),
+        "side_slip_m": float(-dy),
+        "drift_angle_deg": math.degrees(math.atan2(-dy, dx)),
+        "steady_drift_angle_deg": drift_steady,
+        "side_slip_ratio": float(-dy / dist) if dist > 0 else 0.0,
+        "mean_slip": float(np.mean(slips[steady])),
+        "mean_slip_per_wheel": [float(v) for v in np.mean(slips[steady], axis=0)],
+        "mean_slip_angle_deg": float(np.degrees(np.mean(betas[steady]))),
+        "slip_angle_std_deg": float(np.degrees(np.std(np.mean(betas[steady], axis=1)))),
+        "final_heading_deg": float(np.degrees(yaw[-1])),
+        "heading_creep_deg_s": yaw_rate,
+        "mean_speed_m_s": dist / (t[-1] - t[0]) if t[-1] > t[0] else 0.0,
+        "mean_total_load_N": float(np.mean(sum(res.wheel("load_N", i)[steady] for i in range(1, 5)))),
+        "expected_total_load_N": mass * cfg.gravity * math.cos(math.radians(cfg.slope_deg)),
+    })
+    return out

@@ -1,0 +1,116 @@
+"""Speed benchmark: force-table build, direct wheel evaluation, simulation against bare mj_step.
+
+    python scripts/bench.py [--repeats 3] [--out bench.json]
+
+The machine is shared and noisy: the simulation is timed side by side with bare ``mj_step``
+on the same model, interleaved, and reported as a ratio (median of the repeats); absolute
+numbers are context. Prints one JSON object (and writes it to --out if given).
+
+Keys: table_build_s, table_points, table_points_per_s, interpolation_error_max (per output,
+fraction of W / W·r / r on the traverse region), direct_eval_4_wheels_ms (cold and warm
+start), sim_rtf, bare_mj_step_rtf, sim_to_bare_ratio, direct_rtf, traverse_60s_wall_s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import sys
+import tempfile
+import time
+
+import mujoco
+import numba as nb
+import numpy as np
+
+from moonraker_mj._io import write_json_atomic
+from moonraker_mj.forcetable import get_table
+from moonraker_mj.sim import RunConfig, simulate
+from moonraker_mj.sim.scene import load_scene, place_rover
+from moonraker_mj.terramechanics import WheelSoilModel
+from moonraker_mj.terramechanics import kernel as K
+
+
+@nb.njit(cache=True)
+def _direct_four_wheels(P, n, warm, out):
+    """n evaluations of four wheels (velocity form, sinkage solved), as in the simulator."""
+    h = np.zeros(4)
+    acc = 0.0
+    for k in range(n):
+        for w in range(4):
+            W = 14.0 + 2.0 * w + 0.05 * (k % 11)  # loads change a little every step
+            K.point_velocity(P, 0.024 + 1e-4 * w, -0.01 + 1e-4 * (k % 5), 0.3, W, h[w] if warm else 0.0, 2e-3,
+                             out)
+            h[w] = out[K.I_H]
+            acc += out[K.I_FX]
+    return acc
+
+
+def bench_table(repeats):
+    times = []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            table, _, _ = get_table("toyoura", "pfm2", "b0", directory=d, progress=False)
+            times.append(table.meta["build_s"])
+            wall = time.perf_counter() - t0
+    err = {k: v["max"] for k, v in table.meta["interpolation_error"]["error"].items()}
+    b = statistics.median(times)
+    return {"table_build_s": b, "table_build_and_check_wall_s": wall, "table_points": table.grid.points,
+            "table_points_per_s": table.grid.points / b, "interpolation_error_max": err,
+            "interpolation_region": table.meta["interpolation_error"]["region"]}
+
+
+def bench_direct(n=4000):
+    m = WheelSoilModel("toyoura", "pfm2", "b0")
+    out = np.zeros(K.NOUT)
+    _direct_four_wheels(m.params, 10, True, out)  # compile / load
+    res = {}
+    for warm in (False, True):
+        t0 = time.perf_counter()
+        _direct_four_wheels(m.params, n, warm, out)
+        res["warm" if warm else "cold"] = (time.perf_counter() - t0) / n * 1e3
+    return {"direct_eval_4_wheels_ms": res["warm"], "direct_eval_4_wheels_cold_ms": res["cold"]}
+
+
+def bench_sim(repeats, duration=60.0):
+    cfg = RunConfig(slope_deg=20.0, duration=duration)
+    simulate(cfg, duration=1.0)  # table and compiled loop ready
+    scene = load_scene(math.radians(20.0))
+    n = int(round(duration / cfg.dt))
+    sim, bare, direct = [], [], []
+    for _ in range(repeats):
+        place_rover(scene, 0.0, 0.03, 0.3)
+        t0 = time.perf_counter()
+        mujoco.mj_step(scene.model, scene.data, nstep=n)
+        bare.append(duration / (time.perf_counter() - t0))
+        sim.append(simulate(cfg).summary["rtf"])
+        direct.append(simulate(cfg, direct=True, duration=duration / 4).summary["rtf"])
+    s, b = statistics.median(sim), statistics.median(bare)
+    return {"sim_rtf": s, "bare_mj_step_rtf": b, "sim_to_bare_ratio": s / b, "direct_rtf": statistics.median(direct),
+            "traverse_60s_wall_s": duration / s, "sim_rtf_all": sim, "bare_rtf_all": bare,
+            "bare_mj_step_us": 1e6 * cfg.dt / b, "sim_step_us": 1e6 * cfg.dt / s}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--out", default=None, help="also write the JSON here")
+    args = ap.parse_args(argv)
+    out = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0], "mujoco": mujoco.__version__,
+                       "numba": nb.__version__, "numpy": np.__version__}}
+    for name, fn in (("table", lambda: bench_table(args.repeats)), ("direct", bench_direct),
+                     ("sim", lambda: bench_sim(args.repeats))):
+        print(f"bench: {name} ...", file=sys.stderr)
+        out.update(fn())
+    if args.out:
+        write_json_atomic(args.out, out)
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
