@@ -261,7 +261,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # argparse: --help, --version, or a one-line usage error
+        return int(e.code or 0)
     try:
         return int(args.func(args) or 0)
     except MoonrakerError as e:

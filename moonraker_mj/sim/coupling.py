@@ -26,8 +26,8 @@ from . import _mujoco_c as C
 # --- control parameter vector (float64) ------------------------------------------------
 (CP_INPUT, CP_LAW, CP_VDES, CP_SREF, CP_OMEGA0, CP_HOLD, CP_KPSI, CP_GREF, CP_KP, CP_KD, CP_KI,
  CP_DWHEEL, CP_IMPLICIT, CP_IMPL_EVERY, CP_VEPS, CP_DT, CP_RE, CP_HMAX, CP_STALL_T, CP_SLIDE_T, CP_TIP_COS,
- CP_TURN_RATE, CP_TURN_T) = range(23)
-N_CP = 23
+ CP_TURN_RATE, CP_TURN_T, CP_SLIP_TAU) = range(24)
+N_CP = 24
 INPUT_VELOCITY, INPUT_TORQUE = 0, 1
 LAW_OPEN_LOOP, LAW_EQ57, LAW_FEEDBACK = 0, 1, 2
 MODE_TABLE, MODE_DIRECT = 0, 1
@@ -49,8 +49,11 @@ N_COLS = NB_COLS + 4 * NW_COLS
 
 # --- loop state / summary vector ------------------------------------------------------------
 (ST_H0, ST_H1, ST_H2, ST_H3, ST_E0, ST_E1, ST_E2, ST_E3, ST_CLIP, ST_STALL, ST_SLIDE, ST_INT, ST_VPREV,
- ST_MAXLOAD, ST_BOGGED, ST_STEPS) = range(16)
-N_ST = 16
+ ST_MAXLOAD, ST_BOGGED, ST_STEPS, ST_CHATTER, ST_S0, ST_S1, ST_S2, ST_S3, ST_SF0, ST_SF1, ST_SF2,
+ ST_SF3) = range(25)
+N_ST = 25
+CHATTER_SLIP_STEP = 0.05   # mean |Δs| per step that no physical transient reaches at dt ≤ 5 ms
+CHATTER_STEPS = 200        # ... sustained this many steps: a numerical limit cycle
 
 
 @nb.njit(cache=True)
@@ -163,6 +166,7 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
                 dmp[j] = 0.0
         sum_s = 0.0
         sum_b = 0.0
+        jump = 0.0
         for i in range(4):
             b = wb[i]
             ax = xaxis[wj[i], 0]
@@ -200,6 +204,9 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
             st[ST_H0 + i] = wr[5]
             slip[i] = s_i
             beta[i] = b_i
+            if k > 0:
+                jump += abs(s_i - st[ST_S0 + i])
+            st[ST_S0 + i] = s_i
             sum_s += s_i
             sum_b += abs(b_i)
             if update_d:
@@ -255,14 +262,20 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
                 rec[n_rec, o + W_OM] = om
         # controller
         if cp[CP_INPUT] == INPUT_VELOCITY:
-            cg = max(math.cos(_wrap(gamma)), 0.1)
+            cg = max(abs(math.cos(_wrap(gamma))), 0.5)
+            # the feedback laws use the slip filtered over CP_SLIP_TAU (a rover's slip estimate)
+            a_f = dt / (cp[CP_SLIP_TAU] + dt)
             for i in range(4):
+                if k == 0 and st[ST_STEPS] == 0.0:
+                    st[ST_SF0 + i] = cp[CP_SREF] if cp[CP_LAW] != LAW_OPEN_LOOP else slip[i]
+                st[ST_SF0 + i] += a_f * (slip[i] - st[ST_SF0 + i])
+                sf = st[ST_SF0 + i]
                 if cp[CP_LAW] == LAW_OPEN_LOOP:
                     w_i = cp[CP_OMEGA0]
                 elif cp[CP_LAW] == LAW_EQ57:
-                    w_i = cp[CP_VDES] / (max(1.0 - (cp[CP_SREF] - slip[i]), 0.05) * cg * cp[CP_RE])
+                    w_i = cp[CP_VDES] / (max(1.0 - (cp[CP_SREF] - sf), 0.05) * cg * cp[CP_RE])
                 else:
-                    w_i = cp[CP_VDES] / (max(1.0 - slip[i], 0.05) * cg * cp[CP_RE])
+                    w_i = cp[CP_VDES] / (max(1.0 - sf, 0.05) * cg * cp[CP_RE])
                 cmd[i] = w_i
             if cp[CP_HOLD] > 0.0:
                 dw = cp[CP_KPSI] * _wrap(cp[CP_GREF] - gamma)
@@ -346,6 +359,10 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
             break
         if st[ST_BOGGED] > 0.0:
             status = SUNK
+            break
+        st[ST_CHATTER] = st[ST_CHATTER] + 1.0 if jump > 4 * CHATTER_SLIP_STEP else 0.0
+        if st[ST_CHATTER] > CHATTER_STEPS:
+            status = UNSTABLE
             break
         if cp[CP_TURN_T] <= 0.0 or k * dt >= cp[CP_TURN_T]:
             st[ST_STALL] = st[ST_STALL] + 1.0 if sum_s > 4 * 0.95 else 0.0

@@ -33,6 +33,7 @@ WHEEL_RATE_LAWS = {
     "open_loop": "ω = v_des / (r_e (1 − s_ref) cos γ0), constant (spec §5.2 item 5)",
     "eq57": "thesis eq 57 as printed: ω_i = v_des / ((1 − (s_ref − s_i)) cos γ r_e), fed back",
     "feedback": "ω_i = v_des / (r_e (1 − s_i) cos γ), fed back (spec §5.2 item 5)",
+    # all: |cos γ| floored at 0.5 (the compensation is meant for small γ); s_i filtered over 0.25 s
 }
 LAW_CODES = {"open_loop": CP.LAW_OPEN_LOOP, "eq57": CP.LAW_EQ57, "feedback": CP.LAW_FEEDBACK}
 
@@ -148,7 +149,8 @@ def control_vector(cfg: RunConfig, model: WheelSoilModel, scene) -> np.ndarray:
     cp[CP.CP_LAW] = LAW_CODES[cfg.wheel_rate_law]
     cp[CP.CP_VDES] = cfg.speed
     cp[CP.CP_SREF] = cfg.slip_ref
-    cp[CP.CP_OMEGA0] = cfg.speed / (r_e * (1.0 - cfg.slip_ref) * max(math.cos(g0), 0.1))
+    cp[CP.CP_OMEGA0] = cfg.speed / (r_e * (1.0 - cfg.slip_ref) * max(abs(math.cos(g0)), 0.5))
+    cp[CP.CP_SLIP_TAU] = 0.25  # [s] slip filter of the feedback wheel-rate laws
     cp[CP.CP_HOLD] = 1.0 if cfg.heading_hold else 0.0
     cp[CP.CP_KPSI] = cfg.heading_gain
     cp[CP.CP_GREF] = g0

@@ -1,0 +1,92 @@
+"""Run outputs: CSV/NPZ trajectory with its JSON sidecar, the Rerun recording, the CLI."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from moonraker_mj.cli import main
+from moonraker_mj.sim import RunConfig, simulate
+from moonraker_mj.sim.output import write_csv
+
+RUN_KEYS = {"slope_deg", "heading_deg", "duration_s", "distance_m", "side_slip_m", "drift_angle_deg",
+            "side_slip_ratio", "mean_slip", "mean_slip_angle_deg", "status", "table_id", "wall_s", "rtf"}
+
+
+@pytest.fixture(scope="module")
+def res():
+    return simulate(RunConfig(slope_deg=15, duration=10))
+
+
+def test_csv_and_sidecar(res, tmp_path):
+    p = write_csv(res, tmp_path / "run.csv")
+    header = p.read_text().splitlines()[0].split(",")
+    for col in ("time_s", "x_m", "y_m", "yaw_deg", "v_forward_m_s", "v_left_m_s", "yaw_rate_deg_s"):
+        assert col in header
+    for i in range(1, 5):
+        for q in ("slip", "slip_angle_{}_deg", "load_{}_N", "Fx_{}_N", "Fy_{}_N", "Mx_{}_Nm", "My_{}_Nm",
+                  "Mz_{}_Nm", "sinkage_{}_m", "torque_{}_Nm", "power_{}_W"):
+            assert (q.format(i) if "{}" in q else f"{q}_{i}") in header
+    data = np.loadtxt(p, delimiter=",", skiprows=1)
+    assert data.shape == (len(res.data), len(header)) and np.all(np.isfinite(data))
+    assert data[-1, header.index("y_m")] == pytest.approx(res.column("y_m")[-1], rel=1e-8)
+    meta = json.loads((tmp_path / "run.csv.json").read_text())
+    assert meta["table_id"] == res.summary["table_id"] and meta["code_version"]
+    assert meta["config"]["slope_deg"] == 15 and meta["summary"]["status"] == "ok"
+    assert meta["model"]["soil"]["content_hash"] and meta["wheel_names"]["1"] == "wheel_fl"
+
+
+def test_npz_output(res, tmp_path):
+    p = write_csv(res, tmp_path / "run.npz")
+    with np.load(p, allow_pickle=False) as z:
+        assert z["time_s"].shape == (len(res.data),)
+        assert np.allclose(z["slip_angle_2_deg"], np.degrees(res.wheel("slip_angle_rad", 2)))
+
+
+def test_recording_round_trip(res, tmp_path):
+    from moonraker_mj.viz import read_entity_paths, read_series, write_recording
+
+    p = write_recording(res, tmp_path / "run.rrd")
+    paths = read_entity_paths(p)
+    for e in ("/world/slope", "/world/slope/ground", "/world/slope/rover/chassis", "/world/slope/rover/wheel_fl",
+              "/world/slope/forces", "/world/slope/trajectory", "/signals/slip_ratio", "/signals/load_N",
+              "/signals/Fy_N", "/signals/body/side_slip_m"):
+        assert e in paths, e
+    t, v = read_series(p, "/signals/slip_angle_deg")
+    assert np.allclose(t, res.column("time_s"), atol=1e-9)
+    assert v.shape == (len(res.data), 4)
+    assert np.allclose(v[:, 2], np.degrees(res.wheel("slip_angle_rad", 3)), rtol=1e-6)
+    _, load = read_series(p, "/signals/load_N")
+    assert np.allclose(load.sum(axis=1)[len(t) // 2:], 6.928 * 9.80665 * math.cos(math.radians(15)), rtol=1e-5)
+    # content-deterministic: a second recording of the same run has the same series
+    p2 = write_recording(res, tmp_path / "again.rrd")
+    assert np.array_equal(read_series(p2, "/signals/Fx_N")[1], read_series(p, "/signals/Fx_N")[1])
+
+
+def test_cli_run_json_and_files(capsys, tmp_path):
+    out, rrd = tmp_path / "t.csv", tmp_path / "t.rrd"
+    rc = main(["run", "--slope", "10", "--duration", "5", "--out", str(out), "--rrd", str(rrd), "--json",
+               "--quiet"])
+    d = json.loads(capsys.readouterr().out)
+    assert rc == 0 and RUN_KEYS <= set(d)
+    assert d["status"] == "ok" and d["duration_s"] == pytest.approx(5.0)
+    assert out.exists() and rrd.exists() and (tmp_path / "t.csv.json").exists()
+
+
+@pytest.mark.parametrize("argv, pattern", [
+    (["run", "--slope", "90"], r"--slope = 90 deg is outside the valid range \(-90, 90\) deg"),
+    (["run", "--speed", "-0.02"], "--speed = -0.02 m/s is outside"),
+    (["run", "--duration", "-5"], "--duration = -5 s is outside"),
+    (["run", "--input", "thrust"], "invalid choice: 'thrust'"),
+    (["run", "--model", "b0,bulldozing=maybe"], "model option bulldozing = 'maybe' is not valid"),
+    (["run", "--out", "x.txt"], "must end in .csv or .npz"),
+    (["run", "--rrd", "x.csv"], "must end in .rrd"),
+    (["replay", "/nonexistent.rrd"], "no such recording"),
+])
+def test_cli_run_bad_input(capsys, argv, pattern):
+    import re
+
+    rc = main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and re.search(pattern, err[0]), err
