@@ -170,6 +170,73 @@ def _json_clean(d):
     return out
 
 
+def cmd_compensate(args) -> int:
+    from . import compensate as C
+    from .sim import RunConfig
+
+    slopes = _float_list("--slopes", args.slopes)
+    base = RunConfig(speed=args.speed, soil=args.soil, wheel=args.wheel, model=args.model,
+                     gravity=args.gravity if args.gravity is not None else 9.80665, direct=args.direct,
+                     table_dir=args.table_dir).validate()
+    for path, suf, flag in ((args.plot, (".png",), "--plot"), (args.curve_out, (".json",), "--curve-out")):
+        if path:
+            _check_writable(path, suf, flag)
+    say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    res = C.compensate(slopes, base, distance=args.distance, tol_deg=args.tol, direction=args.direction,
+                       manoeuvres=not args.no_manoeuvres, progress=say)
+    if args.plot:
+        res["plot"] = C.plot(res, args.plot)
+    if args.curve_out:
+        res["curve_file"] = C.save(res, args.curve_out)
+    if args.json:
+        print(json.dumps(res))
+        return 0
+    print(f"slope-attitude solutions ({res['soil']}, {res['wheel']}, {res['speed_m_s']} m/s, "
+          f"{res['distance_m']} m traverse, tolerance {res['tolerance_deg']} deg):")
+    for row in res["per_slope"]:
+        p = row["placed"]
+        if p["status"] != "solved":
+            print(f"  {row['slope_deg']:6.2f} deg: {p['status']} ({p['reason']})")
+            continue
+        line = (f"  {row['slope_deg']:6.2f} deg: gamma0 = {p['gamma0_deg']:7.3f} deg, residual side slip "
+                f"{p['residual_side_slip_pct']:.4f} % ({p['iterations']} runs)")
+        if "spot" in row and row["spot"]["status"] == "solved":
+            line += (f"; with a spot turn {row['spot']['gamma0_deg']:.3f} deg "
+                     f"(uncorrected {row['spot_uncorrected']['residual_side_slip_pct']:.2f} %)")
+        print(line)
+    if res["curve"]:
+        c = res["curve"]
+        print(f"  curve: {c['form']}; coefficients {['%.6g' % x for x in c['coefficients']]}, "
+              f"max error {c['max_error_deg']:.2g} deg, valid for |alpha| <= {c['alpha_range_deg'][1]:g} deg")
+    for k in ("plot", "curve_file"):
+        if k in res:
+            print(f"  wrote {res[k]}")
+    print(f"  wall {res['wall_s']:.1f} s")
+    return 0
+
+
+def cmd_attitude(args) -> int:
+    from .compensate import SlopeAttitudeCurve
+
+    curve = SlopeAttitudeCurve.load(args.curve)
+    g = curve(check_range("--slope", args.slope, -90.0, 90.0, unit="deg", lo_open=True, hi_open=True))
+    if args.json:
+        print(json.dumps({"slope_deg": args.slope, "gamma0_deg": g, "curve": args.curve}))
+    else:
+        print(f"gamma0({args.slope:g} deg) = {g:.3f} deg (nose up-slope)")
+    return 0
+
+
+def _float_list(flag, text):
+    try:
+        vals = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise MoonrakerError(f"{flag} {text!r}: give comma-separated numbers, e.g. 0,5,10") from None
+    if not vals:
+        raise MoonrakerError(f"{flag}: give at least one value")
+    return vals
+
+
 def cmd_replay(args) -> int:
     from .viz import replay
 
@@ -243,6 +310,28 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     r.set_defaults(func=cmd_run)
+
+    c = sub.add_parser("compensate", help="solve the side-slip compensating attitude and the slope-attitude curve")
+    c.add_argument("--slopes", default="0,5,10,15,20", help="slopes [deg], comma-separated (default 0,5,10,15,20)")
+    c.add_argument("--speed", type=float, default=0.03, help="desired speed [m/s]")
+    _add_model_args(c, wheel_default=None)
+    c.add_argument("--distance", type=float, default=2.0, help="traverse length along x_h [m] (default 2)")
+    c.add_argument("--tol", type=float, default=0.01, help="root-finder tolerance on gamma0 [deg] (<= 0.05)")
+    c.add_argument("--direction", type=int, choices=[1, -1], default=1, help="traverse toward +x_h or -x_h")
+    c.add_argument("--no-manoeuvres", action="store_true", help="skip the spot/skid-turn and heading-hold runs")
+    c.add_argument("--direct", action="store_true", help="direct wheel-soil evaluation instead of the table")
+    c.add_argument("--table-dir", default=None)
+    c.add_argument("--plot", default=None, help="write the slope-attitude figure (PNG)")
+    c.add_argument("--curve-out", default=None, help="write the result and curve (JSON) for `moonraker attitude`")
+    c.add_argument("--quiet", action="store_true")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=cmd_compensate)
+
+    at = sub.add_parser("attitude", help="evaluate a slope-attitude curve: gamma0(alpha)")
+    at.add_argument("--curve", required=True, help="curve file written by `moonraker compensate --curve-out`")
+    at.add_argument("--slope", type=float, required=True, help="slope [deg] inside the curve's range")
+    at.add_argument("--json", action="store_true")
+    at.set_defaults(func=cmd_attitude)
 
     rp = sub.add_parser("replay", help="open a Rerun recording in the viewer")
     rp.add_argument("file", help="recording (.rrd)")

@@ -52,6 +52,7 @@ def table_spec(model: WheelSoilModel, grid: TableGrid) -> dict:
 
 def build_force_table(model: WheelSoilModel, grid: TableGrid, *, progress=True, nominal_load=None) -> ForceTable:
     """Evaluate the model on every grid node (vectorised, in chunks for the progress bar)."""
+    model.at_load(0.0, 0.0, grid.load_N[-1])  # load (or, the first time, compile) the kernel
     t0 = time.perf_counter()
     S, B, Wg = np.meshgrid(grid.slip_ratio, grid.slip_angle_rad, grid.load_N, indexing="ij")
     s, b, W = S.ravel(), B.ravel(), Wg.ravel()

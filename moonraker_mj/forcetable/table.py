@@ -33,13 +33,12 @@ ODD_MASK = np.array([name in ODD_IN_BETA for name in TABLE_OUTPUTS])
 
 @nb.njit(cache=True)
 def _cell(ax, x):
-    """Index i with ax[i] ≤ x ≤ ax[i+1] and the fraction t in [0, 1] (x already inside)."""
+    """(index i, fraction t, clamped) with ax[i] ≤ x ≤ ax[i+1]; x outside the axis is clamped."""
+    clamped = x < ax[0] or x > ax[-1]
+    x = min(max(x, ax[0]), ax[-1])
     i = np.searchsorted(ax, x, side="right") - 1
-    if i < 0:
-        i = 0
-    if i > ax.shape[0] - 2:
-        i = ax.shape[0] - 2
-    return i, (x - ax[i]) / (ax[i + 1] - ax[i])
+    i = min(max(i, 0), ax.shape[0] - 2)
+    return i, (x - ax[i]) / (ax[i + 1] - ax[i]), clamped
 
 
 @nb.njit(cache=True)
@@ -49,26 +48,10 @@ def lookup_point(s_ax, b_ax, w_ax, vals, odd, s, beta, W, out):
     Returns the number of clamped axes (0 when the query was inside the table).
     ``odd`` marks outputs that change sign with β. ``out`` receives the outputs.
     """
-    clipped = 0
-    ab = abs(beta)
-    if s < s_ax[0]:
-        s = s_ax[0]
-        clipped += 1
-    elif s > s_ax[-1]:
-        s = s_ax[-1]
-        clipped += 1
-    if ab > b_ax[-1]:
-        ab = b_ax[-1]
-        clipped += 1
-    if W < w_ax[0]:
-        W = w_ax[0]
-        clipped += 1
-    elif W > w_ax[-1]:
-        W = w_ax[-1]
-        clipped += 1
-    i, ts = _cell(s_ax, s)
-    j, tb = _cell(b_ax, ab)
-    k, tw = _cell(w_ax, W)
+    i, ts, c1 = _cell(s_ax, s)
+    j, tb, c2 = _cell(b_ax, abs(beta))
+    k, tw, c3 = _cell(w_ax, W)
+    clipped = int(c1) + int(c2) + int(c3)
     sg = -1.0 if beta < 0.0 else 1.0
     for c in range(vals.shape[3]):
         v00 = vals[i, j, k, c] * (1 - tw) + vals[i, j, k + 1, c] * tw

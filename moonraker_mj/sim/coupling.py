@@ -26,15 +26,17 @@ from . import _mujoco_c as C
 # --- control parameter vector (float64) ------------------------------------------------
 (CP_INPUT, CP_LAW, CP_VDES, CP_SREF, CP_OMEGA0, CP_HOLD, CP_KPSI, CP_GREF, CP_KP, CP_KD, CP_KI,
  CP_DWHEEL, CP_IMPLICIT, CP_IMPL_EVERY, CP_VEPS, CP_DT, CP_RE, CP_HMAX, CP_STALL_T, CP_SLIDE_T, CP_TIP_COS,
- CP_TURN_RATE, CP_TURN_T, CP_SLIP_TAU) = range(24)
-N_CP = 24
+ CP_SLIP_TAU, CP_TURN_MODE, CP_TURN_RATE, CP_TURN_TARGET, CP_TURN_K, CP_STOP_X, CP_WHEEL_ACC,
+ CP_TURN_SLOW) = range(29)
+N_CP = 29
+TURN_NONE, TURN_SPOT, TURN_SKID = 0, 1, 2
 INPUT_VELOCITY, INPUT_TORQUE = 0, 1
 LAW_OPEN_LOOP, LAW_EQ57, LAW_FEEDBACK = 0, 1, 2
 MODE_TABLE, MODE_DIRECT = 0, 1
 
 # --- run status ---------------------------------------------------------------------------
-OK, UNSTABLE, TIPPED, SUNK, STALLED, SLID_AWAY = range(6)
-STATUS_NAMES = ("ok", "unstable", "tipped_over", "sunk", "stalled", "slid_away")
+OK, UNSTABLE, TIPPED, SUNK, STALLED, SLID_AWAY, ARRIVED = range(7)
+STATUS_NAMES = ("ok", "unstable", "tipped_over", "sunk", "stalled", "slid_away", "ok")  # arrived: ok
 
 # --- record layout ------------------------------------------------------------------------
 BODY_COLS = ("time_s", "x_m", "y_m", "z_m", "qw", "qx", "qy", "qz",
@@ -50,8 +52,8 @@ N_COLS = NB_COLS + 4 * NW_COLS
 # --- loop state / summary vector ------------------------------------------------------------
 (ST_H0, ST_H1, ST_H2, ST_H3, ST_E0, ST_E1, ST_E2, ST_E3, ST_CLIP, ST_STALL, ST_SLIDE, ST_INT, ST_VPREV,
  ST_MAXLOAD, ST_BOGGED, ST_STEPS, ST_CHATTER, ST_S0, ST_S1, ST_S2, ST_S3, ST_SF0, ST_SF1, ST_SF2,
- ST_SF3) = range(25)
-N_ST = 25
+ ST_SF3, ST_PHASE, ST_TURN_SIGN, ST_X0, ST_TURN_END, ST_CMD0, ST_CMD1, ST_CMD2, ST_CMD3) = range(33)
+N_ST = 33
 CHATTER_SLIP_STEP = 0.05   # mean |Δs| per step that no physical transient reaches at dt ≤ 5 ms
 CHATTER_STEPS = 200        # ... sustained this many steps: a numerical limit cycle
 
@@ -75,11 +77,20 @@ def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev,
         out[5] = tab[K.I_H]
         bogged = tab[K.I_STATUS] == K.BOGGED
         return s, beta, clipped, bogged
-    mirror, lat, s, ab, mu, muy, wgt = K.velocity_kinematics(P, vx, vy, omega, v_eps)
+    mirror, lat, s, ab, mu, muy, wgt, q = K.velocity_kinematics(P, vx, vy, omega, v_eps)
     beta = -ab if lat else ab
-    clipped = lookup_point(s_ax, b_ax, w_ax, vals, odd, s, beta, W, tab)
-    for c in range(6):
-        out[c] = tab[c]
+    if q > 0.0:
+        # over-spinning quadrant, outside the table's s axis: blend spinning in place (s = 1)
+        # and the mirrored locked wheel (s = -1), continuous at both edges
+        clipped = lookup_point(s_ax, b_ax, w_ax, vals, odd, 1.0, beta, W, tab)
+        lookup_point(s_ax, b_ax, w_ax, vals, odd, -1.0, beta, W, free)
+        for c in range(6):
+            sign = -1.0 if (c == 0 or c == 3 or c == 4) else 1.0
+            out[c] = (1.0 - q) * tab[c] + q * sign * free[c]
+    else:
+        clipped = lookup_point(s_ax, b_ax, w_ax, vals, odd, s, beta, W, tab)
+        for c in range(6):
+            out[c] = tab[c]
     if wgt < 1.0:
         lookup_point(s_ax, b_ax, w_ax, vals, odd, 0.0, 0.0, W, free)
         out[0] -= (1.0 - wgt) * free[0]
@@ -283,12 +294,35 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
                 cmd[1] -= dw
                 cmd[2] += dw
                 cmd[3] += dw
-            if cp[CP_TURN_T] > 0.0 and k * dt < cp[CP_TURN_T]:
-                # spot turn: left and right wheels at opposite rates
-                cmd[0] = -cp[CP_TURN_RATE]
-                cmd[1] = -cp[CP_TURN_RATE]
-                cmd[2] = cp[CP_TURN_RATE]
-                cmd[3] = cp[CP_TURN_RATE]
+            if cp[CP_TURN_MODE] != TURN_NONE:
+                # manoeuvre: turn on the spot (left and right wheels opposite) or skid-steer
+                # (same direction, different rates) to the target yaw, slowing down within
+                # CP_TURN_SLOW of it, then drive
+                e = _wrap(cp[CP_TURN_TARGET] - gamma)
+                if k == 0 and st[ST_STEPS] == 0.0:
+                    st[ST_PHASE] = 0.0 if e != 0.0 else 1.0
+                    st[ST_TURN_SIGN] = 1.0 if e > 0.0 else -1.0
+                if st[ST_PHASE] == 0.0 and e * st[ST_TURN_SIGN] <= 0.0:
+                    st[ST_PHASE] = 1.0
+                    st[ST_TURN_END] = t0 + k * dt
+                if st[ST_PHASE] == 0.0:
+                    w_t = cp[CP_TURN_RATE] * min(1.0, max(abs(e) / cp[CP_TURN_SLOW], 0.1))
+                    sg = 1.0 if e > 0.0 else -1.0
+                    if cp[CP_TURN_MODE] == TURN_SPOT:
+                        wl, wr_ = -sg * w_t, sg * w_t
+                    else:
+                        wl, wr_ = w_t * (1.0 - sg * cp[CP_TURN_K]), w_t * (1.0 + sg * cp[CP_TURN_K])
+                    cmd[0] = wl
+                    cmd[1] = wl
+                    cmd[2] = wr_
+                    cmd[3] = wr_
+            # wheel-rate commands change at most CP_WHEEL_ACC per second (motor acceleration)
+            for i in range(4):
+                if k == 0 and st[ST_STEPS] == 0.0:
+                    st[ST_CMD0 + i] = qvel[wdof[i]]
+                dmax = cp[CP_WHEEL_ACC] * dt
+                cmd[i] = min(max(cmd[i], st[ST_CMD0 + i] - dmax), st[ST_CMD0 + i] + dmax)
+                st[ST_CMD0 + i] = cmd[i]
             for i in range(4):
                 ctrl[i] = cmd[i]
                 tau[i] = kv[i] * (cmd[i] - qvel[wdof[i]])
@@ -364,7 +398,8 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
         if st[ST_CHATTER] > CHATTER_STEPS:
             status = UNSTABLE
             break
-        if cp[CP_TURN_T] <= 0.0 or k * dt >= cp[CP_TURN_T]:
+        turning = cp[CP_TURN_MODE] != TURN_NONE and st[ST_PHASE] == 0.0
+        if not turning:
             st[ST_STALL] = st[ST_STALL] + 1.0 if sum_s > 4 * 0.95 else 0.0
             st[ST_SLIDE] = st[ST_SLIDE] + 1.0 if sum_b > 4 * math.radians(60.0) else 0.0
         if st[ST_STALL] > hold_steps_stall:
@@ -372,6 +407,9 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
             break
         if st[ST_SLIDE] > hold_steps_slide:
             status = SLID_AWAY
+            break
+        if cp[CP_STOP_X] > 0.0 and not turning and abs(qpos[root_qpos] - st[ST_X0]) >= cp[CP_STOP_X]:
+            status = ARRIVED
             break
     st[ST_STEPS] += steps
     return status, steps, n_rec

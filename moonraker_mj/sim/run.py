@@ -29,6 +29,7 @@ from . import coupling as CP
 from .scene import WHEEL_NAMES, load_scene, place_rover
 
 INPUTS = ("velocity", "torque")
+TURNS = {"none": CP.TURN_NONE, "spot": CP.TURN_SPOT, "skid": CP.TURN_SKID}
 WHEEL_RATE_LAWS = {
     "open_loop": "ω = v_des / (r_e (1 − s_ref) cos γ0), constant (spec §5.2 item 5)",
     "eq57": "thesis eq 57 as printed: ω_i = v_des / ((1 − (s_ref − s_i)) cos γ r_e), fed back",
@@ -67,8 +68,13 @@ class RunConfig:
     wheel_damping: float = 15.0        # torque input: implicit hinge damping, cancelled [N·m·s]
     implicit_slip: float = 1.0         # factor on the linearly implicit slip damping (0: explicit)
     table_dir: str | None = None
-    spot_turn_rate: float = 0.0        # internal: spot-turn wheel rate [rad/s] for spot_turn_s
-    spot_turn_s: float = 0.0
+    turn: str = "none"                 # manoeuvre before the traverse: none | spot | skid
+    turn_to_deg: float = 0.0           # heading the turn ends at [deg]
+    turn_rate: float = 0.3             # wheel rate during the turn [rad/s]
+    skid_ratio: float = 0.5            # skid turn: left/right rates ω(1 ∓ k)
+    hold_heading_deg: float | None = None  # heading-hold target (default: the initial heading)
+    stop_distance: float = 0.0         # stop after this progress along x_h [m] (0: run the duration)
+    wheel_acceleration: float = 2.0    # largest change of a wheel-rate command [rad/s²]
 
     def validate(self) -> "RunConfig":
         check_range("--slope", self.slope_deg, -90.0, 90.0, unit="deg", lo_open=True, hi_open=True)
@@ -88,8 +94,17 @@ class RunConfig:
         if self.wheel_rate_law not in WHEEL_RATE_LAWS:
             raise MoonrakerError(f"--wheel-rate-law {self.wheel_rate_law!r} is not valid; valid: "
                                  f"{', '.join(WHEEL_RATE_LAWS)}")
-        if self.input == "torque" and self.heading_hold:
-            raise MoonrakerError("--heading-hold works with --input velocity only")
+        if self.input == "torque" and (self.heading_hold or self.turn != "none"):
+            raise MoonrakerError("--heading-hold and turns work with --input velocity only")
+        if self.turn not in TURNS:
+            raise MoonrakerError(f"turn {self.turn!r} is not valid; valid: {', '.join(TURNS)}")
+        check_range("turn_to_deg", self.turn_to_deg, -180.0, 180.0, unit="deg")
+        check_range("turn_rate", self.turn_rate, 0.0, 20.0, unit="rad/s", lo_open=True)
+        check_range("skid_ratio", self.skid_ratio, 0.0, 1.0, lo_open=True)
+        check_range("stop_distance", self.stop_distance, 0.0, 1000.0, unit="m")
+        check_range("wheel_acceleration", self.wheel_acceleration, 1e-3, 1e4, unit="rad/s^2")
+        if self.hold_heading_deg is not None:
+            check_range("hold_heading_deg", self.hold_heading_deg, -180.0, 180.0, unit="deg")
         return self
 
 
@@ -144,7 +159,7 @@ def prepare(cfg: RunConfig, *, progress=True, table=None):
 def control_vector(cfg: RunConfig, model: WheelSoilModel, scene) -> np.ndarray:
     cp = np.zeros(CP.N_CP)
     r_e = model.slip_radius
-    g0 = math.radians(cfg.heading_deg)
+    g0 = math.radians(cfg.turn_to_deg if cfg.turn != "none" else cfg.heading_deg)
     cp[CP.CP_INPUT] = CP.INPUT_VELOCITY if cfg.input == "velocity" else CP.INPUT_TORQUE
     cp[CP.CP_LAW] = LAW_CODES[cfg.wheel_rate_law]
     cp[CP.CP_VDES] = cfg.speed
@@ -153,7 +168,7 @@ def control_vector(cfg: RunConfig, model: WheelSoilModel, scene) -> np.ndarray:
     cp[CP.CP_SLIP_TAU] = 0.25  # [s] slip filter of the feedback wheel-rate laws
     cp[CP.CP_HOLD] = 1.0 if cfg.heading_hold else 0.0
     cp[CP.CP_KPSI] = cfg.heading_gain
-    cp[CP.CP_GREF] = g0
+    cp[CP.CP_GREF] = math.radians(cfg.hold_heading_deg) if cfg.hold_heading_deg is not None else g0
     cp[CP.CP_KP], cp[CP.CP_KD], cp[CP.CP_KI] = cfg.kp, cfg.kd, cfg.ki
     cp[CP.CP_DWHEEL] = cfg.wheel_damping if cfg.input == "torque" else 0.0
     cp[CP.CP_IMPLICIT] = cfg.implicit_slip
@@ -165,8 +180,13 @@ def control_vector(cfg: RunConfig, model: WheelSoilModel, scene) -> np.ndarray:
     cp[CP.CP_STALL_T] = 3.0
     cp[CP.CP_SLIDE_T] = 3.0
     cp[CP.CP_TIP_COS] = math.cos(math.radians(60.0))
-    cp[CP.CP_TURN_RATE] = cfg.spot_turn_rate
-    cp[CP.CP_TURN_T] = cfg.spot_turn_s
+    cp[CP.CP_TURN_MODE] = TURNS[cfg.turn]
+    cp[CP.CP_TURN_RATE] = cfg.turn_rate
+    cp[CP.CP_TURN_TARGET] = g0
+    cp[CP.CP_TURN_K] = cfg.skid_ratio
+    cp[CP.CP_STOP_X] = cfg.stop_distance
+    cp[CP.CP_WHEEL_ACC] = cfg.wheel_acceleration
+    cp[CP.CP_TURN_SLOW] = math.radians(5.0)  # the turn slows down linearly over its last 5 deg, to 10 %
     return cp
 
 
@@ -178,8 +198,8 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
     cp = control_vector(cfg, model, scene)
     v0 = cfg.speed if cfg.initial_speed is None else cfg.initial_speed
     omega_init = cp[CP.CP_OMEGA0] * (v0 / cfg.speed) if cfg.input == "velocity" else v0 / model.slip_radius
-    if cfg.spot_turn_s > 0:
-        v0, omega_init = 0.0, 0.0
+    if cfg.turn != "none":
+        v0, omega_init = 0.0, 0.0  # a manoeuvre starts at rest
     place_rover(scene, math.radians(cfg.heading_deg), v0, omega_init)
     if cfg.input == "torque":
         m.actuator_gainprm[scene.wheel_act, 0] = 0.0
@@ -196,10 +216,8 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
     rec_every = max(1, int(round(1.0 / (cfg.record_hz * cfg.dt))))
     rec = np.zeros((n_steps // rec_every + 2, CP.N_COLS))
     st = np.zeros(CP.N_ST)
-    st[CP.ST_H0:CP.ST_H0 + 4] = 0.0
+    st[CP.ST_X0] = d.qpos[scene.root_qpos]
     chunk = rec_every * max(1, int(round(1.0 / (cfg.dt * rec_every))))  # ~1 s of simulated time
-    bar = Progress(n_steps, f"traverse {cfg.slope_deg:g} deg", enabled=progress)
-
     def advance(n, t0, out):
         return CP.simulate_loop(
             m._address, d._address, n, rec_every, t0, out,
@@ -208,7 +226,8 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
             scene.root_body, scene.root_qpos, scene.root_dof, scene.wheel_body, scene.wheel_joint, scene.wheel_dof,
             scene.wheel_qpos, scene.load_adr, kv, m.dof_damping, mode, model.params, s_ax, b_ax, w_ax, vals, odd, cp, st)
 
-    advance(0, 0.0, rec)  # load the compiled loop before timing (zero steps: no state change)
+    advance(0, 0.0, rec)  # load (or, the first time, compile) the loop before timing: no state change
+    bar = Progress(n_steps, f"traverse {cfg.slope_deg:g} deg", enabled=progress)
     t_wall = time.perf_counter()
     done = n_rec = 0
     status = CP.OK
@@ -250,6 +269,7 @@ def summarize(res: RunResult, *, status: str, steps: int, wall_s: float, st: np.
         "wall_s": wall_s, "rtf": sim_s / wall_s if wall_s > 0 else float("inf"),
         "clipped_lookups": int(st[CP.ST_CLIP]), "max_load_N": float(st[CP.ST_MAXLOAD]),
         "energy_J": float(np.sum(st[CP.ST_E0:CP.ST_E0 + 4])),
+        "turn_end_s": float(st[CP.ST_TURN_END]) if cfg.turn != "none" else None,
         "energy_per_wheel_J": [float(e) for e in st[CP.ST_E0:CP.ST_E0 + 4]],
     }
     if len(t) < 2:

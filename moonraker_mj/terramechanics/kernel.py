@@ -52,6 +52,7 @@ slip_ratio = _jit(_km.slip_ratio)
 slip_angle = _jit(_km.slip_angle)
 needs_mirror = _jit(_km.needs_mirror)
 standstill_factor = _jit(_km.standstill_factor)
+over_spin_weight = _jit(_km.over_spin_weight)
 
 # option codes (strings of options.OPTIONS -> ints for the compiled code)
 CODES = {
@@ -318,22 +319,31 @@ def slip_kinematics(P, s, beta):
 def velocity_kinematics(P, vx, vy, omega, v_eps):
     """Slip variables and kinematic lengths from wheel-frame velocities (spec §4 steps 0–1).
 
-    Returns (mirror, lateral_flip, s, |β|, μ, μ_y, standstill weight).
+    Returns (mirror, lateral_flip, s, |β|, μ, μ_y, standstill weight, q).
     Longitudinally μ follows from the regularised slip ratio, exactly as in the slip form
     of the tables (so a locked sliding wheel saturates and a resting one does not);
     laterally μ_y = |vy|/max(ω, v_ε/r_e), which equals μ tanβ whenever |vx| > v_ε and
     also covers a spinning wheel sliding sideways (s → 1), which (s, β) cannot express.
+    In the over-spinning quadrant (ω > 0, vx < 0 after the mirror) q > 0 and s = 1 − 2q,
+    μ = vx/max(ω, v_ε/r_e) (:func:`kinematics.over_spin_weight`).
     """
     mirror = needs_mirror(omega, vx)
     if mirror:
         vx = -vx
         omega = -omega
-    s = slip_ratio(P.r_e * omega, vx, v_eps)
     ab = abs(slip_angle(vx, vy, v_eps))
-    mu, _ = kinematic_lengths(s, ab, P.r_e)
-    muy = abs(vy) / max(omega, v_eps / P.r_e)
+    w_c = max(omega, v_eps / P.r_e)
+    q = 0.0
+    if vx < 0.0:
+        q = over_spin_weight(vx, P.r_e * omega)
+        s = 1.0 - 2.0 * q
+        mu = vx / w_c
+    else:
+        s = slip_ratio(P.r_e * omega, vx, v_eps)
+        mu, _ = kinematic_lengths(s, ab, P.r_e)
+    muy = abs(vy) / w_c
     wgt = standstill_factor(vx, P.r_e * omega, v_eps)
-    return mirror, vy < 0.0, s, ab, mu, muy, wgt
+    return mirror, vy < 0.0, s, ab, mu, muy, wgt, q
 
 
 @nb.njit(cache=True)
@@ -434,7 +444,7 @@ def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
     forces F(0, 0) at the same load are subtracted with weight 1 − w (spec §3.2 item 9).
     Returns the regularised (s, β) used.
     """
-    mirror, lat, s, ab, mu, muy, wgt = velocity_kinematics(P, vx, vy, omega, v_eps)
+    mirror, lat, s, ab, mu, muy, wgt, _ = velocity_kinematics(P, vx, vy, omega, v_eps)
     if W >= 0.0:
         _at_load(P, s, ab, mu, muy, W, h, out)
     else:

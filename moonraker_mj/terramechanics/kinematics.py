@@ -32,6 +32,20 @@ def slip_angle(v_x, v_y, v_eps=V_EPS):
     return np.arctan2(v_y, np.maximum(np.abs(v_x), v_eps))
 
 
+def over_spin_weight(v_x, r_omega):
+    r"""Position in the *over-spinning* quadrant, where the rim turns forward (rω > 0) while the
+    centre moves backward (vx < 0): :math:`q = |v_x| / (|v_x| + |r\omega|)` ∈ [0, 1].
+
+    Eq 10 gives |s| > 1 there, which the spec clips to s = 1 (Ishigami). Clipping makes the
+    forces jump when a wheel reverses under a moving rover (ω through 0 at vx ≠ 0: locked on
+    one side, "spinning in place" on the other), as in a spot turn. q = 0 is spinning in place
+    (s = 1), q = 1 the mirrored locked wheel (s = −1); the model uses the continuous
+    :math:`s_{eff} = 1 - 2q` for θm, κ(s) and the grouser s⁺, and the exact kinematic length
+    μ = vx/ω < 0 for the shear displacement (deriv.).
+    """
+    return np.abs(v_x) / np.maximum(np.abs(v_x) + np.abs(r_omega), 1e-300)
+
+
 def kinematic_lengths(s, beta, r_e):
     r"""Kinematic lengths μ = vx/ω and μ_y = vy/ω [m] implied by slip s and slip angle β:
 

@@ -194,7 +194,7 @@ def test_wheel_rate_laws(law):
     ({"wheel_rate_law": "magic"}, "--wheel-rate-law 'magic' is not valid"),
     ({"model": "b0,shear=foo"}, "model option shear"),
     ({"wheel": "cmu-k10-smooth"}, "r = 0.058 m but the Moonraker model"),
-    ({"input": "torque", "heading_hold": True}, "heading-hold works with --input velocity"),
+    ({"input": "torque", "heading_hold": True}, "heading-hold and turns work with --input velocity only"),
 ])
 def test_bad_input(kw, pattern):
     with pytest.raises(MoonrakerError, match=pattern):

@@ -1,0 +1,351 @@
+"""Side-slip compensation: the attitude γ0 that cancels side slip, and the slope–attitude curve.
+
+The thesis (§4.3) turns the rover's nose up-slope by γ0 so that, driving straight with constant
+wheel rates, it moves along the horizontal axis x_h. Here γ0 is solved per slope with a bracketed
+root finder (Brent) on the side slip over a traverse of given length along x_h. The heading of an
+open-loop rover creeps slowly down-slope (README), so its lateral velocity is not exactly steady;
+zero *net* side slip over the traverse is the well-defined target, and the verification run
+reports it in the thesis's metric (side slip / distance) together with the largest lateral
+deviation on the way.
+
+Three ways of reaching γ0 are simulated: placed at γ0 by hand (the thesis), a spot turn on the
+slope from γ = 0 (left and right wheels at opposite rates; the turn itself drifts down-slope, so
+γ0 is solved again with the turn included), and a skid-steered turn (same direction, different
+rates). The continuous alternative, heading hold during the traverse, is run for comparison.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._io import write_json_atomic
+from .errors import MoonrakerError, check_range
+from .sim import RunConfig, simulate
+
+MANOEUVRES = ("placed", "spot", "skid")
+
+
+class NotTraversable(Exception):
+    """The rover cannot make the traverse (slides away, stalls, sinks, tips over)."""
+
+
+@dataclass
+class AttitudeSolution:
+    slope_deg: float
+    manoeuvre: str
+    status: str                    # solved | not_traversable | not_converged
+    gamma0_deg: float | None = None
+    iterations: int = 0
+    wall_s: float = 0.0
+    residual_side_slip_m: float | None = None
+    residual_side_slip_pct: float | None = None
+    max_deviation_m: float | None = None
+    time_s: float | None = None
+    energy_J: float | None = None
+    reason: str = ""
+    history: list = field(default_factory=list)  # [(γ [deg], side slip [m])]
+
+    def to_dict(self):
+        return dataclasses.asdict(self)
+
+
+def _heading(nose_up_deg, direction):
+    """Heading for a nose-up angle: γ for the +x_h traverse, 180° − γ for the −x_h one."""
+    return nose_up_deg if direction > 0 else (180.0 - nose_up_deg if nose_up_deg >= 0 else -180.0 - nose_up_deg)
+
+
+def traverse(base: RunConfig, slope_deg, nose_up_deg, *, manoeuvre="placed", distance=2.0, direction=1,
+             hold=False, table=None):
+    """One traverse of ``distance`` along x_h; returns (net side slip [m], result)."""
+    speed = base.speed
+    target = _heading(nose_up_deg, direction)
+    kw = dict(slope_deg=slope_deg, stop_distance=distance,
+              duration=3.0 * distance / speed + 60.0, heading_hold=hold)
+    if hold:
+        kw.update(heading_deg=_heading(0.0, direction), hold_heading_deg=target)
+    elif manoeuvre == "placed":
+        kw.update(heading_deg=target, turn="none")
+    else:
+        kw.update(heading_deg=_heading(0.0, direction), turn=manoeuvre, turn_to_deg=target)
+    res = simulate(dataclasses.replace(base, **kw), table=table)
+    s = res.summary
+    if s["status"] != "ok" or abs(s["displacement_x_m"]) < distance - 1e-3:
+        why = s["status"] if s["status"] != "ok" else f"did not reach {distance} m in {kw['duration']:.0f} s"
+        raise NotTraversable(f"{why} at heading {target:.2f} deg")
+    x, y = res.column("x_m"), res.column("y_m")
+    prog = np.abs(x - x[0])
+    y_end = float(np.interp(distance, prog, y)) if prog[-1] >= distance else float(y[-1])
+    side = -(y_end - y[0])  # down-slope positive
+    return side, res
+
+
+def solve_attitude(slope_deg, base: RunConfig | None = None, *, manoeuvre="placed", distance=2.0,
+                   tol_deg=0.01, direction=1, guess_deg=None, table=None, progress=None) -> AttitudeSolution:
+    """γ0 (nose up-slope, degrees) with zero net side slip over ``distance`` along x_h.
+
+    Like the thesis, the first guess is the drift angle of the γ = 0 run (or ``guess_deg``);
+    then the root is bracketed and refined with Brent's method to ``tol_deg``.
+    """
+    from scipy.optimize import brentq
+
+    base = base or RunConfig()
+    if manoeuvre not in MANOEUVRES:
+        raise MoonrakerError(f"manoeuvre {manoeuvre!r} is not valid; valid: {', '.join(MANOEUVRES)}")
+    check_range("tolerance", tol_deg, 1e-4, 0.05, unit="deg")
+    check_range("distance", distance, 0.1, 100.0, unit="m")
+    t0 = time.perf_counter()
+    sol = AttitudeSolution(slope_deg=slope_deg, manoeuvre=manoeuvre, status="solved")
+    cache = {}
+
+    def f(u):
+        u = float(u)
+        if u not in cache:
+            cache[u] = traverse(base, slope_deg, u, manoeuvre=manoeuvre, distance=distance, direction=direction,
+                                table=table)
+            sol.history.append((u, cache[u][0]))
+            if progress:
+                progress(f"slope {slope_deg:g} deg, {manoeuvre}: gamma {u:.3f} deg -> side slip {cache[u][0]:+.4f} m")
+        return cache[u][0]
+
+    try:
+        f0 = f(0.0)
+        if abs(f0) < 1e-6 * distance:  # flat ground (or no drift): γ0 = 0
+            root = 0.0
+        else:
+            drift = math.degrees(math.atan2(f0, distance))
+            u1 = guess_deg if guess_deg is not None else drift
+            lo, hi = 0.0, u1
+            f_hi = f(hi)
+            n = 0
+            f_lo = f0
+            while f_hi * f0 > 0.0:  # step past the root (secant, 20 % beyond) until the sign changes
+                n += 1
+                if n > 10 or abs(hi) > 75.0:
+                    raise NotTraversable(f"no heading up to {hi:.0f} deg cancels the side slip")
+                slope = (f_hi - f_lo) / (hi - lo) if hi != lo else 0.0
+                secant = -f_hi / slope if slope * f0 < 0.0 else math.copysign(5.0, drift)
+                step = math.copysign(min(max(abs(1.2 * secant), 0.05), 20.0), drift)
+                lo, f_lo, hi = hi, f_hi, hi + step
+                f_hi = f(hi)
+            a, b = sorted((lo, hi))
+            root = brentq(f, a, b, xtol=tol_deg, rtol=1e-12, maxiter=60)
+    except NotTraversable as e:
+        sol.status, sol.reason = "not_traversable", str(e)
+        sol.iterations, sol.wall_s = len(cache), time.perf_counter() - t0
+        return sol
+    except RuntimeError as e:  # brentq did not converge
+        sol.status, sol.reason = "not_converged", str(e)
+        sol.iterations, sol.wall_s = len(cache), time.perf_counter() - t0
+        return sol
+    sol.iterations = len(cache)
+    sol.gamma0_deg = float(root)
+    # verification run at γ0 (a fresh run; cached only if the root finder evaluated exactly γ0)
+    side, res = traverse(base, slope_deg, root, manoeuvre=manoeuvre, distance=distance, direction=direction,
+                         table=table)
+    _fill_run(sol, side, res, distance)
+    sol.wall_s = time.perf_counter() - t0
+    return sol
+
+
+def _fill_run(sol, side, res, distance):
+    y = res.column("y_m")
+    sol.residual_side_slip_m = float(side)
+    sol.residual_side_slip_pct = float(100.0 * abs(side) / distance)
+    sol.max_deviation_m = float(np.max(np.abs(y - y[0])))
+    sol.time_s = float(res.summary["duration_s"])
+    sol.energy_J = float(res.summary["energy_J"])
+
+
+def heading_hold_run(slope_deg, gamma0_deg, base, *, distance=2.0, direction=1, table=None) -> AttitudeSolution:
+    """The continuous alternative: start at γ = 0 and hold the heading γ0 while driving."""
+    sol = AttitudeSolution(slope_deg=slope_deg, manoeuvre="heading_hold", status="solved", gamma0_deg=gamma0_deg)
+    t0 = time.perf_counter()
+    try:
+        side, res = traverse(base, slope_deg, gamma0_deg, distance=distance, direction=direction, hold=True,
+                             table=table)
+    except NotTraversable as e:
+        sol.status, sol.reason = "not_traversable", str(e)
+        return sol
+    _fill_run(sol, side, res, distance)
+    sol.iterations = 1
+    sol.wall_s = time.perf_counter() - t0
+    return sol
+
+
+# --- the slope–attitude curve ------------------------------------------------------------------
+@dataclass
+class SlopeAttitudeCurve:
+    r"""γ0(α) as an odd polynomial in tan α: :math:`\gamma_0 = \sum_k c_k \tan^{2k-1}\alpha` [deg].
+
+    Why this form: the lateral load a wheel must carry is m g sin α against a normal load
+    m g cos α, so the demand is tan α; for small slopes the side force is linear in the slip
+    angle, hence γ0 ∝ tan α; odd powers keep γ0(−α) = −γ0(α) and γ0(0) = 0. The degree is the
+    smallest that passes through every solution within the solver tolerance.
+    """
+
+    coefficients: list
+    alpha_max_deg: float
+    max_error_deg: float
+    slopes_deg: list
+    gamma0_deg: list
+    tolerance_deg: float
+    form: str = "odd polynomial in tan(alpha): gamma0_deg = sum_k c_k tan(alpha)^(2k-1)"
+
+    def __call__(self, alpha_deg):
+        a = np.asarray(alpha_deg, dtype=float)
+        if not np.all(np.isfinite(a)):
+            raise MoonrakerError("slope must be finite")
+        if np.any(np.abs(a) > self.alpha_max_deg + 1e-9):
+            bad = a[np.abs(a) > self.alpha_max_deg + 1e-9].ravel()[0]
+            raise MoonrakerError(f"slope = {bad:g} deg is outside the curve's range [-{self.alpha_max_deg:g}, "
+                                 f"{self.alpha_max_deg:g}] deg; the curve does not extrapolate")
+        t = np.tan(np.radians(a))
+        out = sum(c * t ** (2 * k + 1) for k, c in enumerate(self.coefficients))
+        return float(out) if np.ndim(out) == 0 else out
+
+    def to_json(self) -> dict:
+        return {"form": self.form, "coefficients": self.coefficients, "alpha_range_deg": [-self.alpha_max_deg,
+                self.alpha_max_deg], "max_error_deg": self.max_error_deg, "tolerance_deg": self.tolerance_deg,
+                "slopes_deg": self.slopes_deg, "gamma0_deg": self.gamma0_deg}
+
+    @classmethod
+    def from_json(cls, d) -> "SlopeAttitudeCurve":
+        try:
+            return cls(coefficients=list(d["coefficients"]), alpha_max_deg=float(d["alpha_range_deg"][1]),
+                       max_error_deg=float(d["max_error_deg"]), slopes_deg=list(d["slopes_deg"]),
+                       gamma0_deg=list(d["gamma0_deg"]), tolerance_deg=float(d["tolerance_deg"]))
+        except (KeyError, TypeError, IndexError, ValueError) as e:
+            raise MoonrakerError(f"not a slope-attitude curve file ({type(e).__name__}: {e})") from None
+
+    @classmethod
+    def load(cls, path) -> "SlopeAttitudeCurve":
+        try:
+            d = json.loads(open(path, encoding="utf-8").read())
+        except (OSError, json.JSONDecodeError) as e:
+            raise MoonrakerError(f"cannot read the curve file {path}: {e}") from None
+        return cls.from_json(d.get("curve", d))
+
+
+def fit_curve(slopes_deg, gamma0_deg, tol_deg) -> SlopeAttitudeCurve:
+    """Least-squares odd polynomial in tan α of the smallest degree within ``tol_deg``."""
+    a = np.asarray(slopes_deg, dtype=float)
+    g = np.asarray(gamma0_deg, dtype=float)
+    if a.size == 0 or not np.any(a != 0):
+        raise MoonrakerError("the curve needs at least one solved non-zero slope")
+    t = np.tan(np.radians(a))
+    n_max = int(np.count_nonzero(np.unique(np.abs(a))))
+    for m in range(1, n_max + 1):
+        A = np.column_stack([t ** (2 * k + 1) for k in range(m)])
+        c, *_ = np.linalg.lstsq(A, g, rcond=None)
+        err = float(np.max(np.abs(A @ c - g)))
+        if err <= tol_deg:
+            break
+    return SlopeAttitudeCurve(coefficients=[float(x) for x in c], alpha_max_deg=float(np.max(np.abs(a))),
+                              max_error_deg=err, slopes_deg=a.tolist(), gamma0_deg=g.tolist(),
+                              tolerance_deg=tol_deg)
+
+
+# --- the whole procedure ------------------------------------------------------------------------
+def compensate(slopes_deg, base: RunConfig | None = None, *, distance=2.0, tol_deg=0.01, direction=1,
+               manoeuvres=True, progress=None) -> dict:
+    """Solve γ0 for every slope, fit the curve, and compare the ways to reach γ0."""
+    from .forcetable import get_table
+    from .sim.run import prepare
+
+    base = (base or RunConfig()).validate()
+    if not slopes_deg:
+        raise MoonrakerError("--slopes: give at least one slope")
+    for a in slopes_deg:
+        check_range("--slopes", a, -60.0, 60.0, unit="deg")
+    t0 = time.perf_counter()
+    _, model, table, _ = prepare(base, progress=bool(progress))
+    say = progress or (lambda msg: None)
+    rows = []
+    for a in slopes_deg:
+        placed = solve_attitude(a, base, distance=distance, tol_deg=tol_deg, direction=direction, table=table,
+                                progress=progress)
+        row = {"slope_deg": a, "placed": placed.to_dict()}
+        say(f"slope {a:g} deg: gamma0 = {placed.gamma0_deg} deg ({placed.status}, {placed.iterations} runs)")
+        if manoeuvres and placed.status == "solved" and placed.gamma0_deg != 0.0:
+            naive = AttitudeSolution(slope_deg=a, manoeuvre="spot_uncorrected", status="solved",
+                                     gamma0_deg=placed.gamma0_deg)
+            try:
+                side, res = traverse(base, a, placed.gamma0_deg, manoeuvre="spot", distance=distance,
+                                     direction=direction, table=table)
+                _fill_run(naive, side, res, distance)
+            except NotTraversable as e:
+                naive.status, naive.reason = "not_traversable", str(e)
+            row["spot_uncorrected"] = naive.to_dict()
+            for man in ("spot", "skid"):
+                row[man] = solve_attitude(a, base, manoeuvre=man, distance=distance, tol_deg=tol_deg,
+                                          direction=direction, guess_deg=placed.gamma0_deg, table=table,
+                                          progress=progress).to_dict()
+            row["heading_hold"] = heading_hold_run(a, placed.gamma0_deg, base, distance=distance,
+                                                   direction=direction, table=table).to_dict()
+        rows.append(row)
+    solved = [r for r in rows if r["placed"]["status"] == "solved"]
+    curve = fit_curve([r["slope_deg"] for r in solved], [r["placed"]["gamma0_deg"] for r in solved],
+                      tol_deg) if any(r["slope_deg"] != 0 for r in solved) else None
+    return {
+        "slopes_deg": [r["slope_deg"] for r in rows],
+        "gamma0_deg": [r["placed"]["gamma0_deg"] for r in rows],
+        "status": [r["placed"]["status"] for r in rows],
+        "residual_side_slip_pct": [r["placed"]["residual_side_slip_pct"] for r in rows],
+        "iterations": [r["placed"]["iterations"] for r in rows],
+        "curve": curve.to_json() if curve else None,
+        "distance_m": distance, "tolerance_deg": tol_deg, "speed_m_s": base.speed,
+        "direction": direction, "soil": model.soil.name, "wheel": model.wheel.name,
+        "options": model.options, "table_id": table.table_id if table else None,
+        "per_slope": rows, "wall_s": time.perf_counter() - t0,
+    }
+
+
+def plot(result: dict, path) -> str:
+    """Figure 66 of the thesis: γ0 against slope, the fitted curve, and the manoeuvre solutions."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ._io import atomic_path
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.0))
+    rows = [r for r in result["per_slope"] if r["placed"]["status"] == "solved"]
+    a = [r["slope_deg"] for r in rows]
+    ax.plot(a, [r["placed"]["gamma0_deg"] for r in rows], "o", label="γ0, placed at γ0 (thesis)")
+    for man, mk in (("spot", "s"), ("skid", "^")):
+        pts = [(r["slope_deg"], r[man]["gamma0_deg"]) for r in rows if r.get(man, {}).get("status") == "solved"]
+        if pts:
+            ax.plot(*zip(*pts), mk, mfc="none", label=f"γ0 with a {man} turn from γ = 0")
+    if result["curve"]:
+        c = SlopeAttitudeCurve.from_json(result["curve"])
+        x = np.linspace(0.0 if min(a) >= 0 else -c.alpha_max_deg, c.alpha_max_deg, 200)
+        ax.plot(x, c(x), "-", lw=1.2, label=f"curve, odd polynomial in tan α ({len(c.coefficients)} terms)")
+    bad = [r["slope_deg"] for r in result["per_slope"] if r["placed"]["status"] != "solved"]
+    for b in bad:
+        ax.axvline(b, color="r", ls=":", lw=1)
+    ax.set_xlabel("slope α [deg]")
+    ax.set_ylabel("initial attitude γ0 (nose up-slope) [deg]")
+    ax.set_title(f"Slope–attitude correlation ({result['soil']}, {result['wheel']}, "
+                 f"{result['speed_m_s']} m/s, {result['distance_m']} m)", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    with atomic_path(path, suffix=".png") as tmp:
+        tmp.write_bytes(buf.getvalue())
+    return str(path)
+
+
+def save(result: dict, path) -> str:
+    write_json_atomic(path, result)
+    return str(path)

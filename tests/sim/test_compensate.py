@@ -1,0 +1,94 @@
+"""Side-slip compensation: γ0 per slope, the slope–attitude curve, manoeuvres, the CLI."""
+
+import json
+
+import numpy as np
+import pytest
+
+from moonraker_mj import MoonrakerError
+from moonraker_mj.cli import main
+from moonraker_mj.compensate import SlopeAttitudeCurve, compensate, fit_curve, solve_attitude
+from moonraker_mj.sim import RunConfig
+
+BASE = RunConfig(speed=0.05)  # rate independent: a faster traverse is a cheaper test
+D = 1.0
+TOL = 0.01
+
+
+@pytest.fixture(scope="module")
+def result():
+    return compensate([0, 10, 20], BASE, distance=D, tol_deg=TOL, manoeuvres=False)
+
+
+def test_flat_ground_needs_no_attitude(result):
+    row = result["per_slope"][0]["placed"]
+    assert row["status"] == "solved" and row["gamma0_deg"] == 0.0 and row["iterations"] == 1
+
+
+def test_attitude_grows_with_slope_and_cancels_side_slip(result):
+    g = result["gamma0_deg"]
+    assert 0.0 == g[0] < g[1] < g[2]
+    assert all(r < 1.0 for r in result["residual_side_slip_pct"])  # thesis metric, % of distance
+    assert all(r < 0.05 for r in result["residual_side_slip_pct"][1:])  # in fact far below
+    # base Toyoura model at 20°: 26.51° over 2 m (README); over 1 m slightly less, because the open-loop
+    # heading creeps down-slope and a shorter traverse needs less to compensate it
+    assert 25.0 < g[2] < 26.51
+
+
+def test_curve_passes_through_the_solutions_and_refuses_to_extrapolate(result):
+    c = SlopeAttitudeCurve.from_json(result["curve"])
+    for a, g in zip(result["slopes_deg"], result["gamma0_deg"]):
+        assert c(a) == pytest.approx(g, abs=TOL)
+    assert c(-10) == pytest.approx(-c(10))  # mirror symmetric
+    assert 0 < c(5) < c(10) < c(15) < c(20)
+    with pytest.raises(MoonrakerError, match="outside the curve's range"):
+        c(25)
+    with pytest.raises(MoonrakerError, match="finite"):
+        c(float("nan"))
+
+
+def test_fit_selects_the_smallest_degree():
+    a = np.array([0.0, 5.0, 10.0, 20.0])
+    g = 60.0 * np.tan(np.radians(a))
+    c = fit_curve(a, g, 0.01)
+    assert len(c.coefficients) == 1 and c.coefficients[0] == pytest.approx(60.0)
+
+
+def test_mirrored_traverse_direction_gives_the_mirrored_attitude():
+    fwd = solve_attitude(10, BASE, distance=D, tol_deg=TOL)
+    back = solve_attitude(10, BASE, distance=D, tol_deg=TOL, direction=-1)
+    assert back.status == "solved" and back.gamma0_deg == pytest.approx(fwd.gamma0_deg, abs=2 * TOL)
+
+
+def test_untraversable_slope_is_reported_not_solved():
+    sol = solve_attitude(45, BASE, distance=D, tol_deg=TOL)
+    assert sol.status == "not_traversable" and sol.gamma0_deg is None and "slid_away" in sol.reason
+
+
+def test_spot_turn_drift_is_accounted_for():
+    r = compensate([15], BASE, distance=D, tol_deg=TOL)["per_slope"][0]
+    assert r["spot"]["status"] == r["skid"]["status"] == "solved"
+    # reaching γ0 by a spot turn drifts down-slope: the thesis's γ0 then leaves a residual that
+    # the turn-aware solution removes
+    assert r["spot_uncorrected"]["residual_side_slip_pct"] > 1.0
+    assert r["spot"]["residual_side_slip_pct"] < 0.1
+    assert r["spot"]["gamma0_deg"] > r["placed"]["gamma0_deg"]
+    for k in ("spot", "skid", "heading_hold"):
+        assert r[k]["time_s"] > 0 and r[k]["energy_J"] > 0
+
+
+def test_cli_compensate_and_attitude(capsys, tmp_path):
+    curve, png = tmp_path / "c.json", tmp_path / "c.png"
+    rc = main(["compensate", "--slopes", "0,10", "--speed", "0.05", "--distance", "1", "--no-manoeuvres",
+               "--json", "--quiet", "--plot", str(png), "--curve-out", str(curve)])
+    d = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert {"slopes_deg", "gamma0_deg", "residual_side_slip_pct", "iterations", "curve", "wall_s"} <= set(d)
+    assert {"form", "coefficients"} <= set(d["curve"])
+    assert png.stat().st_size > 10_000 and curve.exists()
+    rc = main(["attitude", "--curve", str(curve), "--slope", "10", "--json"])
+    a = json.loads(capsys.readouterr().out)
+    assert rc == 0 and a["gamma0_deg"] == pytest.approx(d["gamma0_deg"][1], abs=TOL)
+    assert main(["attitude", "--curve", str(curve), "--slope", "15"]) == 2
+    assert "does not extrapolate" in capsys.readouterr().err
+    assert main(["compensate", "--slopes", "x"]) == 2
