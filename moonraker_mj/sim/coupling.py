@@ -87,6 +87,7 @@ def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev,
         for c in range(6):
             sign = -1.0 if (c == 0 or c == 3 or c == 4) else 1.0
             out[c] = (1.0 - q) * tab[c] + q * sign * free[c]
+        s = 1.0  # reported slip: eq 10 clipped (the rim turns forward while the centre moves back)
     else:
         clipped = lookup_point(s_ax, b_ax, w_ax, vals, odd, s, beta, W, tab)
         for c in range(6):

@@ -442,9 +442,9 @@ def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
 
     Near standstill (weight w < 1, :func:`kinematics.standstill_factor`) the free-rolling
     forces F(0, 0) at the same load are subtracted with weight 1 − w (spec §3.2 item 9).
-    Returns the regularised (s, β) used.
+    Returns the slip ratio of eq 10 clipped to [−1, 1] and the regularised β.
     """
-    mirror, lat, s, ab, mu, muy, wgt, _ = velocity_kinematics(P, vx, vy, omega, v_eps)
+    mirror, lat, s, ab, mu, muy, wgt, q = velocity_kinematics(P, vx, vy, omega, v_eps)
     if W >= 0.0:
         _at_load(P, s, ab, mu, muy, W, h, out)
     else:
@@ -458,7 +458,8 @@ def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
         for i in (I_FX, I_MY, I_FXSIG):
             out[i] -= (1.0 - wgt) * free[i]
     _flip(out, lat, mirror)
-    return s, ab if not lat else -ab
+    # reported slip: eq 10 clipped to [-1, 1] (the over-spinning quadrant has s > 1 -> 1)
+    return (1.0 if q > 0.0 else s), (ab if not lat else -ab)
 
 
 @nb.njit(cache=True, parallel=True)
