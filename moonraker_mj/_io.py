@@ -33,6 +33,38 @@ def atomic_path(path: str | os.PathLike, suffix: str = ""):
         raise
 
 
+def check_output_path(path, suffixes=None, flag="output") -> Path:
+    """Fail early, with a one-line error, if ``path`` cannot be written as a file."""
+    from .errors import MoonrakerError
+
+    p = Path(path).expanduser()
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise MoonrakerError(f"{flag} {path}: the file name must end in {' or '.join(suffixes)}")
+    if p.is_dir():
+        raise MoonrakerError(f"{flag} {path} is a folder; give a file name")
+    check_output_dir(p.parent, flag)
+    return p
+
+
+def check_output_dir(d, flag="output") -> Path:
+    """Create folder ``d`` if needed and check it is writable (one-line error otherwise)."""
+    from .errors import MoonrakerError
+
+    d = Path(d).expanduser() if str(d) else Path(".")
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise MoonrakerError(f"{flag}: cannot create the folder {d} ({e.strerror or e})") from None
+    if not d.is_dir():
+        raise MoonrakerError(f"{flag}: {d} is not a folder")
+    try:  # the real test: create (and remove) a file there
+        with tempfile.NamedTemporaryFile(dir=d, prefix=".moonraker-write-test."):
+            pass
+    except OSError as e:
+        raise MoonrakerError(f"{flag}: cannot write in the folder {d} ({e.strerror or e})") from None
+    return d
+
+
 def write_text_atomic(path, text: str) -> None:
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")

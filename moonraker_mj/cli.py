@@ -83,6 +83,10 @@ def cmd_table(args) -> int:
 
     from .forcetable import get_table
 
+    if args.dir:
+        from ._io import check_output_dir
+
+        check_output_dir(args.dir, "--dir")
     t0 = time.perf_counter()
     table, path, built = get_table(args.soil, args.wheel, _options(args), rover=args.rover,
                                    directory=args.dir, rebuild=args.rebuild, progress=not args.quiet,
@@ -119,6 +123,10 @@ def cmd_run(args) -> int:
         model=args.model, direct=args.direct, gravity=args.gravity if args.gravity is not None else 9.80665,
         dt=args.dt, record_hz=args.record_hz, table_dir=args.table_dir,
     ).validate()
+    if args.table_dir:
+        from ._io import check_output_dir
+
+        check_output_dir(args.table_dir, "--table-dir")
     if args.out:
         _check_writable(args.out, (".csv", ".npz"), "--out")
     if args.rrd:
@@ -149,14 +157,9 @@ def cmd_run(args) -> int:
 
 
 def _check_writable(path, suffixes, flag):
-    from pathlib import Path
+    from ._io import check_output_path
 
-    p = Path(path)
-    if p.suffix.lower() not in suffixes:
-        raise MoonrakerError(f"{flag} {path}: the file name must end in {' or '.join(suffixes)}")
-    parent = p.parent if str(p.parent) else Path(".")
-    if parent.exists() and not parent.is_dir():
-        raise MoonrakerError(f"{flag} {path}: {parent} is not a folder")
+    check_output_path(path, suffixes, flag)
 
 
 def _json_clean(d):
@@ -358,6 +361,10 @@ def main(argv=None) -> int:
         return int(args.func(args) or 0)
     except MoonrakerError as e:
         print(f"moonraker {args.verb}: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:  # a file the user named could not be read or written
+        where = f" {e.filename}" if getattr(e, "filename", None) else ""
+        print(f"moonraker {args.verb}: error:{where} {e.strerror or e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"moonraker {args.verb}: interrupted", file=sys.stderr)

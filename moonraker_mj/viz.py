@@ -72,18 +72,21 @@ def write_recording(res, path) -> Path:
     path = Path(path)
     if path.suffix != ".rrd":
         raise MoonrakerError(f"--rrd {path}: the file name must end in .rrd")
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if len(res.data) == 0:
+        raise MoonrakerError("the run has no samples to record")
+    from ._io import atomic_path, check_output_path
+
+    check_output_path(path, (".rrd",), "--rrd")
     cfg_key = json.dumps(res.meta.get("config", {}), sort_keys=True, default=str)
     rid = uuid.uuid5(uuid.NAMESPACE_URL, f"moonraker_mj/{cfg_key}")
-    tmp = path.with_name(f".{path.name}.tmp")
-    rec = rr.RecordingStream("moonraker_mj", recording_id=rid, send_properties=False)
-    rec.set_log_time_enabled(False)
-    rec.save(str(tmp), default_blueprint=blueprint())
-    try:
-        _log_run(rr, rec, res)
-    finally:
-        rec.disconnect()  # writes the footer
-    os.replace(tmp, path)
+    with atomic_path(path, suffix=".rrd") as tmp:
+        rec = rr.RecordingStream("moonraker_mj", recording_id=rid, send_properties=False)
+        rec.set_log_time_enabled(False)
+        rec.save(str(tmp), default_blueprint=blueprint())
+        try:
+            _log_run(rr, rec, res)
+        finally:
+            rec.disconnect()  # writes the footer
     return path
 
 
@@ -136,7 +139,9 @@ def _log_run(rr, rec, res):
     for name, v in body.items():
         rec.log(f"/signals/body/{name}", rr.SeriesLines(names=[name], widths=1.5), static=True)
         rec.send_columns(f"/signals/body/{name}", indexes=tc, columns=rr.Scalars.columns(scalars=v))
-    rec.log("/run", rr.TextDocument(json.dumps(res.summary, indent=1, default=str), media_type="text/plain"),
+    timing = ("wall_s", "rtf")  # not part of the run's content: keeps recordings of one run identical
+    summary = {k: v for k, v in res.summary.items() if k not in timing}
+    rec.log("/run", rr.TextDocument(json.dumps(summary, indent=1, default=str), media_type="text/plain"),
             static=True)
 
 

@@ -21,7 +21,7 @@ from .table import FORMAT, TABLE_OUTPUTS, UNITS, ForceTable, table_id
 
 # The region a slope traverse visits (measured on 0–30° traverses, README "Force tables"):
 # the interpolation error is reported, and kept under 1 % of the load, on this region.
-TRAVERSE_REGION = {"slip_ratio": (-0.3, 0.7), "slip_angle_deg": (-30.0, 30.0), "load_fraction": (0.35, 1.65)}
+TRAVERSE_REGION = {"slip_ratio": (-0.4, 0.7), "slip_angle_deg": (-50.0, 50.0), "load_fraction": (0.25, 1.75)}
 
 
 def default_table_dir() -> Path:
@@ -36,11 +36,25 @@ def default_table_dir() -> Path:
     return cache / "moonraker_mj" / "forcetables"
 
 
+def physics_source_hash() -> str:
+    """SHA-256 (16 hex) of the wheel–soil model's source files: any change to the physics code
+    gives new table ids, so a cached table can never outlive the code that made it."""
+    import hashlib
+
+    here = Path(__file__).resolve().parents[1] / "terramechanics"
+    h = hashlib.sha256()
+    for f in sorted(here.glob("*.py")):
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def table_spec(model: WheelSoilModel, grid: TableGrid) -> dict:
     """Everything that determines the table values (hashed into the table id)."""
     return {
         "format": FORMAT,
         "model_revision": MODEL_REVISION,
+        "physics_source": physics_source_hash(),
         "options": dict(model.options),
         "soil": {"name": model.soil.name, "content_hash": model.soil.content_hash},
         "wheel": {"name": model.wheel.name, "content_hash": model.wheel.content_hash},

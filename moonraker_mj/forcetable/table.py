@@ -147,6 +147,8 @@ class ForceTable:
             meta = json.loads(side.read_text(encoding="utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError) as e:
             raise MoonrakerError(f"force table sidecar {side} is not valid JSON ({e}); rebuild the table") from None
+        if not isinstance(meta, dict):
+            raise MoonrakerError(f"force table sidecar {side} is not a JSON object; rebuild the table")
         if meta.get("format") != FORMAT:
             raise MoonrakerError(f"force table {side}: format {meta.get('format')!r}, expected {FORMAT!r}; rebuild it")
         try:

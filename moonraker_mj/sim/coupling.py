@@ -209,6 +209,10 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
                 st[ST_MAXLOAD] = W
             s_i, b_i, clipped, bogged = wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, om, W,
                                                      st[ST_H0 + i], v_eps, wr, tab, free)
+            if not (math.isfinite(wr[0]) and math.isfinite(wr[1]) and math.isfinite(wr[2])
+                    and math.isfinite(wr[3]) and math.isfinite(wr[4])):
+                status = UNSTABLE  # a non-finite soil wrench (bad table or state): stop, never record it
+                break
             if clipped > 0:
                 st[ST_CLIP] += 1.0
             if bogged or wr[5] > cp[CP_HMAX]:
@@ -234,20 +238,23 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
                     ex = xcx if kk == 0 else ycx
                     ey = xcy if kk == 0 else ycy
                     ck = cx if kk == 0 else cy
-                    # contact point p_c = wheel centre - r n, relative to the chassis origin
+                    # the slip velocities: longitudinal vx - r_e ω is the velocity along x_c of the
+                    # point r_e below the wheel centre (a point of the wheel body); lateral vy is
+                    # that of the centre. d = that point relative to the chassis origin.
+                    depth = P.r_e if kk == 0 else 0.0
                     dx_ = xpos[b, 0] - xpos[root_body, 0]
                     dy_ = xpos[b, 1] - xpos[root_body, 1]
-                    dz_ = xpos[b, 2] - P.r - xpos[root_body, 2]
-                    # translation (world), rotation (body frame: R^T (d x e)), hinge (e . (a x -r n))
+                    dz_ = xpos[b, 2] - depth - xpos[root_body, 2]
+                    # translation (world), rotation (body frame: R^T (d x e)), hinge (e . (a x -depth n))
                     jrow[0] = ex
                     jrow[1] = ey
                     jrow[2] = 0.0
-                    cxw = dy_ * 0.0 - dz_ * ey
-                    cyw = dz_ * ex - dx_ * 0.0
+                    cxw = -dz_ * ey
+                    cyw = dz_ * ex
                     czw = dx_ * ey - dy_ * ex
                     for j in range(3):
                         jrow[3 + j] = xmat[root_body, j] * cxw + xmat[root_body, 3 + j] * cyw + xmat[root_body, 6 + j] * czw
-                    jrow[6] = -P.r * (ex * ay - ey * ax)
+                    jrow[6] = -depth * (ex * ay - ey * ax)
                     rs = 0.0
                     for j in range(7):
                         rs += abs(jrow[j])
@@ -272,6 +279,11 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
                 rec[n_rec, o + W_MZ] = wr[4]
                 rec[n_rec, o + W_H] = wr[5]
                 rec[n_rec, o + W_OM] = om
+        if status != OK:
+            for i in range(4):
+                for c in range(6):
+                    xfrc[wb[i], c] = 0.0
+            break
         # controller
         if cp[CP_INPUT] == INPUT_VELOCITY:
             cg = max(abs(math.cos(_wrap(gamma))), 0.5)

@@ -83,6 +83,9 @@ class RunConfig:
         check_range("--duration", self.duration, 0.0, 7200.0, unit="s", lo_open=True)
         check_range("--dt", self.dt, 1e-5, 5e-3, unit="s")
         check_range("--record-hz", self.record_hz, 1.0, 1.0 / self.dt, unit="Hz")
+        if self.duration < 1.0 / self.record_hz:
+            raise MoonrakerError(f"--duration = {self.duration:g} s is shorter than one sample "
+                                 f"(1/record_hz = {1.0 / self.record_hz:g} s)")
         check_range("--slip-ref", self.slip_ref, 0.0, 0.9)
         check_range("heading_gain", self.heading_gain, 0.0, 100.0)
         check_range("--gravity", self.gravity, 0.1, 30.0, unit="m/s^2")
@@ -236,6 +239,8 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
         done += k
         n_rec += nr
         bar.update(k)
+        if status == CP.OK and any(w.number > 0 for w in d.warning):
+            status = CP.UNSTABLE  # MuJoCo warned (e.g. bad accelerations, auto-reset)
     wall = time.perf_counter() - t_wall
     data = rec[:n_rec].copy()
     cols = record_columns()

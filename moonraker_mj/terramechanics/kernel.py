@@ -322,26 +322,25 @@ def velocity_kinematics(P, vx, vy, omega, v_eps):
     Returns (mirror, lateral_flip, s, |β|, μ, μ_y, standstill weight, q).
     Longitudinally μ follows from the regularised slip ratio, exactly as in the slip form
     of the tables (so a locked sliding wheel saturates and a resting one does not);
-    laterally μ_y = |vy|/max(ω, v_ε/r_e), which equals μ tanβ whenever |vx| > v_ε and
-    also covers a spinning wheel sliding sideways (s → 1), which (s, β) cannot express.
-    In the over-spinning quadrant (ω > 0, vx < 0 after the mirror) q > 0 and s = 1 − 2q,
-    μ = vx/max(ω, v_ε/r_e) (:func:`kinematics.over_spin_weight`).
+    laterally μ_y = max(|vy|/max(ω, v_ε/r_e), μ tanβ): the two are equal whenever
+    |vx| > v_ε, the first also covers a spinning wheel sliding sideways (s → 1, which
+    (s, β) cannot express) and the second a locked one (μ → ∞, as in the slip form).
+    In the over-spinning quadrant (ω > 0, vx < 0 after the mirror) q > 0 and s = 1: the
+    callers blend the s = 1 and the mirrored s = −1 states (:func:`kinematics.over_spin_weight`).
     """
     mirror = needs_mirror(omega, vx)
     if mirror:
         vx = -vx
         omega = -omega
     ab = abs(slip_angle(vx, vy, v_eps))
-    w_c = max(omega, v_eps / P.r_e)
     q = 0.0
     if vx < 0.0:
         q = over_spin_weight(vx, P.r_e * omega)
-        s = 1.0 - 2.0 * q
-        mu = vx / w_c
+        s = 1.0
     else:
         s = slip_ratio(P.r_e * omega, vx, v_eps)
-        mu, _ = kinematic_lengths(s, ab, P.r_e)
-    muy = abs(vy) / w_c
+    mu, muy_slip = kinematic_lengths(s, ab, P.r_e)
+    muy = max(abs(vy) / max(omega, v_eps / P.r_e), muy_slip)
     wgt = standstill_factor(vx, P.r_e * omega, v_eps)
     return mirror, vy < 0.0, s, ab, mu, muy, wgt, q
 
@@ -437,6 +436,16 @@ def point_at_sinkage(P, s, beta, h, out):
 
 
 @nb.njit(cache=True)
+def _slip_state(P, s, ab, W, h, out):
+    """Slip form at (s, |β|): at load W (h = first guess) or, if W < 0, at sinkage h."""
+    _, mu, muy = slip_kinematics(P, s, ab)
+    if W >= 0.0:
+        _at_load(P, s, ab, mu, muy, W, h, out)
+    else:
+        _evaluate(P, s, ab, mu, muy, h, out, True)
+
+
+@nb.njit(cache=True)
 def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
     """Velocity form (direct simulation): load W (h = initial guess) or, if W < 0, sinkage h.
 
@@ -445,7 +454,17 @@ def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
     Returns the slip ratio of eq 10 clipped to [−1, 1] and the regularised β.
     """
     mirror, lat, s, ab, mu, muy, wgt, q = velocity_kinematics(P, vx, vy, omega, v_eps)
-    if W >= 0.0:
+    if q > 0.0:
+        # over-spinning quadrant, as in the table mode: (1 − q) F(s = 1) + q mirror(F(s = −1))
+        _slip_state(P, 1.0, ab, W, h, out)
+        locked = np.empty(NOUT)
+        _slip_state(P, -1.0, ab, W, h, locked)
+        _flip(locked, False, True)
+        status = max(out[I_STATUS], locked[I_STATUS])
+        for i in range(NOUT):
+            out[i] = (1.0 - q) * out[i] + q * locked[i]
+        out[I_STATUS] = status
+    elif W >= 0.0:
         _at_load(P, s, ab, mu, muy, W, h, out)
     else:
         _evaluate(P, s, ab, mu, muy, h, out, True)

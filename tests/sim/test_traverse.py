@@ -70,7 +70,7 @@ def test_steady_slip_angle_is_the_quasi_static_lateral_balance(slope):
     a = math.radians(slope)
     W, F = M_TOT * G * math.cos(a) / 4, M_TOT * G * math.sin(a) / 4
     beta = brentq(lambda b: float(model.at_load(s["mean_slip"], -b, W).Fy) - F, 1e-6, 1.4)
-    assert s["mean_slip_angle_deg"] == pytest.approx(-math.degrees(beta), abs=0.2)
+    assert s["mean_slip_angle_deg"] == pytest.approx(-math.degrees(beta), abs=0.15)
 
 
 @pytest.mark.slow
@@ -82,7 +82,7 @@ def test_direct_mode_reference_integration_matches_regression():
 def test_table_mode_against_direct_mode():
     t, d = run(slope_deg=20).summary, run(slope_deg=20, direct=True).summary
     assert d["mode"] == "direct" and d["table_id"] is None
-    assert abs(t["drift_angle_deg"] - d["drift_angle_deg"]) < 0.2
+    assert abs(t["drift_angle_deg"] - d["drift_angle_deg"]) < 0.02  # issue: 0.2; measured 0.004
     assert d["rtf"] > 10.0  # direct mode faster than real time (issue target 10x; measured ~20x)
 
 
@@ -110,11 +110,12 @@ def test_drift_angle_independent_of_speed_over_the_same_distance():
     assert abs(d3["mean_slip_angle_deg"] - d10["mean_slip_angle_deg"]) < 0.1
 
 
-def test_stable_at_1ms_from_1_to_10_cm_s():
+@pytest.mark.parametrize("slope", [0, 20, 30])
+def test_stable_at_1ms_from_1_to_10_cm_s(slope):
     """dt = 1 ms against 0.25 ms; at 1 cm/s the explicit coupling had a period-2 limit cycle."""
     for v in (0.01, 0.10):
-        a = run(slope_deg=20, speed=v, duration=0.5 / v).summary
-        b = run(slope_deg=20, speed=v, duration=0.5 / v, dt=2.5e-4).summary
+        a = run(slope_deg=slope, speed=v, duration=0.5 / v).summary
+        b = run(slope_deg=slope, speed=v, duration=0.5 / v, dt=2.5e-4).summary
         assert a["status"] == b["status"] == "ok"
         assert abs(a["drift_angle_deg"] - b["drift_angle_deg"]) < 0.02
         assert abs(a["mean_slip"] - b["mean_slip"]) < 1e-3

@@ -169,7 +169,7 @@ def test_grouser_force_and_moment():
     b, hg, gam, N = 0.08, 0.02, 14612.0, 4.2037
     assert gr.sutoh_grouser_force(0.0, 0.0, b, hg, 0.0, gam, N) == 0.0  # no slip, no force
     fg = gr.sutoh_grouser_force(1000.0, 0.5, b, hg, 0.0, gam, N)
-    assert fg == pytest.approx(0.5 * b * (0.5 * gam * hg**2 * N + 1000 * hg * N))
-    # exact lever lies between r and r + h_g
+    assert gr.sutoh_grouser_force(1000.0, 1.0, b, hg, 0.0, gam, N) == pytest.approx(2 * fg)  # linear in s+
+    # exact lever lies between r and r + h_g (the integral itself: test_independent_assembly.py)
     tg = gr.sutoh_grouser_moment(1000.0, 0.5, b, 0.09, hg, 0.0, gam, N)
     assert 0.09 * fg < tg < 0.11 * fg
