@@ -8,7 +8,8 @@ numbers are context. Prints one JSON object (and writes it to --out if given).
 
 Keys: table_build_s, table_points, table_points_per_s, interpolation_error_max (per output,
 fraction of W / W·r / r on the traverse region), direct_eval_4_wheels_ms (cold and warm
-start), sim_rtf, bare_mj_step_rtf, sim_to_bare_ratio, direct_rtf, traverse_60s_wall_s.
+start), sim_rtf, bare_mj_step_rtf, sim_to_bare_ratio, direct_rtf, traverse_60s_wall_s,
+compensate_5_slopes_wall_s (the whole five-slope compensation with manoeuvres).
 """
 
 from __future__ import annotations
@@ -95,15 +96,30 @@ def bench_sim(repeats, duration=60.0):
             "bare_mj_step_us": 1e6 * cfg.dt / b, "sim_step_us": 1e6 * cfg.dt / s}
 
 
+def bench_compensate():
+    from moonraker_mj.compensate import compensate
+
+    t0 = time.perf_counter()
+    r = compensate([0, 5, 10, 15, 20])
+    return {"compensate_5_slopes_wall_s": time.perf_counter() - t0,
+            "compensate_gamma0_deg": r["gamma0_deg"], "compensate_residual_pct": r["residual_side_slip_pct"],
+            "compensate_runs": sum(len(row[k]["history"]) + 1 for row in r["per_slope"] for k in row
+                                   if isinstance(row[k], dict) and "history" in row[k])}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--out", default=None, help="also write the JSON here")
+    ap.add_argument("--skip-compensate", action="store_true", help="skip the 45 s compensation benchmark")
     args = ap.parse_args(argv)
     out = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0], "mujoco": mujoco.__version__,
                        "numba": nb.__version__, "numpy": np.__version__}}
-    for name, fn in (("table", lambda: bench_table(args.repeats)), ("direct", bench_direct),
-                     ("sim", lambda: bench_sim(args.repeats))):
+    jobs = [("table", lambda: bench_table(args.repeats)), ("direct", bench_direct),
+            ("sim", lambda: bench_sim(args.repeats))]
+    if not args.skip_compensate:
+        jobs.append(("compensate", bench_compensate))
+    for name, fn in jobs:
         print(f"bench: {name} ...", file=sys.stderr)
         out.update(fn())
     if args.out:
