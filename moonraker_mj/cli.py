@@ -7,8 +7,10 @@ object. A user's mistake exits with status 2 and one line on stderr, never a tra
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
+import re
 import sys
 
 from . import __version__
@@ -240,6 +242,101 @@ def _float_list(flag, text):
     return vals
 
 
+def _base_config(args, **extra):
+    from .sim import RunConfig
+
+    return RunConfig(soil=args.soil, wheel=args.wheel, model=args.model,
+                     gravity=args.gravity if args.gravity is not None else 9.80665, **extra)
+
+
+def cmd_sweep(args) -> int:
+    from .batch import parse_values, sweep
+
+    axes = {"slope_deg": parse_values("--slope", args.slope), "heading_deg": parse_values("--heading", args.heading),
+            "speed": parse_values("--speed", args.speed)}
+    if "," in args.soil:
+        axes["soil"] = parse_values("--soil", args.soil, kind=str)
+    base = _base_config(args, duration=args.duration, input=args.input, record_hz=args.record_hz,
+                        direct=args.direct, table_dir=args.table_dir)
+    if "soil" in axes:
+        base = dataclasses.replace(base, soil=axes["soil"][0])
+    if args.workers is not None:
+        check_range("--workers", args.workers, 1, 1024)
+    res = sweep(base.validate(), axes, args.out, workers=args.workers, scheduler=args.scheduler,
+                progress=not args.quiet)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        state = "interrupted" if res["interrupted"] else "done"
+        print(f"sweep {state}: {res['finished']}/{res['cases']} cases finished ({res['skipped']} from an earlier "
+              f"run), {res['wall_s']:.1f} s -> {res['summary_csv']}")
+    return 130 if res["interrupted"] else 0
+
+
+def _dists(args, soil):
+    from .uq import literature_distribution, load_covariance, parse_vary
+
+    dists = [parse_vary(v) for v in (args.vary or [])]
+    if args.literature:
+        have = {d.name for d in dists}
+        dists += [d for d in literature_distribution(soil) if d.name not in have]
+    cov = load_covariance(args.covariance) if args.covariance else None
+    return dists, cov
+
+
+def cmd_uncertainty(args) -> int:
+    from .parameters import load_soil
+    from .uq import plot_envelope, uncertainty
+
+    if args.plot:
+        _check_writable(args.plot, (".png",), "--plot")
+    base = _base_config(args, slope_deg=args.slope, heading_deg=args.heading, speed=args.speed).validate()
+    dists, cov = _dists(args, load_soil(args.soil))
+    say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
+    res = uncertainty(base, dists=dists, covariance=cov, n=args.samples, seed=args.seed, distance=args.distance,
+                      threshold=args.threshold, workers=args.workers, progress=say)
+    if args.plot:
+        res["plot"] = plot_envelope(res, args.plot)
+    res.pop("_runs")
+    if args.json:
+        print(json.dumps(_json_clean(res)))
+        return 0
+    s, d = res["side_slip_m"], res["drift_angle_deg"]
+    print(f"{res['samples']} samples of {', '.join(res['parameters'])} on soil {res['soil']}, slope "
+          f"{res['slope_deg']:g} deg, {res['distance_m']:g} m:")
+    print(f"  side slip {s.get('mean', float('nan')):.3f} ± {s.get('std', float('nan')):.3f} m "
+          f"(5-95 %: {s.get('p05', float('nan')):.3f}-{s.get('p95', float('nan')):.3f}); nominal "
+          f"{res['nominal']['side_slip_m']:.3f} m; drift angle {d.get('mean', float('nan')):.2f} ± "
+          f"{d.get('std', float('nan')):.2f} deg")
+    if "probability_exceed" in res:
+        lo, hi = res["probability_exceed_95ci"]
+        print(f"  P(side slip > {res['threshold_m']:g} m over {res['distance_m']:g} m) = "
+              f"{res['probability_exceed']:.3f} (95 % interval {lo:.3f}-{hi:.3f})")
+    print(f"  runs: {res['status_counts']}; wall {res['wall_s']:.1f} s" + (f"; wrote {res['plot']}" if "plot" in res else ""))
+    return 0
+
+
+def cmd_sensitivity(args) -> int:
+    from .uq import SENSITIVITY_PARAMS, plot_sensitivity, sensitivity
+
+    base = _base_config(args, slope_deg=args.slope, heading_deg=args.heading, speed=args.speed).validate()
+    params = [p.strip() for p in args.params.split(",")] if args.params else list(SENSITIVITY_PARAMS)
+    say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
+    res = sensitivity(base, params=params, points=args.points, distance=args.distance, workers=args.workers,
+                      progress=say)
+    res["plots"] = plot_sensitivity(res, args.out)
+    if args.json:
+        print(json.dumps(_json_clean(res)))
+        return 0
+    print(f"side slip over {res['distance_m']:g} m on {res['slope_deg']:g} deg (nominal "
+          f"{res['nominal_side_slip_m']:.3f} m), most influential first:")
+    for p in res["ranking"]:
+        d = res["parameters"][p]
+        print(f"  {p:12s} span {d['span_m']:.3f} m over its range, elasticity {d['elasticity']:+.2f}")
+    print(f"  wrote {len(res['plots'])} PNG files and sensitivity.json to {args.out}")
+    return 0
+
+
 def cmd_replay(args) -> int:
     from .viz import replay
 
@@ -336,6 +433,52 @@ def build_parser() -> argparse.ArgumentParser:
     at.add_argument("--json", action="store_true")
     at.set_defaults(func=cmd_attitude)
 
+    sw = sub.add_parser("sweep", help="run the cartesian product of slopes, headings, speeds (and soils)")
+    sw.add_argument("--slope", default="0:20:5", help="slopes [deg]: start:stop:step or a,b,c (default 0:20:5)")
+    sw.add_argument("--heading", default="0", help="headings [deg]: start:stop:step or a,b,c (default 0)")
+    sw.add_argument("--speed", default="0.03", help="speeds [m/s]: a,b,c or start:stop:step (default 0.03)")
+    _add_model_args(sw, wheel_default=None)
+    sw.add_argument("--duration", type=float, default=30.0, help="simulated time per case [s] (default 30)")
+    sw.add_argument("--input", choices=["velocity", "torque"], default="velocity")
+    sw.add_argument("--direct", action="store_true")
+    sw.add_argument("--record-hz", type=float, default=10.0, help="trajectory sampling per case (default 10 Hz)")
+    sw.add_argument("--out", default="sweep", help="output folder (default ./sweep); rerun to resume")
+    sw.add_argument("--workers", type=int, default=None, help="threads (default: one per CPU)")
+    sw.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786) to scale out")
+    sw.add_argument("--table-dir", default=None)
+    sw.add_argument("--quiet", action="store_true")
+    sw.add_argument("--json", action="store_true")
+    sw.set_defaults(func=cmd_sweep)
+
+    def uq_args(q):
+        q.add_argument("--slope", type=float, default=20.0, help="slope [deg] (default 20)")
+        q.add_argument("--heading", type=float, default=0.0, help="heading [deg] (default 0)")
+        q.add_argument("--speed", type=float, default=0.03, help="desired speed [m/s]")
+        _add_model_args(q, wheel_default=None)
+        q.add_argument("--workers", type=int, default=None)
+        q.add_argument("--quiet", action="store_true")
+        q.add_argument("--json", action="store_true")
+
+    uq = sub.add_parser("uncertainty", help="propagate a soil-parameter distribution through the traverse")
+    uq_args(uq)
+    uq.add_argument("--vary", action="append", help="NAME=LO:HI[unit] (uniform) or NAME=MEAN~SD[unit] (normal); repeat")
+    uq.add_argument("--literature", action="store_true", help="add the built-in literature ranges (README)")
+    uq.add_argument("--covariance", default=None, help="JSON with names, mean, covariance (e.g. from a fit)")
+    uq.add_argument("--samples", type=int, default=32, help="Latin-hypercube samples (default 32)")
+    uq.add_argument("--seed", type=int, default=0)
+    uq.add_argument("--distance", type=float, default=10.0, help="traverse length along x_h [m] (default 10)")
+    uq.add_argument("--threshold", type=float, default=None, help="report P(side slip > THRESHOLD m)")
+    uq.add_argument("--plot", default=None, help="trajectory envelope (PNG)")
+    uq.set_defaults(func=cmd_uncertainty)
+
+    se = sub.add_parser("sensitivity", help="side slip against each soil parameter (thesis Figs 39-52)")
+    uq_args(se)
+    se.add_argument("--params", default=None, help="comma-separated (default a0,a1,c,kappa,k_phi_prime,n,phi)")
+    se.add_argument("--points", type=int, default=5, help="values per parameter (default 5)")
+    se.add_argument("--distance", type=float, default=2.0, help="traverse length along x_h [m] (default 2)")
+    se.add_argument("--out", default="sensitivity", help="folder for the PNG files and sensitivity.json")
+    se.set_defaults(func=cmd_sensitivity)
+
     rp = sub.add_parser("replay", help="open a Rerun recording in the viewer")
     rp.add_argument("file", help="recording (.rrd)")
     rp.add_argument("--web", action="store_true", help="serve the web viewer instead (works without a display)")
@@ -351,7 +494,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+_VALUE_LIST = re.compile(r"^-[0-9.][0-9.eE:,+-]*$")
+
+
+def _join_negative_values(argv):
+    """``--heading -10:10:5`` → ``--heading=-10:10:5`` (argparse would read an option)."""
+    out = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a.startswith("--") and "=" not in a and i + 1 < len(argv) and _VALUE_LIST.match(argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv=None) -> int:
+    argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

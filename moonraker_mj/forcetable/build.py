@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 import time
 from pathlib import Path
 
@@ -64,8 +65,17 @@ def table_spec(model: WheelSoilModel, grid: TableGrid) -> dict:
     }
 
 
+_BUILD_LOCK = threading.RLock()  # one build at a time: the build is itself parallel, and numba's
+# fallback threading layer (workqueue) must not be entered from two threads at once
+
+
 def build_force_table(model: WheelSoilModel, grid: TableGrid, *, progress=True, nominal_load=None) -> ForceTable:
     """Evaluate the model on every grid node (vectorised, in chunks for the progress bar)."""
+    with _BUILD_LOCK:
+        return _build(model, grid, progress, nominal_load)
+
+
+def _build(model, grid, progress, nominal_load):
     model.at_load(0.0, 0.0, grid.load_N[-1])  # load (or, the first time, compile) the kernel
     t0 = time.perf_counter()
     S, B, Wg = np.meshgrid(grid.slip_ratio, grid.slip_angle_rad, grid.load_N, indexing="ij")
@@ -149,7 +159,8 @@ def get_table(soil="toyoura", wheel="pfm2", options=None, *, rover="moonraker", 
     directory = Path(directory) if directory else default_table_dir()
     tid = table_id(table_spec(model, grid))
     path = directory / f"{tid}.npz"
-    if not rebuild and (path.exists() or path.with_suffix(".json").exists()):
-        return ForceTable.load(path), path, False
-    table = build_force_table(model, grid, progress=progress, nominal_load=nominal)
-    return table, table.save(directory), True
+    with _BUILD_LOCK:  # threads asking for the same table build it once
+        if not rebuild and (path.exists() or path.with_suffix(".json").exists()):
+            return ForceTable.load(path), path, False
+        table = build_force_table(model, grid, progress=progress, nominal_load=nominal)
+        return table, table.save(directory), True

@@ -137,7 +137,7 @@ def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
                   xpos, xquat, xmat, xaxis, cvel, subtree_com, sensordata, qpos, qvel, ctrl, xfrc, qfrc,
                   root_body, root_qpos, root_dof, wb, wj, wdof, wqpos, load_adr, kv, dof_damping,
@@ -145,7 +145,8 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
     """Advance ``n_steps`` steps of dt, recording every ``rec_every`` steps into ``rec``.
 
     Returns (status, steps done, records written). ``st`` carries the warm-start sinkage,
-    energy per wheel, counters and the controller state (see ``ST_*``).
+    energy per wheel, counters and the controller state (see ``ST_*``). Runs without the GIL,
+    so independent simulations advance in parallel threads (:mod:`moonraker_mj.batch`).
     """
     dt = cp[CP_DT]
     v_eps = cp[CP_VEPS]

@@ -147,7 +147,9 @@ def prepare(cfg: RunConfig, *, progress=True, table=None):
         raise MoonrakerError(f"rover {rover.name!r}: only the Moonraker MJCF model exists (models/moonraker)")
     wheel = _resolve_wheel(cfg, rover)
     model = WheelSoilModel(cfg.soil, wheel, cfg.model, gravity=cfg.gravity)
-    if table is None and not cfg.direct:
+    if cfg.direct:
+        table = None  # the direct mode evaluates the model; a table given for the batch is not used
+    elif table is None:
         from ..forcetable import get_table
 
         table, _, _ = get_table(model.soil, model.wheel, model.options, rover=rover, directory=cfg.table_dir,

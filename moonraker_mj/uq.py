@@ -1,0 +1,381 @@
+"""Uncertainty propagation and one-at-a-time sensitivity of the traverse to soil parameters.
+
+Uncertainty: soil parameters drawn from a distribution (uniform ranges, normals, or the
+mean and covariance a fit produced) by Latin-hypercube sampling; every sample gets its own
+force table (built in memory) and its traverse, the runs go through the batch runner.
+Reported: the spread of side slip and drift angle, the probability that the side slip over
+the traverse exceeds a threshold (with a Wilson 95 % interval), and an envelope plot.
+
+Sensitivity: the thesis's Figures 39–52 — side slip against each of a0, a1, c, κ, kφ, n, φ
+over its literature range, one parameter at a time, a PNG per parameter and a ranking.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import math
+import re
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ._io import atomic_path, check_output_dir, write_json_atomic
+from .batch import run_batch
+from .errors import MoonrakerError
+from .forcetable import build_force_table
+from .forcetable.build import default_grid_for
+from .parameters import ParameterSet, load_soil
+from .parameters.schema import UNIT_FACTORS, field_specs
+from .sim import RunConfig
+from .terramechanics import WheelSoilModel
+
+SOIL_SPECS = None
+
+
+def _soil_specs():
+    global SOIL_SPECS
+    if SOIL_SPECS is None:
+        from .parameters.schema import SoilParameters
+
+        SOIL_SPECS = field_specs(SoilParameters)
+    return SOIL_SPECS
+
+
+@dataclass(frozen=True)
+class ParameterDistribution:
+    """One soil parameter: ``uniform`` on [a, b] or ``normal`` with mean a, sd b (SI)."""
+
+    name: str
+    kind: str
+    a: float
+    b: float
+
+
+_VARY = re.compile(r"^\s*(\w+)\s*=\s*([-+0-9.eE]+)\s*([:~])\s*([-+0-9.eE]+)\s*([A-Za-z/^0-9()+*]*)\s*$")
+
+
+def parse_vary(text: str) -> ParameterDistribution:
+    """``phi=36:40deg`` (uniform) or ``c=200~50Pa`` (normal: mean ~ sd); no unit means SI."""
+    m = _VARY.match(text)
+    if not m:
+        raise MoonrakerError(f"--vary {text!r}: use NAME=LO:HI[unit] (uniform) or NAME=MEAN~SD[unit] (normal)")
+    name, a, sep, b, unit = m.groups()
+    specs = _soil_specs()
+    if name not in specs or specs[name].shape:
+        raise MoonrakerError(f"--vary {text!r}: {name!r} is not a scalar soil parameter; known: "
+                             f"{', '.join(k for k, s in specs.items() if not s.shape)}")
+    spec = specs[name]
+    factors = UNIT_FACTORS[spec.unit]
+    unit = unit or spec.unit
+    if unit not in factors:
+        raise MoonrakerError(f"--vary {text!r}: unit {unit!r} not accepted for {name}; use one of {', '.join(factors)}")
+    a, b = float(a) * factors[unit], float(b) * factors[unit]
+    kind = "uniform" if sep == ":" else "normal"
+    if kind == "uniform" and b < a:
+        raise MoonrakerError(f"--vary {text!r}: the range needs LO <= HI")
+    if kind == "normal" and b < 0:
+        raise MoonrakerError(f"--vary {text!r}: the standard deviation must be >= 0")
+    return ParameterDistribution(name, kind, a, b)
+
+
+def literature_distribution(soil: ParameterSet) -> list[ParameterDistribution]:
+    """Ranges for Toyoura-like sand from the sources in spec §2 (Ishigami's code variants, the
+    thesis's tuning, J05): φ ± 2°, c 0–0.4 kPa (the thesis's tuned cohesion), n ± 0.1,
+    k'φ or kφ ± 20 %, kx0, ky0 ± 30 %, κ 0.4–0.8 (constant κ against κ(s) over 0–0.5),
+    a0 ± 0.05, a1 0.05–0.3."""
+    v = soil.values
+    d = [ParameterDistribution("phi", "uniform", v.phi - math.radians(2), v.phi + math.radians(2)),
+         ParameterDistribution("c", "uniform", 0.0, 400.0),
+         ParameterDistribution("n", "uniform", v.n - 0.1, v.n + 0.1),
+         ParameterDistribution("kappa", "uniform", 0.4, 0.8),
+         ParameterDistribution("a0", "uniform", v.a0 - 0.05, v.a0 + 0.05),
+         ParameterDistribution("a1", "uniform", 0.05, 0.3)]
+    for k in ("k_phi_prime", "k_phi"):
+        if getattr(v, k) is not None:
+            d.append(ParameterDistribution(k, "uniform", 0.8 * getattr(v, k), 1.2 * getattr(v, k)))
+    for k in ("k_x0", "k_y0"):
+        if getattr(v, k) is not None:
+            d.append(ParameterDistribution(k, "uniform", 0.7 * getattr(v, k), 1.3 * getattr(v, k)))
+    return d
+
+
+def load_covariance(path) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """``{"names": [...], "mean": [...], "covariance": [[...]]}`` (SI), as written by a fit."""
+    try:
+        d = json.loads(Path(path).read_text(encoding="utf-8"))
+        names, mean, cov = list(d["names"]), np.asarray(d["mean"], float), np.asarray(d["covariance"], float)
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise MoonrakerError(f"--covariance {path}: not a covariance file ({type(e).__name__}: {e})") from None
+    if cov.shape != (len(names), len(names)) or mean.shape != (len(names),) or not np.all(np.isfinite(cov)):
+        raise MoonrakerError(f"--covariance {path}: shapes of names, mean and covariance do not match")
+    for n in names:
+        if n not in _soil_specs():
+            raise MoonrakerError(f"--covariance {path}: {n!r} is not a soil parameter")
+    return names, mean, cov
+
+
+def sample_soils(soil: ParameterSet, dists=(), covariance=None, n=32, seed=0) -> tuple[list, np.ndarray, list]:
+    """Latin-hypercube samples of the soil set: (parameter sets, values (n, k), names)."""
+    from scipy.stats import norm, qmc
+
+    names = [d.name for d in dists]
+    cov_names = list(covariance[0]) if covariance else []
+    dup = set(names) & set(cov_names)
+    if dup:
+        raise MoonrakerError(f"parameters given twice (--vary and --covariance): {', '.join(sorted(dup))}")
+    k = len(names) + len(cov_names)
+    if k == 0:
+        raise MoonrakerError("give the parameter distribution: --vary, --literature or --covariance")
+    u = qmc.LatinHypercube(d=k, seed=seed).random(n) if n > 1 else np.full((1, k), 0.5)
+    u = np.clip(u, 1e-12, 1 - 1e-12)
+    vals = np.empty((n, k))
+    for j, d in enumerate(dists):
+        vals[:, j] = d.a + (d.b - d.a) * u[:, j] if d.kind == "uniform" else d.a + d.b * norm.ppf(u[:, j])
+    if cov_names:
+        _, mean, cov = covariance
+        L = np.linalg.cholesky(cov + 1e-300 * np.eye(len(mean))) if np.any(cov) else np.zeros_like(cov)
+        z = norm.ppf(u[:, len(names):])
+        vals[:, len(names):] = mean + z @ L.T
+    all_names = names + cov_names
+    specs = _soil_specs()
+    sets = []
+    for i in range(n):
+        changes = {}
+        for j, name in enumerate(all_names):
+            sp = specs[name]
+            x = float(np.clip(vals[i, j], sp.lo + (1e-12 if sp.lo_open else 0.0), sp.hi))
+            vals[i, j] = x
+            changes[name] = x
+        try:
+            values = dataclasses.replace(soil.values, **changes)
+        except (TypeError, ValueError) as e:
+            raise MoonrakerError(f"sample {i}: {e}") from None
+        meta = dataclasses.replace(soil.meta, name=f"{soil.name}~sample{i}")
+        sets.append(ParameterSet("soil", meta, values))
+    return sets, vals, all_names
+
+
+def _run_samples(soil_sets, base: RunConfig, *, distance, workers, progress):
+    """A table (built in memory) and a traverse of ``distance`` along x_h per soil sample."""
+    configs, tables = [], []
+    say = progress or (lambda m: None)
+    for i, soil in enumerate(soil_sets):
+        model = WheelSoilModel(soil, base.wheel or "pfm2", base.model, gravity=base.gravity)
+        grid, _ = default_grid_for(model, base.rover)
+        try:
+            tables.append(build_force_table(model, grid, progress=False))
+        except MoonrakerError as e:
+            raise MoonrakerError(f"sample {i} ({soil.name}): {e}") from None
+        configs.append(dataclasses.replace(base, soil=soil, stop_distance=distance,
+                                           duration=max(base.duration, 3.0 * distance / base.speed + 30.0)))
+        if (i + 1) % 8 == 0 or i + 1 == len(soil_sets):
+            say(f"tables built: {i + 1}/{len(soil_sets)}")
+    count = [0]
+
+    def done(i, res):
+        count[0] += 1
+        if count[0] % 8 == 0 or count[0] == len(configs):
+            say(f"runs finished: {count[0]}/{len(configs)}")
+
+    return run_batch(configs, workers=workers, progress=False, on_result=done, tables=tables)
+
+
+def _side_slip_at(res, distance):
+    x, y = res.column("x_m"), res.column("y_m")
+    prog = np.abs(x - x[0])
+    if prog[-1] < distance - 1e-3:
+        return float("nan")
+    return float(-(np.interp(distance, prog, y) - y[0]))
+
+
+def _stats(v):
+    v = np.asarray(v, float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return {"n": 0}
+    return {"n": int(v.size), "mean": float(v.mean()), "std": float(v.std(ddof=1)) if v.size > 1 else 0.0,
+            "min": float(v.min()), "p05": float(np.percentile(v, 5)), "p50": float(np.percentile(v, 50)),
+            "p95": float(np.percentile(v, 95)), "max": float(v.max())}
+
+
+def wilson_interval(k, n, z=1.959964):
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    den = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def uncertainty(base: RunConfig, *, dists=(), covariance=None, n=32, seed=0, distance=10.0, threshold=None,
+                workers=None, progress=None) -> dict:
+    """Propagate the soil-parameter distribution through the traverse simulation."""
+    t0 = time.perf_counter()
+    soil = base.soil if isinstance(base.soil, ParameterSet) else load_soil(base.soil)
+    if not 1 <= n <= 10000:
+        raise MoonrakerError(f"--samples = {n} is outside the valid range [1, 10000]")
+    sets, vals, names = sample_soils(soil, dists, covariance, n=n, seed=seed)
+    results = _run_samples(sets, base, distance=distance, workers=workers, progress=progress)
+    nominal = _run_samples([soil], base, distance=distance, workers=1, progress=None)[0]
+    side = np.array([_side_slip_at(r, distance) for r in results])
+    drift = np.array([math.degrees(math.atan2(s, distance)) if np.isfinite(s) else np.nan for s in side])
+    status = [r.summary["status"] for r in results]
+    out = {
+        "samples": n, "seed": seed, "distance_m": distance, "slope_deg": base.slope_deg,
+        "heading_deg": base.heading_deg, "speed_m_s": base.speed, "soil": soil.name, "parameters": names,
+        "distribution": [dataclasses.asdict(d) for d in dists],
+        "covariance": None if not covariance else {"names": list(covariance[0]), "mean": covariance[1].tolist(),
+                                                    "covariance": covariance[2].tolist()},
+        "nominal": {"side_slip_m": _side_slip_at(nominal, distance), "status": nominal.summary["status"]},
+        "side_slip_m": _stats(side), "drift_angle_deg": _stats(drift),
+        "status_counts": {s: status.count(s) for s in sorted(set(status))},
+        "sample_values": vals.tolist(), "sample_side_slip_m": [None if not np.isfinite(s) else float(s) for s in side],
+    }
+    if threshold is not None:
+        ok = np.isfinite(side)
+        k = int(np.sum(side[ok] > threshold)) + int(np.sum(~ok))  # a run that did not finish counts as exceeding
+        lo, hi = wilson_interval(k, n)
+        out["threshold_m"] = threshold
+        out["probability_exceed"] = k / n
+        out["probability_exceed_95ci"] = [lo, hi]
+    out["wall_s"] = time.perf_counter() - t0
+    out["_runs"] = results + [nominal]
+    return out
+
+
+def plot_envelope(result: dict, path) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = result["_runs"]
+    nominal = runs[-1]
+    fig, ax = plt.subplots(figsize=(6.0, 3.8))
+    D = result["distance_m"]
+    xs = np.linspace(0.0, D, 200)
+    ys = []
+    for r in runs[:-1]:
+        x, y = r.column("x_m"), r.column("y_m")
+        prog = np.abs(x - x[0])
+        if prog[-1] >= D - 1e-3:
+            ys.append(np.interp(xs, prog, y - y[0]))
+            ax.plot(prog, y - y[0], color="0.7", lw=0.5)
+    if ys:
+        Y = np.array(ys)
+        ax.fill_between(xs, np.percentile(Y, 5, axis=0), np.percentile(Y, 95, axis=0), alpha=0.3,
+                        label="5–95 % envelope")
+    x, y = nominal.column("x_m"), nominal.column("y_m")
+    ax.plot(np.abs(x - x[0]), y - y[0], "k", lw=1.5, label="nominal parameters")
+    if result.get("threshold_m") is not None:
+        ax.axhline(-result["threshold_m"], color="r", ls="--", lw=1,
+                   label=f"side slip {result['threshold_m']} m: P = {result['probability_exceed']:.2f}")
+    ax.set_xlabel("progress along x_h [m]")
+    ax.set_ylabel("y_h (up-slope) [m]")
+    ax.set_title(f"Trajectory envelope, {result['samples']} samples, slope {result['slope_deg']} deg", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return _save_png(fig, path)
+
+
+def _save_png(fig, path) -> str:
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    with atomic_path(path, suffix=".png") as tmp:
+        tmp.write_bytes(buf.getvalue())
+    return str(path)
+
+
+# --- sensitivity ----------------------------------------------------------------------------------
+SENSITIVITY_PARAMS = ("a0", "a1", "c", "kappa", "k_phi_prime", "n", "phi")
+_LIT_RANGE = {  # literature ranges for Toyoura-like sand (SI); spec §2 and the thesis §4.1.2
+    "a0": lambda v: (0.2, 0.6), "a1": lambda v: (0.0, 0.3), "c": lambda v: (0.0, 1000.0),
+    "kappa": lambda v: (0.2, 1.0), "k_phi_prime": lambda v: (0.5 * v, 1.5 * v), "k_phi": lambda v: (0.5 * v, 1.5 * v),
+    "n": lambda v: (v - 0.3, v + 0.3), "phi": lambda v: (math.radians(30.0), math.radians(42.0)),
+    "k_x0": lambda v: (0.5 * v, 1.5 * v), "k_y0": lambda v: (0.5 * v, 1.5 * v),
+}
+
+
+def sensitivity(base: RunConfig, *, params=SENSITIVITY_PARAMS, points=5, distance=2.0, workers=None,
+                progress=None) -> dict:
+    """Side slip over ``distance`` against each parameter over its range (others nominal)."""
+    t0 = time.perf_counter()
+    soil = base.soil if isinstance(base.soil, ParameterSet) else load_soil(base.soil)
+    if not 2 <= points <= 50:
+        raise MoonrakerError(f"--points = {points} is outside the valid range [2, 50]")
+    sets, meta = [soil], []
+    for p in params:
+        if p not in _LIT_RANGE:
+            raise MoonrakerError(f"--params: no literature range for {p!r}; valid: {', '.join(_LIT_RANGE)}")
+        v0 = getattr(soil.values, p)
+        if v0 is None:
+            raise MoonrakerError(f"--params: soil {soil.name!r} has no {p!r}")
+        lo, hi = _LIT_RANGE[p](v0)
+        grid = np.linspace(lo, hi, points)
+        for x in grid:
+            vals = dataclasses.replace(soil.values, **{p: float(x)})
+            sets.append(ParameterSet("soil", dataclasses.replace(soil.meta, name=f"{soil.name}~{p}={x:.6g}"), vals))
+            meta.append((p, float(x)))
+    results = _run_samples(sets, base, distance=distance, workers=workers, progress=progress)
+    s0 = _side_slip_at(results[0], distance)
+    out = {"slope_deg": base.slope_deg, "distance_m": distance, "soil": soil.name, "nominal_side_slip_m": s0,
+           "parameters": {}}
+    for (p, x), r in zip(meta, results[1:]):
+        d = out["parameters"].setdefault(p, {"nominal": float(getattr(soil.values, p)), "values": [],
+                                              "side_slip_m": [], "status": []})
+        d["values"].append(x)
+        d["side_slip_m"].append(_side_slip_at(r, distance))
+        d["status"].append(r.summary["status"])
+    ranking = []
+    for p, d in out["parameters"].items():
+        ss = np.asarray(d["side_slip_m"], float)
+        xs = np.asarray(d["values"], float)
+        ok = np.isfinite(ss)
+        span = float(np.nanmax(ss) - np.nanmin(ss)) if ok.any() else float("nan")
+        # elasticity at the nominal value: d ln(side slip) / d ln(p), from the two nearest points
+        el = float("nan")
+        if ok.sum() >= 2 and d["nominal"] != 0 and s0:
+            g = np.gradient(ss[ok], xs[ok])
+            el = float(np.interp(d["nominal"], xs[ok], g) * d["nominal"] / s0)
+        d["span_m"] = span
+        d["elasticity"] = el
+        ranking.append((p, span))
+    out["ranking"] = [p for p, _ in sorted(ranking, key=lambda t: -(t[1] if np.isfinite(t[1]) else -1))]
+    out["wall_s"] = time.perf_counter() - t0
+    return out
+
+
+_DISPLAY = {"phi": (180.0 / math.pi, "deg"), "c": (1e-3, "kPa"), "k_x0": (1.0, "m"), "k_y0": (1.0, "m")}
+
+
+def plot_sensitivity(result: dict, out_dir) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = check_output_dir(out_dir, "--out")
+    files = []
+    for rank, p in enumerate(result["ranking"], start=1):
+        d = result["parameters"][p]
+        scale, unit = _DISPLAY.get(p, (1.0, ""))
+        fig, ax = plt.subplots(figsize=(4.8, 3.4))
+        ax.plot(np.asarray(d["values"]) * scale, d["side_slip_m"], "o-")
+        ax.axvline(d["nominal"] * scale, color="0.5", ls=":", label="nominal")
+        ax.set_xlabel(f"{p} [{unit}]" if unit else p)
+        ax.set_ylabel(f"side slip over {result['distance_m']} m [m]")
+        ax.set_title(f"Sensitivity #{rank}: {p} (slope {result['slope_deg']} deg, span {d['span_m']:.3f} m)",
+                     fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        files.append(_save_png(fig, out / f"sensitivity_{rank:02d}_{p}.png"))
+    write_json_atomic(out / "sensitivity.json", result)
+    return files
