@@ -337,6 +337,70 @@ def cmd_sensitivity(args) -> int:
     return 0
 
 
+def cmd_diagnose(args) -> int:
+    from .diagnose import diagnose
+
+    say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
+    if args.max_causes is not None:
+        check_range("--max-causes", args.max_causes, 1, 6)
+    res = diagnose(args.path, max_causes=args.max_causes or 3, write_set=not args.no_write, set_dir=args.sets_dir,
+                   report_dir=args.report, progress=say, workers=args.workers)
+    if args.json:
+        print(json.dumps(_json_deep(res)))
+        return 0
+    b, g = res["baseline_error"], res["gain"]
+    print(f"{res['dataset']} ({res['kind']}, {res['rows']} {'rows' if res['kind'] == 'one_wheel' else 'samples'}; "
+          f"noise {res['noise']}):")
+    print(f"  baseline: error {b['error']:.4f}, chi2 per point {res['baseline_chi2_per_point']:.2f}")
+    print(f"  verdict: {res['verdict']}")
+    if res["fitted"]:
+        print("  fitted: " + ", ".join(f"{k} = {v['value']:.5g} ± {v['stderr']:.2g} {v['unit']}"
+                                       for k, v in res["fitted"].items()))
+    for c in res["confounded_with"]:
+        sep = c["separate_by"]
+        print(f"  not separable from {c['name']} (dBIC {c['delta_bic']:.1f}); separate them by measuring "
+              f"{sep.get('measure')} at " + ", ".join(f"{k} = {v:g}" for k, v in sep.items()
+                                                       if k not in ('measure', 'difference_sigma')))
+    print(f"  gain: error {g['error_before']:.4f} -> {g['error_after']:.4f}; held out by {g['held_out_by']}: "
+          f"{g['held_out_error_before']:.4f} -> {g['held_out_error_after']:.4f}")
+    if res["extended_set"]:
+        print(f"  extended: {res['extended_set']}")
+    if res.get("report"):
+        print(f"  report: {res['report'].get('markdown')}")
+    return 0
+
+
+def _json_deep(x):
+    import numpy as _np
+
+    if isinstance(x, dict):
+        return {str(k): _json_deep(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_deep(v) for v in x]
+    if isinstance(x, (_np.floating, float)):
+        return float(x) if math.isfinite(float(x)) else None
+    if isinstance(x, _np.integer):
+        return int(x)
+    if isinstance(x, _np.ndarray):
+        return _json_deep(x.tolist())
+    return x
+
+
+def cmd_synth(args) -> int:
+    from .synth import default_magnitude, synth_one_wheel, synth_traverse
+
+    mag = _float_list("--magnitude", args.magnitude) if args.magnitude else default_magnitude(args.effect)
+    if isinstance(mag, list) and len(mag) == 1:
+        mag = mag[0]
+    if args.kind == "one-wheel":
+        path = synth_one_wheel(args.out, effect=args.effect, magnitude=mag, soil=args.soil,
+                               wheel=args.wheel or "pfm2-smooth", seed=args.seed, noise=args.noise)
+    else:
+        path = synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed)
+    print(json.dumps({"path": str(path), "kind": args.kind}) if args.json else f"wrote {path}")
+    return 0
+
+
 def cmd_replay(args) -> int:
     from .viz import replay
 
@@ -478,6 +542,29 @@ def build_parser() -> argparse.ArgumentParser:
     se.add_argument("--distance", type=float, default=2.0, help="traverse length along x_h [m] (default 2)")
     se.add_argument("--out", default="sensitivity", help="folder for the PNG files and sensitivity.json")
     se.set_defaults(func=cmd_sensitivity)
+
+    dg = sub.add_parser("diagnose", help="what the model gets wrong on measured data, the cause, the gain")
+    dg.add_argument("path", help="one-wheel dataset (NAME.csv + NAME.toml), traverse folder, or the CMU data")
+    dg.add_argument("--report", default=None, help="folder for plots and report.md")
+    dg.add_argument("--max-causes", type=int, default=None, help="largest number of combined causes (default 3)")
+    dg.add_argument("--no-write", action="store_true", help="do not write the fitted parameter set")
+    dg.add_argument("--sets-dir", default=None, help="where fitted sets go (default ~/.moonraker_mj)")
+    dg.add_argument("--workers", type=int, default=None)
+    dg.add_argument("--quiet", action="store_true")
+    dg.add_argument("--json", action="store_true")
+    dg.set_defaults(func=cmd_diagnose)
+
+    sy = sub.add_parser("synth", help="write a synthetic dataset with a hidden effect (for testing diagnose)")
+    sy.add_argument("--kind", choices=["one-wheel", "traverse"], default="one-wheel")
+    sy.add_argument("--effect", default="none", help="a catalogue cause, fx_offset, sinkage_offset, or none")
+    sy.add_argument("--magnitude", default=None, help="the effect's value(s) in display units (default: typical)")
+    sy.add_argument("--soil", default="toyoura")
+    sy.add_argument("--wheel", default=None)
+    sy.add_argument("--seed", type=int, default=0)
+    sy.add_argument("--noise", type=float, default=0.02, help="force noise as a fraction of the load")
+    sy.add_argument("--out", required=True, help="NAME (one-wheel: writes NAME.csv, NAME.toml) or a folder")
+    sy.add_argument("--json", action="store_true")
+    sy.set_defaults(func=cmd_synth)
 
     rp = sub.add_parser("replay", help="open a Rerun recording in the viewer")
     rp.add_argument("file", help="recording (.rrd)")

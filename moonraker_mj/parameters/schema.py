@@ -29,6 +29,7 @@ UNIT_FACTORS: dict[str, dict[str, float]] = {
     "kg": {"kg": 1.0},
     "kg*m^2": {"kg*m^2": 1.0},
     "count": {"count": 1.0},
+    "m/s": {"m/s": 1.0, "mm/s": 1e-3},
 }
 
 
@@ -99,6 +100,12 @@ class SoilParameters:
         "κ(s)", "1", "slip-dependent rear ratio κ0 + κ1 s + κ2 s² (s ≥ 0)", -10.0, 10.0, required=False, shape=(3,)
     )
     X_c: float = _f("Xc", "rad", "soil destructive angle (default 45° − φ/2)", 0.0, 90 * DEG, required=False, lo_open=True, equation="eq 25")
+    # submodels that extend the thesis's model (defaults: off / as modelled)
+    n1: float = _f("n1", "1", "slip-sinkage: exponent n + n1|s| (Ding et al. 2011; default 0)", -3.0, 3.0, required=False)
+    bulldozing_scale: float = _f("", "1", "scale of the side-wall bulldozing force (default 1)", 0.0, 50.0, required=False)
+    grouser_scale: float = _f("", "1", "grouser effectiveness, scale of the grouser forces (default 1)", 0.0, 10.0, required=False)
+    k_speed: float = _f("k_v", "1", "lateral rate sensitivity: Fy × (1 + k_v ln(v/v_ref)) (default 0)", -1.0, 1.0, required=False)
+    v_ref: float = _f("v_ref", "m/s", "reference speed of k_v (default 0.03 m/s)", 1e-4, 10.0, required=False)
 
     def __post_init__(self):
         if self.k_x1 is None:
@@ -110,6 +117,10 @@ class SoilParameters:
             object.__setattr__(self, "beta_clip", 90 * DEG)
         if self.X_c is None:
             object.__setattr__(self, "X_c", math.pi / 4 - self.phi / 2)
+        for k, default in (("n1", 0.0), ("bulldozing_scale", 1.0), ("grouser_scale", 1.0), ("k_speed", 0.0),
+                           ("v_ref", 0.03)):
+            if getattr(self, k) is None:
+                object.__setattr__(self, k, default)
         if self.k_c_prime is None and self.k_phi_prime is not None:
             object.__setattr__(self, "k_c_prime", 0.0)
         if self.k_c is None and self.k_phi is not None:

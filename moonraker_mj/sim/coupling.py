@@ -96,6 +96,8 @@ def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev,
         lookup_point(s_ax, b_ax, w_ax, vals, odd, 0.0, 0.0, W, free)
         out[0] -= (1.0 - wgt) * free[0]
         out[3] -= (1.0 - wgt) * free[3]
+    if P.k_speed != 0.0:
+        K.apply_rate_factor(P, out, math.sqrt(vx * vx + vy * vy), v_eps, 1, 2, 4, -1)
     if mirror:
         out[0] = -out[0]
         out[3] = -out[3]

@@ -17,6 +17,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 
 from .. import __version__
@@ -75,6 +76,9 @@ class RunConfig:
     hold_heading_deg: float | None = None  # heading-hold target (default: the initial heading)
     stop_distance: float = 0.0         # stop after this progress along x_h [m] (0: run the duration)
     wheel_acceleration: float = 2.0    # largest change of a wheel-rate command [rad/s²]
+    wheel_rate: float | None = None    # open-loop wheel rate [rad/s] instead of the speed law
+    wheel_rate_scale: float = 1.0      # factor on the open-loop wheel rate (a speed bias)
+    mass_scale: float = 1.0            # factor on every mass and inertia of the rover
 
     def validate(self) -> "RunConfig":
         check_range("--slope", self.slope_deg, -90.0, 90.0, unit="deg", lo_open=True, hi_open=True)
@@ -106,6 +110,10 @@ class RunConfig:
         check_range("skid_ratio", self.skid_ratio, 0.0, 1.0, lo_open=True)
         check_range("stop_distance", self.stop_distance, 0.0, 1000.0, unit="m")
         check_range("wheel_acceleration", self.wheel_acceleration, 1e-3, 1e4, unit="rad/s^2")
+        if self.wheel_rate is not None:
+            check_range("wheel_rate", self.wheel_rate, 0.0, 50.0, unit="rad/s", lo_open=True)
+        check_range("wheel_rate_scale", self.wheel_rate_scale, 0.1, 10.0)
+        check_range("mass_scale", self.mass_scale, 0.05, 20.0)
         if self.hold_heading_deg is not None:
             check_range("hold_heading_deg", self.hold_heading_deg, -180.0, 180.0, unit="deg")
         return self
@@ -169,7 +177,9 @@ def control_vector(cfg: RunConfig, model: WheelSoilModel, scene) -> np.ndarray:
     cp[CP.CP_LAW] = LAW_CODES[cfg.wheel_rate_law]
     cp[CP.CP_VDES] = cfg.speed
     cp[CP.CP_SREF] = cfg.slip_ref
-    cp[CP.CP_OMEGA0] = cfg.speed / (r_e * (1.0 - cfg.slip_ref) * max(abs(math.cos(g0)), 0.5))
+    omega0 = cfg.wheel_rate if cfg.wheel_rate is not None else \
+        cfg.speed / (r_e * (1.0 - cfg.slip_ref) * max(abs(math.cos(g0)), 0.5))
+    cp[CP.CP_OMEGA0] = omega0 * cfg.wheel_rate_scale
     cp[CP.CP_SLIP_TAU] = 0.25  # [s] slip filter of the feedback wheel-rate laws
     cp[CP.CP_HOLD] = 1.0 if cfg.heading_hold else 0.0
     cp[CP.CP_KPSI] = cfg.heading_gain
@@ -206,6 +216,10 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
     if cfg.turn != "none":
         v0, omega_init = 0.0, 0.0  # a manoeuvre starts at rest
     place_rover(scene, math.radians(cfg.heading_deg), v0, omega_init)
+    if cfg.mass_scale != 1.0:
+        m.body_mass[:] *= cfg.mass_scale
+        m.body_inertia[:] *= cfg.mass_scale
+        mujoco.mj_setConst(m, d)
     if cfg.input == "torque":
         m.actuator_gainprm[scene.wheel_act, 0] = 0.0
         m.actuator_biasprm[scene.wheel_act, 1:3] = 0.0
@@ -248,7 +262,7 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
     cols = record_columns()
     res = RunResult(cfg, cols, data, {})
     res.summary = summarize(res, status=CP.STATUS_NAMES[status], steps=done, wall_s=wall, st=st,
-                            mass=rover.values.total_mass)
+                            mass=rover.values.total_mass * cfg.mass_scale)
     res.meta = {
         "code_version": __version__,
         "config": dataclasses.asdict(cfg),

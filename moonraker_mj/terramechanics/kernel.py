@@ -53,6 +53,7 @@ slip_angle = _jit(_km.slip_angle)
 needs_mirror = _jit(_km.needs_mirror)
 standstill_factor = _jit(_km.standstill_factor)
 over_spin_weight = _jit(_km.over_spin_weight)
+lateral_rate_factor = _jit(_km.lateral_rate_factor)
 
 # option codes (strings of options.OPTIONS -> ints for the compiled code)
 CODES = {
@@ -92,6 +93,12 @@ class KernelParams(NamedTuple):
     phi: float        # friction angle [rad]
     n: float          # sinkage exponent
     k: float          # pressure modulus, p = k h^n [Pa/m^n]
+    k_num: float      # Reece: c k'c + γ b k'φ [Pa], so that k = k_num / b^n (0 for Bekker)
+    n1: float         # slip-sinkage: n_eff = n + n1 |s| (Ding et al. 2011; 0: off)
+    fs_scale: float   # side-wall bulldozing scale (1: as modelled)
+    g_scale: float    # grouser effectiveness (1: as modelled)
+    k_speed: float    # lateral rate sensitivity k_v (0: rate independent)
+    v_ref: float      # its reference speed [m/s]
     gamma: float      # weight density ρg [N/m^3]
     a0: float
     a1: float
@@ -122,13 +129,25 @@ class KernelParams(NamedTuple):
 
 
 @nb.njit(cache=True)
-def _stress(P, th, thf, thr, thm):
+def _stress(P, k, n, th, thf, thr, thm):
     """σ(θ), Wong–Reece: front branch on [θm, θf], rear branch on [θr, θm)."""
     if th >= thm:
         hq = wong_reece_front_depth(th, thf, P.r)
     else:
         hq = wong_reece_rear_depth(th, thf, thr, thm, P.r)
-    return pressure_sinkage(hq, P.k, P.n)
+    return pressure_sinkage(hq, k, n)
+
+
+@nb.njit(cache=True)
+def _pressure_law(P, s):
+    """(k, n) of the pressure–sinkage law at slip s: with the slip-sinkage submodel
+    n = n0 + n1 |s| (Ding et al. 2011), and for Reece k = (c k'c + γ b k'φ)/b^n."""
+    if P.n1 == 0.0:
+        return P.k, P.n
+    n = max(P.n + P.n1 * abs(s), 0.05)
+    if P.k_num > 0.0:
+        return P.k_num / P.b ** n, n
+    return P.k, n
 
 
 @nb.njit(cache=True)
@@ -169,6 +188,7 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
         out[I_STATUS] = NO_CONTACT
         return
     # step 4: shear moduli, stresses on Gauss–Legendre nodes split at θm
+    kp, npw = _pressure_law(P, s)
     if P.shear == 0:
         kx = ishigami_shear_modulus(ab, P.kx0, P.kx1, P.kx2, P.beta_clip)
         ky = ishigami_shear_modulus(ab, P.ky0, P.ky1, P.ky2, P.beta_clip)
@@ -202,7 +222,7 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
             w = half * P.gl_w[i]
             cth = math.cos(th)
             sth = math.sin(th)
-            sig = _stress(P, th, thf, thr, thm)
+            sig = _stress(P, kp, npw, th, thf, thr, thm)
             tmax = mohr_coulomb_shear_strength(sig, P.c, P.phi)
             jx = longitudinal_shear_displacement(th, thf, P.r, mu)
             jy = lateral_shear_displacement(th, thf, muy)
@@ -248,12 +268,12 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
             for i in range(nn):
                 th = mid + half * P.gl_x[i]
                 w = half * P.gl_w[i]
-                a, bz, m = _grouser_terms(P, _stress(P, th, thf, thr, thm), s_plus, th)
+                a, bz, m = _grouser_terms(P, _stress(P, kp, npw, th, thf, thr, thm), s_plus, th)
                 gx += w * a
                 gz += w * bz
                 gm += w * m
     rb = P.r * P.b
-    avg = P.n_g / (2.0 * math.pi)
+    avg = P.g_scale * P.n_g / (2.0 * math.pi)
     out[I_FZG] = avg * gz
     out[I_FZ] = rb * fz + out[I_FZG]
     if not full:
@@ -268,7 +288,7 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
     mz = P.r * rb * mz_int
     mx = P.r * rb * mx_int
     # step 6: side-wall bulldozing
-    fs_tot = fs
+    fs_tot = P.fs_scale * fs
     fbx = 0.0
     fby = 0.0
     if P.bulldozing == 0:
@@ -436,6 +456,17 @@ def point_at_sinkage(P, s, beta, h, out):
 
 
 @nb.njit(cache=True)
+def apply_rate_factor(P, out, speed, v_eps, i_fy, i_mx, i_mz, i_fu):
+    """Multiply the lateral outputs by :func:`kinematics.lateral_rate_factor`."""
+    f = lateral_rate_factor(speed, P.v_ref, P.k_speed, v_eps)
+    out[i_fy] *= f
+    out[i_mx] *= f
+    out[i_mz] *= f
+    if i_fu >= 0:
+        out[i_fu] *= f
+
+
+@nb.njit(cache=True)
 def _slip_state(P, s, ab, W, h, out):
     """Slip form at (s, |β|): at load W (h = first guess) or, if W < 0, at sinkage h."""
     _, mu, muy = slip_kinematics(P, s, ab)
@@ -476,6 +507,8 @@ def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
             _evaluate(P, 0.0, 0.0, P.r_e, 0.0, h, free, True)
         for i in (I_FX, I_MY, I_FXSIG):
             out[i] -= (1.0 - wgt) * free[i]
+    if P.k_speed != 0.0:
+        apply_rate_factor(P, out, math.sqrt(vx * vx + vy * vy), v_eps, I_FY, I_MX, I_MZ, I_FU)
     _flip(out, lat, mirror)
     # reported slip: eq 10 clipped to [-1, 1] (the over-spinning quadrant has s > 1 -> 1)
     return (1.0 if q > 0.0 else s), (ab if not lat else -ab)

@@ -94,3 +94,14 @@ def standstill_factor(v_x, r_omega, v_eps=V_EPS):
     """
     u = np.minimum(np.maximum(np.abs(v_x), np.abs(r_omega)) / (3.0 * v_eps), 1.0)
     return u * u * (3.0 - 2.0 * u)
+
+
+def lateral_rate_factor(speed, v_ref, k_speed, v_eps=V_EPS):
+    r"""Rate sensitivity of the lateral soil force (an extension for speed-dependent data):
+
+    .. math:: f = \max\left(0,\ 1 + k_v \ln\frac{\max(|v|, v_\varepsilon)}{v_{ref}}\right)
+
+    multiplying Fy, Mx and Mz; granular shear strength grows roughly with the logarithm of
+    the shear rate. k_v = 0 (the default) is the rate-independent model of the thesis.
+    """
+    return np.maximum(1.0 + k_speed * np.log(np.maximum(np.abs(speed), v_eps) / v_ref), 0.0)

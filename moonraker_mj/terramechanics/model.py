@@ -123,11 +123,13 @@ class WheelSoilModel:
                     f"soil {self.soil.name!r} has no Reece moduli (k_c_prime, k_phi_prime); "
                     "use the model option pressure=bekker")
             k = reece_pressure_modulus(s.c, s.k_c_prime, s.k_phi_prime, gamma, w.b, s.n)
+            k_num = float(k * w.b ** s.n)
         else:
             if s.k_phi is None:
                 raise MoonrakerError(
                     f"soil {self.soil.name!r} has no Bekker moduli (k_c, k_phi); use the model option pressure=reece")
             k = bekker_pressure_modulus(s.k_c, s.k_phi, w.b)
+            k_num = 0.0
         if not k > 0:
             raise MoonrakerError(f"soil {self.soil.name!r}: pressure modulus k = {k:g} Pa/m^n must be positive for b = {w.b} m")
         if o["shear"] == "anisotropic" and s.k_x0 is None:
@@ -144,7 +146,8 @@ class WheelSoilModel:
         aniso = s.k_x0 is not None
         return K.KernelParams(
             r=w.r, b=w.b, r_e=r_e, n_g=float(N), h_g=w.grouser_height,
-            c=s.c, phi=s.phi, n=s.n, k=float(k), gamma=gamma, a0=s.a0, a1=s.a1, kappa=s.kappa,
+            c=s.c, phi=s.phi, n=s.n, k=float(k), k_num=k_num, n1=s.n1, fs_scale=s.bulldozing_scale,
+            g_scale=s.grouser_scale, k_speed=s.k_speed, v_ref=s.v_ref, gamma=gamma, a0=s.a0, a1=s.a1, kappa=s.kappa,
             kp0=kp[0], kp1=kp[1], kp2=kp[2],
             kx0=s.k_x0 if aniso else 0.0, kx1=s.k_x1, kx2=s.k_x2,
             ky0=s.k_y0 if aniso else 0.0, ky1=s.k_y1, ky2=s.k_y2,

@@ -1,0 +1,832 @@
+"""Measured data in, insight out: what the simulation gets wrong, the cause, the extension, the gain.
+
+1. **Residuals.** Every measured condition is simulated with the current model (one-wheel rows
+   through the wheel–soil model, traverse runs through the co-simulation); residuals are
+   reported per output, binned by slip, slip angle, load, slope or time, and against the
+   measurement noise (χ² per point).
+2. **Causes.** A catalogue of candidate causes, each a named model extension or parameter change
+   with bounds (:data:`CATALOGUE`), is fitted to the data with bounded least squares on
+   noise-normalised residuals, and ranked by BIC (χ² + k ln n), with grouped cross-validation
+   (held-out slip angles, loads or runs) as the second opinion. Decision rules:
+
+   * no candidate improves BIC by 10 or more (strong evidence, Kass & Raftery): ``none``;
+   * the best explains the data to within noise (χ² within 3σ of its distribution): that cause; candidates within
+     ΔBIC < 6 of it are reported as ``confounded_with``, with the measurement that would
+     separate them (where their fitted predictions differ most, in σ);
+   * otherwise causes are added greedily while each improves BIC by 10 and the held-out error;
+     if even that leaves χ² beyond noise, the verdict is ``unexplained`` (outside the catalogue).
+3. **Extension.** The selected causes with their fitted values become a new parameter set
+   (kind ``fitted``, with provenance) in the user folder, usable by name.
+4. **Gain.** Error before and after, on the fitting data and held out (cross-validation): RMSE of
+   forces over the load for one-wheel data, the thesis's side-slip / distance for traverses.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._io import canonical_hash, check_output_dir, write_json_atomic, write_text_atomic
+from .errors import MoonrakerError
+from .measured import OneWheelDataset, TraverseDataset, load_dataset
+from .parameters import ParameterSet, load_rover, load_soil, user_dir
+from .terramechanics import WheelSoilModel
+
+DELTA_BIC_SIGNIFICANT = 10.0
+DELTA_BIC_CONFOUNDED = 6.0
+
+
+def within_noise(chi2, dof) -> bool:
+    """χ² consistent with the stated noise: χ²/dof ≤ 1 + 3 √(2/dof) (3σ of the χ² distribution)."""
+    dof = max(dof, 1)
+    return chi2 / dof <= 1.0 + 3.0 * math.sqrt(2.0 / dof)
+MAX_CAUSES = 3
+DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class Param:
+    """A fitted quantity of a cause: SI value in [lo, hi]; ``log`` fits it on a log scale."""
+
+    name: str
+    unit: str
+    lo: float
+    hi: float
+    log: bool = False
+    display: float = 1.0        # factor to the unit shown to users (e.g. 1/DEG)
+    display_unit: str = ""
+
+
+@dataclass(frozen=True)
+class Cause:
+    name: str
+    description: str
+    params: tuple
+    target: str                 # soil | rover | setup
+    applies: tuple = ("one_wheel", "traverse")
+
+
+CATALOGUE = {c.name: c for c in (
+    Cause("cohesion", "soil cohesion c", (Param("c", "Pa", 0.0, 2.0e4),), "soil"),
+    Cause("friction_angle", "internal friction angle φ (and Xc = 45° − φ/2)",
+          (Param("phi", "rad", 15 * DEG, 55 * DEG, display=1 / DEG, display_unit="deg"),), "soil"),
+    Cause("pressure_sinkage_modulus", "pressure–sinkage modulus (k'φ and k'c, or kφ and kc), as a factor",
+          (Param("k_scale", "1", 0.02, 50.0, log=True),), "soil"),
+    Cause("sinkage_exponent", "pressure–sinkage exponent n", (Param("n", "1", 0.3, 2.6),), "soil"),
+    Cause("slip_sinkage", "slip-dependent sinkage: exponent n + n1|s| (Ding et al. 2011)",
+          (Param("n1", "1", -1.5, 3.0),), "soil"),
+    Cause("shear_modulus", "shear deformation moduli kx, ky (or K), as a factor",
+          (Param("kshear_scale", "1", 0.02, 50.0, log=True),), "soil"),
+    Cause("rear_ratio", "rear/front sinkage ratio κ", (Param("kappa", "1", 0.02, 2.0),), "soil"),
+    Cause("max_stress_angle", "max-stress angle coefficients a0, a1",
+          (Param("a0", "1", 0.0, 1.0), Param("a1", "1", -0.6, 0.6)), "soil"),
+    Cause("side_force_scale", "side-wall (bulldozing) force, as a factor",
+          (Param("bulldozing_scale", "1", 0.0, 30.0),), "soil"),
+    Cause("grouser_effectiveness", "grouser forces, as a factor", (Param("grouser_scale", "1", 0.0, 5.0),), "soil"),
+    Cause("speed_dependence", "lateral force rate sensitivity k_v: Fy × (1 + k_v ln(v / v_ref))",
+          (Param("k_speed", "1", -0.6, 0.6),), "soil"),
+    Cause("rover_weight", "rover mass (all masses and inertias), as a factor",
+          (Param("mass_scale", "1", 0.5, 1.6),), "rover", ("traverse",)),
+    Cause("slope_offset", "slope different from the recorded one",
+          (Param("slope_offset", "rad", -6 * DEG, 6 * DEG, display=1 / DEG, display_unit="deg"),), "setup",
+          ("traverse",)),
+    Cause("heading_offset", "initial heading different from the recorded one",
+          (Param("heading_offset", "rad", -12 * DEG, 12 * DEG, display=1 / DEG, display_unit="deg"),), "setup",
+          ("traverse",)),
+    Cause("wheel_speed_bias", "wheel rates different from the commanded ones, as a factor",
+          (Param("wheel_rate_scale", "1", 0.6, 1.4),), "setup", ("traverse",)),
+)}
+
+
+# --- applying causes -------------------------------------------------------------------------
+def base_value(pname, soil: ParameterSet, run_defaults=None):
+    """The 'no change' value of a cause parameter for this soil (and run)."""
+    v = soil.values
+    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "kappa": v.kappa, "a0": v.a0, "a1": v.a1,
+              "bulldozing_scale": v.bulldozing_scale, "grouser_scale": v.grouser_scale, "k_speed": v.k_speed}
+    if pname in direct:
+        return float(direct[pname])
+    return {"slope_offset": 0.0, "heading_offset": 0.0}.get(pname, 1.0)
+
+
+def apply_causes(soil: ParameterSet, causes, values: dict) -> tuple[ParameterSet, dict]:
+    """A soil set and run overrides with the cause parameters ``values`` (SI) applied."""
+    sv = soil.values
+    changes, run = {}, {}
+    for cause in causes:
+        for p in cause.params:
+            x = float(values[p.name])
+            if p.name == "k_scale":
+                for k in ("k_phi_prime", "k_c_prime", "k_phi", "k_c"):
+                    if getattr(sv, k) is not None:
+                        changes[k] = getattr(sv, k) * x
+            elif p.name == "kshear_scale":
+                for k in ("k_x0", "k_x1", "k_x2", "k_y0", "k_y1", "k_y2", "k_iso"):
+                    if getattr(sv, k) is not None:
+                        changes[k] = getattr(sv, k) * x
+            elif p.name == "phi":
+                changes["phi"] = x
+                if abs(sv.X_c - (math.pi / 4 - sv.phi / 2)) < 1e-9:
+                    changes["X_c"] = math.pi / 4 - x / 2  # Xc = 45° − φ/2 (eq 25)
+            elif cause.target == "soil":
+                changes[p.name] = x
+            else:
+                run[p.name] = x
+    if not changes:
+        return soil, run
+    try:
+        values_new = dataclasses.replace(sv, **changes)
+    except (TypeError, ValueError) as e:  # pragma: no cover - guarded by the bounds
+        raise MoonrakerError(f"cannot apply {changes}: {e}") from None
+    return dataclasses.replace(soil, values=values_new), run
+
+
+# --- problems: one-wheel and traverse ---------------------------------------------------------
+class OneWheelProblem:
+    """Residuals of a one-wheel dataset: (prediction − measurement)/σ for Fx, Fy (and sinkage,
+    Fz, moments where measured)."""
+
+    kind = "one_wheel"
+
+    def __init__(self, data: OneWheelDataset, options=None):
+        self.data = data
+        self.soil = load_soil(data.soil)
+        self.options = options or data.model or _options_for(self.soil)
+        self.outputs = [k for k in ("Fx_N", "Fy_N", "sinkage_m", "Mx_Nm", "My_Nm", "Mz_Nm") if k in data.outputs]
+        W = data.load
+        r = data.wheel.values.r
+        self.sigma = {}
+        for k in self.outputs:
+            default = {"sinkage_m": np.full_like(W, 5e-4)}.get(k, 0.02 * W * (r if k.endswith("Nm") else 1.0))
+            sd = data.sd.get(k)
+            if sd is None:
+                self.sigma[k] = default
+            else:  # measured SDs, floored (a 3-trial SD can be accidentally tiny)
+                self.sigma[k] = np.maximum(sd, 0.5 * np.median(sd[sd > 0]) if np.any(sd > 0) else default)
+        self.noise_source = "measured" if data.sd else "assumed (2 % of the load, 0.5 mm)"
+        self.n_rows = len(data)
+        self.groups = self._cv_groups()
+
+    def _cv_groups(self):
+        b = np.round(np.degrees(self.data.beta), 0)
+        if len(np.unique(b)) >= 3:
+            return "slip angle", b
+        w = np.round(self.data.load / max(np.median(self.data.load), 1e-9), 1)
+        if len(np.unique(w)) >= 3:
+            return "load", w
+        return "condition", np.arange(self.n_rows) % 5
+
+    def predict(self, soil: ParameterSet, run=None):
+        """The model at every row: the velocity form where travel and rim speeds are known (it
+        keeps vy/ω, which eq 10's slip loses at large slip angles), else the slip form."""
+        m = WheelSoilModel(soil, self.data.wheel, self.options)
+        d = self.data
+        if d.speed is not None and d.rim_speed is not None:
+            om = d.rim_speed / self.data.wheel.values.r
+            res, _, _ = m.at_velocity(d.speed * np.cos(d.beta), d.speed * np.sin(d.beta), om, W=d.load)
+        elif d.speed is not None and soil.values.k_speed != 0.0:
+            vx, vy = d.speed * np.cos(d.beta), d.speed * np.sin(d.beta)
+            r_e = m.slip_radius
+            om = np.where(d.slip >= 0, vx / (r_e * np.maximum(1 - d.slip, 1e-9)), vx * (1 + d.slip) / r_e)
+            res, _, _ = m.at_velocity(vx, vy, om, W=d.load)
+        else:
+            res = m.at_load(d.slip, d.beta, d.load)
+        return {"Fx_N": res.Fx, "Fy_N": res.Fy, "sinkage_m": res.sinkage_m, "Mx_Nm": res.Mx, "My_Nm": res.My,
+                "Mz_Nm": res.Mz, "status": res.status}
+
+    def residuals(self, pred, mask=None):
+        parts = []
+        for k in self.outputs:
+            r = (pred[k] - self.data.outputs[k]) / self.sigma[k]
+            r = np.where(pred["status"] == 2, 50.0, r)  # bogged: far off
+            parts.append(r if mask is None else r[mask])
+        return np.concatenate(parts)
+
+    def row_mask_of(self, groups_selected):
+        return np.isin(self.groups[1], groups_selected)
+
+    def errors(self, pred, mask=None):
+        """Physical errors: RMSE of Fx/W, Fy/W (pooled 'force_rmse_over_load'), sinkage [m]."""
+        m = np.ones(self.n_rows, bool) if mask is None else mask
+        W = self.data.load[m]
+        out = {}
+        for k in ("Fx_N", "Fy_N"):
+            out[f"{k[:2]}_rmse_over_load"] = float(np.sqrt(np.mean(((pred[k][m] - self.data.outputs[k][m]) / W) ** 2)))
+        out["force_rmse_over_load"] = float(np.sqrt(0.5 * (out["Fx_rmse_over_load"] ** 2 + out["Fy_rmse_over_load"] ** 2)))
+        noise = float(np.sqrt(0.5 * np.mean((self.sigma["Fx_N"][m] / W) ** 2 + (self.sigma["Fy_N"][m] / W) ** 2)))
+        out["force_noise_over_load"] = noise
+        # the part of the error that is the model's: noise removed in quadrature
+        out["model_error"] = float(np.sqrt(max(out["force_rmse_over_load"] ** 2 - noise ** 2, 0.0)))
+        if "sinkage_m" in self.outputs:
+            out["sinkage_rmse_m"] = float(np.sqrt(np.mean((pred["sinkage_m"][m] - self.data.outputs["sinkage_m"][m]) ** 2)))
+        out["error"] = out["force_rmse_over_load"]
+        return out
+
+    def applicable(self, cause: Cause) -> bool:
+        if "one_wheel" not in cause.applies:
+            return False
+        if cause.name == "grouser_effectiveness":
+            return self.data.wheel.values.grouser_count > 0
+        if cause.name == "speed_dependence":
+            return self.data.speed is not None and np.ptp(np.log(np.maximum(self.data.speed, 1e-6))) > 0.3
+        return True
+
+    def bins(self, pred):
+        """Mean and RMS of the normalised residuals by slip, slip angle and load bins."""
+        d = self.data
+        out = {}
+        for label, x, edges in (("slip", d.slip, [-1.01, -0.5, -0.1, 0.1, 0.5, 1.01]),
+                                ("slip_angle_deg", np.degrees(d.beta), [-0.1, 10, 25, 50, 91]),
+                                ("load_N", d.load, np.quantile(d.load, [0, 0.34, 0.67, 1.0]) + [-1e-9, 0, 0, 1e-9])):
+            rows = []
+            for lo, hi in zip(edges[:-1], edges[1:]):
+                m = (x >= lo) & (x < hi)
+                if not m.any():
+                    continue
+                row = {"range": [float(lo), float(hi)], "n": int(m.sum())}
+                for k in self.outputs:
+                    r = (pred[k][m] - d.outputs[k][m]) / self.sigma[k][m]
+                    row[k] = {"mean_sigma": float(r.mean()), "rms_sigma": float(np.sqrt(np.mean(r * r)))}
+                rows.append(row)
+            out[label] = rows
+        return out
+
+
+class TraverseProblem:
+    """Residuals of a traverse dataset: simulated against measured x, y, yaw at the measured times."""
+
+    kind = "traverse"
+
+    def __init__(self, data: TraverseDataset, options=None, position_sigma=0.003, yaw_sigma_deg=0.3, workers=None):
+        self.data = data
+        self.soil = load_soil(data.soil)
+        self.rover = load_rover(data.rover)
+        self.options = options or data.model or _options_for(self.soil)
+        self.sig_pos, self.sig_yaw = position_sigma, math.radians(yaw_sigma_deg)
+        self.workers = workers
+        self.n_rows = sum(len(r.t) for r in data.runs)
+        self.groups = ("run", np.concatenate([np.full(len(r.t), i) for i, r in enumerate(data.runs)]))
+        self.noise_source = f"assumed ({position_sigma * 1e3:g} mm, {yaw_sigma_deg:g} deg)"
+        self._tables = {}
+
+    def _table(self, soil):
+        key = soil.content_hash
+        if key not in self._tables:
+            from .forcetable import build_force_table
+            from .forcetable.build import default_grid_for
+
+            model = WheelSoilModel(soil, self.rover.values.wheel_set, self.options)
+            grid, nominal = default_grid_for(model, self.rover)
+            self._tables[key] = build_force_table(model, grid, progress=False)
+            if len(self._tables) > 64:
+                self._tables.pop(next(iter(self._tables)))
+        return self._tables[key]
+
+    def configs(self, soil, run=None):
+        from .sim import RunConfig
+
+        run = run or {}
+        cfgs = []
+        for r in self.data.runs:
+            T = float(r.t[-1]) + 0.05
+            cfgs.append(RunConfig(
+                slope_deg=r.slope_deg + math.degrees(run.get("slope_offset", 0.0)),
+                heading_deg=r.heading_deg + math.degrees(run.get("heading_offset", 0.0)),
+                speed=r.speed if r.speed is not None else 0.03, wheel_rate=r.wheel_rate, duration=T,
+                soil=soil, rover=self.rover.name, model=self.options, record_hz=50.0,
+                mass_scale=run.get("mass_scale", 1.0), wheel_rate_scale=run.get("wheel_rate_scale", 1.0)))
+        return cfgs
+
+    def predict(self, soil, run=None):
+        from .batch import run_batch
+
+        cfgs = self.configs(soil, run)
+        try:
+            table = self._table(soil)
+        except MoonrakerError:  # this variant of the soil cannot carry the rover: far off
+            return [None] * len(cfgs)
+        results = run_batch(cfgs, workers=self.workers, progress=False, tables=[table] * len(cfgs))
+        out = []
+        for r, res in zip(self.data.runs, results):
+            t = res.column("time_s")
+            if len(t) < 2:
+                out.append(None)
+                continue
+            x = np.interp(r.t, t, res.column("x_m"), right=np.nan)
+            y = np.interp(r.t, t, res.column("y_m"), right=np.nan)
+            yaw = np.interp(r.t, t, np.unwrap(res.column("yaw_rad")), right=np.nan)
+            out.append({"x": x, "y": y, "yaw": yaw, "status": res.summary["status"], "result": res})
+        return out
+
+    def residuals(self, pred, mask=None):
+        parts = []
+        for i, (r, p) in enumerate(zip(self.data.runs, pred)):
+            if mask is not None and not np.any(mask[self.groups[1] == i]):
+                continue
+            if p is None:
+                parts.append(np.full(3 * len(r.t), 50.0))
+                continue
+            res = np.concatenate([(p["x"] - r.x) / self.sig_pos, (p["y"] - r.y) / self.sig_pos,
+                                  (p["yaw"] - np.unwrap(r.yaw)) / self.sig_yaw])
+            parts.append(np.where(np.isfinite(res), res, 50.0))
+        return np.concatenate(parts)
+
+    def errors(self, pred, mask=None):
+        """The thesis's metric per run: |side slip sim − side slip test| / distance, and its mean."""
+        per_run = []
+        for i, (r, p) in enumerate(zip(self.data.runs, pred)):
+            if mask is not None and not np.any(mask[self.groups[1] == i]):
+                continue
+            dist = float(np.sum(np.hypot(np.diff(r.x), np.diff(r.y))))
+            if p is None or not np.isfinite(p["y"][-1]):
+                per_run.append(1.0)
+                continue
+            per_run.append(abs((p["y"][-1] - p["y"][0]) - (r.y[-1] - r.y[0])) / max(dist, 1e-9))
+        return {"side_slip_error_over_distance": per_run, "error": float(np.mean(per_run)),
+                "model_error": float(np.mean(per_run))}
+
+    def applicable(self, cause: Cause) -> bool:
+        if cause.name == "grouser_effectiveness":
+            from .parameters import load_wheel
+
+            return load_wheel(self.rover.values.wheel_set).values.grouser_count > 0
+        if cause.name == "speed_dependence":
+            speeds = {r.speed or r.wheel_rate for r in self.data.runs}
+            return len(speeds) > 1
+        return "traverse" in cause.applies
+
+    def bins(self, pred):
+        out = []
+        for r, p in zip(self.data.runs, pred):
+            if p is None:
+                continue
+            e = (p["y"] - r.y) / self.sig_pos
+            thirds = np.array_split(np.arange(len(r.t)), 3)
+            out.append({"run": Path(r.file).name, "slope_deg": r.slope_deg, "heading_deg": r.heading_deg,
+                        "y_residual_sigma_by_time_third": [float(np.mean(e[k])) for k in thirds]})
+        return {"by_run_and_time": out}
+
+
+def _options_for(soil: ParameterSet):
+    """Model options matching what the soil set was made for."""
+    from .terramechanics.options import resolve_options
+
+    mf = soil.meta.made_for
+    return resolve_options({k: mf[k] for k in ("pressure", "shear", "rear_ratio") if k in mf})
+
+
+# --- fitting ----------------------------------------------------------------------------------
+@dataclass
+class Fit:
+    causes: tuple
+    values: dict                  # SI
+    stderr: dict                  # SI
+    chi2: float
+    n: int
+    k: int
+    bic: float
+    aic: float
+    at_bound: list
+    correlation: list = field(default_factory=list)
+    cv_error: float | None = None
+    cv_chi2: float | None = None
+    cv_model_error: float | None = None
+    error_after: dict = field(default_factory=dict)
+
+    @property
+    def names(self):
+        return tuple(c.name for c in self.causes)
+
+    @property
+    def reduced_chi2(self):
+        return self.chi2 / max(self.n - self.k, 1)
+
+    def display(self):
+        out = {}
+        for c in self.causes:
+            for p in c.params:
+                out[p.name] = {"value": self.values[p.name] * p.display, "stderr": self.stderr[p.name] * p.display,
+                               "unit": p.display_unit or p.unit}
+        return out
+
+
+def _to_u(p: Param, x):
+    return math.log(x) if p.log else x
+
+
+def _from_u(p: Param, u):
+    return math.exp(u) if p.log else u
+
+
+def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
+    """Bounded least squares of the noise-normalised residuals over the causes' parameters."""
+    from scipy.optimize import least_squares
+
+    params = [p for c in causes for p in c.params]
+    x0 = {p.name: base_value(p.name, problem.soil) for p in params}
+    if start:
+        x0.update({k: v for k, v in start.items() if k in x0})
+    lo = np.array([_to_u(p, p.lo if not p.log else max(p.lo, 1e-12)) for p in params])
+    hi = np.array([_to_u(p, p.hi) for p in params])
+    u0 = np.clip(np.array([_to_u(p, max(x0[p.name], 1e-12) if p.log else x0[p.name]) for p in params]),
+                 lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
+    rows = None if mask is None else mask
+
+    def values_of(u):
+        return {p.name: _from_u(p, ui) for p, ui in zip(params, u)}
+
+    def fun(u):
+        soil, run = apply_causes(problem.soil, causes, values_of(u))
+        return problem.residuals(problem.predict(soil, run), rows)
+
+    if not params:
+        r = fun(u0)
+        return Fit((), {}, {}, float(r @ r), r.size, 0, float(r @ r), float(r @ r), [])
+    scale = hi - lo
+    sol = least_squares(fun, u0, bounds=(lo, hi), x_scale=scale, diff_step=1e-3 if problem.kind == "traverse"
+                        else 1e-6, max_nfev=max_nfev, method="trf")
+    r = sol.fun
+    chi2 = float(r @ r)
+    n, k = r.size, len(params)
+    J = sol.jac
+    try:
+        cov_u = np.linalg.pinv(J.T @ J) * max(1.0, chi2 / max(n - k, 1))
+    except np.linalg.LinAlgError:  # pragma: no cover
+        cov_u = np.full((k, k), np.nan)
+    vals = values_of(sol.x)
+    se = {}
+    for i, p in enumerate(params):
+        d = vals[p.name] if p.log else 1.0  # dx/du
+        se[p.name] = float(abs(d) * math.sqrt(max(cov_u[i, i], 0.0)))
+    sd = np.sqrt(np.maximum(np.diag(cov_u), 1e-300))
+    corr = (cov_u / np.outer(sd, sd)).tolist() if k > 1 else []
+    at_bound = [p.name for p, ui, a, b in zip(params, sol.x, lo, hi) if min(ui - a, b - ui) < 1e-6 * (b - a)]
+    return Fit(tuple(causes), vals, se, chi2, n, k, chi2 + k * math.log(n), chi2 + 2 * k, at_bound, corr)
+
+
+def cross_validate(problem, causes, fit: Fit):
+    """Held-out error: fit on all groups but one, predict the left-out group."""
+    label, g = problem.groups
+    levels = np.unique(g)
+    chi2, pred_rows = 0.0, None
+    held = []
+    for lev in levels:
+        test = g == lev
+        train = ~test
+        f = fit_causes(problem, causes, mask=train, start=fit.values, max_nfev=25) if causes else fit
+        soil, run = apply_causes(problem.soil, causes, f.values)
+        pred = problem.predict(soil, run)
+        r = problem.residuals(pred, test)
+        chi2 += float(r @ r)
+        held.append((test, pred))
+    # held-out predictions assembled row by row
+    err = _held_out_error(problem, held)
+    return err, chi2
+
+
+def _held_out_error(problem, held):
+    if problem.kind == "one_wheel":
+        assembled = {}
+        for test, pred in held:
+            for k, v in pred.items():
+                arr = assembled.setdefault(k, np.zeros_like(v, dtype=float))
+                arr[test] = v[test]
+        return problem.errors(assembled)
+    per = []
+    for test, pred in held:
+        per.extend(problem.errors(pred, test)["side_slip_error_over_distance"])
+    return {"side_slip_error_over_distance": per, "error": float(np.mean(per)), "model_error": float(np.mean(per))}
+
+
+# --- the procedure ----------------------------------------------------------------------------
+def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_dir=None, report_dir=None,
+             progress=None, workers=None) -> dict:
+    """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result."""
+    t0 = time.perf_counter()
+    say = progress or (lambda m: None)
+    if isinstance(data, (str, Path)):
+        data = load_dataset(data)
+    problem = OneWheelProblem(data, options) if isinstance(data, OneWheelDataset) else \
+        TraverseProblem(data, options, workers=workers)
+    causes = [c for c in CATALOGUE.values() if problem.applicable(c)]
+    say(f"diagnose {data.name}: {problem.n_rows} {'rows' if problem.kind == 'one_wheel' else 'samples'}, "
+        f"{len(causes)} candidate causes, noise {problem.noise_source}")
+    base_pred = problem.predict(problem.soil)
+    base = fit_causes(problem, [])
+    base_err = problem.errors(base_pred)
+    base_cv_err = base_err  # nothing fitted: held out = overall
+    # every cause is fitted alone; for traverses (a simulation per evaluation) a short screening
+    # fit ranks them and the leading ones are refitted to convergence
+    screen = problem.kind == "traverse"
+    singles = []
+    for i, c in enumerate(causes, start=1):
+        f = fit_causes(problem, [c], max_nfev=8 if screen else 60)
+        singles.append(f)
+        say(f"  [{i}/{len(causes)}] {c.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
+    singles.sort(key=lambda f: f.bic)
+    if screen:
+        lead = [fit_causes(problem, list(f.causes), start=f.values, max_nfev=40) for f in singles[:3]]
+        singles = sorted(lead + singles[3:], key=lambda f: f.bic)
+    best = singles[0]
+    for f in singles[: 2 if screen else 4]:  # cross-validate the leading candidates
+        err, chi2 = cross_validate(problem, list(f.causes), f)
+        f.cv_error, f.cv_chi2, f.cv_model_error = err["error"], chi2, err["model_error"]
+    for f in singles:
+        soil, run = apply_causes(problem.soil, list(f.causes), f.values)
+        f.error_after = problem.errors(problem.predict(soil, run))
+    significant = base.bic - best.bic >= DELTA_BIC_SIGNIFICANT
+    selected = [best] if significant else []
+    if significant and not within_noise(best.chi2, best.n - best.k):
+        current = best
+        while len(current.causes) < max_causes:
+            trials = []
+            for c in causes:
+                if c in current.causes:
+                    continue
+                f = fit_causes(problem, list(current.causes) + [c], start=current.values)
+                trials.append(f)
+            if not trials:
+                break
+            nxt = min(trials, key=lambda f: f.bic)
+            if current.bic - nxt.bic < DELTA_BIC_SIGNIFICANT:
+                break
+            err, chi2 = cross_validate(problem, list(nxt.causes), nxt)
+            nxt.cv_error, nxt.cv_chi2, nxt.cv_model_error = err["error"], chi2, err["model_error"]
+            if current.cv_error is not None and nxt.cv_error >= current.cv_error:
+                break
+            say(f"  + {nxt.causes[-1].name}: ΔBIC {current.bic - nxt.bic:+.1f}, χ²/dof {nxt.reduced_chi2:.2f}")
+            current = nxt
+            selected.append(nxt)
+        final = current
+    else:
+        final = best if significant else None
+    if final is not None:
+        soil_f, run_f = apply_causes(problem.soil, list(final.causes), final.values)
+        final.error_after = problem.errors(problem.predict(soil_f, run_f))
+        if final.cv_error is None:
+            err, chi2 = cross_validate(problem, list(final.causes), final)
+            final.cv_error, final.cv_chi2, final.cv_model_error = err["error"], chi2, err["model_error"]
+    # verdict
+    if final is None:
+        cause, verdict = "none", "no discrepancy beyond noise"
+    elif not within_noise(final.chi2, final.n - final.k):
+        cause, verdict = "unexplained", (f"the residual stays at χ²/dof = {final.reduced_chi2:.1f} whatever the "
+                                         "cause: its origin is outside the catalogue")
+    else:
+        cause = final.causes[0].name
+        verdict = f"{' + '.join(final.names)} explains the data to within noise (χ²/dof = {final.reduced_chi2:.2f})"
+    confounded = []
+    if significant and cause not in ("none",):
+        for f in singles[1:]:
+            if f.bic - best.bic < DELTA_BIC_CONFOUNDED:
+                confounded.append({"name": f.causes[0].name, "delta_bic": f.bic - best.bic,
+                                   "separate_by": separating_measurement(problem, best, f)})
+    extended = None
+    improves = final is not None and final.cv_error is not None and final.cv_error < base_cv_err["error"]
+    if improves and write_set:  # an extension that does not help on held-out data is not written
+        extended = write_extension(problem, final, data, set_dir)
+    result = {
+        "dataset": data.name, "kind": problem.kind, "rows": problem.n_rows, "noise": problem.noise_source,
+        "soil": problem.soil.name, "options": problem.options,
+        "baseline_error": base_err, "baseline_chi2_per_point": base.chi2 / max(base.n, 1),
+        "baseline_bic": base.bic, "residuals_by_bin": problem.bins(base_pred),
+        "cause": cause, "verdict": verdict,
+        "causes": list(final.names) if final is not None else [],
+        "fitted": final.display() if final is not None else {},
+        "candidates": [_candidate(f, base) for f in singles],
+        "selection_path": [_candidate(f, base) for f in selected],
+        "confounded_with": confounded,
+        "gain": {"error_before": base_err["error"],
+                 "error_after": final.error_after["error"] if final is not None else base_err["error"],
+                 "held_out_error_before": base_cv_err["error"],
+                 "held_out_error_after": final.cv_error if final is not None else base_cv_err["error"],
+                 "held_out_by": problem.groups[0],
+                 "held_out_model_error_before": base_err["model_error"],
+                 "held_out_model_error_after": final.cv_model_error if final is not None else base_err["model_error"],
+                 "details_after": final.error_after if final is not None else base_err},
+        "extended_set": extended,
+        "wall_s": time.perf_counter() - t0,
+    }
+    if report_dir:
+        result["report"] = write_report(problem, result, base_pred, final, report_dir)
+    return result
+
+
+def _candidate(f: Fit, base: Fit) -> dict:
+    name = " + ".join(f.names)
+    params = {k: v["value"] for k, v in f.display().items()}
+    stderr = {k: v["stderr"] for k, v in f.display().items()}
+    return {"name": name, "params": params, "stderr": stderr, "units": {k: v["unit"] for k, v in f.display().items()},
+            "score": f.bic, "delta_bic": base.bic - f.bic, "aic": f.aic, "chi2_per_dof": f.reduced_chi2,
+            "error_after": f.error_after.get("error"), "held_out_error": f.cv_error, "at_bound": f.at_bound,
+            "correlation": f.correlation}
+
+
+def separating_measurement(problem, a: Fit, b: Fit) -> dict:
+    """The condition and output where the two fitted explanations differ most, in σ."""
+    if problem.kind == "traverse":
+        best = None
+        for slope in (5.0, 10.0, 20.0, 30.0):
+            for heading in (0.0, 20.0):
+                preds = []
+                for f in (a, b):
+                    soil, run = apply_causes(problem.soil, list(f.causes), f.values)
+                    from .sim import simulate
+
+                    cfg = problem.configs(soil, run)[0]
+                    cfg = dataclasses.replace(cfg, slope_deg=slope + math.degrees(run.get("slope_offset", 0.0)),
+                                              heading_deg=heading + math.degrees(run.get("heading_offset", 0.0)),
+                                              duration=30.0)
+                    preds.append(simulate(cfg, table=problem._table(soil)).summary["side_slip_m"])
+                diff = abs(preds[0] - preds[1]) / problem.sig_pos
+                if best is None or diff > best["difference_sigma"]:
+                    best = {"measure": "side slip of a 30 s traverse", "slope_deg": slope, "heading_deg": heading,
+                            "difference_sigma": float(diff)}
+        return best
+    d = problem.data
+    W0 = float(np.median(d.load))
+    s = np.array([-0.6, -0.2, 0.0, 0.2, 0.5, 0.8])
+    beta = np.radians([0.0, 15.0, 30.0, 60.0])
+    loads = np.array([0.25, 0.5, 1.0, 2.0, 3.0]) * W0
+    S, B, L = (x.ravel() for x in np.meshgrid(s, beta, loads, indexing="ij"))
+    preds = []
+    for f in (a, b):
+        soil, _ = apply_causes(problem.soil, list(f.causes), f.values)
+        r = WheelSoilModel(soil, d.wheel, problem.options).at_load(S, B, L)
+        preds.append({"Fx_N": r.Fx, "Fy_N": r.Fy, "sinkage_m": r.sinkage_m})
+    best = None
+    for k, sig in (("Fx_N", 0.02 * L), ("Fy_N", 0.02 * L), ("sinkage_m", np.full_like(L, 5e-4))):
+        diff = np.abs(preds[0][k] - preds[1][k]) / sig
+        i = int(np.argmax(diff))
+        if best is None or diff[i] > best["difference_sigma"]:
+            best = {"measure": k + ("" if k in d.outputs else " (not in this dataset)"), "slip": float(S[i]),
+                    "slip_angle_deg": float(np.degrees(B[i])), "load_N": float(L[i]), "difference_sigma": float(diff[i])}
+    return best
+
+
+def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
+    """The fitted causes as a new soil set (kind fitted) and, for traverses, rover set and calibration."""
+    soil_f, run = apply_causes(problem.soil, list(fit.causes), fit.values)
+    tag = canonical_hash({"data": _data_hash(data), "fit": fit.values}, n=8)
+    out = {"calibration": {k: (math.degrees(v) if k.endswith("offset") else v) for k, v in run.items()
+                           if k not in ("mass_scale",)}}
+    set_dir = Path(set_dir) if set_dir else user_dir()
+    if soil_f is not problem.soil:
+        name = f"{problem.soil.name}-fit-{tag}"
+        path = check_output_dir(set_dir / "soil", "fitted set") / f"{name}.toml"
+        write_text_atomic(path, _soil_toml(problem.soil, soil_f, name, fit, data))
+        out["soil"] = name
+        out["soil_path"] = str(path)
+    if "mass_scale" in run and problem.kind == "traverse":
+        name = f"{problem.rover.name}-fit-{tag}"
+        path = check_output_dir(set_dir / "rover", "fitted set") / f"{name}.toml"
+        write_text_atomic(path, _rover_toml(problem.rover, run["mass_scale"], name, fit, data))
+        out["rover"] = name
+        out["rover_path"] = str(path)
+    if out["calibration"]:
+        path = check_output_dir(set_dir / "calibration", "calibration") / f"{data.name}-fit-{tag}.json"
+        write_json_atomic(path, {"dataset": data.name, "calibration": out["calibration"],
+                                 "stderr": {k: fit.stderr[k] for k in run}})
+        out["calibration_path"] = str(path)
+    return out
+
+
+def _data_hash(data) -> str:
+    h = hashlib.sha256()
+    if isinstance(data, OneWheelDataset):
+        for a in (data.slip, data.beta, data.load, *data.outputs.values()):
+            h.update(np.ascontiguousarray(a, float).tobytes())
+    else:
+        for r in data.runs:
+            for a in (r.t, r.x, r.y, r.yaw):
+                h.update(np.ascontiguousarray(a, float).tobytes())
+    return h.hexdigest()[:16]
+
+
+def _toml_value(v):
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, str):
+        return json.dumps(v)
+    return repr(float(v))
+
+
+def _soil_toml(base: ParameterSet, fitted: ParameterSet, name, fit: Fit, data) -> str:
+    lines = [f"# Fitted by moonraker diagnose from {data.name}; the literature set {base.name!r} is unchanged.",
+             f"name = {json.dumps(name)}", f"title = {json.dumps(base.meta.title + ' (fitted)')}",
+             'kind = "fitted"',
+             f"source = {json.dumps(f'moonraker diagnose: causes {list(fit.names)} fitted to {data.path}')}",
+             f"fitted_from = {json.dumps([str(data.path), _data_hash(data)])}",
+             f"notes = {json.dumps('fitted values ± standard error: ' + ', '.join(f'{k} = {v:.6g} ± {fit.stderr[k]:.2g}' for k, v in fit.values.items()))}",
+             "", "[made_for]"]
+    for k, v in base.meta.made_for.items():
+        lines.append(f"{k} = {json.dumps(v)}")
+    lines += ["", "[values]"]
+    for k, v in dataclasses.asdict(fitted.values).items():
+        if v is None:
+            continue
+        unit = _si_unit("soil", k)
+        lines.append(f"{k} = {{ value = {_toml_value(v)}, unit = {json.dumps(unit)} }}")
+    return "\n".join(lines) + "\n"
+
+
+def _rover_toml(base: ParameterSet, scale, name, fit: Fit, data) -> str:
+    v = base.values
+    lines = [f"name = {json.dumps(name)}", 'kind = "fitted"',
+             f"source = {json.dumps(f'moonraker diagnose: rover_weight fitted to {data.path} (x{scale:.4f})')}",
+             "", "[values]", f"wheel_set = {json.dumps(v.wheel_set)}",
+             f"body_mass = {v.body_mass * scale!r}", f"body_inertia = {_toml_value([x * scale for x in v.body_inertia])}",
+             f"wheel_mass = {v.wheel_mass * scale!r}", f"wheel_inertia = {_toml_value([x * scale for x in v.wheel_inertia])}",
+             f"wheel_positions = {_toml_value([list(p) for p in v.wheel_positions])}"]
+    if v.body_size:
+        lines.append(f"body_size = {_toml_value(list(v.body_size))}")
+    return "\n".join(lines) + "\n"
+
+
+def _si_unit(kind, key):
+    from .parameters.schema import SCHEMAS, field_specs
+
+    return field_specs(SCHEMAS[kind])[key].unit
+
+
+def write_report(problem, result, base_pred, final: Fit | None, report_dir) -> dict:
+    """Plots of measured against simulated (before/after) and the result as JSON and Markdown."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .uq import _save_png
+
+    out = check_output_dir(report_dir, "--report")
+    files = {}
+    after = None
+    if final is not None:
+        soil_f, run_f = apply_causes(problem.soil, list(final.causes), final.values)
+        after = problem.predict(soil_f, run_f)
+    if problem.kind == "one_wheel":
+        d = problem.data
+        betas = np.unique(np.round(np.degrees(d.beta)))
+        lev = np.round(d.load / (0.1 * np.median(d.load))) * 0.1 * np.median(d.load)
+        loads = np.unique(lev) if len(np.unique(lev)) <= 5 else None
+        colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        for k in problem.outputs:
+            fig, axes = plt.subplots(1, len(betas), figsize=(3.0 * len(betas), 3.0), sharey=True, squeeze=False)
+            for ax, b in zip(axes[0], betas):
+                for j, L in enumerate(loads if loads is not None else [None]):
+                    m = (np.round(np.degrees(d.beta)) == b) & (True if L is None else lev == L)
+                    o = np.argsort(d.slip[m])
+                    col = colors[j % len(colors)]
+                    lab = "" if L is None else f" {L:.0f} N"
+                    ax.errorbar(d.slip[m][o], d.outputs[k][m][o], yerr=problem.sigma[k][m][o], fmt="o", ms=3,
+                                color=col, label="measured" + lab)
+                    ax.plot(d.slip[m][o], base_pred[k][m][o], "--", color=col, lw=1,
+                            label="before" + lab if j == 0 else None)
+                    if after is not None:
+                        ax.plot(d.slip[m][o], after[k][m][o], "-", color=col, lw=1.2,
+                                label="after" + lab if j == 0 else None)
+                ax.set_title(f"β = {b:g}°", fontsize=8)
+                ax.set_xlabel("slip ratio")
+                ax.grid(alpha=0.3)
+            axes[0][0].set_ylabel(k)
+            axes[0][0].legend(fontsize=5)
+            fig.suptitle(f"{k}: measured (points), model before (dashed) and after (solid) the extension",
+                         fontsize=8)
+            files[k] = _save_png(fig, out / f"{k}.png")
+    else:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for i, (r, p) in enumerate(zip(problem.data.runs, base_pred)):
+            ax.plot(r.x, r.y, "k.", ms=2, label="measured" if i == 0 else None)
+            if p is not None:
+                ax.plot(p["x"], p["y"], "r--", lw=1, label="model before" if i == 0 else None)
+            if after is not None and after[i] is not None:
+                ax.plot(after[i]["x"], after[i]["y"], "b-", lw=1, label="after" if i == 0 else None)
+        ax.set_xlabel("x_h [m]")
+        ax.set_ylabel("y_h [m]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        files["trajectories"] = _save_png(fig, out / "trajectories.png")
+    write_json_atomic(out / "diagnosis.json", result)
+    md = [f"# Diagnosis of {result['dataset']}", "", f"**Verdict:** {result['verdict']} (cause: `{result['cause']}`)",
+          "", f"Noise: {result['noise']}. Baseline error {result['baseline_error']['error']:.4f}, "
+          f"χ² per point {result['baseline_chi2_per_point']:.2f}.", "",
+          "| candidate | ΔBIC | χ²/dof | error after | held-out error | parameters |", "|---|---|---|---|---|---|"]
+    for c in result["candidates"]:
+        ps = ", ".join(f"{k} = {v:.4g} ± {c['stderr'][k]:.2g} {c['units'][k]}" for k, v in c["params"].items())
+        ho = "" if c["held_out_error"] is None else f"{c['held_out_error']:.4f}"
+        md.append(f"| {c['name']} | {c['delta_bic']:.1f} | {c['chi2_per_dof']:.2f} | {c['error_after']:.4f} | "
+                  f"{ho} | {ps} |")
+    g = result["gain"]
+    md += ["", f"Gain: error {g['error_before']:.4f} → {g['error_after']:.4f}; held out ({g['held_out_by']}) "
+           f"{g['held_out_error_before']:.4f} → {g['held_out_error_after']:.4f}.", ""]
+    md += [f"![{k}]({Path(v).name})" for k, v in files.items()]
+    write_text_atomic(out / "report.md", "\n".join(md) + "\n")
+    files["markdown"] = str(out / "report.md")
+    return files

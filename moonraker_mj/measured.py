@@ -1,0 +1,341 @@
+"""Measured data in: one-wheel and traverse datasets, and the CMU single-wheel files.
+
+**One-wheel dataset**: ``NAME.csv`` + ``NAME.toml``. CSV, SI, one row per steady condition:
+``slip_ratio`` (eq 10; or ``travel_speed_m_s`` and ``rim_speed_m_s``), ``slip_angle_deg``,
+``load_N``, ``Fx_N``, ``Fy_N`` (soil on wheel, wheel frame, Fy < 0 for β > 0); optional
+``sinkage_m``, ``Fz_N``, ``Mx_Nm``, ``My_Nm``, ``Mz_Nm`` and ``<column>_sd``. TOML: ``[wheel]``
+radius_m, width_m, grouser_count, grouser_height_m; ``[soil]`` set; optional ``[model]`` preset;
+``[source]`` free text.
+
+**Traverse dataset**: a folder with ``manifest.toml`` and one CSV per run (``time_s, x_m, y_m,
+yaw_deg`` in the horizon frame; optional ``omega_<i>_rad_s``). The manifest has ``[rover]`` and
+``[soil]`` set names and ``[[run]]`` tables with ``file, slope_deg, speed_m_s`` (or
+``wheel_rate_rad_s``), ``heading_deg``.
+
+Bad data is rejected with a message naming the file, row and column.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import MoonrakerError
+from .parameters import parse_set
+
+ONE_WHEEL_OUTPUTS = ("Fx_N", "Fy_N", "sinkage_m", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")
+
+
+@dataclass
+class OneWheelDataset:
+    name: str
+    path: str
+    slip: np.ndarray              # eq 10 [-]
+    beta: np.ndarray              # [rad]
+    load: np.ndarray              # [N]
+    outputs: dict                 # name -> values (SI)
+    sd: dict                      # name -> standard deviations (SI), where given
+    wheel: object                 # ParameterSet (from [wheel])
+    soil: str                     # starting soil set
+    model: str | None
+    source: str
+    speed: np.ndarray | None = None  # travel speed [m/s], where given
+    rim_speed: np.ndarray | None = None  # rim speed r ω [m/s], where given
+    groups: dict = field(default_factory=dict)  # extra grouping columns (e.g. trial)
+
+    def __len__(self):
+        return self.slip.size
+
+
+@dataclass
+class TraverseRun:
+    file: str
+    slope_deg: float
+    heading_deg: float
+    speed: float | None
+    wheel_rate: float | None
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray               # [rad]
+    omega: np.ndarray | None = None
+
+
+@dataclass
+class TraverseDataset:
+    name: str
+    path: str
+    rover: str
+    soil: str
+    model: str | None
+    runs: list
+    source: str = ""
+
+
+def _fail(path, msg, row=None, col=None):
+    where = str(path)
+    if row is not None:
+        where += f", row {row}"
+    if col is not None:
+        where += f", column {col!r}"
+    raise MoonrakerError(f"{where}: {msg}")
+
+
+def _read_csv(path) -> tuple[list[str], np.ndarray]:
+    path = Path(path)
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+    except (OSError, UnicodeDecodeError) as e:
+        raise MoonrakerError(f"{path}: cannot read ({e})") from None
+    rows = [r for r in rows if r and not r[0].startswith("#")]
+    if len(rows) < 2:
+        _fail(path, "no data rows")
+    header = [h.strip() for h in rows[0]]
+    if len(set(header)) != len(header):
+        dup = next(h for h in header if header.count(h) > 1)
+        _fail(path, "duplicated column", col=dup)
+    data = np.empty((len(rows) - 1, len(header)))
+    for i, r in enumerate(rows[1:], start=2):
+        if len(r) != len(header):
+            _fail(path, f"{len(r)} values for {len(header)} columns", row=i)
+        for j, v in enumerate(r):
+            try:
+                x = float(v)
+            except ValueError:
+                _fail(path, f"value {v!r} is not a number", row=i, col=header[j])
+            if not math.isfinite(x):
+                _fail(path, f"value {v!r} is not finite", row=i, col=header[j])
+            data[i - 2, j] = x
+    return header, data
+
+
+def _col(path, header, data, name, required=True):
+    if name not in header:
+        if required:
+            close = [h for h in header if h.lower().replace(" ", "_") == name.lower() or h.lower().startswith(
+                name.split("_")[0].lower())]
+            hint = f" (found {', '.join(close)})" if close else ""
+            _fail(path, f"missing column {name!r}{hint}")
+        return None
+    return data[:, header.index(name)]
+
+
+def load_one_wheel(path) -> OneWheelDataset:
+    """Read ``NAME.csv`` + ``NAME.toml`` (pass either) and check units and ranges."""
+    path = Path(path)
+    csv_path, toml_path = path.with_suffix(".csv"), path.with_suffix(".toml")
+    for p in (csv_path, toml_path):
+        if not p.is_file():
+            raise MoonrakerError(f"one-wheel dataset {path.stem}: {p} is missing (need NAME.csv and NAME.toml)")
+    try:
+        meta = tomllib.loads(toml_path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise MoonrakerError(f"{toml_path}: not valid TOML ({e})") from None
+    wheel = _wheel_from_toml(toml_path, meta)
+    soil = meta.get("soil", {}).get("set")
+    if not soil:
+        _fail(toml_path, "missing [soil] set = NAME (the soil set to start from)")
+    header, data = _read_csv(csv_path)
+    known = {"slip_ratio", "travel_speed_m_s", "rim_speed_m_s", "slip_angle_deg", "load_N", *ONE_WHEEL_OUTPUTS}
+    known |= {f"{k}_sd" for k in ONE_WHEEL_OUTPUTS} | {"trial", "group"}
+    for h in header:
+        if h not in known:
+            import difflib
+
+            close = difflib.get_close_matches(h, sorted(known), n=1, cutoff=0.5)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            _fail(csv_path, f"unknown column {h!r}; {hint}(known: {', '.join(sorted(known))})")
+    speed = _col(csv_path, header, data, "travel_speed_m_s", required=False)
+    rim = _col(csv_path, header, data, "rim_speed_m_s", required=False)
+    if "slip_ratio" in header:
+        slip = _col(csv_path, header, data, "slip_ratio")
+    elif speed is not None and rim is not None:
+        slip = eq10_slip(rim, speed * np.cos(np.radians(_col(csv_path, header, data, "slip_angle_deg"))))
+    else:
+        _fail(csv_path, "missing column 'slip_ratio' (or both travel_speed_m_s and rim_speed_m_s)")
+    beta_deg = _col(csv_path, header, data, "slip_angle_deg")
+    load = _col(csv_path, header, data, "load_N")
+    outputs = {k: _col(csv_path, header, data, k, required=k in ("Fx_N", "Fy_N")) for k in ONE_WHEEL_OUTPUTS}
+    outputs = {k: v for k, v in outputs.items() if v is not None}
+    sd = {k: data[:, header.index(f"{k}_sd")] for k in outputs if f"{k}_sd" in header}
+    _check_one_wheel(csv_path, header, slip, beta_deg, load, outputs, sd, wheel)
+    groups = {g: data[:, header.index(g)] for g in ("trial", "group") if g in header}
+    return OneWheelDataset(
+        name=csv_path.stem, path=str(csv_path), slip=slip, beta=np.radians(beta_deg), load=load,
+        outputs=outputs, sd=sd, wheel=wheel, soil=str(soil), model=meta.get("model", {}).get("preset"),
+        source=str(meta.get("source", {}).get("text", meta.get("source", ""))), speed=speed, rim_speed=rim,
+        groups=groups)
+
+
+def eq10_slip(rim_speed, travel_speed):
+    """Slip ratio of thesis eq 10 from rim speed rω and longitudinal speed vx (clipped to [−1, 1])."""
+    rw, vx = np.asarray(rim_speed, float), np.asarray(travel_speed, float)
+    den = np.maximum(np.maximum(np.abs(rw), np.abs(vx)), 1e-12)
+    return np.clip((rw - vx) / den, -1.0, 1.0)
+
+
+def _wheel_from_toml(path, meta):
+    w = meta.get("wheel")
+    if not isinstance(w, dict):
+        _fail(path, "missing [wheel] table (radius_m, width_m, grouser_count, grouser_height_m)")
+    names = {"radius_m": "r", "width_m": "b", "grouser_count": "grouser_count", "grouser_height_m": "grouser_height"}
+    values = {}
+    for k, v in names.items():
+        if k not in w:
+            _fail(path, f"[wheel] needs {k}")
+        values[v] = w[k]
+    return parse_set("wheel", {"kind": "measured", "source": f"{path} [wheel]", "values": values},
+                     path=f"{path} [wheel]", default_name=f"{Path(path).stem}-wheel")
+
+
+def _check_one_wheel(path, header, slip, beta_deg, load, outputs, sd, wheel):
+    def bad(mask, col, msg):
+        if np.any(mask):
+            _fail(path, msg, row=int(np.argmax(mask)) + 2, col=col)
+
+    bad((slip < -1) | (slip > 1), "slip_ratio", "slip ratio outside [-1, 1]")
+    bad(np.abs(beta_deg) > 90, "slip_angle_deg", "slip angle outside [-90, 90] deg")
+    if np.all(np.abs(beta_deg) <= math.pi / 2 + 1e-9) and np.any(np.abs(beta_deg) > 0.05):
+        _fail(path, "all slip angles are within ±1.6: they look like radians; the column is in degrees",
+              col="slip_angle_deg")
+    bad(load <= 0, "load_N", "load must be > 0 N")
+    if np.median(load) < 0.05:
+        _fail(path, f"median load {np.median(load):g} N: clearly not in newtons (kN?)", col="load_N")
+    for k in ("Fx_N", "Fy_N"):
+        bad(np.abs(outputs[k]) > 20 * load, k, "force over 20 times the load: units clearly off")
+    r = wheel.values.r
+    if "sinkage_m" in outputs:
+        bad(outputs["sinkage_m"] < -0.1 * r, "sinkage_m", "sinkage far below zero")
+        bad(outputs["sinkage_m"] > r, "sinkage_m",
+            f"sinkage exceeds the wheel radius {r:g} m of [wheel]: millimetres instead of metres, or the wrong wheel?")
+    for k, v in sd.items():
+        bad(v < 0, f"{k}_sd", "standard deviation must be >= 0")
+
+
+def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", per_trial=False) -> OneWheelDataset:
+    """The CMU single-wheel files (shared/data/cmu-3d-terramechanics), mapped to our conventions.
+
+    * slip recomputed for eq 10 with the longitudinal speed: s = (rω − V cosβ)/max(rω, V cosβ);
+    * Fy: the authors' Fy is positive for β > 0 (opposing the sliding); ours is negative;
+    * load = the measured Fz of each row; sinkage mm → m;
+    * uncertainties: between-trial SD (condition means file) or within-trial SD (trials file).
+    """
+    from .parameters import load_wheel
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / ("single_wheel_slip_angle_trials_smooth.csv" if per_trial
+                       else "single_wheel_slip_angle_condition_means_smooth.csv")
+    if not path.is_file():
+        raise MoonrakerError(f"CMU data file {path} not found (github.com/robomechanics/3d-terramechanics)")
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        raise MoonrakerError(f"{path}: no rows")
+    need = ["meas_Vx_mm_s", "meas_Vry_mm_s", "Fx_long_N", "Fy_lat_N", "Fz_load_N", "sinkage_mm"]
+    for k in need:
+        if k not in rows[0]:
+            _fail(path, "missing column", col=k)
+
+    def col(k, i=None):
+        out = []
+        for n, r in enumerate(rows, start=2):
+            try:
+                out.append(float(r[k]))
+            except (KeyError, ValueError):
+                _fail(path, f"value {r.get(k)!r} is not a number", row=n, col=k)
+        return np.array(out)
+
+    beta_deg = col("meas_beta_deg") if "meas_beta_deg" in rows[0] else col("cmd_beta_deg")
+    V, rw = col("meas_Vx_mm_s") * 1e-3, col("meas_Vry_mm_s") * 1e-3
+    slip = eq10_slip(rw, V * np.cos(np.radians(beta_deg)))
+    sdk = "_sd_between_trials" if "Fx_long_N_sd_between_trials" in rows[0] else None
+    sd = {}
+    if sdk:
+        sd = {"Fx_N": col("Fx_long_N" + sdk), "Fy_N": col("Fy_lat_N" + sdk), "Fz_N": col("Fz_load_N" + sdk),
+              "sinkage_m": col("sinkage_mm" + sdk) * 1e-3}
+    elif "std_Fx_long_N" in rows[0]:
+        sd = {"Fx_N": col("std_Fx_long_N"), "Fy_N": col("std_Fy_lat_N"), "Fz_N": col("std_Fz_load_N"),
+              "sinkage_m": col("std_sinkage_mm") * 1e-3}
+    load = col("Fz_load_N")
+    outputs = {"Fx_N": col("Fx_long_N"), "Fy_N": -col("Fy_lat_N"), "Fz_N": load.copy(),
+               "sinkage_m": col("sinkage_mm") * 1e-3}
+    groups = {"cmd_beta_deg": col("cmd_beta_deg"), "cmd_Vry_mm_s": col("cmd_Vry_mm_s")}
+    if "trial" in rows[0]:
+        groups["trial"] = col("trial")
+    return OneWheelDataset(
+        name=path.stem, path=str(path), slip=slip, beta=np.radians(beta_deg), load=load, outputs=outputs, sd=sd,
+        wheel=load_wheel(wheel), soil=soil, model=None,
+        source="CMU Robomechanics Lab (Pavlov & Johnson), github.com/robomechanics/3d-terramechanics @ 55a6e92, MIT",
+        speed=V, rim_speed=rw, groups=groups)
+
+
+def load_traverse(path) -> TraverseDataset:
+    """Read a traverse dataset folder (``manifest.toml`` + run CSVs)."""
+    path = Path(path)
+    man = path / "manifest.toml" if path.is_dir() else path
+    if not man.is_file():
+        raise MoonrakerError(f"traverse dataset {path}: manifest.toml not found")
+    try:
+        meta = tomllib.loads(man.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise MoonrakerError(f"{man}: not valid TOML ({e})") from None
+    runs_meta = meta.get("run")
+    if not isinstance(runs_meta, list) or not runs_meta:
+        _fail(man, "needs one [[run]] table per run (file, slope_deg, speed_m_s or wheel_rate_rad_s, heading_deg)")
+    runs = []
+    for k, rm in enumerate(runs_meta, start=1):
+        where = f"{man} [[run]] #{k}"
+        for key in ("file", "slope_deg", "heading_deg"):
+            if key not in rm:
+                raise MoonrakerError(f"{where}: missing {key}")
+        if ("speed_m_s" in rm) == ("wheel_rate_rad_s" in rm):
+            raise MoonrakerError(f"{where}: give exactly one of speed_m_s or wheel_rate_rad_s")
+        f = man.parent / rm["file"]
+        header, data = _read_csv(f)
+        t = _col(f, header, data, "time_s")
+        x, y, yaw = (_col(f, header, data, c) for c in ("x_m", "y_m", "yaw_deg"))
+        d = np.diff(t)
+        if np.any(d == 0):
+            _fail(f, "duplicated time", row=int(np.argmax(d == 0)) + 3, col="time_s")
+        if np.any(d < 0):
+            _fail(f, "time not increasing", row=int(np.argmax(d < 0)) + 3, col="time_s")
+        if np.max(np.abs(np.diff(x))) > 5.0 or np.max(np.abs(np.diff(y))) > 5.0:
+            _fail(f, "jumps of more than 5 m between samples: units clearly off (mm?)", col="x_m")
+        omega = None
+        if all(f"omega_{i}_rad_s" in header for i in range(1, 5)):
+            omega = np.column_stack([_col(f, header, data, f"omega_{i}_rad_s") for i in range(1, 5)])
+        for key in ("slope_deg", "heading_deg"):
+            v = float(rm[key])
+            if not math.isfinite(v) or abs(v) >= 90 and key == "slope_deg":
+                raise MoonrakerError(f"{where}: {key} = {v} is outside (-90, 90)")
+        runs.append(TraverseRun(file=str(f), slope_deg=float(rm["slope_deg"]), heading_deg=float(rm["heading_deg"]),
+                                speed=float(rm["speed_m_s"]) if "speed_m_s" in rm else None,
+                                wheel_rate=float(rm["wheel_rate_rad_s"]) if "wheel_rate_rad_s" in rm else None,
+                                t=t, x=x, y=y, yaw=np.radians(yaw), omega=omega))
+    return TraverseDataset(name=path.name if path.is_dir() else path.parent.name, path=str(path),
+                           rover=str(meta.get("rover", {}).get("set", "moonraker")),
+                           soil=str(meta.get("soil", {}).get("set", "toyoura")),
+                           model=meta.get("model", {}).get("preset"), runs=runs,
+                           source=str(meta.get("source", {}).get("text", "")))
+
+
+def load_dataset(path):
+    """A one-wheel dataset (NAME.csv/.toml), a traverse folder, or the CMU data folder/file."""
+    p = Path(path)
+    if p.is_dir() and (p / "manifest.toml").is_file():
+        return load_traverse(p)
+    if p.is_dir() and (p / "single_wheel_slip_angle_condition_means_smooth.csv").is_file():
+        return read_cmu_single_wheel(p)
+    if p.name.startswith("single_wheel_slip_angle") and p.suffix == ".csv":
+        return read_cmu_single_wheel(p)
+    if p.suffix in (".csv", ".toml", "") and (p.with_suffix(".toml").is_file() or p.with_suffix(".csv").is_file()):
+        return load_one_wheel(p)
+    raise MoonrakerError(f"{path}: not a one-wheel dataset (NAME.csv + NAME.toml), a traverse folder "
+                         "(manifest.toml) or the CMU data")

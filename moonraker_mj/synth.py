@@ -1,0 +1,156 @@
+"""Synthetic datasets with a hidden effect, for testing the diagnosis blind.
+
+``synth_one_wheel`` and ``synth_traverse`` run the truth model — the starting parameter set with
+one effect applied (a catalogue cause, or an effect outside the catalogue) — over a realistic
+test plan, add measurement noise and write the dataset formats of :mod:`moonraker_mj.measured`.
+Nothing in the written files names the effect; the caller keeps the truth.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ._io import atomic_path, check_output_dir, write_text_atomic
+from .diagnose import CATALOGUE, apply_causes
+from .errors import MoonrakerError
+from .parameters import load_soil, load_wheel
+from .terramechanics import WheelSoilModel
+
+# effects outside the catalogue: a constant force-sensor offset, a zero error of the sinkage gauge
+OUTSIDE_EFFECTS = {"fx_offset": "N", "sinkage_offset": "m"}
+
+
+def _truth(soil_name, effect, magnitude):
+    soil = load_soil(soil_name)
+    if effect in (None, "none") or effect in OUTSIDE_EFFECTS:
+        return soil, {}
+    if effect not in CATALOGUE:
+        raise MoonrakerError(f"--effect {effect!r}: not in the catalogue ({', '.join(CATALOGUE)}) nor one of "
+                             f"{', '.join(OUTSIDE_EFFECTS)}")
+    cause = CATALOGUE[effect]
+    mags = np.atleast_1d(np.asarray(magnitude, dtype=float))
+    if len(mags) != len(cause.params):
+        raise MoonrakerError(f"--effect {effect}: give {len(cause.params)} magnitude(s) "
+                             f"({', '.join(p.name for p in cause.params)})")
+    values = {}
+    for p, m in zip(cause.params, mags):
+        x = m / p.display
+        if not p.lo <= x <= p.hi:
+            raise MoonrakerError(f"--magnitude {m:g} for {p.name} is outside [{p.lo * p.display:g}, "
+                                 f"{p.hi * p.display:g}] {p.display_unit or p.unit}")
+        values[p.name] = x
+    return apply_causes(soil, [cause], values)
+
+
+def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="pfm2-smooth", seed=0,
+                    noise=0.02, sinkage_noise=5e-4, load=16.985) -> Path:
+    """Write ``out.csv`` + ``out.toml``: 8 slips × 4 slip angles × 3 loads, two travel speeds."""
+    rng = np.random.default_rng(seed)
+    soil_t, _ = _truth(soil, effect, magnitude)
+    w = load_wheel(wheel)
+    s = np.array([-0.5, -0.2, 0.0, 0.1, 0.2, 0.35, 0.5, 0.7])
+    b = np.radians([0.0, 8.0, 16.0, 30.0])
+    L = np.array([0.5, 1.0, 1.6]) * load
+    S, B, W = (x.ravel() for x in np.meshgrid(s, b, L, indexing="ij"))
+    V = np.where(np.arange(S.size) % 2 == 0, 0.02, 0.08)  # travel speeds [m/s]
+    m = WheelSoilModel(soil_t, w, _options(soil))
+    if soil_t.values.k_speed != 0.0:
+        vx, vy = V * np.cos(B), V * np.sin(B)
+        om = np.where(S >= 0, vx / (m.slip_radius * np.maximum(1 - S, 1e-9)), vx * (1 + S) / m.slip_radius)
+        res, _, _ = m.at_velocity(vx, vy, om, W=W)
+    else:
+        res = m.at_load(S, B, W)
+    if np.any(res.status != 0):
+        raise MoonrakerError("the truth model cannot carry some of the loads of the test plan")
+    fx, fy, h = res.Fx.copy(), res.Fy.copy(), res.sinkage_m.copy()
+    if effect == "fx_offset":
+        fx = fx + float(magnitude)
+    elif effect == "sinkage_offset":
+        h = h + float(magnitude)
+    sdF = noise * W
+    cols = {
+        "slip_ratio": S, "slip_angle_deg": np.degrees(B), "load_N": W, "travel_speed_m_s": V,
+        "Fx_N": fx + rng.normal(0.0, sdF), "Fy_N": fy + rng.normal(0.0, sdF),
+        "sinkage_m": h + rng.normal(0.0, sinkage_noise, h.size),
+        "Fx_N_sd": sdF, "Fy_N_sd": sdF, "sinkage_m_sd": np.full_like(h, sinkage_noise),
+    }
+    out = Path(out)
+    check_output_dir(out.parent if str(out.parent) else Path("."), "--out")
+    _write_csv(out.with_suffix(".csv"), cols)
+    v = w.values
+    toml = (f"[wheel]\nradius_m = {v.r!r}\nwidth_m = {v.b!r}\ngrouser_count = {v.grouser_count}\n"
+            f"grouser_height_m = {v.grouser_height!r}\n\n[soil]\nset = \"{soil}\"\n\n"
+            f"[source]\ntext = \"synthetic one-wheel data (moonraker synth, seed {seed})\"\n")
+    write_text_atomic(out.with_suffix(".toml"), toml)
+    return out.with_suffix(".csv")
+
+
+def _options(soil_name):
+    from .diagnose import _options_for
+
+    return _options_for(load_soil(soil_name))
+
+
+def _write_csv(path, cols: dict):
+    names = list(cols)
+    arr = np.column_stack([np.asarray(cols[k], float) for k in names])
+    buf = io.StringIO()
+    buf.write(",".join(names) + "\n")
+    np.savetxt(buf, arr, delimiter=",", fmt="%.10g")
+    with atomic_path(path, suffix=".csv") as tmp:
+        tmp.write_text(buf.getvalue(), encoding="utf-8")
+
+
+def synth_traverse(out_dir, *, effect=None, magnitude=0.0, soil="toyoura", rover="moonraker", seed=0,
+                   position_noise=0.003, yaw_noise_deg=0.3, duration=30.0, hz=5.0,
+                   runs=((10.0, 0.0, 0.03), (20.0, 0.0, 0.03), (10.0, 10.0, 0.06), (20.0, 10.0, 0.06))) -> Path:
+    """Write a traverse dataset folder: four runs (slope, heading, speed) of ``duration`` s."""
+    from .sim import RunConfig, simulate
+
+    rng = np.random.default_rng(seed)
+    if effect in OUTSIDE_EFFECTS:
+        raise MoonrakerError(f"--effect {effect}: an outside effect for one-wheel data only")
+    soil_t, run = _truth(soil, effect, magnitude)
+    out = check_output_dir(out_dir, "--out")
+    lines = ["[rover]", f'set = "{rover}"', "", "[soil]", f'set = "{soil}"', "", "[source]",
+             f'text = "synthetic traverses (moonraker synth, seed {seed})"', ""]
+    for k, (slope, heading, speed) in enumerate(runs, start=1):
+        cfg = RunConfig(slope_deg=slope + math.degrees(run.get("slope_offset", 0.0)),
+                        heading_deg=heading + math.degrees(run.get("heading_offset", 0.0)), speed=speed,
+                        duration=duration, soil=soil_t, rover=rover, record_hz=hz,
+                        mass_scale=run.get("mass_scale", 1.0), wheel_rate_scale=run.get("wheel_rate_scale", 1.0))
+        res = simulate(cfg)
+        if res.summary["status"] != "ok":
+            raise MoonrakerError(f"truth run {k} ended {res.summary['status']}")
+        n = len(res.data)
+        cols = {"time_s": res.column("time_s"),
+                "x_m": res.column("x_m") + rng.normal(0, position_noise, n),
+                "y_m": res.column("y_m") + rng.normal(0, position_noise, n),
+                "yaw_deg": np.degrees(np.unwrap(res.column("yaw_rad"))) + rng.normal(0, yaw_noise_deg, n)}
+        fname = f"run{k}.csv"
+        _write_csv(out / fname, cols)
+        lines += ["[[run]]", f'file = "{fname}"', f"slope_deg = {slope!r}", f"heading_deg = {heading!r}",
+                  f"speed_m_s = {speed!r}", ""]
+    write_text_atomic(out / "manifest.toml", "\n".join(lines))
+    return out
+
+
+def default_magnitude(effect):
+    """A clearly detectable but realistic magnitude per effect (display units)."""
+    return {"cohesion": 800.0, "friction_angle": 33.0, "pressure_sinkage_modulus": 0.4, "sinkage_exponent": 1.45,
+            "slip_sinkage": 0.6, "shear_modulus": 2.5, "rear_ratio": 0.9, "max_stress_angle": (0.25, 0.3),
+            "side_force_scale": 3.0, "grouser_effectiveness": 0.5, "speed_dependence": 0.2,
+            "rover_weight": 0.8, "slope_offset": 2.0, "heading_offset": 3.0, "wheel_speed_bias": 0.9,
+            "fx_offset": 1.5, "sinkage_offset": 0.004}.get(effect, 0.0)
+
+
+def truth_value(effect, magnitude, soil="toyoura"):
+    """The truth of an effect as the diagnosis reports it: {param: value in display units}."""
+    cause = CATALOGUE[effect]
+    mags = np.atleast_1d(np.asarray(magnitude, float))
+    return {p.name: float(m) for p, m in zip(cause.params, mags)}
+

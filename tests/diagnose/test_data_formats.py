@@ -1,0 +1,146 @@
+"""Measured-data formats: readers, the CMU mapping, and bad data rejected with file, row, column."""
+
+import re
+
+import numpy as np
+import pytest
+
+from moonraker_mj import MoonrakerError
+from moonraker_mj.cli import main
+from moonraker_mj.measured import load_dataset, load_one_wheel, load_traverse, read_cmu_single_wheel
+
+from ..conftest import shared_data_or_skip
+
+TOML = """[wheel]
+radius_m = 0.09
+width_m = 0.08
+grouser_count = 0
+grouser_height_m = 0.0
+
+[soil]
+set = "toyoura"
+
+[source]
+text = "test"
+"""
+CSV = """slip_ratio,slip_angle_deg,load_N,Fx_N,Fy_N,sinkage_m
+0.1,0,17.0,-1.4,0.0,0.0145
+0.2,10,17.0,-1.0,-2.2,0.0147
+0.4,10,17.0,0.0,-1.7,0.0151
+"""
+
+
+def _one_wheel(tmp_path, csv=CSV, toml=TOML):
+    (tmp_path / "d.csv").write_text(csv)
+    (tmp_path / "d.toml").write_text(toml)
+    return tmp_path / "d.csv"
+
+
+def test_one_wheel_reads(tmp_path):
+    d = load_one_wheel(_one_wheel(tmp_path))
+    assert len(d) == 3 and d.soil == "toyoura" and d.wheel.values.r == 0.09
+    assert np.allclose(np.degrees(d.beta), [0, 10, 10]) and d.outputs["Fy_N"][1] == -2.2
+    speeds = CSV.replace("slip_ratio,", "travel_speed_m_s,rim_speed_m_s,").replace("\n0.1,", "\n0.03,0.0333,") \
+        .replace("\n0.2,", "\n0.03,0.0375,").replace("\n0.4,", "\n0.03,0.05,")
+    d = load_one_wheel(_one_wheel(tmp_path, speeds))
+    assert d.slip[0] == pytest.approx(0.1, abs=1e-3) and d.rim_speed is not None
+
+
+@pytest.mark.parametrize("change, pattern", [
+    (("Fy_N", "Fy"), r"unknown column 'Fy'; did you mean 'Fy_N'"),
+    (("load_N,", ""), r"values for|missing column 'load_N'"),
+    (("0.2,10,17.0", "0.2,10,nan"), r"row 3, column 'load_N': value 'nan' is not finite"),
+    (("0.2,10,17.0", "0.2,10,abc"), r"row 3, column 'load_N': value 'abc' is not a number"),
+    (("17.0,-1.4", "0.017,-1.4"), r"force over 20 times the load|not in newtons"),
+    (("0.0145", "14.5"), r"row 2, column 'sinkage_m': sinkage exceeds the wheel radius"),
+    (("0.1,0,17.0", "1.5,0,17.0"), r"row 2, column 'slip_ratio': slip ratio outside"),
+])
+def test_bad_one_wheel_data(tmp_path, change, pattern):
+    with pytest.raises(MoonrakerError, match=pattern):
+        load_one_wheel(_one_wheel(tmp_path, CSV.replace(*change)))
+
+
+def test_angles_in_radians_and_wheel_problems(tmp_path):
+    rad = CSV.replace(",10,", ",0.17,")
+    with pytest.raises(MoonrakerError, match="look like radians"):
+        load_one_wheel(_one_wheel(tmp_path, rad))
+    with pytest.raises(MoonrakerError, match=r"\[wheel\] needs grouser_height_m"):
+        load_one_wheel(_one_wheel(tmp_path, toml=TOML.replace("grouser_height_m = 0.0\n", "")))
+    with pytest.raises(MoonrakerError, match="grouser_count = 12 needs grouser_height > 0"):
+        load_one_wheel(_one_wheel(tmp_path, toml=TOML.replace("grouser_count = 0", "grouser_count = 12")))
+    with pytest.raises(MoonrakerError, match=r"x.toml is missing"):
+        (tmp_path / "x.csv").write_text(CSV)
+        load_one_wheel(tmp_path / "x.csv")
+
+
+MANIFEST = """[rover]
+set = "moonraker"
+[soil]
+set = "toyoura"
+[[run]]
+file = "r1.csv"
+slope_deg = 10.0
+heading_deg = 0.0
+speed_m_s = 0.03
+"""
+
+
+def _traverse(tmp_path, run="time_s,x_m,y_m,yaw_deg\n0,0,0,0\n0.2,0.007,-0.001,0\n0.4,0.014,-0.002,0\n",
+              manifest=MANIFEST):
+    d = tmp_path / "trav"
+    d.mkdir(exist_ok=True)
+    (d / "manifest.toml").write_text(manifest)
+    (d / "r1.csv").write_text(run)
+    return d
+
+
+def test_traverse_reads_and_rejects(tmp_path):
+    ds = load_traverse(_traverse(tmp_path))
+    assert len(ds.runs) == 1 and ds.runs[0].slope_deg == 10 and ds.rover == "moonraker"
+    with pytest.raises(MoonrakerError, match=r"r1.csv, row 4, column 'time_s': duplicated time"):
+        load_traverse(_traverse(tmp_path, "time_s,x_m,y_m,yaw_deg\n0,0,0,0\n0.2,0.1,0,0\n0.2,0.2,0,0\n"))
+    with pytest.raises(MoonrakerError, match=r"row 4, column 'time_s': time not increasing"):
+        load_traverse(_traverse(tmp_path, "time_s,x_m,y_m,yaw_deg\n0,0,0,0\n0.4,0.1,0,0\n0.2,0.2,0,0\n"))
+    with pytest.raises(MoonrakerError, match="missing column 'yaw_deg'"):
+        load_traverse(_traverse(tmp_path, "time_s,x_m,y_m,heading\n0,0,0,0\n0.2,0.1,0,0\n"))
+    with pytest.raises(MoonrakerError, match="units clearly off"):
+        load_traverse(_traverse(tmp_path, "time_s,x_m,y_m,yaw_deg\n0,0,0,0\n0.2,70,0,0\n"))
+    with pytest.raises(MoonrakerError, match="exactly one of speed_m_s or wheel_rate_rad_s"):
+        load_traverse(_traverse(tmp_path, manifest=MANIFEST.replace("speed_m_s = 0.03", "")))
+
+
+def test_cmu_reader_maps_signs_and_slip():
+    path = shared_data_or_skip("cmu-3d-terramechanics")
+    d = read_cmu_single_wheel(path)
+    assert len(d) == 63 and d.wheel.values.r == 0.058
+    b = np.degrees(d.beta)
+    # the authors' Fy is positive for beta > 0; ours opposes the sliding: negative
+    assert np.all(d.outputs["Fy_N"][b > 20] < 0)
+    # eq 10 slip with the longitudinal speed V cos(beta): locked wheel -1, large rim speed +1
+    assert d.slip.min() == -1.0 and d.slip.max() == pytest.approx(1.0, abs=1e-9)
+    i = np.argmin(np.abs(b - 30) + np.abs(d.rim_speed - 0.02))
+    assert d.slip[i] == pytest.approx((0.02 - d.speed[i] * np.cos(d.beta[i])) / 0.02, abs=1e-3)
+    assert d.sd["Fx_N"].shape == (63,) and 0.1 < np.median(d.sd["Fx_N"]) < 1.0
+    trials = read_cmu_single_wheel(path, per_trial=True)
+    assert len(trials) == 189 and "trial" in trials.groups
+    assert load_dataset(path).name == d.name
+
+
+def test_cli_synth_and_diagnose(tmp_path, capsys):
+    import json
+
+    rc = main(["synth", "--effect", "side_force_scale", "--magnitude", "3", "--out", str(tmp_path / "s"), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["path"].endswith("s.csv")
+    rc = main(["diagnose", str(tmp_path / "s.csv"), "--json", "--quiet", "--no-write", "--report", str(tmp_path / "r")])
+    d = json.loads(capsys.readouterr().out)
+    assert rc == 0 and d["cause"] == "side_force_scale"
+    for k in ("baseline_error", "cause", "candidates", "gain", "confounded_with", "extended_set"):
+        assert k in d
+    for c in d["candidates"]:
+        assert {"name", "params", "stderr", "score", "error_after"} <= set(c)
+    assert {"error_before", "error_after", "held_out_error_before", "held_out_error_after"} <= set(d["gain"])
+    assert (tmp_path / "r" / "report.md").exists() and (tmp_path / "r" / "Fy_N.png").exists()
+    assert main(["diagnose", str(tmp_path / "nothing.csv")]) == 2
+    assert re.search("not a one-wheel dataset|missing", capsys.readouterr().err)
+    assert main(["synth", "--effect", "gravity_waves", "--out", str(tmp_path / "x")]) == 2
