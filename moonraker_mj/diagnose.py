@@ -80,7 +80,7 @@ CATALOGUE = {c.name: c for c in (
     Cause("pressure_sinkage_modulus", "pressure–sinkage modulus (k'φ and k'c, or kφ and kc), as a factor",
           (Param("k_scale", "1", 0.02, 50.0, log=True),), "soil"),
     Cause("sinkage_exponent", "pressure–sinkage exponent n", (Param("n", "1", 0.3, 2.6),), "soil"),
-    Cause("slip_sinkage", "slip-dependent sinkage: exponent n + n1|s| (Ding et al. 2011)",
+    Cause("slip_sinkage", "slip-dependent sinkage: exponent n + n1 s_t, s_t the total slip (Ding et al. 2011)",
           (Param("n1", "1", -1.5, 3.0),), "soil"),
     Cause("shear_modulus", "shear deformation moduli kx, ky (or K), as a factor",
           (Param("kshear_scale", "1", 0.02, 50.0, log=True),), "soil"),
@@ -435,39 +435,62 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
         x0.update({k: v for k, v in start.items() if k in x0})
     lo = np.array([_to_u(p, p.lo if not p.log else max(p.lo, 1e-12)) for p in params])
     hi = np.array([_to_u(p, p.hi) for p in params])
-    u0 = np.clip(np.array([_to_u(p, max(x0[p.name], 1e-12) if p.log else x0[p.name]) for p in params]),
-                 lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
+    span = hi - lo
+    u0 = np.array([_to_u(p, max(x0[p.name], 1e-12) if p.log else x0[p.name]) for p in params])
+    # optimise in z = (u - lo)/(hi - lo) in [0, 1], so finite-difference steps are a fixed share of
+    # each parameter's range (a cohesion step must be pascals, not micro-pascals)
+    # (a start on a bound stalls the trust-region steps, which scale with the distance to it)
+    z0 = np.clip((u0 - lo) / span, 0.01, 0.99)
     rows = None if mask is None else mask
 
-    def values_of(u):
-        return {p.name: _from_u(p, ui) for p, ui in zip(params, u)}
+    def values_of(z):
+        return {p.name: _from_u(p, lo_i + zi * s) for p, zi, lo_i, s in zip(params, z, lo, span)}
 
-    def fun(u):
-        soil, run = apply_causes(problem.soil, causes, values_of(u))
+    def fun(z):
+        soil, run = apply_causes(problem.soil, causes, values_of(z))
         return problem.residuals(problem.predict(soil, run), rows)
 
     if not params:
-        r = fun(u0)
+        r = fun(z0)
         return Fit((), {}, {}, float(r @ r), r.size, 0, float(r @ r), float(r @ r), [])
-    scale = hi - lo
-    sol = least_squares(fun, u0, bounds=(lo, hi), x_scale=scale, diff_step=1e-3 if problem.kind == "traverse"
-                        else 1e-6, max_nfev=max_nfev, method="trf")
+    h = 2e-3 if problem.kind == "traverse" else 1e-5  # absolute step in z (a share of the range)
+    cache = {}
+
+    def fun_cached(z):
+        key = z.tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = fun(z)
+        return cache[key]
+
+    def jac(z):
+        f0 = fun_cached(z)
+        J = np.empty((f0.size, z.size))
+        for i in range(z.size):
+            step = h if z[i] + h <= 1.0 else -h  # one-sided, away from the upper bound
+            zi = z.copy()
+            zi[i] += step
+            J[:, i] = (fun(zi) - f0) / step
+        return J
+
+    sol = least_squares(fun_cached, z0, jac=jac, bounds=(np.zeros(len(params)), np.ones(len(params))),
+                        max_nfev=max_nfev, method="trf")
     r = sol.fun
     chi2 = float(r @ r)
     n, k = r.size, len(params)
     J = sol.jac
     try:
-        cov_u = np.linalg.pinv(J.T @ J) * max(1.0, chi2 / max(n - k, 1))
+        cov_z = np.linalg.pinv(J.T @ J) * max(1.0, chi2 / max(n - k, 1))
     except np.linalg.LinAlgError:  # pragma: no cover
-        cov_u = np.full((k, k), np.nan)
+        cov_z = np.full((k, k), np.nan)
     vals = values_of(sol.x)
     se = {}
     for i, p in enumerate(params):
-        d = vals[p.name] if p.log else 1.0  # dx/du
-        se[p.name] = float(abs(d) * math.sqrt(max(cov_u[i, i], 0.0)))
-    sd = np.sqrt(np.maximum(np.diag(cov_u), 1e-300))
-    corr = (cov_u / np.outer(sd, sd)).tolist() if k > 1 else []
-    at_bound = [p.name for p, ui, a, b in zip(params, sol.x, lo, hi) if min(ui - a, b - ui) < 1e-6 * (b - a)]
+        d = span[i] * (vals[p.name] if p.log else 1.0)  # dx/dz
+        se[p.name] = float(abs(d) * math.sqrt(max(cov_z[i, i], 0.0)))
+    sd = np.sqrt(np.maximum(np.diag(cov_z), 1e-300))
+    corr = (cov_z / np.outer(sd, sd)).tolist() if k > 1 else []
+    at_bound = [p.name for p, zi in zip(params, sol.x) if min(zi, 1 - zi) < 1e-6]
     return Fit(tuple(causes), vals, se, chi2, n, k, chi2 + k * math.log(n), chi2 + 2 * k, at_bound, corr)
 
 

@@ -101,7 +101,7 @@ class SoilParameters:
     )
     X_c: float = _f("Xc", "rad", "soil destructive angle (default 45° − φ/2)", 0.0, 90 * DEG, required=False, lo_open=True, equation="eq 25")
     # submodels that extend the thesis's model (defaults: off / as modelled)
-    n1: float = _f("n1", "1", "slip-sinkage: exponent n + n1|s| (Ding et al. 2011; default 0)", -3.0, 3.0, required=False)
+    n1: float = _f("n1", "1", "slip-sinkage: exponent n + n1 s_t, s_t the total slip (Ding et al. 2011; default 0)", -3.0, 3.0, required=False)
     bulldozing_scale: float = _f("", "1", "scale of the side-wall bulldozing force (default 1)", 0.0, 50.0, required=False)
     grouser_scale: float = _f("", "1", "grouser effectiveness, scale of the grouser forces (default 1)", 0.0, 10.0, required=False)
     k_speed: float = _f("k_v", "1", "lateral rate sensitivity: Fy × (1 + k_v ln(v/v_ref)) (default 0)", -1.0, 1.0, required=False)

@@ -54,6 +54,7 @@ needs_mirror = _jit(_km.needs_mirror)
 standstill_factor = _jit(_km.standstill_factor)
 over_spin_weight = _jit(_km.over_spin_weight)
 lateral_rate_factor = _jit(_km.lateral_rate_factor)
+total_slip = _jit(_km.total_slip)
 
 # option codes (strings of options.OPTIONS -> ints for the compiled code)
 CODES = {
@@ -139,12 +140,13 @@ def _stress(P, k, n, th, thf, thr, thm):
 
 
 @nb.njit(cache=True)
-def _pressure_law(P, s):
-    """(k, n) of the pressure–sinkage law at slip s: with the slip-sinkage submodel
-    n = n0 + n1 |s| (Ding et al. 2011), and for Reece k = (c k'c + γ b k'φ)/b^n."""
+def _pressure_law(P, s_t):
+    """(k, n) of the pressure–sinkage law: with the slip-sinkage submodel n = n0 + n1 s_t
+    (Ding et al. 2011, with the total slip s_t of :func:`kinematics.total_slip`), and for
+    Reece k = (c k'c + γ b k'φ)/b^n."""
     if P.n1 == 0.0:
         return P.k, P.n
-    n = max(P.n + P.n1 * abs(s), 0.05)
+    n = max(P.n + P.n1 * s_t, 0.05)
     if P.k_num > 0.0:
         return P.k_num / P.b ** n, n
     return P.k, n
@@ -188,7 +190,7 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
         out[I_STATUS] = NO_CONTACT
         return
     # step 4: shear moduli, stresses on Gauss–Legendre nodes split at θm
-    kp, npw = _pressure_law(P, s)
+    kp, npw = _pressure_law(P, total_slip(mu, muy, P.r_e) if P.n1 != 0.0 else 0.0)
     if P.shear == 0:
         kx = ishigami_shear_modulus(ab, P.kx0, P.kx1, P.kx2, P.beta_clip)
         ky = ishigami_shear_modulus(ab, P.ky0, P.ky1, P.ky2, P.beta_clip)

@@ -32,6 +32,19 @@ def slip_angle(v_x, v_y, v_eps=V_EPS):
     return np.arctan2(v_y, np.maximum(np.abs(v_x), v_eps))
 
 
+def total_slip(mu, mu_y, r_e):
+    r"""Total slip: the rim's slip speed over the larger of the centre and rim speeds,
+
+    .. math:: s_t = \frac{\sqrt{(\mu - r_e)^2 + \mu_y^2}}{\max(\sqrt{\mu^2 + \mu_y^2},\ r_e)} \in [0, 1]
+
+    in the kinematic lengths μ = vx/ω, μ_y = vy/ω. It is |s| of eq 10 for β = 0, and stays a
+    measure of slip at large slip angles, where eq 10 loses it (a locked wheel sliding sideways
+    has s = 0 but s_t = 1). Used by the slip-sinkage submodel (deriv.).
+    """
+    num = np.sqrt((mu - r_e) ** 2 + mu_y**2)
+    return np.minimum(num / np.maximum(np.sqrt(mu * mu + mu_y * mu_y), r_e), 1.0)
+
+
 def over_spin_weight(v_x, r_omega):
     r"""Position in the *over-spinning* quadrant, where the rim turns forward (rω > 0) while the
     centre moves backward (vx < 0): :math:`q = |v_x| / (|v_x| + |r\omega|)` ∈ [0, 1].
