@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import io
 import itertools
 import json
@@ -27,7 +28,7 @@ import numpy as np
 
 from ._io import atomic_path, canonical_hash, check_output_dir, write_json_atomic
 from ._progress import Progress
-from .errors import MoonrakerError
+from .errors import MoonrakerError, check_range
 from .sim import RunConfig, RunResult, simulate
 
 SUMMARY_COLUMNS = ("case_id", "slope_deg", "heading_deg", "speed_m_s", "soil", "input", "status", "duration_s",
@@ -64,6 +65,9 @@ def run_batch(configs, *, workers=None, progress=True, on_result=None, tables=No
     calling thread as each run completes.
     """
     configs = [c.validate() for c in configs]
+    if workers is not None:
+        check_range("--workers", workers, 1, 1024)
+        workers = int(workers)
     workers = workers or default_workers()
     if tables is None:
         tables = tables_for(configs)
@@ -104,9 +108,13 @@ def parse_values(flag, text, *, kind=float):
     elif ":" in text:
         parts = text.split(":")
         try:
+            if len(parts) not in (2, 3):
+                raise ValueError
             a, b, step = (float(x) for x in parts) if len(parts) == 3 else (float(parts[0]), float(parts[1]), 1.0)
         except ValueError:
-            raise MoonrakerError(f"{flag} {text!r}: use start:stop:step, e.g. 0:20:5") from None
+            raise MoonrakerError(f"{flag} {text!r}: use start:stop:step (or start:stop, step 1), e.g. 0:20:5") from None
+        if not all(np.isfinite([a, b, step])):
+            raise MoonrakerError(f"{flag} {text!r}: start, stop and step must be finite numbers")
         if step <= 0 or b < a:
             raise MoonrakerError(f"{flag} {text!r}: need stop >= start and step > 0")
         n = int(np.floor((b - a) / step + 1e-9)) + 1
@@ -118,6 +126,8 @@ def parse_values(flag, text, *, kind=float):
             vals = [kind(v) for v in text.split(",") if v.strip()]
         except ValueError:
             raise MoonrakerError(f"{flag} {text!r}: give numbers separated by commas, or start:stop:step") from None
+        if not all(np.isfinite(vals)):
+            raise MoonrakerError(f"{flag} {text!r}: the values must be finite numbers")
     if not vals:
         raise MoonrakerError(f"{flag}: no values")
     return vals
@@ -135,11 +145,34 @@ def expand_grid(base: RunConfig, axes: dict) -> list[RunConfig]:
 
 
 def case_id(cfg: RunConfig) -> str:
-    """Stable id of a case: the hash of its configuration (the same case resumes).
-    Numbers are compared as floats, so ``duration=20`` and ``20.0`` are the same case."""
+    """Stable id of a case: the hash of its configuration, of the content of the soil, wheel
+    and rover sets it names, and of the simulation code, so the same case resumes but an
+    edited parameter set or a new code version runs again. Numbers are compared as floats,
+    so ``duration=20`` and ``20.0`` are the same case."""
+    from .parameters import load_rover, load_soil, load_wheel
+
     d = dataclasses.asdict(cfg)
     d.pop("table_dir", None)
+    rover = load_rover(cfg.rover)
+    d["_content"] = {"soil": load_soil(cfg.soil).content_hash,
+                     "wheel": load_wheel(cfg.wheel or rover.values.wheel_set).content_hash,
+                     "rover": rover.content_hash, "code": _code_hash()}
     return canonical_hash(_numbers_as_float(json.loads(json.dumps(d, default=str))), n=12)
+
+
+@functools.lru_cache(maxsize=1)
+def _code_hash() -> str:
+    """Version and the source of the wheel–soil model and the co-simulation."""
+    import hashlib
+
+    from . import __version__
+
+    h = hashlib.sha256(__version__.encode())
+    root = Path(__file__).resolve().parent
+    for f in sorted([*(root / "terramechanics").glob("*.py"), *(root / "sim").glob("*.py")]):
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def _numbers_as_float(x):
@@ -200,7 +233,8 @@ def sweep(base: RunConfig, axes: dict, out_dir, *, workers=None, scheduler=None,
     if len(set(ids)) != len(ids):
         raise MoonrakerError("the sweep has duplicate cases (repeated values on an axis)")
     write_json_atomic(out / "sweep.json", {"base": dataclasses.asdict(base), "axes": axes, "cases": len(configs)})
-    done = completed_cases(out)
+    wanted = set(ids)
+    done = {k: v for k, v in completed_cases(out).items() if k in wanted}  # other sweeps' cases stay on disk
     todo = [(cid, c) for cid, c in zip(ids, configs) if cid not in done]
     rows = dict(done)
     t0 = time.perf_counter()
@@ -244,7 +278,7 @@ def run_on_dask(configs, scheduler, *, ids=None, progress=True):
     ids = ids or [case_id(c) for c in configs]
     try:
         client = scheduler if hasattr(scheduler, "submit") else Client(scheduler, timeout=20)
-    except (OSError, TimeoutError) as e:
+    except (OSError, TimeoutError, ValueError, TypeError) as e:
         raise MoonrakerError(f"cannot reach the Dask scheduler {scheduler!r} ({e})") from None
     own = client is not scheduler
     bar = Progress(len(configs), "sweep (dask)", enabled=progress)

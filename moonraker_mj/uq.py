@@ -23,31 +23,22 @@ from pathlib import Path
 
 import numpy as np
 
+from . import variants as V
 from ._io import atomic_path, check_output_dir, write_json_atomic
 from .batch import run_batch
 from .errors import MoonrakerError
 from .forcetable import build_force_table
 from .forcetable.build import default_grid_for
-from .parameters import ParameterSet, load_soil
-from .parameters.schema import UNIT_FACTORS, field_specs
+from .parameters import ParameterSet, load_rover, load_soil
+from .parameters.schema import UNIT_FACTORS
 from .sim import RunConfig
 from .terramechanics import WheelSoilModel
-
-SOIL_SPECS = None
-
-
-def _soil_specs():
-    global SOIL_SPECS
-    if SOIL_SPECS is None:
-        from .parameters.schema import SoilParameters
-
-        SOIL_SPECS = field_specs(SoilParameters)
-    return SOIL_SPECS
 
 
 @dataclass(frozen=True)
 class ParameterDistribution:
-    """One soil parameter: ``uniform`` on [a, b] or ``normal`` with mean a, sd b (SI)."""
+    """One soil parameter or scale (see :mod:`moonraker_mj.variants`): ``uniform`` on [a, b],
+    or ``normal`` with mean a and sd b, truncated to the parameter's valid range (SI)."""
 
     name: str
     kind: str
@@ -55,30 +46,36 @@ class ParameterDistribution:
     b: float
 
 
-_VARY = re.compile(r"^\s*(\w+)\s*=\s*([-+0-9.eE]+)\s*([:~])\s*([-+0-9.eE]+)\s*([A-Za-z/^0-9()+*]*)\s*$")
+_NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_VARY = re.compile(rf"^\s*(\w+)\s*=\s*({_NUM})\s*([:~])\s*({_NUM})\s*([A-Za-z/^0-9()+*]*)\s*$")
 
 
 def parse_vary(text: str) -> ParameterDistribution:
     """``phi=36:40deg`` (uniform) or ``c=200~50Pa`` (normal: mean ~ sd); no unit means SI."""
     m = _VARY.match(text)
     if not m:
-        raise MoonrakerError(f"--vary {text!r}: use NAME=LO:HI[unit] (uniform) or NAME=MEAN~SD[unit] (normal)")
+        raise MoonrakerError(f"--vary {text!r}: use NAME=LO:HI[unit] (uniform) or NAME=MEAN~SD[unit] (normal), "
+                             "with plain numbers")
     name, a, sep, b, unit = m.groups()
-    specs = _soil_specs()
-    if name not in specs or specs[name].shape:
-        raise MoonrakerError(f"--vary {text!r}: {name!r} is not a scalar soil parameter; known: "
-                             f"{', '.join(k for k, s in specs.items() if not s.shape)}")
-    spec = specs[name]
-    factors = UNIT_FACTORS[spec.unit]
-    unit = unit or spec.unit
+    if name not in V.variable_names():
+        raise MoonrakerError(f"--vary {text!r}: {name!r} is not a scalar soil parameter or scale; known: "
+                             f"{', '.join(V.variable_names())}")
+    si = V.unit_of(name)
+    factors = UNIT_FACTORS[si]
+    unit = unit or si
     if unit not in factors:
         raise MoonrakerError(f"--vary {text!r}: unit {unit!r} not accepted for {name}; use one of {', '.join(factors)}")
     a, b = float(a) * factors[unit], float(b) * factors[unit]
     kind = "uniform" if sep == ":" else "normal"
-    if kind == "uniform" and b < a:
-        raise MoonrakerError(f"--vary {text!r}: the range needs LO <= HI")
-    if kind == "normal" and b < 0:
-        raise MoonrakerError(f"--vary {text!r}: the standard deviation must be >= 0")
+    if kind == "uniform":
+        if b < a:
+            raise MoonrakerError(f"--vary {text!r}: the range needs LO <= HI")
+        for x in (a, b):
+            V.check_value(name, x, f"--vary {text!r}: ")
+    else:
+        if b < 0:
+            raise MoonrakerError(f"--vary {text!r}: the standard deviation must be >= 0")
+        V.check_value(name, a, f"--vary {text!r}: the mean ")
     return ParameterDistribution(name, kind, a, b)
 
 
@@ -104,23 +101,48 @@ def literature_distribution(soil: ParameterSet) -> list[ParameterDistribution]:
 
 
 def load_covariance(path) -> tuple[list[str], np.ndarray, np.ndarray]:
-    """``{"names": [...], "mean": [...], "covariance": [[...]]}`` (SI), as written by a fit."""
+    """``{"names": [...], "mean": [...], "covariance": [[...]]}`` (SI), as ``moonraker diagnose``
+    writes it (``covariance.json`` of a fitted set); names are soil parameters or scales."""
     try:
         d = json.loads(Path(path).read_text(encoding="utf-8"))
         names, mean, cov = list(d["names"]), np.asarray(d["mean"], float), np.asarray(d["covariance"], float)
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise MoonrakerError(f"--covariance {path}: not a covariance file ({type(e).__name__}: {e})") from None
-    if cov.shape != (len(names), len(names)) or mean.shape != (len(names),) or not np.all(np.isfinite(cov)):
+    if cov.shape != (len(names), len(names)) or mean.shape != (len(names),):
         raise MoonrakerError(f"--covariance {path}: shapes of names, mean and covariance do not match")
-    for n in names:
-        if n not in _soil_specs():
-            raise MoonrakerError(f"--covariance {path}: {n!r} is not a soil parameter")
+    if not (np.all(np.isfinite(cov)) and np.all(np.isfinite(mean))):
+        raise MoonrakerError(f"--covariance {path}: mean and covariance must be finite")
+    for n, m in zip(names, mean):
+        if n not in V.variable_names():
+            raise MoonrakerError(f"--covariance {path}: {n!r} is not a soil parameter or scale; known: "
+                                 f"{', '.join(V.variable_names())}")
+        V.check_value(n, m, f"--covariance {path}: the mean ")
+    if len(set(names)) != len(names):
+        raise MoonrakerError(f"--covariance {path}: a name is repeated")
+    if not np.allclose(cov, cov.T, rtol=1e-8, atol=0.0):
+        raise MoonrakerError(f"--covariance {path}: the covariance is not symmetric")
+    ev = np.linalg.eigvalsh(cov)
+    if ev.min() < -1e-9 * max(ev.max(), 1e-300):
+        raise MoonrakerError(f"--covariance {path}: the covariance is not positive semi-definite "
+                             f"(smallest eigenvalue {ev.min():.3g})")
     return names, mean, cov
 
 
-def sample_soils(soil: ParameterSet, dists=(), covariance=None, n=32, seed=0) -> tuple[list, np.ndarray, list]:
-    """Latin-hypercube samples of the soil set: (parameter sets, values (n, k), names)."""
-    from scipy.stats import norm, qmc
+def _covariance_factor(cov):
+    """A factor L with L Lᵀ = cov, also for a singular (semi-definite) covariance."""
+    w, U = np.linalg.eigh(cov)
+    return U * np.sqrt(np.clip(w, 0.0, None))
+
+
+def sample_soils(soil: ParameterSet, dists=(), covariance=None, n=32, seed=0) -> tuple[list, np.ndarray, list, dict]:
+    """Latin-hypercube samples of the soil set: (parameter sets, values (n, k), names, info).
+
+    Uniform ranges must lie in the parameters' valid ranges (checked when parsed). Normals are
+    truncated to the valid range by inverse-CDF sampling (the stratification is kept). Draws
+    of a covariance that fall outside a valid range are redrawn (rejection); ``info`` reports
+    how many, and more than half rejected is an error (the covariance does not fit the ranges).
+    """
+    from scipy.stats import norm, qmc, truncnorm
 
     names = [d.name for d in dists]
     cov_names = list(covariance[0]) if covariance else []
@@ -133,38 +155,53 @@ def sample_soils(soil: ParameterSet, dists=(), covariance=None, n=32, seed=0) ->
     u = qmc.LatinHypercube(d=k, seed=seed).random(n) if n > 1 else np.full((1, k), 0.5)
     u = np.clip(u, 1e-12, 1 - 1e-12)
     vals = np.empty((n, k))
+    info = {"truncated": {}, "redrawn": 0}
     for j, d in enumerate(dists):
-        vals[:, j] = d.a + (d.b - d.a) * u[:, j] if d.kind == "uniform" else d.a + d.b * norm.ppf(u[:, j])
+        if d.kind == "uniform":
+            vals[:, j] = d.a + (d.b - d.a) * u[:, j]
+        elif d.b == 0:
+            vals[:, j] = d.a
+        else:
+            lo, hi, _, _ = V.bounds(d.name)
+            za, zb = (lo - d.a) / d.b, (hi - d.a) / d.b
+            mass = float(norm.cdf(zb) - norm.cdf(za))
+            if mass < 0.5:
+                raise MoonrakerError(f"--vary {d.name}: only {100 * mass:.0f} % of the normal lies in the valid "
+                                     f"range [{lo:g}, {hi:g}]; give a smaller standard deviation")
+            vals[:, j] = truncnorm.ppf(u[:, j], za, zb, loc=d.a, scale=d.b)
+            eps = 1e-12 * max(abs(lo), abs(hi), 1.0)
+            vals[:, j] = np.clip(vals[:, j], lo + eps, hi - eps)  # open bounds: stay strictly inside
+            if mass < 1.0 - 1e-9:
+                info["truncated"][d.name] = 1.0 - mass
     if cov_names:
         _, mean, cov = covariance
-        L = np.linalg.cholesky(cov + 1e-300 * np.eye(len(mean))) if np.any(cov) else np.zeros_like(cov)
-        z = norm.ppf(u[:, len(names):])
-        vals[:, len(names):] = mean + z @ L.T
+        L = _covariance_factor(cov)
+        block = mean + norm.ppf(u[:, len(names):]) @ L.T
+        rng = np.random.default_rng(seed + 7919)
+        for i in range(n):
+            tries = 0
+            while not all(V.in_bounds(nm, x) for nm, x in zip(cov_names, block[i])):
+                tries += 1
+                if tries > 1000:
+                    raise MoonrakerError("--covariance: draws keep falling outside the parameters' valid ranges")
+                block[i] = mean + L @ rng.standard_normal(len(mean))
+            info["redrawn"] += int(tries > 0)
+        if info["redrawn"] > n // 2:
+            raise MoonrakerError(f"--covariance: {info['redrawn']} of {n} draws fell outside the parameters' valid "
+                                 "ranges; the covariance is too wide for them")
+        vals[:, len(names):] = block
     all_names = names + cov_names
-    specs = _soil_specs()
-    sets = []
-    for i in range(n):
-        changes = {}
-        for j, name in enumerate(all_names):
-            sp = specs[name]
-            x = float(np.clip(vals[i, j], sp.lo + (1e-12 if sp.lo_open else 0.0), sp.hi))
-            vals[i, j] = x
-            changes[name] = x
-        try:
-            values = dataclasses.replace(soil.values, **changes)
-        except (TypeError, ValueError) as e:
-            raise MoonrakerError(f"sample {i}: {e}") from None
-        meta = dataclasses.replace(soil.meta, name=f"{soil.name}~sample{i}")
-        sets.append(ParameterSet("soil", meta, values))
-    return sets, vals, all_names
+    sets = [V.soil_variant(soil, dict(zip(all_names, vals[i])), name=f"{soil.name}~sample{i}") for i in range(n)]
+    return sets, vals, all_names, info
 
 
 def _run_samples(soil_sets, base: RunConfig, *, distance, workers, progress):
     """A table (built in memory) and a traverse of ``distance`` along x_h per soil sample."""
     configs, tables = [], []
     say = progress or (lambda m: None)
+    wheel = base.wheel or load_rover(base.rover).values.wheel_set
     for i, soil in enumerate(soil_sets):
-        model = WheelSoilModel(soil, base.wheel or "pfm2", base.model, gravity=base.gravity)
+        model = WheelSoilModel(soil, wheel, base.model, gravity=base.gravity)
         grid, _ = default_grid_for(model, base.rover)
         try:
             tables.append(build_force_table(model, grid, progress=False))
@@ -219,7 +256,7 @@ def uncertainty(base: RunConfig, *, dists=(), covariance=None, n=32, seed=0, dis
     soil = base.soil if isinstance(base.soil, ParameterSet) else load_soil(base.soil)
     if not 1 <= n <= 10000:
         raise MoonrakerError(f"--samples = {n} is outside the valid range [1, 10000]")
-    sets, vals, names = sample_soils(soil, dists, covariance, n=n, seed=seed)
+    sets, vals, names, info = sample_soils(soil, dists, covariance, n=n, seed=seed)
     results = _run_samples(sets, base, distance=distance, workers=workers, progress=progress)
     nominal = _run_samples([soil], base, distance=distance, workers=1, progress=None)[0]
     side = np.array([_side_slip_at(r, distance) for r in results])
@@ -234,6 +271,7 @@ def uncertainty(base: RunConfig, *, dists=(), covariance=None, n=32, seed=0, dis
         "nominal": {"side_slip_m": _side_slip_at(nominal, distance), "status": nominal.summary["status"]},
         "side_slip_m": _stats(side), "drift_angle_deg": _stats(drift),
         "status_counts": {s: status.count(s) for s in sorted(set(status))},
+        "truncated_probability": info["truncated"], "redrawn_samples": info["redrawn"],
         "sample_values": vals.tolist(), "sample_side_slip_m": [None if not np.isfinite(s) else float(s) for s in side],
     }
     if threshold is not None:
@@ -321,8 +359,7 @@ def sensitivity(base: RunConfig, *, params=SENSITIVITY_PARAMS, points=5, distanc
         lo, hi = _LIT_RANGE[p](v0)
         grid = np.linspace(lo, hi, points)
         for x in grid:
-            vals = dataclasses.replace(soil.values, **{p: float(x)})
-            sets.append(ParameterSet("soil", dataclasses.replace(soil.meta, name=f"{soil.name}~{p}={x:.6g}"), vals))
+            sets.append(V.soil_variant(soil, {p: float(x)}, name=f"{soil.name}~{p}={x:.6g}"))
             meta.append((p, float(x)))
     results = _run_samples(sets, base, distance=distance, workers=workers, progress=progress)
     s0 = _side_slip_at(results[0], distance)

@@ -13,7 +13,8 @@ import pytest
 from moonraker_mj.batch import case_id, completed_cases, expand_grid, parse_values, run_batch, sweep
 from moonraker_mj.cli import main
 from moonraker_mj.sim import RunConfig, simulate
-from moonraker_mj.uq import parse_vary, sensitivity, uncertainty
+from moonraker_mj import MoonrakerError
+from moonraker_mj.uq import parse_vary, sensitivity, uncertainty, wilson_interval
 
 AXES = {"slope_deg": [0.0, 10.0, 20.0], "heading_deg": [-10.0, 10.0], "speed": [0.03, 0.1]}
 
@@ -37,6 +38,25 @@ def test_grid_parsing_and_case_ids():
     assert len(cfgs) == 12 and len({case_id(c) for c in cfgs}) == 12
     assert case_id(cfgs[3]) == case_id(expand_grid(RunConfig(duration=1), AXES)[3])  # stable
     assert case_id(RunConfig(duration=20)) == case_id(RunConfig(duration=20.0))  # int and float alike
+    for text, pattern in (("nan:20:5", "finite"), ("0:inf:5", "finite"), ("0:10:5:1", "start:stop:step"),
+                          ("1,nan", "finite"), ("5:0:1", "stop >= start"), ("0:10:0", "step > 0"),
+                          ("a,b", "numbers"), ("0:1e9:1e-3", "too many"), ("", "no values")):
+        with pytest.raises(MoonrakerError, match=pattern):
+            parse_values("--slope", text)
+
+
+def test_case_ids_follow_the_content_of_the_sets(tmp_path, monkeypatch):
+    """Editing a user set gives new case ids: a sweep never reuses results of other parameters."""
+    from moonraker_mj.parameters import load_soil
+
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path))
+    (tmp_path / "soil").mkdir()
+    src = load_soil("toyoura").meta.path
+    text = open(src).read().replace('name = "toyoura"', 'name = "my-sand"')
+    (tmp_path / "soil" / "my-sand.toml").write_text(text)
+    first = case_id(RunConfig(soil="my-sand"))
+    (tmp_path / "soil" / "my-sand.toml").write_text(text.replace("c = { value = 0.0", "c = { value = 50.0"))
+    assert load_soil("my-sand").values.c == 50.0 and case_id(RunConfig(soil="my-sand")) != first
 
 
 def test_sweep_writes_cases_and_resumes_after_a_kill(tmp_path):
@@ -68,15 +88,82 @@ def test_sweep_writes_cases_and_resumes_after_a_kill(tmp_path):
     assert f"{again.summary['side_slip_m']}" in row
 
 
+def test_a_second_sweep_in_the_same_folder_counts_only_its_own_cases(tmp_path):
+    out = tmp_path / "sw"
+    base = RunConfig(duration=2, record_hz=10)
+    a = sweep(base, {"slope_deg": [0.0, 5.0]}, out, workers=1, progress=False)
+    b = sweep(base, {"slope_deg": [10.0]}, out, workers=1, progress=False)
+    assert (a["cases"], a["finished"]) == (2, 2)
+    assert (b["cases"], b["skipped"], b["finished"]) == (1, 0, 1)
+    assert len((out / "summary.csv").read_text().splitlines()) == 2  # header + its one case
+    assert len(list((out / "runs").glob("*.csv.json"))) == 3  # the other sweep's files are kept
+
+
 def test_uncertainty_with_zero_spread_is_the_nominal_run():
     base = RunConfig(slope_deg=15)
     res = uncertainty(base, dists=[parse_vary("phi=38:38deg"), parse_vary("c=0~0Pa")], n=4, distance=0.5)
     assert res["side_slip_m"]["std"] == 0.0
     assert res["side_slip_m"]["mean"] == res["nominal"]["side_slip_m"]
-    res = uncertainty(base, dists=[parse_vary("phi=34:42deg")], n=8, distance=0.5, threshold=0.2)
-    assert res["side_slip_m"]["std"] > 0 and 0 <= res["probability_exceed"] <= 1
-    lo, hi = res["probability_exceed_95ci"]
-    assert lo <= res["probability_exceed"] <= hi
+    res = uncertainty(base, dists=[parse_vary("phi=34:42deg")], n=8, distance=0.5, threshold=0.16)
+    side = np.array(res["sample_side_slip_m"])
+    phi = np.array(res["sample_values"])[:, 0]
+    # Latin hypercube: one sample in each eighth of the range
+    assert sorted(np.floor((np.degrees(phi) - 34.0) / 1.0).astype(int)) == list(range(8))
+    assert np.all(np.diff(side[np.argsort(phi)]) < 0)  # more friction, less side slip, sample by sample
+    k = int(np.sum(side > 0.16))
+    assert res["probability_exceed"] == k / 8 and 0 < k < 8  # the threshold splits the samples
+    assert res["probability_exceed_95ci"] == pytest.approx(wilson_interval(k, 8))
+
+
+def test_wilson_interval_values():
+    # Wilson score interval (z = 1.96), textbook values
+    assert wilson_interval(2, 10) == pytest.approx((0.0567, 0.5098), abs=1e-4)
+    assert wilson_interval(0, 20) == pytest.approx((0.0, 0.1611), abs=1e-4)
+    assert wilson_interval(20, 20) == pytest.approx((0.8389, 1.0), abs=1e-4)
+
+
+def test_sampling_respects_the_valid_ranges():
+    from moonraker_mj.parameters import load_soil
+    from moonraker_mj.uq import load_covariance, sample_soils
+
+    soil = load_soil("toyoura")
+    with pytest.raises(MoonrakerError, match=r"phi = 36 \(rad\) is outside its valid range"):
+        parse_vary("phi=36:40rad")  # degrees meant: refused instead of clamped
+    for bad in ("phi=e:40deg", "phi=1.2.3:40deg", "phi=36:40parsec"):
+        with pytest.raises(MoonrakerError):
+            parse_vary(bad)
+    sets, vals, names, info = sample_soils(soil, [parse_vary("c=200~300Pa")], n=400, seed=1)
+    c = vals[:, 0]
+    assert c.min() >= 0.0 and info["truncated"]["c"] == pytest.approx(0.2525, abs=1e-3)
+    # a normal truncated at 0: P(c < 200) is (Φ(0) − Φ(−2/3)) / (1 − Φ(−2/3)) = 0.3364
+    assert np.mean(c < 200.0) == pytest.approx(0.3364, abs=0.01)
+    # phi moves Xc = 45° − φ/2 with it (Toyoura's Xc follows that rule)
+    s0 = sample_soils(soil, [parse_vary("phi=30:30deg")], n=1)[0][0]
+    assert np.degrees(s0.values.X_c) == pytest.approx(30.0)
+    # a scale multiplies its group
+    s1 = sample_soils(soil, [parse_vary("k_scale=2:2")], n=1)[0][0]
+    assert s1.values.k_phi_prime == pytest.approx(2 * soil.values.k_phi_prime)
+
+
+def test_covariance_files_are_checked(tmp_path):
+    from moonraker_mj.uq import load_covariance
+
+    f = tmp_path / "cov.json"
+    for doc, pattern in (({"names": ["c", "n"], "mean": [100, 1.0], "covariance": [[1, 2], [2, 1]]},
+                          "not positive semi-definite"),
+                         ({"names": ["c"], "mean": [100], "covariance": [[1, 2]]}, "shapes"),
+                         ({"names": ["q"], "mean": [1], "covariance": [[1]]}, "not a soil parameter"),
+                         ({"names": ["c"], "mean": [-5], "covariance": [[1]]}, "outside its valid range")):
+        f.write_text(json.dumps(doc))
+        with pytest.raises(MoonrakerError, match=pattern):
+            load_covariance(f)
+    f.write_text(json.dumps({"names": ["c", "k_scale"], "mean": [100, 1.0], "covariance": [[100, 0], [0, 0]]}))
+    names, mean, cov = load_covariance(f)  # singular (a fixed parameter) is fine
+    from moonraker_mj.parameters import load_soil
+    from moonraker_mj.uq import sample_soils
+
+    _, vals, _, _ = sample_soils(load_soil("toyoura"), covariance=(names, mean, cov), n=16)
+    assert np.all(vals[:, 1] == 1.0) and 5 < np.std(vals[:, 0]) < 15
 
 
 def test_sensitivity_ranks_every_parameter(tmp_path):
