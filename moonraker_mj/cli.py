@@ -33,6 +33,20 @@ def _add_model_args(p, *, wheel_default="pfm2"):
     p.add_argument("--gravity", type=float, default=None, help="gravity for γ = ρg [m/s²] (default 9.80665)")
 
 
+def _add_rover_args(p):
+    p.add_argument("--rover", default="moonraker",
+                   help="rover set (name or .toml): Moonraker's geometry, its own masses (default: moonraker)")
+    p.add_argument("--calibration", default=None,
+                   help="setup calibration JSON written by `moonraker diagnose` (slope/heading offsets, wheel-rate bias)")
+
+
+def _calibrated(cfg, args):
+    from .sim.run import load_calibration, with_calibration
+
+    cfg = dataclasses.replace(cfg, rover=args.rover).validate()
+    return with_calibration(cfg, load_calibration(args.calibration) if args.calibration else None)
+
+
 def _options(args):
     from .terramechanics.options import resolve_options
 
@@ -125,6 +139,7 @@ def cmd_run(args) -> int:
         model=args.model, direct=args.direct, gravity=args.gravity if args.gravity is not None else 9.80665,
         dt=args.dt, record_hz=args.record_hz, table_dir=args.table_dir,
     ).validate()
+    cfg = _calibrated(cfg, args)
     if args.table_dir:
         from ._io import check_output_dir
 
@@ -183,6 +198,7 @@ def cmd_compensate(args) -> int:
     base = RunConfig(speed=args.speed, soil=args.soil, wheel=args.wheel, model=args.model,
                      gravity=args.gravity if args.gravity is not None else 9.80665, direct=args.direct,
                      table_dir=args.table_dir).validate()
+    base = _calibrated(base, args)
     for path, suf, flag in ((args.plot, (".png",), "--plot"), (args.curve_out, (".json",), "--curve-out")):
         if path:
             _check_writable(path, suf, flag)
@@ -262,7 +278,7 @@ def cmd_sweep(args) -> int:
         base = dataclasses.replace(base, soil=axes["soil"][0])
     if args.workers is not None:
         check_range("--workers", args.workers, 1, 1024)
-    res = sweep(base.validate(), axes, args.out, workers=args.workers, scheduler=args.scheduler,
+    res = sweep(_calibrated(base, args), axes, args.out, workers=args.workers, scheduler=args.scheduler,
                 progress=not args.quiet)
     if args.json:
         print(json.dumps(res))
@@ -290,7 +306,9 @@ def cmd_uncertainty(args) -> int:
 
     if args.plot:
         _check_writable(args.plot, (".png",), "--plot")
-    base = _base_config(args, slope_deg=args.slope, heading_deg=args.heading, speed=args.speed).validate()
+    if args.workers is not None:
+        check_range("--workers", args.workers, 1, 1024)
+    base = _calibrated(_base_config(args, slope_deg=args.slope, heading_deg=args.heading, speed=args.speed), args)
     dists, cov = _dists(args, load_soil(args.soil))
     say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     res = uncertainty(base, dists=dists, covariance=cov, n=args.samples, seed=args.seed, distance=args.distance,
@@ -317,10 +335,14 @@ def cmd_uncertainty(args) -> int:
 
 
 def cmd_sensitivity(args) -> int:
+    from ._io import check_output_dir
     from .uq import SENSITIVITY_PARAMS, plot_sensitivity, sensitivity
 
-    base = _base_config(args, slope_deg=args.slope, heading_deg=args.heading, speed=args.speed).validate()
+    if args.workers is not None:
+        check_range("--workers", args.workers, 1, 1024)
+    base = _calibrated(_base_config(args, slope_deg=args.slope, heading_deg=args.heading, speed=args.speed), args)
     params = [p.strip() for p in args.params.split(",")] if args.params else list(SENSITIVITY_PARAMS)
+    check_output_dir(args.out, "--out")  # fail now, not after the runs
     say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     res = sensitivity(base, params=params, points=args.points, distance=args.distance, workers=args.workers,
                       progress=say)
@@ -343,6 +365,8 @@ def cmd_diagnose(args) -> int:
     say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     if args.max_causes is not None:
         check_range("--max-causes", args.max_causes, 1, 6)
+    if args.workers is not None:
+        check_range("--workers", args.workers, 1, 1024)
     res = diagnose(args.path, max_causes=args.max_causes or 3, write_set=not args.no_write, set_dir=args.sets_dir,
                    report_dir=args.report, progress=say, workers=args.workers)
     if args.json:
@@ -396,6 +420,8 @@ def cmd_synth(args) -> int:
         path = synth_one_wheel(args.out, effect=args.effect, magnitude=mag, soil=args.soil,
                                wheel=args.wheel or "pfm2-smooth", seed=args.seed, noise=args.noise)
     else:
+        if args.wheel:
+            raise MoonrakerError("--wheel applies to one-wheel data; a traverse uses the rover's wheels")
         path = synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed)
     print(json.dumps({"path": str(path), "kind": args.kind}) if args.json else f"wrote {path}")
     return 0
@@ -465,6 +491,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--heading-hold", action="store_true", help="hold the initial heading by skid steering")
     r.add_argument("--initial-speed", type=float, default=None, help="initial speed [m/s] (default: --speed)")
     _add_model_args(r, wheel_default=None)
+    _add_rover_args(r)
     r.add_argument("--direct", action="store_true", help="evaluate the wheel-soil model every step (no table)")
     r.add_argument("--dt", type=float, default=1e-3, help="time step [s] (default 0.001)")
     r.add_argument("--record-hz", type=float, default=100.0, help="trajectory sampling rate [Hz]")
@@ -479,6 +506,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--slopes", default="0,5,10,15,20", help="slopes [deg], comma-separated (default 0,5,10,15,20)")
     c.add_argument("--speed", type=float, default=0.03, help="desired speed [m/s]")
     _add_model_args(c, wheel_default=None)
+    _add_rover_args(c)
     c.add_argument("--distance", type=float, default=2.0, help="traverse length along x_h [m] (default 2)")
     c.add_argument("--tol", type=float, default=0.01, help="root-finder tolerance on gamma0 [deg] (<= 0.05)")
     c.add_argument("--direction", type=int, choices=[1, -1], default=1, help="traverse toward +x_h or -x_h")
@@ -502,6 +530,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--heading", default="0", help="headings [deg]: start:stop:step or a,b,c (default 0)")
     sw.add_argument("--speed", default="0.03", help="speeds [m/s]: a,b,c or start:stop:step (default 0.03)")
     _add_model_args(sw, wheel_default=None)
+    _add_rover_args(sw)
     sw.add_argument("--duration", type=float, default=30.0, help="simulated time per case [s] (default 30)")
     sw.add_argument("--input", choices=["velocity", "torque"], default="velocity")
     sw.add_argument("--direct", action="store_true")
@@ -519,6 +548,7 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--heading", type=float, default=0.0, help="heading [deg] (default 0)")
         q.add_argument("--speed", type=float, default=0.03, help="desired speed [m/s]")
         _add_model_args(q, wheel_default=None)
+        _add_rover_args(q)
         q.add_argument("--workers", type=int, default=None)
         q.add_argument("--quiet", action="store_true")
         q.add_argument("--json", action="store_true")

@@ -38,6 +38,7 @@ from .errors import MoonrakerError
 from .measured import OneWheelDataset, TraverseDataset, load_dataset
 from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
+from .variants import soil_variant
 
 DELTA_BIC_SIGNIFICANT = 10.0
 DELTA_BIC_CONFOUNDED = 6.0
@@ -47,6 +48,8 @@ def within_noise(chi2, dof) -> bool:
     """χ² consistent with the stated noise: χ²/dof ≤ 1 + 3 √(2/dof) (3σ of the χ² distribution)."""
     dof = max(dof, 1)
     return chi2 / dof <= 1.0 + 3.0 * math.sqrt(2.0 / dof)
+
+
 MAX_CAUSES = 3
 DEG = math.pi / 180.0
 
@@ -117,35 +120,13 @@ def base_value(pname, soil: ParameterSet, run_defaults=None):
 
 
 def apply_causes(soil: ParameterSet, causes, values: dict) -> tuple[ParameterSet, dict]:
-    """A soil set and run overrides with the cause parameters ``values`` (SI) applied."""
-    sv = soil.values
+    """A soil set and run overrides with the cause parameters ``values`` (SI) applied
+    (soil changes through :func:`moonraker_mj.variants.soil_variant`)."""
     changes, run = {}, {}
     for cause in causes:
         for p in cause.params:
-            x = float(values[p.name])
-            if p.name == "k_scale":
-                for k in ("k_phi_prime", "k_c_prime", "k_phi", "k_c"):
-                    if getattr(sv, k) is not None:
-                        changes[k] = getattr(sv, k) * x
-            elif p.name == "kshear_scale":
-                for k in ("k_x0", "k_x1", "k_x2", "k_y0", "k_y1", "k_y2", "k_iso"):
-                    if getattr(sv, k) is not None:
-                        changes[k] = getattr(sv, k) * x
-            elif p.name == "phi":
-                changes["phi"] = x
-                if abs(sv.X_c - (math.pi / 4 - sv.phi / 2)) < 1e-9:
-                    changes["X_c"] = math.pi / 4 - x / 2  # Xc = 45° − φ/2 (eq 25)
-            elif cause.target == "soil":
-                changes[p.name] = x
-            else:
-                run[p.name] = x
-    if not changes:
-        return soil, run
-    try:
-        values_new = dataclasses.replace(sv, **changes)
-    except (TypeError, ValueError) as e:  # pragma: no cover - guarded by the bounds
-        raise MoonrakerError(f"cannot apply {changes}: {e}") from None
-    return dataclasses.replace(soil, values=values_new), run
+            (changes if cause.target == "soil" else run)[p.name] = float(values[p.name])
+    return soil_variant(soil, changes), run
 
 
 # --- problems: one-wheel and traverse ---------------------------------------------------------
@@ -378,8 +359,10 @@ def _options_for(soil: ParameterSet):
     """Model options matching what the soil set was made for."""
     from .terramechanics.options import resolve_options
 
+    from .terramechanics.options import NUMERIC_OPTIONS, OPTIONS
+
     mf = soil.meta.made_for
-    return resolve_options({k: mf[k] for k in ("pressure", "shear", "rear_ratio") if k in mf})
+    return resolve_options({k: mf[k] for k in (*OPTIONS, *NUMERIC_OPTIONS) if k in mf})
 
 
 # --- fitting ----------------------------------------------------------------------------------
@@ -538,6 +521,16 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         data = load_dataset(data)
     problem = OneWheelProblem(data, options) if isinstance(data, OneWheelDataset) else \
         TraverseProblem(data, options, workers=workers)
+    label, groups = problem.groups
+    n_groups = len(np.unique(groups))
+    if n_groups < 2 or problem.n_rows < 5:
+        raise MoonrakerError(f"{data.name}: the diagnosis needs at least 5 measurements in at least two "
+                             f"{label} groups (held-out checks leave one group out); it has {problem.n_rows} "
+                             f"in {n_groups}")
+    if report_dir:
+        check_output_dir(report_dir, "--report")  # fail now, not after minutes of fitting
+    if write_set:
+        check_output_dir(set_dir or user_dir(), "--sets-dir")
     causes = [c for c in CATALOGUE.values() if problem.applicable(c)]
     say(f"diagnose {data.name}: {problem.n_rows} {'rows' if problem.kind == 'one_wheel' else 'samples'}, "
         f"{len(causes)} candidate causes, noise {problem.noise_source}")
@@ -597,8 +590,12 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
             err, chi2 = cross_validate(problem, list(final.causes), final)
             final.cv_error, final.cv_chi2, final.cv_model_error = err["error"], chi2, err["model_error"]
     # verdict
-    if final is None:
+    if final is None and within_noise(base.chi2, base.n):
         cause, verdict = "none", "no discrepancy beyond noise"
+    elif final is None:
+        cause, verdict = "unexplained", (f"the residual is beyond noise (χ²/dof = {base.chi2 / max(base.n, 1):.1f}) "
+                                         "but no cause in the catalogue reduces it significantly: its origin is "
+                                         "outside the catalogue, or the stated noise is too small")
     elif not within_noise(final.chi2, final.n - final.k):
         cause, verdict = "unexplained", (f"the residual stays at χ²/dof = {final.reduced_chi2:.1f} whatever the "
                                          "cause: its origin is outside the catalogue")
@@ -704,9 +701,15 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
     if soil_f is not problem.soil:
         name = f"{problem.soil.name}-fit-{tag}"
         path = check_output_dir(set_dir / "soil", "fitted set") / f"{name}.toml"
-        write_text_atomic(path, _soil_toml(problem.soil, soil_f, name, fit, data))
+        write_text_atomic(path, _soil_toml(problem.soil, soil_f, name, fit, data, problem.options))
         out["soil"] = name
         out["soil_path"] = str(path)
+        cov = _soil_covariance(fit)
+        if cov["names"]:
+            cpath = path.with_name(f"{name}.covariance.json")
+            write_json_atomic(cpath, {**cov, "soil": name, "note": "linearised covariance of the fitted soil "
+                                      "parameters; moonraker uncertainty --soil NAME --covariance FILE"})
+            out["covariance_path"] = str(cpath)
     if "mass_scale" in run and problem.kind == "traverse":
         name = f"{problem.rover.name}-fit-{tag}"
         path = check_output_dir(set_dir / "rover", "fitted set") / f"{name}.toml"
@@ -719,6 +722,18 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
                                  "stderr": {k: fit.stderr[k] for k in run}})
         out["calibration_path"] = str(path)
     return out
+
+
+def _soil_covariance(fit: Fit) -> dict:
+    """Mean and linearised covariance (SI) of the fitted soil parameters (names as
+    :mod:`moonraker_mj.variants` knows them), for ``moonraker uncertainty --covariance``."""
+    names = [p.name for c in fit.causes if c.target == "soil" for p in c.params]
+    all_names = [p.name for c in fit.causes for p in c.params]
+    idx = [all_names.index(n) for n in names]
+    se = np.array([fit.stderr[n] for n in names])
+    corr = np.asarray(fit.correlation, float) if fit.correlation else np.eye(len(all_names))
+    C = corr[np.ix_(idx, idx)] * np.outer(se, se)
+    return {"names": names, "mean": [fit.values[n] for n in names], "covariance": C.tolist()}
 
 
 def _data_hash(data) -> str:
@@ -741,15 +756,17 @@ def _toml_value(v):
     return repr(float(v))
 
 
-def _soil_toml(base: ParameterSet, fitted: ParameterSet, name, fit: Fit, data) -> str:
+def _soil_toml(base: ParameterSet, fitted: ParameterSet, name, fit: Fit, data, options) -> str:
+    from .terramechanics.options import resolve_options
+
     lines = [f"# Fitted by moonraker diagnose from {data.name}; the literature set {base.name!r} is unchanged.",
              f"name = {json.dumps(name)}", f"title = {json.dumps(base.meta.title + ' (fitted)')}",
              'kind = "fitted"',
              f"source = {json.dumps(f'moonraker diagnose: causes {list(fit.names)} fitted to {data.path}')}",
              f"fitted_from = {json.dumps([str(data.path), _data_hash(data)])}",
              f"notes = {json.dumps('fitted values ± standard error: ' + ', '.join(f'{k} = {v:.6g} ± {fit.stderr[k]:.2g}' for k, v in fit.values.items()))}",
-             "", "[made_for]"]
-    for k, v in base.meta.made_for.items():
+             "", "# the model options of the fit: the fitted values hold with these", "[made_for]"]
+    for k, v in resolve_options(options).items():
         lines.append(f"{k} = {json.dumps(v)}")
     lines += ["", "[values]"]
     for k, v in dataclasses.asdict(fitted.values).items():

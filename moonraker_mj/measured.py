@@ -8,7 +8,7 @@ radius_m, width_m, grouser_count, grouser_height_m; ``[soil]`` set; optional ``[
 ``[source]`` free text.
 
 **Traverse dataset**: a folder with ``manifest.toml`` and one CSV per run (``time_s, x_m, y_m,
-yaw_deg`` in the horizon frame; optional ``omega_<i>_rad_s``). The manifest has ``[rover]`` and
+yaw_deg`` in the horizon frame; other columns are ignored). The manifest has ``[rover]`` and
 ``[soil]`` set names and ``[[run]]`` tables with ``file, slope_deg, speed_m_s`` (or
 ``wheel_rate_rad_s``), ``heading_deg``.
 
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import MoonrakerError
+from .errors import MoonrakerError, check_range
 from .parameters import parse_set
 
 ONE_WHEEL_OUTPUTS = ("Fx_N", "Fy_N", "sinkage_m", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")
@@ -63,7 +63,6 @@ class TraverseRun:
     x: np.ndarray
     y: np.ndarray
     yaw: np.ndarray               # [rad]
-    omega: np.ndarray | None = None
 
 
 @dataclass
@@ -84,6 +83,22 @@ def _fail(path, msg, row=None, col=None):
     if col is not None:
         where += f", column {col!r}"
     raise MoonrakerError(f"{where}: {msg}")
+
+
+def _meta_str(path, meta, table, key, default=None):
+    """``meta[table][key]`` as a string (``default`` if absent), with a clear error for a bad type."""
+    t = meta.get(table, {})
+    if not isinstance(t, dict):
+        _fail(path, f"{table} must be a table ([{table}] with {key} = ...), not {type(t).__name__} {t!r}")
+    v = t.get(key, default)
+    if v is not None and not isinstance(v, str):
+        _fail(path, f"[{table}] {key} must be a string, not {v!r}")
+    return v
+
+
+def _meta_source(path, meta):
+    src = meta.get("source", "")
+    return str(_meta_str(path, meta, "source", "text", "")) if isinstance(src, dict) else str(src)
 
 
 def _read_csv(path) -> tuple[list[str], np.ndarray]:
@@ -138,7 +153,7 @@ def load_one_wheel(path) -> OneWheelDataset:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise MoonrakerError(f"{toml_path}: not valid TOML ({e})") from None
     wheel = _wheel_from_toml(toml_path, meta)
-    soil = meta.get("soil", {}).get("set")
+    soil = _meta_str(toml_path, meta, "soil", "set")
     if not soil:
         _fail(toml_path, "missing [soil] set = NAME (the soil set to start from)")
     header, data = _read_csv(csv_path)
@@ -168,8 +183,8 @@ def load_one_wheel(path) -> OneWheelDataset:
     groups = {g: data[:, header.index(g)] for g in ("trial", "group") if g in header}
     return OneWheelDataset(
         name=csv_path.stem, path=str(csv_path), slip=slip, beta=np.radians(beta_deg), load=load,
-        outputs=outputs, sd=sd, wheel=wheel, soil=str(soil), model=meta.get("model", {}).get("preset"),
-        source=str(meta.get("source", {}).get("text", meta.get("source", ""))), speed=speed, rim_speed=rim,
+        outputs=outputs, sd=sd, wheel=wheel, soil=str(soil), model=_meta_str(toml_path, meta, "model", "preset"),
+        source=_meta_source(toml_path, meta), speed=speed, rim_speed=rim,
         groups=groups)
 
 
@@ -292,13 +307,26 @@ def load_traverse(path) -> TraverseDataset:
     runs = []
     for k, rm in enumerate(runs_meta, start=1):
         where = f"{man} [[run]] #{k}"
+        if not isinstance(rm, dict):
+            raise MoonrakerError(f"{where}: must be a table")
         for key in ("file", "slope_deg", "heading_deg"):
             if key not in rm:
                 raise MoonrakerError(f"{where}: missing {key}")
+        if not isinstance(rm["file"], str) or not rm["file"]:
+            raise MoonrakerError(f"{where}: file = {rm['file']!r} must be a file name (a string)")
         if ("speed_m_s" in rm) == ("wheel_rate_rad_s" in rm):
             raise MoonrakerError(f"{where}: give exactly one of speed_m_s or wheel_rate_rad_s")
+        slope = check_range("slope_deg", rm["slope_deg"], -90.0, 90.0, unit="deg", where=where,
+                            lo_open=True, hi_open=True)
+        heading = check_range("heading_deg", rm["heading_deg"], -180.0, 180.0, unit="deg", where=where)
+        speed = check_range("speed_m_s", rm["speed_m_s"], 0.0, 1.0, unit="m/s", where=where, lo_open=True) \
+            if "speed_m_s" in rm else None
+        rate = check_range("wheel_rate_rad_s", rm["wheel_rate_rad_s"], 0.0, 50.0, unit="rad/s", where=where,
+                           lo_open=True) if "wheel_rate_rad_s" in rm else None
         f = man.parent / rm["file"]
         header, data = _read_csv(f)
+        if len(data) < 2:
+            _fail(f, f"needs at least two samples, has {len(data)}")
         t = _col(f, header, data, "time_s")
         x, y, yaw = (_col(f, header, data, c) for c in ("x_m", "y_m", "yaw_deg"))
         d = np.diff(t)
@@ -308,22 +336,13 @@ def load_traverse(path) -> TraverseDataset:
             _fail(f, "time not increasing", row=int(np.argmax(d < 0)) + 3, col="time_s")
         if np.max(np.abs(np.diff(x))) > 5.0 or np.max(np.abs(np.diff(y))) > 5.0:
             _fail(f, "jumps of more than 5 m between samples: units clearly off (mm?)", col="x_m")
-        omega = None
-        if all(f"omega_{i}_rad_s" in header for i in range(1, 5)):
-            omega = np.column_stack([_col(f, header, data, f"omega_{i}_rad_s") for i in range(1, 5)])
-        for key in ("slope_deg", "heading_deg"):
-            v = float(rm[key])
-            if not math.isfinite(v) or abs(v) >= 90 and key == "slope_deg":
-                raise MoonrakerError(f"{where}: {key} = {v} is outside (-90, 90)")
-        runs.append(TraverseRun(file=str(f), slope_deg=float(rm["slope_deg"]), heading_deg=float(rm["heading_deg"]),
-                                speed=float(rm["speed_m_s"]) if "speed_m_s" in rm else None,
-                                wheel_rate=float(rm["wheel_rate_rad_s"]) if "wheel_rate_rad_s" in rm else None,
-                                t=t, x=x, y=y, yaw=np.radians(yaw), omega=omega))
+        runs.append(TraverseRun(file=str(f), slope_deg=slope, heading_deg=heading, speed=speed, wheel_rate=rate,
+                                t=t, x=x, y=y, yaw=np.radians(yaw)))
     return TraverseDataset(name=path.name if path.is_dir() else path.parent.name, path=str(path),
-                           rover=str(meta.get("rover", {}).get("set", "moonraker")),
-                           soil=str(meta.get("soil", {}).get("set", "toyoura")),
-                           model=meta.get("model", {}).get("preset"), runs=runs,
-                           source=str(meta.get("source", {}).get("text", "")))
+                           rover=_meta_str(man, meta, "rover", "set", "moonraker"),
+                           soil=_meta_str(man, meta, "soil", "set", "toyoura"),
+                           model=_meta_str(man, meta, "model", "preset"), runs=runs,
+                           source=_meta_source(man, meta))
 
 
 def load_dataset(path):

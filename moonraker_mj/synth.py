@@ -16,7 +16,7 @@ import numpy as np
 
 from ._io import atomic_path, check_output_dir, write_text_atomic
 from .diagnose import CATALOGUE, apply_causes
-from .errors import MoonrakerError
+from .errors import MoonrakerError, check_range
 from .parameters import load_soil, load_wheel
 from .terramechanics import WheelSoilModel
 
@@ -24,14 +24,29 @@ from .terramechanics import WheelSoilModel
 OUTSIDE_EFFECTS = {"fx_offset": "N", "sinkage_offset": "m"}
 
 
-def _truth(soil_name, effect, magnitude):
+def _truth(soil_name, effect, magnitude, *, kind, wheel=None):
+    """The truth soil and run overrides of ``effect`` at ``magnitude`` (display units), refusing
+    an effect that would change nothing in data of this kind (it would be hidden nowhere)."""
     soil = load_soil(soil_name)
-    if effect in (None, "none") or effect in OUTSIDE_EFFECTS:
+    if effect in (None, "none"):
+        return soil, {}
+    if effect in OUTSIDE_EFFECTS:
+        if kind != "one_wheel":
+            raise MoonrakerError(f"--effect {effect}: an outside effect for one-wheel data only")
+        mags = np.atleast_1d(np.asarray(magnitude, dtype=float))
+        if mags.size != 1 or not np.isfinite(mags[0]):
+            raise MoonrakerError(f"--effect {effect}: give one finite magnitude [{OUTSIDE_EFFECTS[effect]}], "
+                                 f"got {magnitude!r}")
         return soil, {}
     if effect not in CATALOGUE:
         raise MoonrakerError(f"--effect {effect!r}: not in the catalogue ({', '.join(CATALOGUE)}) nor one of "
                              f"{', '.join(OUTSIDE_EFFECTS)}")
     cause = CATALOGUE[effect]
+    if kind not in cause.applies:
+        raise MoonrakerError(f"--effect {effect}: it changes {' and '.join(cause.applies)} data only, not "
+                             f"{kind.replace('_', '-')} data")
+    if effect == "grouser_effectiveness" and wheel is not None and load_wheel(wheel).values.grouser_count == 0:
+        raise MoonrakerError(f"--effect {effect}: the wheel {wheel!r} has no grousers; use --wheel pfm2")
     mags = np.atleast_1d(np.asarray(magnitude, dtype=float))
     if len(mags) != len(cause.params):
         raise MoonrakerError(f"--effect {effect}: give {len(cause.params)} magnitude(s) "
@@ -49,8 +64,10 @@ def _truth(soil_name, effect, magnitude):
 def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="pfm2-smooth", seed=0,
                     noise=0.02, sinkage_noise=5e-4, load=16.985) -> Path:
     """Write ``out.csv`` + ``out.toml``: 8 slips × 4 slip angles × 3 loads, two travel speeds."""
+    check_range("--noise", noise, 0.0, 0.5)
+    check_range("sinkage_noise", sinkage_noise, 0.0, 0.05, unit="m")
     rng = np.random.default_rng(seed)
-    soil_t, _ = _truth(soil, effect, magnitude)
+    soil_t, _ = _truth(soil, effect, magnitude, kind="one_wheel", wheel=wheel)
     w = load_wheel(wheel)
     s = np.array([-0.5, -0.2, 0.0, 0.1, 0.2, 0.35, 0.5, 0.7])
     b = np.radians([0.0, 8.0, 16.0, 30.0])
@@ -68,9 +85,9 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
         raise MoonrakerError("the truth model cannot carry some of the loads of the test plan")
     fx, fy, h = res.Fx.copy(), res.Fy.copy(), res.sinkage_m.copy()
     if effect == "fx_offset":
-        fx = fx + float(magnitude)
+        fx = fx + float(np.atleast_1d(magnitude)[0])
     elif effect == "sinkage_offset":
-        h = h + float(magnitude)
+        h = h + float(np.atleast_1d(magnitude)[0])
     sdF = noise * W
     cols = {
         "slip_ratio": S, "slip_angle_deg": np.degrees(B), "load_N": W, "travel_speed_m_s": V,
@@ -111,10 +128,10 @@ def synth_traverse(out_dir, *, effect=None, magnitude=0.0, soil="toyoura", rover
     """Write a traverse dataset folder: four runs (slope, heading, speed) of ``duration`` s."""
     from .sim import RunConfig, simulate
 
+    check_range("position_noise", position_noise, 0.0, 1.0, unit="m")
+    check_range("yaw_noise_deg", yaw_noise_deg, 0.0, 30.0, unit="deg")
     rng = np.random.default_rng(seed)
-    if effect in OUTSIDE_EFFECTS:
-        raise MoonrakerError(f"--effect {effect}: an outside effect for one-wheel data only")
-    soil_t, run = _truth(soil, effect, magnitude)
+    soil_t, run = _truth(soil, effect, magnitude, kind="traverse")
     out = check_output_dir(out_dir, "--out")
     lines = ["[rover]", f'set = "{rover}"', "", "[soil]", f'set = "{soil}"', "", "[source]",
              f'text = "synthetic traverses (moonraker synth, seed {seed})"', ""]

@@ -79,6 +79,8 @@ class RunConfig:
     wheel_rate: float | None = None    # open-loop wheel rate [rad/s] instead of the speed law
     wheel_rate_scale: float = 1.0      # factor on the open-loop wheel rate (a speed bias)
     mass_scale: float = 1.0            # factor on every mass and inertia of the rover
+    slope_offset_deg: float = 0.0      # setup calibration: true slope = slope_deg + this [deg]
+    heading_offset_deg: float = 0.0    # setup calibration: true initial heading = heading_deg + this [deg]
 
     def validate(self) -> "RunConfig":
         check_range("--slope", self.slope_deg, -90.0, 90.0, unit="deg", lo_open=True, hi_open=True)
@@ -114,6 +116,10 @@ class RunConfig:
             check_range("wheel_rate", self.wheel_rate, 0.0, 50.0, unit="rad/s", lo_open=True)
         check_range("wheel_rate_scale", self.wheel_rate_scale, 0.1, 10.0)
         check_range("mass_scale", self.mass_scale, 0.05, 20.0)
+        check_range("slope_offset_deg", self.slope_offset_deg, -15.0, 15.0, unit="deg")
+        check_range("heading_offset_deg", self.heading_offset_deg, -30.0, 30.0, unit="deg")
+        check_range("true slope (slope + offset)", self.slope_deg + self.slope_offset_deg, -90.0, 90.0,
+                    unit="deg", lo_open=True, hi_open=True)
         if self.hold_heading_deg is not None:
             check_range("hold_heading_deg", self.hold_heading_deg, -180.0, 180.0, unit="deg")
         return self
@@ -151,8 +157,7 @@ def prepare(cfg: RunConfig, *, progress=True, table=None):
     """Model, force table and scene for a run (shared by single and batched runs)."""
     cfg.validate()
     rover = load_rover(cfg.rover)
-    if rover.name != "moonraker":
-        raise MoonrakerError(f"rover {rover.name!r}: only the Moonraker MJCF model exists (models/moonraker)")
+    check_rover_fits_model(rover)
     wheel = _resolve_wheel(cfg, rover)
     model = WheelSoilModel(cfg.soil, wheel, cfg.model, gravity=cfg.gravity)
     if cfg.direct:
@@ -162,11 +167,76 @@ def prepare(cfg: RunConfig, *, progress=True, table=None):
 
         table, _, _ = get_table(model.soil, model.wheel, model.options, rover=rover, directory=cfg.table_dir,
                                 gravity=cfg.gravity, progress=progress)
-    scene = load_scene(math.radians(cfg.slope_deg), gravity=cfg.gravity, timestep=cfg.dt)
+    scene = load_scene(math.radians(cfg.slope_deg + cfg.slope_offset_deg), gravity=cfg.gravity, timestep=cfg.dt)
     if abs(scene.wheel_radius - wheel.values.r) > 1e-9:
         raise MoonrakerError(f"wheel set {wheel.name!r} has r = {wheel.values.r:g} m but the Moonraker model's "
                              f"wheels have r = {scene.wheel_radius:g} m; use pfm2 or pfm2-smooth")
     return rover, model, table, scene
+
+
+def check_rover_fits_model(rover) -> None:
+    """A rover set drives the Moonraker MJCF (the one model that exists) when its geometry is
+    Moonraker's; its masses and inertias may differ (e.g. a set fitted by ``diagnose``)."""
+    if rover.name == "moonraker":
+        return
+    ref = load_rover("moonraker").values
+    v = rover.values
+    dev = float(np.max(np.abs(np.asarray(v.wheel_positions, float) - np.asarray(ref.wheel_positions, float))))
+    if dev > 1e-3:
+        raise MoonrakerError(f"rover {rover.name!r}: its wheel positions differ from the Moonraker model's by up "
+                             f"to {dev * 1e3:.1f} mm; only the Moonraker MJCF model exists (models/moonraker), "
+                             "so a rover set may change masses and inertias but not the geometry")
+
+
+def apply_rover_masses(m, scene, rover, scale=1.0) -> None:
+    """Masses and principal inertias of the rover set (times ``scale``) on the MJCF bodies."""
+    v = rover.values
+    m.body_mass[scene.root_body] = v.body_mass * scale
+    m.body_inertia[scene.root_body] = np.asarray(v.body_inertia, float) * scale
+    for b in scene.wheel_body:
+        m.body_mass[b] = v.wheel_mass * scale
+        m.body_inertia[b] = np.asarray(v.wheel_inertia, float) * scale
+
+
+CALIBRATION_KEYS = {"slope_offset": ("slope_offset_deg", "deg"), "heading_offset": ("heading_offset_deg", "deg"),
+                    "wheel_rate_scale": ("wheel_rate_scale", "1")}
+
+
+def load_calibration(path) -> dict:
+    """RunConfig overrides from a setup calibration (JSON written by ``moonraker diagnose``):
+    ``{"calibration": {"slope_offset": deg, "heading_offset": deg, "wheel_rate_scale": factor}}``."""
+    import json
+    from pathlib import Path
+
+    p = Path(path)
+    try:
+        doc = json.loads(p.read_text())
+    except FileNotFoundError:
+        raise MoonrakerError(f"--calibration {path}: no such file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise MoonrakerError(f"--calibration {path}: not a readable JSON file ({e})") from None
+    cal = doc.get("calibration") if isinstance(doc, dict) else None
+    if not isinstance(cal, dict):
+        raise MoonrakerError(f"--calibration {path}: needs an object 'calibration' with "
+                             f"{', '.join(CALIBRATION_KEYS)} (as `moonraker diagnose` writes it)")
+    out = {}
+    for k, v in cal.items():
+        if k not in CALIBRATION_KEYS:
+            raise MoonrakerError(f"--calibration {path}: unknown entry {k!r}; known: {', '.join(CALIBRATION_KEYS)}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise MoonrakerError(f"--calibration {path}: {k} = {v!r} must be a finite number")
+        out[CALIBRATION_KEYS[k][0]] = float(v)
+    return out
+
+
+def with_calibration(cfg: RunConfig, calibration: dict | None) -> RunConfig:
+    """``cfg`` with a setup calibration (from :func:`load_calibration`) applied."""
+    if not calibration:
+        return cfg
+    kw = dict(calibration)
+    if "wheel_rate_scale" in kw:
+        kw["wheel_rate_scale"] = cfg.wheel_rate_scale * kw["wheel_rate_scale"]
+    return dataclasses.replace(cfg, **kw).validate()
 
 
 def control_vector(cfg: RunConfig, model: WheelSoilModel, scene) -> np.ndarray:
@@ -215,10 +285,9 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
     omega_init = cp[CP.CP_OMEGA0] * (v0 / cfg.speed) if cfg.input == "velocity" else v0 / model.slip_radius
     if cfg.turn != "none":
         v0, omega_init = 0.0, 0.0  # a manoeuvre starts at rest
-    place_rover(scene, math.radians(cfg.heading_deg), v0, omega_init)
-    if cfg.mass_scale != 1.0:
-        m.body_mass[:] *= cfg.mass_scale
-        m.body_inertia[:] *= cfg.mass_scale
+    place_rover(scene, math.radians(cfg.heading_deg + cfg.heading_offset_deg), v0, omega_init)
+    if cfg.mass_scale != 1.0 or rover.name != "moonraker":
+        apply_rover_masses(m, scene, rover, cfg.mass_scale)
         mujoco.mj_setConst(m, d)
     if cfg.input == "torque":
         m.actuator_gainprm[scene.wheel_act, 0] = 0.0

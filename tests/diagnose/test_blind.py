@@ -15,10 +15,11 @@ from moonraker_mj.diagnose import CATALOGUE, base_value, diagnose
 from moonraker_mj.parameters import load_soil
 from moonraker_mj.synth import synth_one_wheel, synth_traverse
 
-# per cause: ranges of the truth (display units) that move the forces by clearly more than noise
+# per cause: ranges of the truth (display units) that move the forces by clearly more than noise —
+# an error of at least about twice the noise RMS, so that the held-out error, noise included, can halve
 DRAWS = {
     "cohesion": [(400.0, 1500.0)],
-    "friction_angle": [(31.0, 34.0), (42.0, 45.0)],
+    "friction_angle": [(29.0, 32.0), (42.0, 45.0)],
     "pressure_sinkage_modulus": [(0.25, 0.45), (2.5, 4.0)],
     "sinkage_exponent": [(1.25, 1.4), (1.95, 2.1)],
     "slip_sinkage": [(0.9, 1.3)],
@@ -63,9 +64,8 @@ def test_hidden_effect_found_measured_and_fixed(tmp_path, effect, magnitude):
         got, se = cand["params"][p.name], cand["stderr"][p.name]
         size = abs(truth - base_value(p.name, soil) * p.display)
         assert abs(got - truth) <= max(3 * se, 0.25 * size), (p.name, got, se, truth)
-    g = res["gain"]  # the model's part of the held-out error (noise removed) at least halved
-    assert g["held_out_model_error_after"] <= 0.5 * g["held_out_model_error_before"], g
-    assert g["held_out_error_after"] < g["held_out_error_before"]
+    g = res["gain"]  # the held-out error (noise included) at least halved
+    assert g["held_out_error_after"] <= 0.5 * g["held_out_error_before"], g
 
 
 def test_null_dataset_gives_no_cause(tmp_path):
@@ -73,6 +73,25 @@ def test_null_dataset_gives_no_cause(tmp_path):
         res = diagnose(synth_one_wheel(tmp_path / f"null{seed}", effect="none", seed=seed), write_set=False)
         assert res["cause"] == "none" and res["verdict"] == "no discrepancy beyond noise"
         assert res["extended_set"] is None
+
+
+def test_residual_beyond_noise_that_no_cause_reduces_is_unexplained(tmp_path):
+    """Data without an effect but with the stated noise a third of the real one: the residual is
+    far beyond the stated noise and no cause helps, so the origin is outside the catalogue."""
+    import csv
+
+    path = synth_one_wheel(tmp_path / "d", effect="none", seed=2, noise=0.06)
+    rows = list(csv.DictReader(open(path)))
+    for r in rows:
+        for k in ("Fx_N_sd", "Fy_N_sd"):
+            r[k] = str(float(r[k]) / 3)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    res = diagnose(path, write_set=False)
+    assert res["cause"] == "unexplained" and "outside the catalogue" in res["verdict"], res["verdict"]
+    assert res["extended_set"] is None
 
 
 @pytest.mark.parametrize("effect, magnitude", [("fx_offset", 1.5), ("sinkage_offset", 0.004)])
@@ -102,27 +121,91 @@ def test_confounded_causes_are_reported_with_a_separating_measurement(tmp_path):
 
 
 def test_the_extension_is_a_fitted_set_usable_by_name(tmp_path, monkeypatch):
+    """The fitted set is found by name by the wheel model, a force table and a traverse, carries
+    the options of the fit and a covariance that `uncertainty` reads."""
+    from moonraker_mj.forcetable import get_table
+    from moonraker_mj.sim import RunConfig, simulate
     from moonraker_mj.terramechanics import WheelSoilModel
+    from moonraker_mj.uq import load_covariance, uncertainty
 
     monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
+    monkeypatch.setenv("MOONRAKER_MJ_TABLES", str(tmp_path / "tables"))
     path = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=700.0, seed=4)
     res = diagnose(path)
-    name = res["extended_set"]["soil"]
-    soil = load_soil(name)
+    ext = res["extended_set"]
+    soil = load_soil(ext["soil"])
     assert soil.meta.kind == "fitted" and soil.values.c == pytest.approx(res["fitted"]["c"]["value"])
+    assert soil.meta.made_for["bulldozing"] == "ishigami_code" and soil.meta.made_for["shear"] == "anisotropic"
     assert load_soil("toyoura").values.c == 0.0  # the literature set is untouched
-    WheelSoilModel(name, "pfm2-smooth").at_load(0.2, 0.0, 17.0)
+    WheelSoilModel(ext["soil"], "pfm2-smooth").at_load(0.2, 0.0, 17.0)
+    table, _, _ = get_table(soil, "pfm2", None, progress=False)
+    assert table.table_id
+    run = simulate(RunConfig(slope_deg=15, soil=ext["soil"], duration=5))
+    assert run.summary["status"] == "ok" and run.meta["model"]["soil"]["name"] == ext["soil"]
+    names, mean, cov = load_covariance(ext["covariance_path"])
+    assert names == ["c"] and mean[0] == pytest.approx(soil.values.c)
+    assert math.sqrt(cov[0, 0]) == pytest.approx(res["fitted"]["c"]["stderr"], rel=1e-6)
+    u = uncertainty(RunConfig(slope_deg=15, soil=ext["soil"]), covariance=(names, mean, cov), n=4, distance=0.3)
+    assert u["side_slip_m"]["n"] == 4 and u["parameters"] == ["c"]
 
 
-@pytest.mark.slow
-def test_hidden_effect_in_traverses(tmp_path):
-    """A traverse dataset (four runs of 30 s): a slope that was 2° steeper than recorded."""
+def test_a_fitted_options_set_records_the_options_of_the_fit(tmp_path):
+    import re
+
+    path = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=900.0, seed=6)
+    toml = path.with_suffix(".toml")
+    toml.write_text(toml.read_text() + '\n[model]\npreset = "terradyn2012"\n')
+    res = diagnose(path, set_dir=tmp_path / "sets")
+    text = open(res["extended_set"]["soil_path"]).read()
+    made_for = text.split("[made_for]")[1].split("[values]")[0]
+    assert re.search(r'shear = "isotropic"', made_for) and re.search(r'rear_ratio = "slip_dependent"', made_for)
+
+
+TRAVERSE_RUNS = ((10.0, 0.0, 0.03), (20.0, 0.0, 0.03), (20.0, 10.0, 0.06))  # (slope, heading, speed), 15 s each
+TRAVERSE_DRAWS = {"slope_offset": (1.5, 2.5), "rover_weight": (0.75, 0.85), "heading_offset": (2.5, 3.5),
+                  "wheel_speed_bias": (0.85, 0.92)}
+
+
+def _traverse_cases():
     rng = np.random.default_rng(11)
-    mag = float(rng.uniform(1.5, 2.5))
-    path = synth_traverse(tmp_path / "trav", effect="slope_offset", magnitude=mag, seed=3)
-    res = diagnose(path, write_set=False)
-    assert res["cause"] == "slope_offset", res["verdict"]
-    got = res["fitted"]["slope_offset"]
-    assert abs(got["value"] - mag) <= max(3 * got["stderr"], 0.25 * mag)
-    assert res["gain"]["held_out_model_error_after"] <= 0.5 * res["gain"]["held_out_model_error_before"]
-    assert math.isfinite(res["wall_s"]) and res["wall_s"] < 300
+    out = []
+    for name, (lo, hi) in TRAVERSE_DRAWS.items():
+        marks = [pytest.mark.slow] if name == "slope_offset" else [pytest.mark.exhaustive]
+        out.append(pytest.param(name, float(rng.uniform(lo, hi)), marks=marks, id=name))
+    return out
+
+
+def test_every_traverse_only_cause_is_drawn():
+    assert {c.name for c in CATALOGUE.values() if c.applies == ("traverse",)} == set(TRAVERSE_DRAWS)
+
+
+@pytest.mark.parametrize("effect, magnitude", _traverse_cases())
+def test_hidden_effect_in_traverses(tmp_path, monkeypatch, effect, magnitude):
+    """Traverse datasets (three runs of 15 s) with a hidden setup or rover effect. One runs in the
+    default suite (about 100 s); `pytest -m exhaustive` runs the other three."""
+    from moonraker_mj.sim import RunConfig, simulate
+    from moonraker_mj.sim.run import load_calibration, with_calibration
+
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
+    path = synth_traverse(tmp_path / "trav", effect=effect, magnitude=magnitude, seed=3, duration=15.0,
+                          runs=TRAVERSE_RUNS)
+    assert effect not in "".join(f.read_text() for f in path.iterdir())
+    res = diagnose(path)
+    assert res["cause"] == effect, res["verdict"]
+    (pname, got), = res["fitted"].items()
+    truth = magnitude
+    assert abs(got["value"] - truth) <= max(3 * got["stderr"], 0.25 * abs(truth - base_value(pname, load_soil("toyoura")) *
+                                                                             CATALOGUE[effect].params[0].display))
+    assert res["gain"]["held_out_error_after"] <= 0.5 * res["gain"]["held_out_error_before"]
+    # the fitted rover set or calibration reproduces a measured run by name
+    ext = res["extended_set"]
+    cfg = RunConfig(slope_deg=20, heading_deg=10, speed=0.06, duration=15.0, record_hz=5.0,
+                    rover=ext.get("rover", "moonraker"))
+    if "calibration_path" in ext:
+        cfg = with_calibration(cfg, load_calibration(ext["calibration_path"]))
+    sim = simulate(cfg)
+    import csv
+
+    meas = list(csv.DictReader(open(path / "run3.csv")))
+    y_meas = float(meas[-1]["y_m"])
+    assert abs(sim.column("y_m")[-1] - y_meas) < 0.01  # within 3 noise SDs of the last sample

@@ -144,3 +144,46 @@ def test_cli_synth_and_diagnose(tmp_path, capsys):
     assert main(["diagnose", str(tmp_path / "nothing.csv")]) == 2
     assert re.search("not a one-wheel dataset|missing", capsys.readouterr().err)
     assert main(["synth", "--effect", "gravity_waves", "--out", str(tmp_path / "x")]) == 2
+
+
+@pytest.mark.parametrize("edit, pattern", [
+    (lambda m: m.replace('slope_deg = 10.0', 'slope_deg = "ten"'), r"slope_deg = 'ten' is not a number"),
+    (lambda m: m.replace('speed_m_s = 0.03', 'speed_m_s = "fast"'), r"speed_m_s = 'fast' is not a number"),
+    (lambda m: m.replace('file = "r1.csv"', "file = 5"), r"file = 5 must be a file name"),
+    (lambda m: 'model = "b0"\n' + m, r"model must be a table"),
+    (lambda m: 'rover = "x"\n' + m.replace('[rover]\nset = "moonraker"\n', ""), r"rover must be a table"),
+    (lambda m: m.replace('set = "moonraker"', "set = 3"), r"\[rover\] set must be a string"),
+])
+def test_bad_traverse_manifests_are_named(tmp_path, edit, pattern):
+    with pytest.raises(MoonrakerError, match=pattern):
+        load_traverse(_traverse(tmp_path, manifest=edit(MANIFEST)))
+
+
+def test_short_data_is_refused_with_a_reason(tmp_path):
+    from moonraker_mj.diagnose import diagnose
+
+    with pytest.raises(MoonrakerError, match="at least two samples"):
+        load_traverse(_traverse(tmp_path, "time_s,x_m,y_m,yaw_deg\n0,0,0,0\n"))
+    with pytest.raises(MoonrakerError, match="at least 5 measurements in at least two"):
+        diagnose(_traverse(tmp_path), write_set=False)  # one run: nothing to hold out
+    with pytest.raises(MoonrakerError, match="at least 5 measurements"):
+        diagnose(_one_wheel(tmp_path), write_set=False)
+    with pytest.raises(MoonrakerError, match="model must be a table"):
+        load_one_wheel(_one_wheel(tmp_path, toml='model = "b0"\n' + TOML))
+
+
+@pytest.mark.parametrize("args, pattern", [
+    (["--effect", "rover_weight"], "traverse data only"),
+    (["--effect", "slope_offset"], "traverse data only"),
+    (["--effect", "grouser_effectiveness"], "has no grousers"),
+    (["--effect", "fx_offset", "--magnitude", "1,2"], "one finite magnitude"),
+    (["--effect", "fx_offset", "--magnitude", "nan"], "one finite magnitude"),
+    (["--effect", "cohesion", "--magnitude", "nan"], "outside"),
+    (["--noise", "-0.1"], r"--noise = -0.1 is outside"),
+    (["--noise", "nan"], "not finite"),
+    (["--kind", "traverse", "--effect", "fx_offset"], "one-wheel data only"),
+])
+def test_synth_refuses_what_it_cannot_hide(tmp_path, capsys, args, pattern):
+    assert main(["synth", "--out", str(tmp_path / "x"), *args]) == 2
+    assert re.search(pattern, capsys.readouterr().err)
+    assert not list(tmp_path.iterdir())  # nothing written

@@ -83,6 +83,15 @@ def test_cli_run_json_and_files(capsys, tmp_path):
     (["run", "--out", "x.txt"], "must end in .csv or .npz"),
     (["run", "--rrd", "x.csv"], "must end in .rrd"),
     (["replay", "/nonexistent.rrd"], "no such recording"),
+    (["run", "--rover", "no-such-rover"], "no-such-rover"),
+    (["run", "--calibration", "/nonexistent.json"], "--calibration /nonexistent.json: no such file"),
+    (["sweep", "--slope", "nan:20:5"], "finite"),
+    (["sweep", "--scheduler", "foo", "--out", "/tmp/moonraker-test-sweep"], "cannot reach the Dask scheduler"),
+    (["uncertainty", "--vary", "phi=e:40deg"], "plain numbers"),
+    (["uncertainty", "--vary", "phi=36:40", "--workers", "-1"], r"--workers = -1 is outside"),
+    (["sensitivity", "--workers", "0"], r"--workers = 0 is outside"),
+    (["diagnose", "x.csv", "--workers", "-1"], r"--workers = -1 is outside"),
+    (["sensitivity", "--out", "/proc/x"], "cannot create the folder /proc/x"),
 ])
 def test_cli_run_bad_input(capsys, argv, pattern):
     import re
@@ -90,3 +99,40 @@ def test_cli_run_bad_input(capsys, argv, pattern):
     rc = main(argv)
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and re.search(pattern, err[0]), err
+
+
+def test_a_rover_set_with_other_masses_drives_the_model(tmp_path, capsys):
+    """A rover set (e.g. fitted by diagnose) changes masses and inertias of the Moonraker MJCF;
+    a calibration file shifts the slope; a different geometry is refused."""
+    import json
+
+    from moonraker_mj.parameters import load_rover
+
+    src = open(load_rover("moonraker").meta.path).read()
+    heavy = tmp_path / "heavy.toml"
+    heavy.write_text(src.replace('name = "moonraker"', 'name = "heavy"').replace("value = 5.24", "value = 7.86"))
+    out = {}
+    for name, argv in (("base", []), ("heavy", ["--rover", str(heavy)])):
+        assert main(["run", "--slope", "15", "--duration", "10", "--quiet", "--json", *argv]) == 0
+        out[name] = json.loads(capsys.readouterr().out)
+    assert out["heavy"]["status"] == "ok" and out["heavy"]["max_load_N"] > 1.3 * out["base"]["max_load_N"]
+    assert out["heavy"]["side_slip_m"] != out["base"]["side_slip_m"]
+    wide = tmp_path / "wide.toml"
+    wide.write_text(src.replace('name = "moonraker"', 'name = "wide"').replace("0.24, -0.06", "0.30, -0.06"))
+    assert main(["run", "--rover", str(wide), "--duration", "1"]) == 2
+    assert "wheel positions differ" in capsys.readouterr().err
+    cal = tmp_path / "cal.json"
+    cal.write_text(json.dumps({"calibration": {"slope_offset": 5.0}}))
+    assert main(["run", "--slope", "10", "--duration", "10", "--quiet", "--json", "--calibration", str(cal)]) == 0
+    shifted = json.loads(capsys.readouterr().out)
+    assert shifted["side_slip_m"] == pytest.approx(out["base"]["side_slip_m"], rel=1e-9)  # 10 + 5 = 15 deg
+    cal.write_text(json.dumps({"calibration": {"slope_offset": "five"}}))
+    assert main(["run", "--calibration", str(cal)]) == 2
+    assert "must be a finite number" in capsys.readouterr().err
+
+
+def test_attitude_curve_file_mistakes(tmp_path, capsys):
+    f = tmp_path / "c.json"
+    f.write_text("[1, 2, 3]")
+    assert main(["attitude", "--curve", str(f), "--slope", "10"]) == 2
+    assert "JSON object" in capsys.readouterr().err
