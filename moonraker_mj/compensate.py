@@ -179,14 +179,26 @@ def heading_hold_run(slope_deg, gamma0_deg, base, *, distance=2.0, direction=1, 
 
 
 # --- the slope–attitude curve ------------------------------------------------------------------
+CURVE_FORM = "gamma0_deg = sign(alpha) * sum_k c_k |tan(alpha)|^k, k = 1, 2, ..."
+
+
 @dataclass
 class SlopeAttitudeCurve:
-    r"""γ0(α) as an odd polynomial in tan α: :math:`\gamma_0 = \sum_k c_k \tan^{2k-1}\alpha` [deg].
+    r"""γ0(α) as a power series in |tan α|, odd-extended: :math:`\gamma_0 = \operatorname{sign}\alpha
+    \sum_{k\ge1} c_k |\tan\alpha|^k` [deg].
 
     Why this form: the lateral load a wheel must carry is m g sin α against a normal load
-    m g cos α, so the demand is tan α; for small slopes the side force is linear in the slip
-    angle, hence γ0 ∝ tan α; odd powers keep γ0(−α) = −γ0(α) and γ0(0) = 0. The degree is the
-    smallest that passes through every solution within the solver tolerance.
+    m g cos α, so the demand is tan α, and the first term (γ0 ∝ tan α) is the linear response
+    of small slopes. The side-wall (bulldozing) force grows with |sin β|, so the side force
+    has a β|β| part and γ0 is not an analytic (odd-power) function of tan α: the even powers
+    of |tan α| are needed. Measured on the default traverse (slopes 2.5–20° in 2.5° steps):
+    three terms fitted to 5, 10, 15, 20° are within 0.03° of every solution, where an odd
+    polynomial in tan α needs four terms (an interpolant) and is 0.09° off in between.
+    The sign factor keeps γ0(−α) = −γ0(α) and γ0(0) = 0.
+
+    Degree: the smallest whose largest residual is within three solver tolerances (each
+    solution is only known to the tolerance); a curve through as many solutions as terms
+    (no residual degrees of freedom) is flagged as an interpolant.
     """
 
     coefficients: list
@@ -195,7 +207,8 @@ class SlopeAttitudeCurve:
     slopes_deg: list
     gamma0_deg: list
     tolerance_deg: float
-    form: str = "odd polynomial in tan(alpha): gamma0_deg = sum_k c_k tan(alpha)^(2k-1)"
+    interpolant: bool = False
+    form: str = CURVE_FORM
 
     def __call__(self, alpha_deg):
         a = np.asarray(alpha_deg, dtype=float)
@@ -205,35 +218,57 @@ class SlopeAttitudeCurve:
             bad = a[np.abs(a) > self.alpha_max_deg + 1e-9].ravel()[0]
             raise MoonrakerError(f"slope = {bad:g} deg is outside the curve's range [-{self.alpha_max_deg:g}, "
                                  f"{self.alpha_max_deg:g}] deg; the curve does not extrapolate")
-        t = np.tan(np.radians(a))
-        out = sum(c * t ** (2 * k + 1) for k, c in enumerate(self.coefficients))
+        out = _curve_basis(np.tan(np.radians(a)), len(self.coefficients)) @ np.asarray(self.coefficients, float)
         return float(out) if np.ndim(out) == 0 else out
 
     def to_json(self) -> dict:
         return {"form": self.form, "coefficients": self.coefficients, "alpha_range_deg": [-self.alpha_max_deg,
                 self.alpha_max_deg], "max_error_deg": self.max_error_deg, "tolerance_deg": self.tolerance_deg,
-                "slopes_deg": self.slopes_deg, "gamma0_deg": self.gamma0_deg}
+                "interpolant": self.interpolant, "slopes_deg": self.slopes_deg, "gamma0_deg": self.gamma0_deg}
 
     @classmethod
     def from_json(cls, d) -> "SlopeAttitudeCurve":
+        if not isinstance(d, dict):
+            raise MoonrakerError(f"not a slope-attitude curve file (a JSON object is needed, got {type(d).__name__})")
+        if d.get("form") != CURVE_FORM:
+            raise MoonrakerError(f"not a slope-attitude curve of this version (form {d.get('form')!r}; expected "
+                                 f"{CURVE_FORM!r}); solve it again with `moonraker compensate --curve-out`")
         try:
-            return cls(coefficients=list(d["coefficients"]), alpha_max_deg=float(d["alpha_range_deg"][1]),
-                       max_error_deg=float(d["max_error_deg"]), slopes_deg=list(d["slopes_deg"]),
-                       gamma0_deg=list(d["gamma0_deg"]), tolerance_deg=float(d["tolerance_deg"]))
+            c = cls(coefficients=[float(x) for x in d["coefficients"]], alpha_max_deg=float(d["alpha_range_deg"][1]),
+                    max_error_deg=float(d["max_error_deg"]), slopes_deg=[float(x) for x in d["slopes_deg"]],
+                    gamma0_deg=[float(x) for x in d["gamma0_deg"]], tolerance_deg=float(d["tolerance_deg"]),
+                    interpolant=bool(d.get("interpolant", False)))
         except (KeyError, TypeError, IndexError, ValueError) as e:
             raise MoonrakerError(f"not a slope-attitude curve file ({type(e).__name__}: {e})") from None
+        if not c.coefficients or not all(math.isfinite(x) for x in [*c.coefficients, c.alpha_max_deg]) \
+                or not 0 < c.alpha_max_deg < 90:
+            raise MoonrakerError("not a slope-attitude curve file: coefficients and range must be finite, "
+                                 "the range inside (0, 90) deg")
+        return c
 
     @classmethod
     def load(cls, path) -> "SlopeAttitudeCurve":
         try:
-            d = json.loads(open(path, encoding="utf-8").read())
-        except (OSError, json.JSONDecodeError) as e:
+            with open(path, encoding="utf-8") as f:
+                d = json.load(f)
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
             raise MoonrakerError(f"cannot read the curve file {path}: {e}") from None
-        return cls.from_json(d.get("curve", d))
+        if isinstance(d, dict) and isinstance(d.get("curve"), dict):
+            d = d["curve"]
+        try:
+            return cls.from_json(d)
+        except MoonrakerError as e:
+            raise MoonrakerError(f"{path}: {e}") from None
+
+
+def _curve_basis(t, m):
+    """Columns sign(t)|t|^k, k = 1..m (the curve's basis)."""
+    t = np.asarray(t, dtype=float)
+    return np.stack([t * np.abs(t) ** (k - 1) for k in range(1, m + 1)], axis=-1)
 
 
 def fit_curve(slopes_deg, gamma0_deg, tol_deg) -> SlopeAttitudeCurve:
-    """Least-squares odd polynomial in tan α of the smallest degree within ``tol_deg``."""
+    """Least-squares fit of the curve form, smallest degree within 3 × ``tol_deg`` (see the class)."""
     a = np.asarray(slopes_deg, dtype=float)
     g = np.asarray(gamma0_deg, dtype=float)
     if a.size == 0 or not np.any(a != 0):
@@ -241,14 +276,14 @@ def fit_curve(slopes_deg, gamma0_deg, tol_deg) -> SlopeAttitudeCurve:
     t = np.tan(np.radians(a))
     n_max = int(np.count_nonzero(np.unique(np.abs(a))))
     for m in range(1, n_max + 1):
-        A = np.column_stack([t ** (2 * k + 1) for k in range(m)])
+        A = _curve_basis(t, m)
         c, *_ = np.linalg.lstsq(A, g, rcond=None)
         err = float(np.max(np.abs(A @ c - g)))
-        if err <= tol_deg:
+        if err <= 3.0 * tol_deg:
             break
     return SlopeAttitudeCurve(coefficients=[float(x) for x in c], alpha_max_deg=float(np.max(np.abs(a))),
                               max_error_deg=err, slopes_deg=a.tolist(), gamma0_deg=g.tolist(),
-                              tolerance_deg=tol_deg)
+                              tolerance_deg=tol_deg, interpolant=m >= n_max)
 
 
 # --- the whole procedure ------------------------------------------------------------------------
@@ -328,7 +363,7 @@ def plot(result: dict, path) -> str:
     if result["curve"]:
         c = SlopeAttitudeCurve.from_json(result["curve"])
         x = np.linspace(0.0 if min(a) >= 0 else -c.alpha_max_deg, c.alpha_max_deg, 200)
-        ax.plot(x, c(x), "-", lw=1.2, label=f"curve, odd polynomial in tan α ({len(c.coefficients)} terms)")
+        ax.plot(x, c(x), "-", lw=1.2, label=f"curve, power series in |tan α| ({len(c.coefficients)} terms)")
     bad = [r["slope_deg"] for r in result["per_slope"] if r["placed"]["status"] != "solved"]
     for b in bad:
         ax.axvline(b, color="r", ls=":", lw=1)

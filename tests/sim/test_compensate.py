@@ -38,7 +38,7 @@ def test_attitude_grows_with_slope_and_cancels_side_slip(result):
 def test_curve_passes_through_the_solutions_and_refuses_to_extrapolate(result):
     c = SlopeAttitudeCurve.from_json(result["curve"])
     for a, g in zip(result["slopes_deg"], result["gamma0_deg"]):
-        assert c(a) == pytest.approx(g, abs=TOL)
+        assert c(a) == pytest.approx(g, abs=3 * TOL)
     assert c(-10) == pytest.approx(-c(10))  # mirror symmetric
     assert 0 < c(5) < c(10) < c(15) < c(20)
     with pytest.raises(MoonrakerError, match="outside the curve's range"):
@@ -51,13 +51,43 @@ def test_fit_selects_the_smallest_degree():
     a = np.array([0.0, 5.0, 10.0, 20.0])
     g = 60.0 * np.tan(np.radians(a))
     c = fit_curve(a, g, 0.01)
-    assert len(c.coefficients) == 1 and c.coefficients[0] == pytest.approx(60.0)
+    assert len(c.coefficients) == 1 and c.coefficients[0] == pytest.approx(60.0) and not c.interpolant
+
+
+def test_curve_form_fits_between_the_solutions():
+    """Solutions of the default traverse every 2.5° (measured, README): the curve through 5, 10,
+    15, 20° must stay within 0.04° of the ones in between, with a residual degree of freedom."""
+    sol = {2.5: 2.61688, 5.0: 5.41269, 7.5: 8.41109, 10.0: 11.63711, 12.5: 15.06874, 15.0: 18.72536,
+           17.5: 22.55195, 20.0: 26.51064}
+    fit = [5.0, 10.0, 15.0, 20.0]
+    c = fit_curve([0.0, *fit], [0.0, *(sol[a] for a in fit)], 0.01)
+    assert len(c.coefficients) == 3 and not c.interpolant
+    assert max(abs(c(a) - g) for a, g in sol.items()) < 0.04
+    c2 = fit_curve(fit, [sol[a] + 0.01 * (-1) ** i for i, a in enumerate(fit)], 0.01)  # inputs moved by 0.01°
+    assert max(abs(c2(a) - c(a)) for a in sol) < 0.05  # the curve, not just the data, is stable
+
+
+def test_curve_files_are_checked(tmp_path):
+    bad = tmp_path / "c.json"
+    for text, pattern in (("[1, 2]", "JSON object"), ('{"form": "odd polynomial"}', "this version"),
+                          ("{not json", "cannot read")):
+        bad.write_text(text)
+        with pytest.raises(MoonrakerError, match=pattern):
+            SlopeAttitudeCurve.load(bad)
 
 
 def test_mirrored_traverse_direction_gives_the_mirrored_attitude():
+    from moonraker_mj.compensate import traverse
+
     fwd = solve_attitude(10, BASE, distance=D, tol_deg=TOL)
     back = solve_attitude(10, BASE, distance=D, tol_deg=TOL, direction=-1)
     assert back.status == "solved" and back.gamma0_deg == pytest.approx(fwd.gamma0_deg, abs=2 * TOL)
+    side, res = traverse(BASE, 10, back.gamma0_deg, distance=D, direction=-1)
+    x = res.column("x_m")
+    assert np.degrees(res.column("yaw_rad")[0]) == pytest.approx(180.0 - back.gamma0_deg, abs=0.01)
+    assert x[-1] - x[0] <= -D + 1e-3 and abs(side) < 0.01 * D  # toward -x_h, no net side slip
+    side_down, _ = traverse(BASE, 10, -back.gamma0_deg, distance=D, direction=-1)  # nose down-slope instead
+    assert side_down > 0.1 * D
 
 
 def test_untraversable_slope_is_reported_not_solved():
