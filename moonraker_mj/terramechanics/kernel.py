@@ -32,7 +32,10 @@ def _jit(f):
 pressure_sinkage = _jit(_ps.pressure_sinkage)
 entry_angle = _jit(_ps.entry_angle)
 exit_angle = _jit(_ps.exit_angle)
+entry_angle_buried = _jit(_ps.entry_angle_buried)
+exit_angle_buried = _jit(_ps.exit_angle_buried)
 max_stress_angle = _jit(_ps.max_stress_angle)
+lateral_travel_share = _jit(_ps.lateral_travel_share)
 wong_reece_front_depth = _jit(_ps.wong_reece_front_depth)
 wong_reece_rear_depth = _jit(_ps.wong_reece_rear_depth)
 mohr_coulomb_shear_strength = _jit(_sh.mohr_coulomb_shear_strength)
@@ -64,6 +67,7 @@ CODES = {
     "yaw_moment": {"exact": 0, "theta_m_lever": 1},
     "grousers": {"none": 0, "full_revolution": 1, "thesis_window": 2},
     "grouser_lever": {"exact": 0, "two_thirds": 1},
+    "sinkage_limit": {"rim": 0, "buried": 1},
 }
 
 # output layout of one evaluation
@@ -79,7 +83,8 @@ NOUT = len(OUTPUTS)
 # status values (bit flags)
 OK, NO_CONTACT, BOGGED = 0, 1, 2
 
-H_MAX_FRACTION = 0.999  # sinkage is solved on (0, 0.999 r)
+H_MAX_FRACTION = 0.999  # sinkage is solved on (0, 0.999 r) (option sinkage_limit = rim)
+H_MAX_FRACTION_BURIED = 1.5  # ... or on (0, 1.5 r) (sinkage_limit = buried)
 
 
 class KernelParams(NamedTuple):
@@ -95,7 +100,8 @@ class KernelParams(NamedTuple):
     n: float          # sinkage exponent
     k: float          # pressure modulus, p = k h^n [Pa/m^n]
     k_num: float      # Reece: c k'c + γ b k'φ [Pa], so that k = k_num / b^n (0 for Bekker)
-    n1: float         # slip-sinkage: n_eff = n + n1 |s| (Ding et al. 2011; 0: off)
+    n1: float         # slip-sinkage: n_eff = n + n1 s_t (Ding et al. 2011; 0: off)
+    n_beta: float     # slip-angle sinkage: n_eff += n_beta (1 − cos β) (0: off)
     fs_scale: float   # side-wall bulldozing scale (1: as modelled)
     g_scale: float    # grouser effectiveness (1: as modelled)
     k_speed: float    # lateral rate sensitivity k_v (0: rate independent)
@@ -125,6 +131,8 @@ class KernelParams(NamedTuple):
     yaw: int
     grousers: int
     lever: int
+    buried: int       # sinkage_limit: 0 rim (h < 0.999 r), 1 buried (h < 1.5 r)
+    h_max: float      # largest sinkage solved for [m]
     gl_x: np.ndarray  # Gauss–Legendre nodes on [-1, 1]
     gl_w: np.ndarray  # and weights
 
@@ -140,13 +148,14 @@ def _stress(P, k, n, th, thf, thr, thm):
 
 
 @nb.njit(cache=True)
-def _pressure_law(P, s_t):
+def _pressure_law(P, s_t, ab):
     """(k, n) of the pressure–sinkage law: with the slip-sinkage submodel n = n0 + n1 s_t
-    (Ding et al. 2011, with the total slip s_t of :func:`kinematics.total_slip`), and for
+    (Ding et al. 2011, with the total slip s_t of :func:`kinematics.total_slip`) and the
+    slip-angle sinkage n_β (1 − cos β) (:func:`pressure_sinkage.lateral_travel_share`), and for
     Reece k = (c k'c + γ b k'φ)/b^n."""
-    if P.n1 == 0.0:
+    if P.n1 == 0.0 and P.n_beta == 0.0:
         return P.k, P.n
-    n = max(P.n + P.n1 * s_t, 0.05)
+    n = max(P.n + P.n1 * s_t + P.n_beta * lateral_travel_share(ab), 0.05)
     if P.k_num > 0.0:
         return P.k_num / P.b ** n, n
     return P.k, n
@@ -179,9 +188,13 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
         out[I_STATUS] = NO_CONTACT
         return
     # step 3: angles
-    thf = entry_angle(h, P.r)
     kap = P.kappa if P.rear == 0 else rear_ratio_slip_dependent(s, P.kp0, P.kp1, P.kp2)
-    thr = exit_angle(h, P.r, kap)
+    if P.buried == 0:
+        thf = entry_angle(h, P.r)
+        thr = exit_angle(h, P.r, kap)
+    else:
+        thf = entry_angle_buried(h, P.r)
+        thr = exit_angle_buried(h, P.r, kap)
     thm = max_stress_angle(thf, thr, s, P.a0, P.a1, 1e-9)
     out[I_THF] = thf
     out[I_THR] = thr
@@ -190,7 +203,7 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
         out[I_STATUS] = NO_CONTACT
         return
     # step 4: shear moduli, stresses on Gauss–Legendre nodes split at θm
-    kp, npw = _pressure_law(P, total_slip(mu, muy, P.r_e) if P.n1 != 0.0 else 0.0)
+    kp, npw = _pressure_law(P, total_slip(mu, muy, P.r_e) if P.n1 != 0.0 else 0.0, ab)
     if P.shear == 0:
         kx = ishigami_shear_modulus(ab, P.kx0, P.kx1, P.kx2, P.beta_clip)
         ky = ishigami_shear_modulus(ab, P.ky0, P.ky1, P.ky2, P.beta_clip)
@@ -251,7 +264,7 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
                 t_int += w * tx
                 mz_int += w * ty * sth
                 mx_int += w * ty * cth
-                if P.bulldozing != 3:
+                if P.bulldozing != 3 and (P.buried == 0 or cth > 0.0):
                     hg = wong_reece_front_depth(th, thf, P.r)
                     fs += w * hegedus_bulldozing_resistance(hg, P.c, P.gamma, P.D1, P.D2) * (P.r - hg * cth)
             if grousers and not window:
@@ -378,12 +391,13 @@ def solve_sinkage(P, s, ab, mu, muy, W, h_guess, work):
     """Rim sinkage h with Fz(h) + Fzg(h) = W (spec §4 step 2), and a status flag.
 
     Safeguarded secant on log Fz against log h (nearly linear, so 2–4 evaluations from a
-    warm start), falling back to bisection in log h inside the bracket (0, 0.999 r).
-    If even h = 0.999 r cannot carry W, returns that h with status BOGGED.
+    warm start), falling back to bisection in log h inside the bracket (0, h_max), h_max
+    0.999 r or 1.5 r (option sinkage_limit). If even h_max cannot carry W, returns h_max with
+    status BOGGED.
     """
     if not W > 0.0:
         return 0.0, NO_CONTACT
-    h_max = H_MAX_FRACTION * P.r
+    h_max = P.h_max
     x_hi = math.log(h_max)
     x_lo = math.log(1e-9 * P.r)
     f_hi_known = False

@@ -28,7 +28,7 @@ from .pressure_sinkage import bekker_pressure_modulus, pressure_sinkage, reece_p
 
 STANDARD_GRAVITY = 9.80665  # [m/s²] the soil parameters were measured on Earth
 # Bumped whenever the physics changes the numbers (it is part of every force-table id).
-MODEL_REVISION = "2026-12-14.1"
+MODEL_REVISION = "2026-12-15.1"
 JFR07_SMOOTHING = math.radians(2.0)  # β0 of the smoothed JFR 2007 bulldozing form
 
 
@@ -146,7 +146,7 @@ class WheelSoilModel:
         aniso = s.k_x0 is not None
         return K.KernelParams(
             r=w.r, b=w.b, r_e=r_e, n_g=float(N), h_g=w.grouser_height,
-            c=s.c, phi=s.phi, n=s.n, k=float(k), k_num=k_num, n1=s.n1, fs_scale=s.bulldozing_scale,
+            c=s.c, phi=s.phi, n=s.n, k=float(k), k_num=k_num, n1=s.n1, n_beta=s.n_beta, fs_scale=s.bulldozing_scale,
             g_scale=s.grouser_scale, k_speed=s.k_speed, v_ref=s.v_ref, gamma=gamma, a0=s.a0, a1=s.a1, kappa=s.kappa,
             kp0=kp[0], kp1=kp[1], kp2=kp[2],
             kx0=s.k_x0 if aniso else 0.0, kx1=s.k_x1, kx2=s.k_x2,
@@ -157,8 +157,14 @@ class WheelSoilModel:
             shear=K.CODES["shear"][o["shear"]], rear=K.CODES["rear_ratio"][o["rear_ratio"]],
             bulldozing=K.CODES["bulldozing"][o["bulldozing"]], yaw=K.CODES["yaw_moment"][o["yaw_moment"]],
             grousers=K.CODES["grousers"][o["grousers"]], lever=K.CODES["grouser_lever"][o["grouser_lever"]],
+            buried=K.CODES["sinkage_limit"][o["sinkage_limit"]], h_max=self.h_max_fraction * w.r,
             gl_x=np.ascontiguousarray(x), gl_w=np.ascontiguousarray(wt),
         )
+
+    @property
+    def h_max_fraction(self) -> float:
+        """Largest sinkage the model solves for, as a fraction of r (option sinkage_limit)."""
+        return K.H_MAX_FRACTION if self.options["sinkage_limit"] == "rim" else K.H_MAX_FRACTION_BURIED
 
     @property
     def slip_radius(self) -> float:
@@ -178,7 +184,8 @@ class WheelSoilModel:
         """Quasi-static evaluation: the sinkage is solved from Fz(h) + Fzg(h) = W.
 
         s slip ratio [-] in [−1, 1]; beta slip angle [rad] in [−π/2, π/2]; W load [N] ≥ 0.
-        ``on_bogged="raise"`` raises when the soil cannot carry W (h would exceed 0.999 r).
+        ``on_bogged="raise"`` raises when the soil cannot carry W (h would exceed 0.999 r, or 1.5 r
+        with the option sinkage_limit = buried).
         """
         s, beta, W = _check_inputs(s=s, beta=beta, W=W)
         shape = np.broadcast_shapes(s.shape, beta.shape, W.shape)
@@ -192,12 +199,12 @@ class WheelSoilModel:
             Wmax = float(self.max_load(float(np.ravel(sf)[0]), float(np.ravel(bf)[0])))
             raise MoonrakerError(
                 f"load W = {float(np.max(Wf)):g} N is beyond what soil {self.soil.name!r} can carry under wheel "
-                f"{self.wheel.name!r} (sinkage would exceed {K.H_MAX_FRACTION:g} r; maximum ≈ {Wmax:.4g} N)")
+                f"{self.wheel.name!r} (sinkage would exceed {self.h_max_fraction:g} r; maximum ≈ {Wmax:.4g} N)")
         return res
 
     def at_sinkage(self, s, beta, h) -> WheelSoilResult:
         """Forces at a given rim sinkage h [m] (geometric sinkage; no load balance)."""
-        s, beta, h = _check_inputs(s=s, beta=beta, h=(h, self.wheel.values.r))
+        s, beta, h = _check_inputs(s=s, beta=beta, h=(h, self.params.h_max))
         shape = np.broadcast_shapes(s.shape, beta.shape, h.shape)
         sf, bf, hf = (np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (s, beta, h))
         out = np.empty((sf.size, K.NOUT))
@@ -215,7 +222,7 @@ class WheelSoilModel:
             raise MoonrakerError("give exactly one of W (load) or h (sinkage)")
         vx, vy, omega = _check_inputs(vx=vx, vy=vy, omega=omega)
         load = _check_inputs(W=W)[0] if W is not None else None
-        sink = _check_inputs(h=(h, self.wheel.values.r))[0] if h is not None else None
+        sink = _check_inputs(h=(h, self.params.h_max))[0] if h is not None else None
         other = load if load is not None else sink
         shape = np.broadcast_shapes(vx.shape, vy.shape, omega.shape, other.shape)
         flat = [np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (vx, vy, omega, other)]
@@ -227,8 +234,9 @@ class WheelSoilModel:
         return self._result(out, shape), slip[:, 0].reshape(shape), slip[:, 1].reshape(shape)
 
     def max_load(self, s=0.0, beta=0.0) -> float:
-        """Largest load the soil carries at (s, β) before the sinkage reaches 0.999 r [N]."""
-        h = K.H_MAX_FRACTION * self.wheel.values.r
+        """Largest load the soil carries at (s, β) before the sinkage reaches 0.999 r (or 1.5 r,
+        option sinkage_limit) [N]."""
+        h = self.params.h_max
         return float(self.at_sinkage(s, beta, h).Fz)
 
     def _result(self, out, shape) -> WheelSoilResult:

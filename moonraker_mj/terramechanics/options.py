@@ -38,6 +38,10 @@ OPTIONS: dict[str, dict[str, str]] = {
         "thesis_window": "thesis eq 36: (N/2π)∫ over θm ± π/N when 2π/N < θf − θr",
         "none": "ignore grousers (the rim alone; slip still uses r_eff)",
     },
+    "sinkage_limit": {
+        "rim": "sinkage solved on (0, 0.999 r): a wheel that would sink to its axle is bogged",
+        "buried": "sinkage up to 1.5 r, soil above the axle (Pavlov & Johnson); side wall below the axle only",
+    },
     "grouser_lever": {
         "exact": "axle moment with the exact lever r + z over the grouser height",
         "two_thirds": "lever r + 2h_g/3 (thesis eq 36, triangular pressure)",
@@ -59,6 +63,7 @@ PRESETS: dict[str, dict] = {
         "yaw_moment": "exact",
         "grousers": "full_revolution",
         "grouser_lever": "exact",
+        "sinkage_limit": "rim",
         "nodes": 20,
     },
     # The thesis's own modelling choices, with its errors corrected (signs, ρ → γ, Fy in eq 29).
@@ -70,6 +75,7 @@ PRESETS: dict[str, dict] = {
         "yaw_moment": "theta_m_lever",
         "grousers": "thesis_window",
         "grouser_lever": "two_thirds",
+        "sinkage_limit": "rim",
         "nodes": 20,
     },
     # Ishigami's 2012 Terradyn variant: isotropic shear and κ(s).
@@ -81,6 +87,7 @@ PRESETS: dict[str, dict] = {
         "yaw_moment": "exact",
         "grousers": "full_revolution",
         "grouser_lever": "exact",
+        "sinkage_limit": "rim",
         "nodes": 20,
     },
 }

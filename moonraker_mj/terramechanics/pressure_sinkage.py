@@ -69,6 +69,23 @@ def exit_angle(h, r, kappa):
     return -np.arccos(1.0 - np.minimum(np.maximum(kappa * h, 0.0), r) / r)
 
 
+def entry_angle_buried(h, r):
+    r"""Entry angle of a wheel that may sink above its axle, :math:`\theta_f = \arccos(1 - h/r)`
+    for 0 ≤ h ≤ 2r [rad] (> π/2 when h > r).
+
+    The same geometry as :func:`entry_angle` (thesis eq 8) on the whole rim: Pavlov & Johnson
+    (J. Terramechanics, github.com/robomechanics/3d-terramechanics) let the sinkage reach 1.5 r,
+    and the CMU smooth wheel was measured 62–75 mm deep on its 58 mm radius when sliding sideways.
+    """
+    return np.arccos(1.0 - np.minimum(np.maximum(h, 0.0), 2.0 * r) / r)
+
+
+def exit_angle_buried(h, r, kappa):
+    r"""Exit angle :math:`\theta_r = -\arccos(1 - \min(\kappa h, 2r)/r)` [rad]: :func:`exit_angle`
+    on the whole rim (the rear sinkage κh may pass the axle, see :func:`entry_angle_buried`)."""
+    return -np.arccos(1.0 - np.minimum(np.maximum(kappa * h, 0.0), 2.0 * r) / r)
+
+
 def max_stress_angle(theta_f, theta_r, s, a0, a1, eps=1e-9):
     r"""Angle of maximum normal stress :math:`\theta_m = (a_0 + a_1 s)\,\theta_f` [rad].
 
@@ -77,6 +94,20 @@ def max_stress_angle(theta_f, theta_r, s, a0, a1, eps=1e-9):
     """
     theta_m = (a0 + a1 * s) * theta_f
     return np.minimum(np.maximum(theta_m, theta_r + eps), theta_f - eps)
+
+
+def lateral_travel_share(beta):
+    r"""Share of the travel that is sideways, :math:`1 - \cos\beta` ∈ [0, 1] (0 rolling straight,
+    1 sliding along the axle), in the slip-angle sinkage submodel: the exponent of the
+    pressure–sinkage law becomes :math:`n_{eff} = n + n_1 s_t + n_\beta (1 - \cos\beta)` (deriv.).
+
+    Empirical, from the CMU smooth-wheel data (Pavlov & Johnson): at a given slip the sinkage
+    grows from 26 mm at β = 0 to 75 mm at 90°; the exponent that reproduces each measured
+    sinkage (other parameters as fitted up to 60°) grows with β as 0.6 (1 − cos β), RMS deviation
+    0.10, except at the locked wheel, whose sinkage (50–62 mm) hardly depends on β. Sliding
+    sideways, the wheel keeps ploughing into soil its side wall has loosened.
+    """
+    return 1.0 - np.cos(beta)
 
 
 def wong_reece_front_depth(theta, theta_f, r):

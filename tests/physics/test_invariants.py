@@ -185,3 +185,35 @@ def test_quadrature_converges(wheel):
         corner = [WheelSoilModel(SOIL, wheel, {**c, "nodes": n}).at_load(-0.9, np.radians(89.0), W_NOMINAL).Fy
                   for n in (20, 800)]
         assert abs(corner[0] - corner[1]) < 1e-4 * W_NOMINAL, c
+
+
+def test_buried_option_carries_what_bogs_the_rim_model():
+    """sinkage_limit = buried: a load that would sink the wheel past its axle is carried deeper
+    (up to 1.5 r) instead of being flagged bogged; below the axle both options agree."""
+    rim = WheelSoilModel("cmu-lab-sand", "cmu-k10-smooth", "b0,pressure=bekker,shear=isotropic")
+    deep = WheelSoilModel("cmu-lab-sand", "cmu-k10-smooth", "b0,pressure=bekker,shear=isotropic,sinkage_limit=buried")
+    r = 0.058
+    W_rim = rim.max_load(0.0, 0.0)
+    assert deep.max_load(0.0, 0.0) > 1.5 * W_rim
+    a, b = rim.at_load(0.3, 0.2, 0.5 * W_rim), deep.at_load(0.3, 0.2, 0.5 * W_rim)
+    assert float(a.sinkage_m) == pytest.approx(float(b.sinkage_m), rel=1e-9)
+    assert float(a.Fx) == pytest.approx(float(b.Fx), rel=1e-9)
+    assert int(rim.at_load(0.0, 0.0, 1.2 * W_rim).status) == 2          # bogged
+    d = deep.at_load(0.0, 0.0, 1.2 * W_rim)
+    assert int(d.status) == 0 and r < float(d.sinkage_m) < 1.5 * r
+    assert float(d.Fz) == pytest.approx(1.2 * W_rim, rel=1e-9)
+    h = np.linspace(0.5 * r, 1.5 * r, 41)                                 # Fz(h) keeps rising
+    assert np.all(np.diff(deep.at_sinkage(0.0, 0.0, h).Fz) > 0)
+
+
+def test_slip_angle_sinkage_deepens_with_slip_angle_only():
+    base = load_soil("toyoura")
+    from moonraker_mj.variants import soil_variant
+
+    m0 = WheelSoilModel(base, "pfm2-smooth")
+    m1 = WheelSoilModel(soil_variant(base, {"n_beta": 1.0}), "pfm2-smooth")
+    b = np.radians([0.0, 15.0, 30.0, 60.0, 90.0])
+    h0, h1 = m0.at_load(0.3, b, W_NOMINAL).sinkage_m, m1.at_load(0.3, b, W_NOMINAL).sinkage_m
+    assert h1[0] == pytest.approx(h0[0], rel=1e-12)                        # β = 0: unchanged
+    assert np.all(h1[1:] > h0[1:]) and np.all(np.diff(h1 / h0) > 0)
+    assert np.allclose(m1.at_load(0.3, -b, W_NOMINAL).sinkage_m, h1)      # even in β

@@ -173,3 +173,21 @@ def test_grouser_force_and_moment():
     # exact lever lies between r and r + h_g (the integral itself: test_independent_assembly.py)
     tg = gr.sutoh_grouser_moment(1000.0, 0.5, b, 0.09, hg, 0.0, gam, N)
     assert 0.09 * fg < tg < 0.11 * fg
+
+
+def test_buried_contact_angles_extend_the_rim_geometry():
+    r = 0.058
+    h = np.array([0.0, 0.02, 0.058, 0.07, 0.087])
+    thf = ps.entry_angle_buried(h, r)
+    below = h <= r
+    assert np.allclose(thf[below], ps.entry_angle(h[below], r))   # the same law up to the axle
+    assert np.all(thf[~below] > math.pi / 2)                      # soil above the axle
+    assert np.allclose(r * (1 - np.cos(thf)), h)
+    assert np.allclose(ps.exit_angle_buried(h, r, 1.0), -thf)
+    assert ps.exit_angle(0.087, r, 1.0) == pytest.approx(-math.pi / 2)  # the rim law stops at the axle
+
+
+def test_lateral_travel_share():
+    b = np.radians([0.0, 60.0, 90.0])
+    assert np.allclose(ps.lateral_travel_share(b), [0.0, 0.5, 1.0])
+    assert np.allclose(ps.lateral_travel_share(-b), ps.lateral_travel_share(b))
