@@ -42,7 +42,7 @@ def default_workers() -> int:
 
 def _table_key(cfg: RunConfig):
     return (cfg.soil, cfg.wheel, json.dumps(cfg.model, sort_keys=True, default=str), cfg.gravity, cfg.table_dir,
-            cfg.rover)
+            cfg.rover, cfg.mass_scale)
 
 
 def tables_for(configs, progress=False) -> dict:

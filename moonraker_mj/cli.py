@@ -168,6 +168,9 @@ def cmd_run(args) -> int:
         print(f"  mean slip {s['mean_slip']:.3f}, slip angle {s['mean_slip_angle_deg']:.2f} deg, "
               f"heading creep {s.get('heading_creep_deg_s', 0.0):.3f} deg/s, energy {s['energy_J']:.2f} J")
     print(f"  wall {s['wall_s']:.2f} s ({s['rtf']:.0f}x real time), table {s['table_id']}")
+    if s.get("clipped_lookups"):
+        print(f"  warning: {s['clipped_lookups']} force-table lookups were outside the table and clipped "
+              "(use --direct, or a table whose range covers this run)", file=sys.stderr)
     for k, v in written.items():
         print(f"  wrote {v}")
     return 0
@@ -202,12 +205,16 @@ def cmd_compensate(args) -> int:
     for path, suf, flag in ((args.plot, (".png",), "--plot"), (args.curve_out, (".json",), "--curve-out")):
         if path:
             _check_writable(path, suf, flag)
+    if args.curve_out and not any(a != 0 for a in slopes):
+        raise MoonrakerError("--curve-out: a slope-attitude curve needs at least one non-zero slope in --slopes")
     say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     res = C.compensate(slopes, base, distance=args.distance, tol_deg=args.tol, direction=args.direction,
                        manoeuvres=not args.no_manoeuvres, progress=say)
     if args.plot:
         res["plot"] = C.plot(res, args.plot)
     if args.curve_out:
+        if res["curve"] is None:
+            raise MoonrakerError("--curve-out: no slope was solved, so there is no curve to write")
         res["curve_file"] = C.save(res, args.curve_out)
     if args.json:
         print(json.dumps(res))
@@ -289,6 +296,17 @@ def cmd_sweep(args) -> int:
     return 130 if res["interrupted"] else 0
 
 
+def _seed(text):
+    """argparse type: a random seed, an integer in [0, 2**63)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seed must be an integer, got {text!r}") from None
+    if not 0 <= v < 2**63:
+        raise argparse.ArgumentTypeError(f"--seed = {v} is outside the valid range [0, 2**63)")
+    return v
+
+
 def _dists(args, soil):
     from .uq import literature_distribution, load_covariance, parse_vary
 
@@ -296,7 +314,7 @@ def _dists(args, soil):
     if args.literature:
         have = {d.name for d in dists}
         dists += [d for d in literature_distribution(soil) if d.name not in have]
-    cov = load_covariance(args.covariance) if args.covariance else None
+    cov = load_covariance(args.covariance, soil.name) if args.covariance else None
     return dists, cov
 
 
@@ -559,7 +577,7 @@ def build_parser() -> argparse.ArgumentParser:
     uq.add_argument("--literature", action="store_true", help="add the built-in literature ranges (README)")
     uq.add_argument("--covariance", default=None, help="JSON with names, mean, covariance (e.g. from a fit)")
     uq.add_argument("--samples", type=int, default=32, help="Latin-hypercube samples (default 32)")
-    uq.add_argument("--seed", type=int, default=0)
+    uq.add_argument("--seed", type=_seed, default=0)
     uq.add_argument("--distance", type=float, default=10.0, help="traverse length along x_h [m] (default 10)")
     uq.add_argument("--threshold", type=float, default=None, help="report P(side slip > THRESHOLD m)")
     uq.add_argument("--plot", default=None, help="trajectory envelope (PNG)")
@@ -590,7 +608,7 @@ def build_parser() -> argparse.ArgumentParser:
     sy.add_argument("--magnitude", default=None, help="the effect's value(s) in display units (default: typical)")
     sy.add_argument("--soil", default="toyoura")
     sy.add_argument("--wheel", default=None)
-    sy.add_argument("--seed", type=int, default=0)
+    sy.add_argument("--seed", type=_seed, default=0)
     sy.add_argument("--noise", type=float, default=0.02, help="force noise as a fraction of the load")
     sy.add_argument("--out", required=True, help="NAME (one-wheel: writes NAME.csv, NAME.toml) or a folder")
     sy.add_argument("--json", action="store_true")

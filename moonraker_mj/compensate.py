@@ -253,7 +253,9 @@ class SlopeAttitudeCurve:
                 d = json.load(f)
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
             raise MoonrakerError(f"cannot read the curve file {path}: {e}") from None
-        if isinstance(d, dict) and isinstance(d.get("curve"), dict):
+        if isinstance(d, dict) and "curve" in d and "form" not in d:
+            if not isinstance(d["curve"], dict):
+                raise MoonrakerError(f"{path}: this compensate result holds no curve (no non-zero slope was solved)")
             d = d["curve"]
         try:
             return cls.from_json(d)
@@ -290,7 +292,6 @@ def fit_curve(slopes_deg, gamma0_deg, tol_deg) -> SlopeAttitudeCurve:
 def compensate(slopes_deg, base: RunConfig | None = None, *, distance=2.0, tol_deg=0.01, direction=1,
                manoeuvres=True, progress=None) -> dict:
     """Solve γ0 for every slope, fit the curve, and compare the ways to reach γ0."""
-    from .forcetable import get_table
     from .sim.run import prepare
 
     base = (base or RunConfig()).validate()

@@ -38,7 +38,7 @@ from .errors import MoonrakerError
 from .measured import OneWheelDataset, TraverseDataset, load_dataset
 from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
-from .variants import soil_variant
+from .variants import SCALES, soil_variant
 
 DELTA_BIC_SIGNIFICANT = 10.0
 DELTA_BIC_CONFOUNDED = 6.0
@@ -85,6 +85,8 @@ CATALOGUE = {c.name: c for c in (
     Cause("sinkage_exponent", "pressure–sinkage exponent n", (Param("n", "1", 0.3, 2.6),), "soil"),
     Cause("slip_sinkage", "slip-dependent sinkage: exponent n + n1 s_t, s_t the total slip (Ding et al. 2011)",
           (Param("n1", "1", -1.5, 3.0),), "soil"),
+    Cause("slip_angle_sinkage", "slip-angle sinkage: exponent n + n_β (1 − cos β), a wheel sliding sideways sinks "
+          "deeper (empirical, CMU data)", (Param("n_beta", "1", -1.0, 3.0),), "soil"),
     Cause("shear_modulus", "shear deformation moduli kx, ky (or K), as a factor",
           (Param("kshear_scale", "1", 0.02, 50.0, log=True),), "soil"),
     Cause("rear_ratio", "rear/front sinkage ratio κ", (Param("kappa", "1", 0.02, 2.0),), "soil"),
@@ -112,7 +114,7 @@ CATALOGUE = {c.name: c for c in (
 def base_value(pname, soil: ParameterSet, run_defaults=None):
     """The 'no change' value of a cause parameter for this soil (and run)."""
     v = soil.values
-    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "kappa": v.kappa, "a0": v.a0, "a1": v.a1,
+    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "kappa": v.kappa, "a0": v.a0, "a1": v.a1,
               "bulldozing_scale": v.bulldozing_scale, "grouser_scale": v.grouser_scale, "k_speed": v.k_speed}
     if pname in direct:
         return float(direct[pname])
@@ -249,6 +251,7 @@ class TraverseProblem:
         self.data = data
         self.soil = load_soil(data.soil)
         self.rover = load_rover(data.rover)
+        self._rover_ref = _set_reference(self.rover, load_rover)
         self.options = options or data.model or _options_for(self.soil)
         self.sig_pos, self.sig_yaw = position_sigma, math.radians(yaw_sigma_deg)
         self.workers = workers
@@ -263,8 +266,12 @@ class TraverseProblem:
             from .forcetable import build_force_table
             from .forcetable.build import default_grid_for
 
+            from .sim.run import scaled_rover
+
             model = WheelSoilModel(soil, self.rover.values.wheel_set, self.options)
-            grid, nominal = default_grid_for(model, self.rover)
+            # loads up to the heaviest rover the rover_weight cause may try
+            heaviest = max(p.hi for p in CATALOGUE["rover_weight"].params)
+            grid, nominal = default_grid_for(model, scaled_rover(self.rover, heaviest))
             self._tables[key] = build_force_table(model, grid, progress=False)
             if len(self._tables) > 64:
                 self._tables.pop(next(iter(self._tables)))
@@ -272,17 +279,16 @@ class TraverseProblem:
 
     def configs(self, soil, run=None):
         from .sim import RunConfig
+        from .sim.run import setup_overrides
 
         run = run or {}
         cfgs = []
         for r in self.data.runs:
             T = float(r.t[-1]) + 0.05
             cfgs.append(RunConfig(
-                slope_deg=r.slope_deg + math.degrees(run.get("slope_offset", 0.0)),
-                heading_deg=r.heading_deg + math.degrees(run.get("heading_offset", 0.0)),
+                slope_deg=r.slope_deg, heading_deg=r.heading_deg,
                 speed=r.speed if r.speed is not None else 0.03, wheel_rate=r.wheel_rate, duration=T,
-                soil=soil, rover=self.rover.name, model=self.options, record_hz=50.0,
-                mass_scale=run.get("mass_scale", 1.0), wheel_rate_scale=run.get("wheel_rate_scale", 1.0)))
+                soil=soil, rover=self._rover_ref, model=self.options, record_hz=50.0, **setup_overrides(run)))
         return cfgs
 
     def predict(self, soil, run=None):
@@ -353,6 +359,16 @@ class TraverseProblem:
             out.append({"run": Path(r.file).name, "slope_deg": r.slope_deg, "heading_deg": r.heading_deg,
                         "y_residual_sigma_by_time_third": [float(np.mean(e[k])) for k in thirds]})
         return {"by_run_and_time": out}
+
+
+def _set_reference(pset: ParameterSet, loader):
+    """How a run config names a loaded set: its name when that finds the same set, else its file."""
+    try:
+        if loader(pset.name).content_hash == pset.content_hash:
+            return pset.name
+    except MoonrakerError:
+        pass
+    return pset.meta.path or pset.name
 
 
 def _options_for(soil: ParameterSet):
@@ -481,7 +497,7 @@ def cross_validate(problem, causes, fit: Fit):
     """Held-out error: fit on all groups but one, predict the left-out group."""
     label, g = problem.groups
     levels = np.unique(g)
-    chi2, pred_rows = 0.0, None
+    chi2 = 0.0
     held = []
     for lev in levels:
         test = g == lev
@@ -661,9 +677,7 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
                     from .sim import simulate
 
                     cfg = problem.configs(soil, run)[0]
-                    cfg = dataclasses.replace(cfg, slope_deg=slope + math.degrees(run.get("slope_offset", 0.0)),
-                                              heading_deg=heading + math.degrees(run.get("heading_offset", 0.0)),
-                                              duration=30.0)
+                    cfg = dataclasses.replace(cfg, slope_deg=slope, heading_deg=heading, duration=30.0)
                     preds.append(simulate(cfg, table=problem._table(soil)).summary["side_slip_m"])
                 diff = abs(preds[0] - preds[1]) / problem.sig_pos
                 if best is None or diff > best["difference_sigma"]:
@@ -708,7 +722,8 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
         if cov["names"]:
             cpath = path.with_name(f"{name}.covariance.json")
             write_json_atomic(cpath, {**cov, "soil": name, "note": "linearised covariance of the fitted soil "
-                                      "parameters; moonraker uncertainty --soil NAME --covariance FILE"})
+                                      "parameters about this fitted set (scales relative to it); moonraker "
+                                      "uncertainty --soil NAME --covariance FILE"})
             out["covariance_path"] = str(cpath)
     if "mass_scale" in run and problem.kind == "traverse":
         name = f"{problem.rover.name}-fit-{tag}"
@@ -726,14 +741,21 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
 
 def _soil_covariance(fit: Fit) -> dict:
     """Mean and linearised covariance (SI) of the fitted soil parameters (names as
-    :mod:`moonraker_mj.variants` knows them), for ``moonraker uncertainty --covariance``."""
-    names = [p.name for c in fit.causes if c.target == "soil" for p in c.params]
+    :mod:`moonraker_mj.variants` knows them), for ``moonraker uncertainty --soil FITTED
+    --covariance``: about the *fitted* set, so a scale (k_scale, kshear_scale, already applied
+    in that set) has mean 1 and a relative standard error. A parameter the fit left on a bound
+    has no meaningful linearised error: it is left out (listed under ``fixed_at_bound``)."""
+    names = [p.name for c in fit.causes if c.target == "soil" for p in c.params if p.name not in fit.at_bound]
     all_names = [p.name for c in fit.causes for p in c.params]
     idx = [all_names.index(n) for n in names]
-    se = np.array([fit.stderr[n] for n in names])
+    rel = np.array([fit.values[n] if n in SCALES else 1.0 for n in names])
+    se = np.array([fit.stderr[n] for n in names]) / rel
     corr = np.asarray(fit.correlation, float) if fit.correlation else np.eye(len(all_names))
     C = corr[np.ix_(idx, idx)] * np.outer(se, se)
-    return {"names": names, "mean": [fit.values[n] for n in names], "covariance": C.tolist()}
+    mean = [1.0 if n in SCALES else fit.values[n] for n in names]
+    return {"names": names, "mean": mean, "covariance": C.tolist(),
+            "fixed_at_bound": [n for n in fit.at_bound if n in {p.name for c in fit.causes if c.target == "soil"
+                                                                for p in c.params}]}
 
 
 def _data_hash(data) -> str:

@@ -9,7 +9,6 @@ Nothing in the written files names the effect; the caller keeps the truth.
 from __future__ import annotations
 
 import io
-import math
 from pathlib import Path
 
 import numpy as np
@@ -127,6 +126,7 @@ def synth_traverse(out_dir, *, effect=None, magnitude=0.0, soil="toyoura", rover
                    runs=((10.0, 0.0, 0.03), (20.0, 0.0, 0.03), (10.0, 10.0, 0.06), (20.0, 10.0, 0.06))) -> Path:
     """Write a traverse dataset folder: four runs (slope, heading, speed) of ``duration`` s."""
     from .sim import RunConfig, simulate
+    from .sim.run import setup_overrides
 
     check_range("position_noise", position_noise, 0.0, 1.0, unit="m")
     check_range("yaw_noise_deg", yaw_noise_deg, 0.0, 30.0, unit="deg")
@@ -136,10 +136,8 @@ def synth_traverse(out_dir, *, effect=None, magnitude=0.0, soil="toyoura", rover
     lines = ["[rover]", f'set = "{rover}"', "", "[soil]", f'set = "{soil}"', "", "[source]",
              f'text = "synthetic traverses (moonraker synth, seed {seed})"', ""]
     for k, (slope, heading, speed) in enumerate(runs, start=1):
-        cfg = RunConfig(slope_deg=slope + math.degrees(run.get("slope_offset", 0.0)),
-                        heading_deg=heading + math.degrees(run.get("heading_offset", 0.0)), speed=speed,
-                        duration=duration, soil=soil_t, rover=rover, record_hz=hz,
-                        mass_scale=run.get("mass_scale", 1.0), wheel_rate_scale=run.get("wheel_rate_scale", 1.0))
+        cfg = RunConfig(slope_deg=slope, heading_deg=heading, speed=speed, duration=duration, soil=soil_t,
+                        rover=rover, record_hz=hz, **setup_overrides(run))
         res = simulate(cfg)
         if res.summary["status"] != "ok":
             raise MoonrakerError(f"truth run {k} ended {res.summary['status']}")

@@ -100,14 +100,18 @@ def literature_distribution(soil: ParameterSet) -> list[ParameterDistribution]:
     return d
 
 
-def load_covariance(path) -> tuple[list[str], np.ndarray, np.ndarray]:
+def load_covariance(path, soil: str | None = None) -> tuple[list[str], np.ndarray, np.ndarray]:
     """``{"names": [...], "mean": [...], "covariance": [[...]]}`` (SI), as ``moonraker diagnose``
-    writes it (``covariance.json`` of a fitted set); names are soil parameters or scales."""
+    writes it (``covariance.json`` of a fitted set); names are soil parameters or scales. A file
+    that names its set (``"soil"``) must be used with that set (``soil``): a scale is relative to it."""
     try:
         d = json.loads(Path(path).read_text(encoding="utf-8"))
         names, mean, cov = list(d["names"]), np.asarray(d["mean"], float), np.asarray(d["covariance"], float)
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise MoonrakerError(f"--covariance {path}: not a covariance file ({type(e).__name__}: {e})") from None
+    if soil is not None and d.get("soil") not in (None, soil):
+        raise MoonrakerError(f"--covariance {path} is about the soil set {d['soil']!r}, not {soil!r}: use "
+                             f"--soil {d['soil']}")
     if cov.shape != (len(names), len(names)) or mean.shape != (len(names),):
         raise MoonrakerError(f"--covariance {path}: shapes of names, mean and covariance do not match")
     if not (np.all(np.isfinite(cov)) and np.all(np.isfinite(mean))):

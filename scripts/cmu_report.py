@@ -5,9 +5,9 @@
 What the base model (the authors' soil values, `cmu-lab-sand`) gets wrong, which causes the
 catalogue finds, the fitted extension, and the gain with slip-angle-out cross-validation,
 against the targets of the issue (held-out RMSE of Fx/W and Fy/W within three times the
-between-trial noise, sinkage within 5 mm). A second pass keeps the slip angles up to 60°, where
-the measured sinkage stays below the wheel radius (the model's range of validity): at 75° and
-90° the wheel sinks 62–75 mm, deeper than its 58 mm radius. Writes report.md, diagnosis JSON and
+between-trial noise, sinkage within 5 mm). A second pass keeps the slip angles up to 75°, where
+the wheel still rolls: at 90° it slides along its axle without rolling, buried 62–75 mm deep on
+its 58 mm radius, a regime (ploughing with the side wall of a buried disc) outside the catalogue. Writes report.md, diagnosis JSON and
 plots; prints one JSON summary. The data: github.com/robomechanics/3d-terramechanics (MIT,
 Catherine Pavlov and Aaron M. Johnson), never copied into this repository.
 """
@@ -36,7 +36,7 @@ def _subset(d, keep):
                               speed=None if d.speed is None else d.speed[keep],
                               rim_speed=None if d.rim_speed is None else d.rim_speed[keep],
                               groups={k: v[keep] for k, v in d.groups.items()})
-    sub.name = d.name + "_beta_le_60"
+    sub.name = d.name + "_beta_le_75"
     return sub
 
 
@@ -106,8 +106,8 @@ def main(argv=None) -> int:
     out = check_output_dir(args.out, "--out")
     data = read_cmu_single_wheel(args.data)
     full = run_pass(data, out, "all_slip_angles", args.max_causes)
-    keep = np.degrees(data.beta) <= 60.5
-    sub = run_pass(_subset(data, keep), out, "slip_angle_le_60", args.max_causes)
+    keep = np.degrees(data.beta) <= 75.5
+    sub = run_pass(_subset(data, keep), out, "slip_angle_le_75", args.max_causes)
     ho_full, ho_sub = held_out_physical(data, full), held_out_physical(_subset(data, keep), sub)
     # the between-trial noise as the data README states it: the median SD of Fx and Fy over the load
     noise = float(np.median(np.concatenate([data.sd["Fx_N"] / data.load, data.sd["Fy_N"] / data.load])))
@@ -118,7 +118,7 @@ def main(argv=None) -> int:
         "all": {"verdict": full["verdict"], "causes": full["causes"], "fitted": full["fitted"],
                 "baseline": full["baseline_error"], "held_out": ho_full, "gain": full["gain"],
                 "extended_set": full["extended_set"]},
-        "slip_angle_le_60": {"verdict": sub["verdict"], "causes": sub["causes"], "fitted": sub["fitted"],
+        "slip_angle_le_75": {"verdict": sub["verdict"], "causes": sub["causes"], "fitted": sub["fitted"],
                              "baseline": sub["baseline_error"], "held_out": ho_sub, "gain": sub["gain"],
                              "extended_set": sub["extended_set"]},
         "by_slip_angle": full["by_slip_angle"],
@@ -146,16 +146,16 @@ def _markdown(s) -> str:
           f"(median SD; RMS {s['noise_rms_force_over_load']:.3f}) "
           f"(target: held-out RMSE ≤ {t:.3f} W for Fx and Fy, sinkage ≤ 5 mm). Held out: one slip angle at a time.",
           "", "| data | base model Fx/W / Fy/W / sinkage | held out after the extension | causes |", "|---|---|---|---|",
-          line("all slip angles", s["all"]), line("slip angles ≤ 60°", s["slip_angle_le_60"]), "",
+          line("all slip angles", s["all"]), line("slip angles ≤ 75°", s["slip_angle_le_75"]), "",
           f"Verdict (all): {s['all']['verdict']}.", "",
-          f"Verdict (≤ 60°): {s['slip_angle_le_60']['verdict']}.", "",
+          f"Verdict (≤ 75°): {s['slip_angle_le_75']['verdict']}.", "",
           "| slip angle | measured sinkage | Fx/W before → after | Fy/W before → after | sinkage before → after |",
           "|---|---|---|---|---|"]
     for r in s["by_slip_angle"]:
         md.append(f"| {r['slip_angle_deg']:.0f}° | {r['measured_sinkage_mm']:.0f} mm | {r['Fx_over_W_before']:.3f} → "
                   f"{r['Fx_over_W_after']:.3f} | {r['Fy_over_W_before']:.3f} → {r['Fy_over_W_after']:.3f} | "
                   f"{r['sinkage_mm_before']:.1f} → {r['sinkage_mm_after']:.1f} mm |")
-    md += ["", "Plots: `all_slip_angles/*.png`, `slip_angle_le_60/*.png`; full results in the JSON files."]
+    md += ["", "Plots: `all_slip_angles/*.png`, `slip_angle_le_75/*.png`; full results in the JSON files."]
     return "\n".join(md) + "\n"
 
 

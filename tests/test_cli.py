@@ -50,6 +50,8 @@ def test_wheel_text_and_grousered(capsys):
     (["wheel", "--soil", "cmu-lab-sand", "--load", "10"], "no Reece moduli"),
     (["wheel"], "give --load"),
     (["table", "--soil", "mud"], "unknown soil set"),
+    (["compensate", "--slopes", "0", "--curve-out", "curve.json"], "needs at least one non-zero slope"),
+    (["synth", "--kind", "one-wheel", "--out", "x", "--seed", "-1"], r"--seed = -1 is outside the valid range"),
 ])
 def test_user_mistakes_exit_2_with_one_line(capsys, argv, pattern):
     import re

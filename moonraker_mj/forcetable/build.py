@@ -89,7 +89,9 @@ def _build(model, grid, progress, nominal_load):
             k = idx[np.argmax(r.status == BOGGED)]
             raise MoonrakerError(
                 f"load W = {W[k]:g} N (at s = {s[k]:g}, beta = {math.degrees(b[k]):g} deg) is beyond what soil "
-                f"{model.soil.name!r} can carry under wheel {model.wheel.name!r}; lower the table's load range")
+                f"{model.soil.name!r} can carry under wheel {model.wheel.name!r} (the table covers the loads of the "
+                f"rover on 0–30° slopes with load transfer and a 1.6 margin): the rover is too heavy for this "
+                f"soil, or give a grid with a smaller load range")
         for c, name in enumerate(TABLE_OUTPUTS):
             out[idx, c] = getattr(r, name)
         bar.update(idx.size)

@@ -115,6 +115,10 @@ class RunConfig:
         if self.wheel_rate is not None:
             check_range("wheel_rate", self.wheel_rate, 0.0, 50.0, unit="rad/s", lo_open=True)
         check_range("wheel_rate_scale", self.wheel_rate_scale, 0.1, 10.0)
+        if self.wheel_rate_scale != 1.0 and (self.input != "velocity" or self.wheel_rate_law != "open_loop"):
+            raise MoonrakerError(f"wheel_rate_scale = {self.wheel_rate_scale:g} (a wheel-speed calibration) scales the "
+                                 "open-loop wheel rate; it does not apply with "
+                                 f"{'--input torque' if self.input != 'velocity' else '--wheel-rate-law ' + self.wheel_rate_law}")
         check_range("mass_scale", self.mass_scale, 0.05, 20.0)
         check_range("slope_offset_deg", self.slope_offset_deg, -15.0, 15.0, unit="deg")
         check_range("heading_offset_deg", self.heading_offset_deg, -30.0, 30.0, unit="deg")
@@ -165,13 +169,26 @@ def prepare(cfg: RunConfig, *, progress=True, table=None):
     elif table is None:
         from ..forcetable import get_table
 
-        table, _, _ = get_table(model.soil, model.wheel, model.options, rover=rover, directory=cfg.table_dir,
+        # the table's load axis covers the rover as simulated (mass_scale included)
+        table, _, _ = get_table(model.soil, model.wheel, model.options, rover=scaled_rover(rover, cfg.mass_scale),
+                                directory=cfg.table_dir,
                                 gravity=cfg.gravity, progress=progress)
     scene = load_scene(math.radians(cfg.slope_deg + cfg.slope_offset_deg), gravity=cfg.gravity, timestep=cfg.dt)
     if abs(scene.wheel_radius - wheel.values.r) > 1e-9:
         raise MoonrakerError(f"wheel set {wheel.name!r} has r = {wheel.values.r:g} m but the Moonraker model's "
                              f"wheels have r = {scene.wheel_radius:g} m; use pfm2 or pfm2-smooth")
     return rover, model, table, scene
+
+
+def scaled_rover(rover, scale: float):
+    """The rover set with every mass and inertia multiplied by ``scale`` (RunConfig.mass_scale)."""
+    if scale == 1.0:
+        return rover
+    v = rover.values
+    values = dataclasses.replace(v, body_mass=v.body_mass * scale, wheel_mass=v.wheel_mass * scale,
+                                 body_inertia=tuple(x * scale for x in v.body_inertia),
+                                 wheel_inertia=tuple(x * scale for x in v.wheel_inertia))
+    return dataclasses.replace(rover, values=values)
 
 
 def check_rover_fits_model(rover) -> None:
@@ -202,6 +219,18 @@ CALIBRATION_KEYS = {"slope_offset": ("slope_offset_deg", "deg"), "heading_offset
                     "wheel_rate_scale": ("wheel_rate_scale", "1")}
 
 
+def setup_overrides(run: dict) -> dict:
+    """RunConfig fields of the setup and rover causes of the diagnosis (``run``: SI, offsets in
+    rad): the same meaning in the synthetic truth, the fit and a calibration file."""
+    out = {}
+    for k, v in run.items():
+        if k in ("slope_offset", "heading_offset"):
+            out[f"{k}_deg"] = math.degrees(v)
+        elif k in ("mass_scale", "wheel_rate_scale"):
+            out[k] = float(v)
+    return out
+
+
 def load_calibration(path) -> dict:
     """RunConfig overrides from a setup calibration (JSON written by ``moonraker diagnose``):
     ``{"calibration": {"slope_offset": deg, "heading_offset": deg, "wheel_rate_scale": factor}}``."""
@@ -230,10 +259,17 @@ def load_calibration(path) -> dict:
 
 
 def with_calibration(cfg: RunConfig, calibration: dict | None) -> RunConfig:
-    """``cfg`` with a setup calibration (from :func:`load_calibration`) applied."""
+    """``cfg`` with a setup calibration (from :func:`load_calibration`) applied. It composes with
+    what ``cfg`` already has: offsets add, the wheel-rate scale multiplies (so a calibration
+    applied twice counts twice, consistently). The heading offset is a placement error: the
+    rover starts at heading + offset, while its commands (heading hold target, wheel rates)
+    are those of the recorded heading, as in :mod:`moonraker_mj.diagnose`."""
     if not calibration:
         return cfg
     kw = dict(calibration)
+    for k in ("slope_offset_deg", "heading_offset_deg"):
+        if k in kw:
+            kw[k] = getattr(cfg, k) + kw[k]
     if "wheel_rate_scale" in kw:
         kw["wheel_rate_scale"] = cfg.wheel_rate_scale * kw["wheel_rate_scale"]
     return dataclasses.replace(cfg, **kw).validate()
@@ -391,6 +427,6 @@ def summarize(res: RunResult, *, status: str, steps: int, wall_s: float, st: np.
         "heading_creep_deg_s": yaw_rate,
         "mean_speed_m_s": dist / (t[-1] - t[0]) if t[-1] > t[0] else 0.0,
         "mean_total_load_N": float(np.mean(sum(res.wheel("load_N", i)[steady] for i in range(1, 5)))),
-        "expected_total_load_N": mass * cfg.gravity * math.cos(math.radians(cfg.slope_deg)),
+        "expected_total_load_N": mass * cfg.gravity * math.cos(math.radians(cfg.slope_deg + cfg.slope_offset_deg)),
     })
     return out

@@ -23,6 +23,7 @@ DRAWS = {
     "pressure_sinkage_modulus": [(0.25, 0.45), (2.5, 4.0)],
     "sinkage_exponent": [(1.25, 1.4), (1.95, 2.1)],
     "slip_sinkage": [(0.9, 1.3)],
+    "slip_angle_sinkage": [(2.6, 3.0)],  # weak at the synthetic plan's β ≤ 30° (1 − cos β ≤ 0.13)
     "shear_modulus": [(0.25, 0.45), (2.5, 3.5)],
     "rear_ratio": [(0.95, 1.1)],
     "max_stress_angle": [((0.15, 0.2), (0.35, 0.45))],
@@ -147,6 +148,28 @@ def test_the_extension_is_a_fitted_set_usable_by_name(tmp_path, monkeypatch):
     assert math.sqrt(cov[0, 0]) == pytest.approx(res["fitted"]["c"]["stderr"], rel=1e-6)
     u = uncertainty(RunConfig(slope_deg=15, soil=ext["soil"]), covariance=(names, mean, cov), n=4, distance=0.3)
     assert u["side_slip_m"]["n"] == 4 and u["parameters"] == ["c"]
+
+
+def test_a_fitted_scale_has_its_covariance_about_the_fitted_set(tmp_path):
+    """k_scale is already in the fitted set's moduli: its covariance is relative to that set
+    (mean 1), and the file refuses another set."""
+    from moonraker_mj.errors import MoonrakerError
+    from moonraker_mj.uq import load_covariance, sample_soils
+
+    path = synth_one_wheel(tmp_path / "d", effect="pressure_sinkage_modulus", magnitude=3.0, seed=5)
+    res = diagnose(path, set_dir=tmp_path / "sets")
+    ext = res["extended_set"]
+    fitted = load_soil(ext["soil_path"])
+    k, se = res["fitted"]["k_scale"]["value"], res["fitted"]["k_scale"]["stderr"]
+    names, mean, cov = load_covariance(ext["covariance_path"], fitted.name)
+    assert names == ["k_scale"] and mean[0] == 1.0
+    assert math.sqrt(cov[0, 0]) == pytest.approx(se / k, rel=1e-9)
+    sets, vals, _, _ = sample_soils(fitted, covariance=(names, mean, cov), n=16, seed=1)
+    lit = load_soil("toyoura").values.k_phi_prime
+    ratio = np.array([s.values.k_phi_prime for s in sets]) / lit  # about the fitted 3x, not 9x
+    assert abs(np.mean(ratio) - k) < 4 * se + 1e-9 and np.all(np.abs(ratio - k) < 6 * se + 1e-9)
+    with pytest.raises(MoonrakerError, match="is about the soil set"):
+        load_covariance(ext["covariance_path"], "toyoura")
 
 
 def test_a_fitted_options_set_records_the_options_of_the_fit(tmp_path):

@@ -6,7 +6,6 @@ here against the same integrals written out independently (spec §4 steps 5–7)
 
 import math
 
-import numpy as np
 import pytest
 from scipy.integrate import quad
 

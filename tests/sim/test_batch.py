@@ -124,7 +124,7 @@ def test_wilson_interval_values():
 
 def test_sampling_respects_the_valid_ranges():
     from moonraker_mj.parameters import load_soil
-    from moonraker_mj.uq import load_covariance, sample_soils
+    from moonraker_mj.uq import sample_soils
 
     soil = load_soil("toyoura")
     with pytest.raises(MoonrakerError, match=r"phi = 36 \(rad\) is outside its valid range"):

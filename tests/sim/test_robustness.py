@@ -2,7 +2,6 @@
 traverses actually go, the over-spinning quadrant, manoeuvres in both modes, bad files."""
 
 import json
-import math
 import subprocess
 import sys
 
