@@ -234,8 +234,10 @@ def cmd_compensate(args) -> int:
         print(line)
     if res["curve"]:
         c = res["curve"]
+        fit = ("an exact interpolant of the solved slopes (no error estimate between them)" if c.get("interpolant")
+               else f"max error {c['max_error_deg']:.2g} deg")
         print(f"  curve: {c['form']}; coefficients {['%.6g' % x for x in c['coefficients']]}, "
-              f"max error {c['max_error_deg']:.2g} deg, valid for |alpha| <= {c['alpha_range_deg'][1]:g} deg")
+              f"{fit}, valid for |alpha| <= {c['alpha_range_deg'][1]:g} deg")
     for k in ("plot", "curve_file"):
         if k in res:
             print(f"  wrote {res[k]}")
@@ -348,6 +350,10 @@ def cmd_uncertainty(args) -> int:
         lo, hi = res["probability_exceed_95ci"]
         print(f"  P(side slip > {res['threshold_m']:g} m over {res['distance_m']:g} m) = "
               f"{res['probability_exceed']:.3f} (95 % interval {lo:.3f}-{hi:.3f})")
+    if res.get("redrawn_samples") or res.get("truncated_probability"):
+        trunc = ", ".join(f"{k} {100 * v:.1f} %" for k, v in res.get("truncated_probability", {}).items())
+        print(f"  sampling: {res.get('redrawn_samples', 0)} covariance draws redrawn into range"
+              + (f"; normal mass cut by the valid ranges: {trunc}" if trunc else ""))
     print(f"  runs: {res['status_counts']}; wall {res['wall_s']:.1f} s" + (f"; wrote {res['plot']}" if "plot" in res else ""))
     return 0
 
@@ -359,7 +365,9 @@ def cmd_sensitivity(args) -> int:
     if args.workers is not None:
         check_range("--workers", args.workers, 1, 1024)
     base = _calibrated(_base_config(args, slope_deg=args.slope, heading_deg=args.heading, speed=args.speed), args)
-    params = [p.strip() for p in args.params.split(",")] if args.params else list(SENSITIVITY_PARAMS)
+    params = [p.strip() for p in args.params.split(",") if p.strip()] if args.params else list(SENSITIVITY_PARAMS)
+    if not params:
+        raise MoonrakerError(f"--params {args.params!r}: give at least one parameter name")
     check_output_dir(args.out, "--out")  # fail now, not after the runs
     say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     res = sensitivity(base, params=params, points=args.points, distance=args.distance, workers=args.workers,
@@ -372,7 +380,9 @@ def cmd_sensitivity(args) -> int:
           f"{res['nominal_side_slip_m']:.3f} m), most influential first:")
     for p in res["ranking"]:
         d = res["parameters"][p]
-        print(f"  {p:12s} span {d['span_m']:.3f} m over its range, elasticity {d['elasticity']:+.2f}")
+        el = (f"elasticity {d['elasticity']:+.2f}" if math.isfinite(d["elasticity"]) else
+              f"slope {d['slope_m_per_unit']:+.3g} m per {d.get('unit', 'unit')} (nominal 0: no elasticity)")
+        print(f"  {p:12s} span {d['span_m']:.3f} m over its range, {el}")
     print(f"  wrote {len(res['plots'])} PNG files and sensitivity.json to {args.out}")
     return 0
 

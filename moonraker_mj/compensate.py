@@ -244,6 +244,14 @@ class SlopeAttitudeCurve:
                 or not 0 < c.alpha_max_deg < 90:
             raise MoonrakerError("not a slope-attitude curve file: coefficients and range must be finite, "
                                  "the range inside (0, 90) deg")
+        lo = float(d["alpha_range_deg"][0])
+        if lo != -c.alpha_max_deg:
+            raise MoonrakerError(f"not a slope-attitude curve file: alpha_range_deg [{lo:g}, {c.alpha_max_deg:g}] "
+                                 "must be symmetric (the curve is odd in the slope)")
+        if len(c.slopes_deg) != len(c.gamma0_deg) or not all(
+                math.isfinite(x) for x in [*c.slopes_deg, *c.gamma0_deg, c.max_error_deg, c.tolerance_deg]):
+            raise MoonrakerError("not a slope-attitude curve file: slopes_deg and gamma0_deg must be finite and of "
+                                 "the same length, max_error_deg and tolerance_deg finite")
         return c
 
     @classmethod

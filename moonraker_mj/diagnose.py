@@ -584,14 +584,18 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
                     continue
                 f = fit_causes(problem, list(current.causes) + [c], start=current.values)
                 trials.append(f)
-            if not trials:
-                break
-            nxt = min(trials, key=lambda f: f.bic)
-            if current.bic - nxt.bic < DELTA_BIC_SIGNIFICANT:
-                break
-            err, chi2 = cross_validate(problem, list(nxt.causes), nxt)
-            nxt.cv_error, nxt.cv_chi2, nxt.cv_model_error = err["error"], chi2, err["model_error"]
-            if current.cv_error is not None and nxt.cv_error >= current.cv_error:
+            # the significant additions in BIC order; the first that also lowers the held-out
+            # error is taken (the best in-sample one may not generalise: try up to three)
+            nxt = None
+            for f in sorted(trials, key=lambda f: f.bic)[:3]:
+                if current.bic - f.bic < DELTA_BIC_SIGNIFICANT:
+                    break
+                err, chi2 = cross_validate(problem, list(f.causes), f)
+                f.cv_error, f.cv_chi2, f.cv_model_error = err["error"], chi2, err["model_error"]
+                if current.cv_error is None or f.cv_error < current.cv_error:
+                    nxt = f
+                    break
+            if nxt is None:
                 break
             say(f"  + {nxt.causes[-1].name}: ΔBIC {current.bic - nxt.bic:+.1f}, χ²/dof {nxt.reduced_chi2:.2f}")
             current = nxt

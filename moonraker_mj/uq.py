@@ -26,7 +26,7 @@ import numpy as np
 from . import variants as V
 from ._io import atomic_path, check_output_dir, write_json_atomic
 from .batch import run_batch
-from .errors import MoonrakerError
+from .errors import MoonrakerError, check_range
 from .forcetable import build_force_table
 from .forcetable.build import default_grid_for
 from .parameters import ParameterSet, load_rover, load_soil
@@ -67,15 +67,23 @@ def parse_vary(text: str) -> ParameterDistribution:
         raise MoonrakerError(f"--vary {text!r}: unit {unit!r} not accepted for {name}; use one of {', '.join(factors)}")
     a, b = float(a) * factors[unit], float(b) * factors[unit]
     kind = "uniform" if sep == ":" else "normal"
+
+    def check(x, what):  # the valid range in the unit the user wrote
+        if not V.in_bounds(name, x):
+            lo, hi, lo_open, hi_open = V.bounds(name)
+            f = factors[unit]
+            raise MoonrakerError(f"--vary {text!r}: {what}{name} = {x / f:g} {unit} is outside its valid range "
+                                 f"{'(' if lo_open else '['}{lo / f:g}, {hi / f:g}{')' if hi_open else ']'} {unit}")
+
     if kind == "uniform":
         if b < a:
             raise MoonrakerError(f"--vary {text!r}: the range needs LO <= HI")
         for x in (a, b):
-            V.check_value(name, x, f"--vary {text!r}: ")
+            check(x, "")
     else:
         if b < 0:
             raise MoonrakerError(f"--vary {text!r}: the standard deviation must be >= 0")
-        V.check_value(name, a, f"--vary {text!r}: the mean ")
+        check(a, "the mean ")
     return ParameterDistribution(name, kind, a, b)
 
 
@@ -179,6 +187,13 @@ def sample_soils(soil: ParameterSet, dists=(), covariance=None, n=32, seed=0) ->
                 info["truncated"][d.name] = 1.0 - mass
     if cov_names:
         _, mean, cov = covariance
+        sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        for nm, m, sdi in zip(cov_names, mean, sd):
+            lo, hi, _, _ = V.bounds(nm)
+            if sdi > 0 and min(m - lo, hi - m) < 0.1 * sdi:
+                raise MoonrakerError(f"--covariance: the mean of {nm} ({m:g}) lies on its bound [{lo:g}, {hi:g}]: a "
+                                     "normal about it cannot be sampled in range without bias; leave it out of the "
+                                     "covariance (or give it with --vary as a truncated normal)")
         L = _covariance_factor(cov)
         block = mean + norm.ppf(u[:, len(names):]) @ L.T
         rng = np.random.default_rng(seed + 7919)
@@ -199,8 +214,18 @@ def sample_soils(soil: ParameterSet, dists=(), covariance=None, n=32, seed=0) ->
     return sets, vals, all_names, info
 
 
+def _check_distance(distance, base: RunConfig) -> None:
+    """--distance in (0, 1000] m, and a traverse that ends within the 2 h a run may last."""
+    check_range("--distance", distance, 0.0, 1000.0, unit="m", lo_open=True)
+    t = 3.0 * distance / base.speed + 30.0
+    if t > 7200.0:
+        raise MoonrakerError(f"--distance {distance:g} m at --speed {base.speed:g} m/s would need a {t:.0f} s run; "
+                             "runs are limited to 7200 s: shorten --distance or raise --speed")
+
+
 def _run_samples(soil_sets, base: RunConfig, *, distance, workers, progress):
     """A table (built in memory) and a traverse of ``distance`` along x_h per soil sample."""
+    _check_distance(distance, base)
     configs, tables = [], []
     say = progress or (lambda m: None)
     wheel = base.wheel or load_rover(base.rover).values.wheel_set
@@ -260,6 +285,9 @@ def uncertainty(base: RunConfig, *, dists=(), covariance=None, n=32, seed=0, dis
     soil = base.soil if isinstance(base.soil, ParameterSet) else load_soil(base.soil)
     if not 1 <= n <= 10000:
         raise MoonrakerError(f"--samples = {n} is outside the valid range [1, 10000]")
+    _check_distance(distance, base)
+    if threshold is not None:
+        check_range("--threshold", threshold, 0.0, 1000.0, unit="m")
     sets, vals, names, info = sample_soils(soil, dists, covariance, n=n, seed=seed)
     results = _run_samples(sets, base, distance=distance, workers=workers, progress=progress)
     nominal = _run_samples([soil], base, distance=distance, workers=1, progress=None)[0]
@@ -353,6 +381,7 @@ def sensitivity(base: RunConfig, *, params=SENSITIVITY_PARAMS, points=5, distanc
     soil = base.soil if isinstance(base.soil, ParameterSet) else load_soil(base.soil)
     if not 2 <= points <= 50:
         raise MoonrakerError(f"--points = {points} is outside the valid range [2, 50]")
+    _check_distance(distance, base)
     sets, meta = [soil], []
     for p in params:
         if p not in _LIT_RANGE:
@@ -370,8 +399,8 @@ def sensitivity(base: RunConfig, *, params=SENSITIVITY_PARAMS, points=5, distanc
     out = {"slope_deg": base.slope_deg, "distance_m": distance, "soil": soil.name, "nominal_side_slip_m": s0,
            "parameters": {}}
     for (p, x), r in zip(meta, results[1:]):
-        d = out["parameters"].setdefault(p, {"nominal": float(getattr(soil.values, p)), "values": [],
-                                              "side_slip_m": [], "status": []})
+        d = out["parameters"].setdefault(p, {"nominal": float(getattr(soil.values, p)), "unit": V.unit_of(p),
+                                              "values": [], "side_slip_m": [], "status": []})
         d["values"].append(x)
         d["side_slip_m"].append(_side_slip_at(r, distance))
         d["status"].append(r.summary["status"])
@@ -382,11 +411,14 @@ def sensitivity(base: RunConfig, *, params=SENSITIVITY_PARAMS, points=5, distanc
         ok = np.isfinite(ss)
         span = float(np.nanmax(ss) - np.nanmin(ss)) if ok.any() else float("nan")
         # elasticity at the nominal value: d ln(side slip) / d ln(p), from the two nearest points
-        el = float("nan")
-        if ok.sum() >= 2 and d["nominal"] != 0 and s0:
-            g = np.gradient(ss[ok], xs[ok])
-            el = float(np.interp(d["nominal"], xs[ok], g) * d["nominal"] / s0)
+        # (undefined at a nominal value of 0, as c = 0: then only the slope d(side slip)/dp is given)
+        el = slope = float("nan")
+        if ok.sum() >= 2 and len(np.unique(xs[ok])) >= 2:
+            slope = float(np.interp(d["nominal"], xs[ok], np.gradient(ss[ok], xs[ok])))
+            if d["nominal"] != 0 and s0:
+                el = slope * d["nominal"] / s0
         d["span_m"] = span
+        d["slope_m_per_unit"] = slope
         d["elasticity"] = el
         ranking.append((p, span))
     out["ranking"] = [p for p, _ in sorted(ranking, key=lambda t: -(t[1] if np.isfinite(t[1]) else -1))]

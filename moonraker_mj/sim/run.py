@@ -114,14 +114,14 @@ class RunConfig:
         check_range("wheel_acceleration", self.wheel_acceleration, 1e-3, 1e4, unit="rad/s^2")
         if self.wheel_rate is not None:
             check_range("wheel_rate", self.wheel_rate, 0.0, 50.0, unit="rad/s", lo_open=True)
-        check_range("wheel_rate_scale", self.wheel_rate_scale, 0.1, 10.0)
+        check_range("wheel_rate_scale", self.wheel_rate_scale, *CALIBRATION_RANGES["wheel_rate_scale"])
         if self.wheel_rate_scale != 1.0 and (self.input != "velocity" or self.wheel_rate_law != "open_loop"):
             raise MoonrakerError(f"wheel_rate_scale = {self.wheel_rate_scale:g} (a wheel-speed calibration) scales the "
                                  "open-loop wheel rate; it does not apply with "
                                  f"{'--input torque' if self.input != 'velocity' else '--wheel-rate-law ' + self.wheel_rate_law}")
         check_range("mass_scale", self.mass_scale, 0.05, 20.0)
-        check_range("slope_offset_deg", self.slope_offset_deg, -15.0, 15.0, unit="deg")
-        check_range("heading_offset_deg", self.heading_offset_deg, -30.0, 30.0, unit="deg")
+        check_range("slope_offset_deg", self.slope_offset_deg, *CALIBRATION_RANGES["slope_offset"], unit="deg")
+        check_range("heading_offset_deg", self.heading_offset_deg, *CALIBRATION_RANGES["heading_offset"], unit="deg")
         check_range("true slope (slope + offset)", self.slope_deg + self.slope_offset_deg, -90.0, 90.0,
                     unit="deg", lo_open=True, hi_open=True)
         if self.hold_heading_deg is not None:
@@ -217,6 +217,7 @@ def apply_rover_masses(m, scene, rover, scale=1.0) -> None:
 
 CALIBRATION_KEYS = {"slope_offset": ("slope_offset_deg", "deg"), "heading_offset": ("heading_offset_deg", "deg"),
                     "wheel_rate_scale": ("wheel_rate_scale", "1")}
+CALIBRATION_RANGES = {"slope_offset": (-15.0, 15.0), "heading_offset": (-30.0, 30.0), "wheel_rate_scale": (0.1, 10.0)}
 
 
 def setup_overrides(run: dict) -> dict:
@@ -254,6 +255,9 @@ def load_calibration(path) -> dict:
             raise MoonrakerError(f"--calibration {path}: unknown entry {k!r}; known: {', '.join(CALIBRATION_KEYS)}")
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise MoonrakerError(f"--calibration {path}: {k} = {v!r} must be a finite number")
+        lo, hi = CALIBRATION_RANGES[k]
+        check_range(k, v, lo, hi, unit="" if CALIBRATION_KEYS[k][1] == "1" else CALIBRATION_KEYS[k][1],
+                    where=f"--calibration {path}")
         out[CALIBRATION_KEYS[k][0]] = float(v)
     return out
 

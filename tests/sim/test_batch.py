@@ -127,8 +127,10 @@ def test_sampling_respects_the_valid_ranges():
     from moonraker_mj.uq import sample_soils
 
     soil = load_soil("toyoura")
-    with pytest.raises(MoonrakerError, match=r"phi = 36 \(rad\) is outside its valid range"):
+    with pytest.raises(MoonrakerError, match=r"phi = 36 rad is outside its valid range \(0, 1.0472\] rad"):
         parse_vary("phi=36:40rad")  # degrees meant: refused instead of clamped
+    with pytest.raises(MoonrakerError, match=r"phi = 70 deg is outside its valid range \(0, 60\] deg"):
+        parse_vary("phi=38:70deg")  # the range in the unit the user wrote
     for bad in ("phi=e:40deg", "phi=1.2.3:40deg", "phi=36:40parsec"):
         with pytest.raises(MoonrakerError):
             parse_vary(bad)
