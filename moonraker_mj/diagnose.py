@@ -38,6 +38,7 @@ from .errors import MoonrakerError
 from .measured import OneWheelDataset, TraverseDataset, load_dataset
 from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
+from .terramechanics.options import resolve_options
 from .variants import SCALES, soil_variant
 
 DELTA_BIC_SIGNIFICANT = 10.0
@@ -141,7 +142,7 @@ class OneWheelProblem:
     def __init__(self, data: OneWheelDataset, options=None):
         self.data = data
         self.soil = load_soil(data.soil)
-        self.options = options or data.model or _options_for(self.soil)
+        self.options = resolve_options(options) if options else (data.model or _options_for(self.soil))
         self.outputs = [k for k in ("Fx_N", "Fy_N", "sinkage_m", "Mx_Nm", "My_Nm", "Mz_Nm") if k in data.outputs]
         W = data.load
         r = data.wheel.values.r
@@ -252,7 +253,7 @@ class TraverseProblem:
         self.soil = load_soil(data.soil)
         self.rover = load_rover(data.rover)
         self._rover_ref = _set_reference(self.rover, load_rover)
-        self.options = options or data.model or _options_for(self.soil)
+        self.options = resolve_options(options) if options else (data.model or _options_for(self.soil))
         self.sig_pos, self.sig_yaw = position_sigma, math.radians(yaw_sigma_deg)
         self.workers = workers
         self.n_rows = sum(len(r.t) for r in data.runs)
@@ -260,18 +261,18 @@ class TraverseProblem:
         self.noise_source = f"assumed ({position_sigma * 1e3:g} mm, {yaw_sigma_deg:g} deg)"
         self._tables = {}
 
-    def _table(self, soil):
-        key = soil.content_hash
+    def _table(self, soil, mass_scale=1.0):
+        # the load range of the rover as simulated: heavier rovers (rover_weight) get a table per
+        # 0.1 step of the scale, rounded up, so no lookup is clipped and no table is built per trial
+        bucket = 1.0 if mass_scale <= 1.0 else math.ceil(round(mass_scale, 9) * 10.0) / 10.0
+        key = (soil.content_hash, bucket)
         if key not in self._tables:
             from .forcetable import build_force_table
             from .forcetable.build import default_grid_for
-
             from .sim.run import scaled_rover
 
             model = WheelSoilModel(soil, self.rover.values.wheel_set, self.options)
-            # loads up to the heaviest rover the rover_weight cause may try
-            heaviest = max(p.hi for p in CATALOGUE["rover_weight"].params)
-            grid, nominal = default_grid_for(model, scaled_rover(self.rover, heaviest))
+            grid, nominal = default_grid_for(model, scaled_rover(self.rover, bucket))
             self._tables[key] = build_force_table(model, grid, progress=False)
             if len(self._tables) > 64:
                 self._tables.pop(next(iter(self._tables)))
@@ -296,7 +297,7 @@ class TraverseProblem:
 
         cfgs = self.configs(soil, run)
         try:
-            table = self._table(soil)
+            table = self._table(soil, (run or {}).get("mass_scale", 1.0))
         except MoonrakerError:  # this variant of the soil cannot carry the rover: far off
             return [None] * len(cfgs)
         results = run_batch(cfgs, workers=self.workers, progress=False, tables=[table] * len(cfgs))
@@ -373,8 +374,6 @@ def _set_reference(pset: ParameterSet, loader):
 
 def _options_for(soil: ParameterSet):
     """Model options matching what the soil set was made for."""
-    from .terramechanics.options import resolve_options
-
     from .terramechanics.options import NUMERIC_OPTIONS, OPTIONS
 
     mf = soil.meta.made_for
@@ -682,7 +681,8 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
 
                     cfg = problem.configs(soil, run)[0]
                     cfg = dataclasses.replace(cfg, slope_deg=slope, heading_deg=heading, duration=30.0)
-                    preds.append(simulate(cfg, table=problem._table(soil)).summary["side_slip_m"])
+                    preds.append(simulate(cfg, table=problem._table(soil, run.get("mass_scale", 1.0)))
+                                 .summary["side_slip_m"])
                 diff = abs(preds[0] - preds[1]) / problem.sig_pos
                 if best is None or diff > best["difference_sigma"]:
                     best = {"measure": "side slip of a 30 s traverse", "slope_deg": slope, "heading_deg": heading,
@@ -725,7 +725,7 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
         cov = _soil_covariance(fit)
         if cov["names"]:
             cpath = path.with_name(f"{name}.covariance.json")
-            write_json_atomic(cpath, {**cov, "soil": name, "note": "linearised covariance of the fitted soil "
+            write_json_atomic(cpath, {**cov, "soil": name, "relative_to_set": True, "note": "linearised covariance of the fitted soil "
                                       "parameters about this fitted set (scales relative to it); moonraker "
                                       "uncertainty --soil NAME --covariance FILE"})
             out["covariance_path"] = str(cpath)

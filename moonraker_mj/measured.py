@@ -227,8 +227,9 @@ def _check_one_wheel(path, header, slip, beta_deg, load, outputs, sd, wheel):
     r = wheel.values.r
     if "sinkage_m" in outputs:
         bad(outputs["sinkage_m"] < -0.1 * r, "sinkage_m", "sinkage far below zero")
-        bad(outputs["sinkage_m"] > r, "sinkage_m",
-            f"sinkage exceeds the wheel radius {r:g} m of [wheel]: millimetres instead of metres, or the wrong wheel?")
+        bad(outputs["sinkage_m"] > 1.5 * r, "sinkage_m",
+            f"sinkage exceeds 1.5 × the wheel radius {r:g} m of [wheel] (the deepest the model solves, with "
+            "sinkage_limit = buried): millimetres instead of metres, or the wrong wheel?")
     for k, v in sd.items():
         bad(v < 0, f"{k}_sd", "standard deviation must be >= 0")
 

@@ -117,6 +117,9 @@ def load_covariance(path, soil: str | None = None) -> tuple[list[str], np.ndarra
         names, mean, cov = list(d["names"]), np.asarray(d["mean"], float), np.asarray(d["covariance"], float)
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise MoonrakerError(f"--covariance {path}: not a covariance file ({type(e).__name__}: {e})") from None
+    if d.get("soil") and not d.get("relative_to_set") and any(n in V.SCALES for n in names):
+        raise MoonrakerError(f"--covariance {path}: written by an older version, whose scales are not relative to "
+                             f"the fitted set {d['soil']!r} (they would apply twice); run `moonraker diagnose` again")
     if soil is not None and d.get("soil") not in (None, soil):
         raise MoonrakerError(f"--covariance {path} is about the soil set {d['soil']!r}, not {soil!r}: use "
                              f"--soil {d['soil']}")

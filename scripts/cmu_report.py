@@ -7,8 +7,10 @@ catalogue finds, the fitted extension, and the gain with slip-angle-out cross-va
 against the targets of the issue (held-out RMSE of Fx/W and Fy/W within three times the
 between-trial noise, sinkage within 5 mm). A second pass keeps the slip angles up to 75°, where
 the wheel still rolls: at 90° it slides along its axle without rolling, buried 62–75 mm deep on
-its 58 mm radius, a regime (ploughing with the side wall of a buried disc) outside the catalogue. Writes report.md, diagnosis JSON and
-plots; prints one JSON summary. The data: github.com/robomechanics/3d-terramechanics (MIT,
+its 58 mm radius, a regime (ploughing with the side wall of a buried disc) outside the catalogue.
+A third pass repeats the second with the Hegedus strip law for the side wall instead of the
+passive segment the set is made for: the evidence for that choice. Writes report.md, diagnosis
+JSON and plots; prints one JSON summary. The data: github.com/robomechanics/3d-terramechanics (MIT,
 Catherine Pavlov and Aaron M. Johnson), never copied into this repository.
 """
 
@@ -59,12 +61,12 @@ def by_slip_angle(problem, result):
     return rows
 
 
-def run_pass(data, out, label, max_causes):
+def run_pass(data, out, label, max_causes, options=None):
     from moonraker_mj.diagnose import CATALOGUE
 
-    res = diagnose(data, max_causes=max_causes, write_set=True, set_dir=out / "sets", report_dir=out / label,
-                   progress=lambda m: print(m, file=sys.stderr, flush=True))
-    problem = OneWheelProblem(data)
+    res = diagnose(data, options=options, max_causes=max_causes, write_set=True, set_dir=out / "sets",
+                   report_dir=out / label, progress=lambda m: print(m, file=sys.stderr, flush=True))
+    problem = OneWheelProblem(data, options)
     res["_final_causes"] = [CATALOGUE[n] for n in res["causes"]]
     res["_final_values"] = {k: v["value"] / _display(k) for k, v in res["fitted"].items()}
     res["by_slip_angle"] = by_slip_angle(problem, res) if res["causes"] else []
@@ -84,11 +86,11 @@ def _display(name):
     return 1.0
 
 
-def held_out_physical(problem_data, res):
+def held_out_physical(problem_data, res, options=None):
     """Slip-angle-out held-out errors of the selected causes, per output (refit per fold)."""
     from moonraker_mj.diagnose import CATALOGUE, cross_validate, fit_causes
 
-    problem = OneWheelProblem(problem_data)
+    problem = OneWheelProblem(problem_data, options)
     causes = [CATALOGUE[n] for n in res["causes"]]
     if not causes:
         return problem.errors(problem.predict(problem.soil))
@@ -108,7 +110,11 @@ def main(argv=None) -> int:
     full = run_pass(data, out, "all_slip_angles", args.max_causes)
     keep = np.degrees(data.beta) <= 75.5
     sub = run_pass(_subset(data, keep), out, "slip_angle_le_75", args.max_causes)
+    # the side-wall law the set is made for (passive_segment) against the strip law
+    strips = {**OneWheelProblem(data).options, "side_wall": "hegedus_strips"}
+    alt = run_pass(_subset(data, keep), out, "slip_angle_le_75_hegedus_strips", args.max_causes, strips)
     ho_full, ho_sub = held_out_physical(data, full), held_out_physical(_subset(data, keep), sub)
+    ho_alt = held_out_physical(_subset(data, keep), alt, strips)
     # the between-trial noise as the data README states it: the median SD of Fx and Fy over the load
     noise = float(np.median(np.concatenate([data.sd["Fx_N"] / data.load, data.sd["Fy_N"] / data.load])))
     summary = {
@@ -121,6 +127,9 @@ def main(argv=None) -> int:
         "slip_angle_le_75": {"verdict": sub["verdict"], "causes": sub["causes"], "fitted": sub["fitted"],
                              "baseline": sub["baseline_error"], "held_out": ho_sub, "gain": sub["gain"],
                              "extended_set": sub["extended_set"]},
+        "slip_angle_le_75_hegedus_strips": {"verdict": alt["verdict"], "causes": alt["causes"],
+                                            "fitted": alt["fitted"], "baseline": alt["baseline_error"],
+                                            "held_out": ho_alt, "gain": alt["gain"], "extended_set": alt["extended_set"]},
         "by_slip_angle": full["by_slip_angle"],
     }
     write_json_atomic(out / "cmu_summary.json", summary)
@@ -146,7 +155,8 @@ def _markdown(s) -> str:
           f"(median SD; RMS {s['noise_rms_force_over_load']:.3f}) "
           f"(target: held-out RMSE ≤ {t:.3f} W for Fx and Fy, sinkage ≤ 5 mm). Held out: one slip angle at a time.",
           "", "| data | base model Fx/W / Fy/W / sinkage | held out after the extension | causes |", "|---|---|---|---|",
-          line("all slip angles", s["all"]), line("slip angles ≤ 75°", s["slip_angle_le_75"]), "",
+          line("all slip angles", s["all"]), line("slip angles ≤ 75°", s["slip_angle_le_75"]),
+          line("≤ 75°, Hegedus side-wall strips", s["slip_angle_le_75_hegedus_strips"]), "",
           f"Verdict (all): {s['all']['verdict']}.", "",
           f"Verdict (≤ 75°): {s['slip_angle_le_75']['verdict']}.", "",
           "| slip angle | measured sinkage | Fx/W before → after | Fy/W before → after | sinkage before → after |",

@@ -31,6 +31,27 @@ def hegedus_bulldozing_resistance(h, c, gamma, D1, D2):
     return D1 * (c * h + 0.5 * gamma * h * h * D2)
 
 
+def passive_side_wall_force(h, r, c, gamma, N_phi):
+    r"""Rankine passive resistance of the wheel's side face, the disc of radius r buried to
+    depth h (0 ≤ h ≤ 2r), pushed sideways into the soil [N]:
+
+    .. math:: F_s = \int_{A(h)} \left(N_\phi\,\gamma z + 2c\sqrt{N_\phi}\right) dA
+              = N_\phi\gamma\left[(h - r)A + \tfrac23 (2rh - h^2)^{3/2}\right] + 2c\sqrt{N_\phi}\,A
+
+    with z the depth below the soil surface, :math:`A = r^2\arccos\frac{r-h}{r} - (r-h)\sqrt{2rh-h^2}`
+    the submerged circular segment and :math:`N_\phi = \tan^2(45° + \phi/2)` (Rankine; Terzaghi
+    1943, ch. 4). The alternative to Ishigami's strip integral of the Hegedus blade law
+    (:func:`hegedus_bulldozing_resistance`): the whole face as one retaining wall in passive
+    failure, valid also when the wheel is buried above its axle. Plane-strain Rankine, so no
+    3-D wedge (side) effect and no wall friction; the force is horizontal. (deriv.)
+    """
+    h = np.minimum(np.maximum(h, 0.0), 2.0 * r)
+    q = np.sqrt(np.maximum(2.0 * r * h - h * h, 0.0))
+    A = r * r * np.arccos(np.minimum(np.maximum((r - h) / r, -1.0), 1.0)) - (r - h) * q
+    first_moment = (h - r) * A + 2.0 / 3.0 * q ** 3  # ∫ z dA
+    return N_phi * gamma * first_moment + 2.0 * c * np.sqrt(N_phi) * A
+
+
 def bulldozing_ishigami_code(F_s, beta):
     r"""Bulldozing force components, Ishigami's Terradyn combination (spec §1 row 26):
     the projected side area scales the force by |sinβ| and it acts against the travel

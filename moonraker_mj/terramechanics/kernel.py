@@ -44,6 +44,7 @@ longitudinal_shear_displacement = _jit(_sh.longitudinal_shear_displacement)
 lateral_shear_displacement = _jit(_sh.lateral_shear_displacement)
 ishigami_shear_modulus = _jit(_sh.ishigami_shear_modulus)
 hegedus_bulldozing_resistance = _jit(_bd.hegedus_bulldozing_resistance)
+passive_side_wall_force = _jit(_bd.passive_side_wall_force)
 bulldozing_ishigami_code = _jit(_bd.bulldozing_ishigami_code)
 bulldozing_jfr07 = _jit(_bd.bulldozing_jfr07)
 bulldozing_thesis_eq26 = _jit(_bd.bulldozing_thesis_eq26)
@@ -65,6 +66,7 @@ CODES = {
     "rear_ratio": {"constant": 0, "slip_dependent": 1},
     "bulldozing": {"ishigami_code": 0, "jfr07": 1, "thesis_eq26": 2, "none": 3},
     "yaw_moment": {"exact": 0, "theta_m_lever": 1},
+    "side_wall": {"hegedus_strips": 0, "passive_segment": 1},
     "grousers": {"none": 0, "full_revolution": 1, "thesis_window": 2},
     "grouser_lever": {"exact": 0, "two_thirds": 1},
     "sinkage_limit": {"rim": 0, "buried": 1},
@@ -129,6 +131,7 @@ class KernelParams(NamedTuple):
     rear: int
     bulldozing: int
     yaw: int
+    side_wall: int    # 0 Hegedus strips, 1 passive segment
     grousers: int
     lever: int
     buried: int       # sinkage_limit: 0 rim (h < 0.999 r), 1 buried (h < 1.5 r)
@@ -264,9 +267,10 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
                 t_int += w * tx
                 mz_int += w * ty * sth
                 mx_int += w * ty * cth
-                if P.bulldozing != 3 and (P.buried == 0 or cth > 0.0):
+                if P.bulldozing != 3 and P.side_wall == 0 and (P.buried == 0 or cth > 0.0):
                     hg = wong_reece_front_depth(th, thf, P.r)
-                    fs += w * hegedus_bulldozing_resistance(hg, P.c, P.gamma, P.D1, P.D2) * (P.r - hg * cth)
+                    # strip width r − h cosθ; it only turns negative for a wheel buried past its axle
+                    fs += w * hegedus_bulldozing_resistance(hg, P.c, P.gamma, P.D1, P.D2) * max(P.r - hg * cth, 0.0)
             if grousers and not window:
                 a, bz, m = _grouser_terms(P, sig, s_plus, th)
                 gx += w * a
@@ -303,6 +307,8 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
     mz = P.r * rb * mz_int
     mx = P.r * rb * mx_int
     # step 6: side-wall bulldozing
+    if P.side_wall == 1 and P.bulldozing != 3:
+        fs = passive_side_wall_force(h, P.r, P.c, P.gamma, P.N_phi)
     fs_tot = P.fs_scale * fs
     fbx = 0.0
     fby = 0.0

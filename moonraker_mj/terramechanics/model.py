@@ -28,7 +28,7 @@ from .pressure_sinkage import bekker_pressure_modulus, pressure_sinkage, reece_p
 
 STANDARD_GRAVITY = 9.80665  # [m/s²] the soil parameters were measured on Earth
 # Bumped whenever the physics changes the numbers (it is part of every force-table id).
-MODEL_REVISION = "2026-12-15.1"
+MODEL_REVISION = "2026-12-15.2"
 JFR07_SMOOTHING = math.radians(2.0)  # β0 of the smoothed JFR 2007 bulldozing form
 
 
@@ -156,6 +156,7 @@ class WheelSoilModel:
             beta0=JFR07_SMOOTHING,
             shear=K.CODES["shear"][o["shear"]], rear=K.CODES["rear_ratio"][o["rear_ratio"]],
             bulldozing=K.CODES["bulldozing"][o["bulldozing"]], yaw=K.CODES["yaw_moment"][o["yaw_moment"]],
+            side_wall=K.CODES["side_wall"][o["side_wall"]],
             grousers=K.CODES["grousers"][o["grousers"]], lever=K.CODES["grouser_lever"][o["grouser_lever"]],
             buried=K.CODES["sinkage_limit"][o["sinkage_limit"]], h_max=self.h_max_fraction * w.r,
             gl_x=np.ascontiguousarray(x), gl_w=np.ascontiguousarray(wt),
@@ -165,6 +166,11 @@ class WheelSoilModel:
     def h_max_fraction(self) -> float:
         """Largest sinkage the model solves for, as a fraction of r (option sinkage_limit)."""
         return K.H_MAX_FRACTION if self.options["sinkage_limit"] == "rim" else K.H_MAX_FRACTION_BURIED
+
+    @property
+    def h_bound(self) -> float:
+        """Largest sinkage accepted as input [m]: r (rim; the geometry clips there), or 1.5 r (buried)."""
+        return self.wheel.values.r if self.options["sinkage_limit"] == "rim" else self.params.h_max
 
     @property
     def slip_radius(self) -> float:
@@ -204,7 +210,7 @@ class WheelSoilModel:
 
     def at_sinkage(self, s, beta, h) -> WheelSoilResult:
         """Forces at a given rim sinkage h [m] (geometric sinkage; no load balance)."""
-        s, beta, h = _check_inputs(s=s, beta=beta, h=(h, self.params.h_max))
+        s, beta, h = _check_inputs(s=s, beta=beta, h=(h, self.h_bound))
         shape = np.broadcast_shapes(s.shape, beta.shape, h.shape)
         sf, bf, hf = (np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (s, beta, h))
         out = np.empty((sf.size, K.NOUT))
@@ -222,7 +228,7 @@ class WheelSoilModel:
             raise MoonrakerError("give exactly one of W (load) or h (sinkage)")
         vx, vy, omega = _check_inputs(vx=vx, vy=vy, omega=omega)
         load = _check_inputs(W=W)[0] if W is not None else None
-        sink = _check_inputs(h=(h, self.params.h_max))[0] if h is not None else None
+        sink = _check_inputs(h=(h, self.h_bound))[0] if h is not None else None
         other = load if load is not None else sink
         shape = np.broadcast_shapes(vx.shape, vy.shape, omega.shape, other.shape)
         flat = [np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (vx, vy, omega, other)]
@@ -270,7 +276,7 @@ class WheelSoilModel:
 
 
 def _check_inputs(**kw):
-    """Validate s ∈ [−1, 1], β ∈ [−π/2, π/2], W ≥ 0, 0 ≤ h ≤ r, all finite."""
+    """Validate s ∈ [−1, 1], β ∈ [−π/2, π/2], W ≥ 0, 0 ≤ h ≤ bound (r, or 1.5 r buried), all finite."""
     out = []
     for name, v in kw.items():
         bound = None

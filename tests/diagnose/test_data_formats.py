@@ -52,7 +52,7 @@ def test_one_wheel_reads(tmp_path):
     (("0.2,10,17.0", "0.2,10,nan"), r"row 3, column 'load_N': value 'nan' is not finite"),
     (("0.2,10,17.0", "0.2,10,abc"), r"row 3, column 'load_N': value 'abc' is not a number"),
     (("17.0,-1.4", "0.017,-1.4"), r"force over 20 times the load|not in newtons"),
-    (("0.0145", "14.5"), r"row 2, column 'sinkage_m': sinkage exceeds the wheel radius"),
+    (("0.0145", "14.5"), r"row 2, column 'sinkage_m': sinkage exceeds 1.5 × the wheel radius"),
     (("0.1,0,17.0", "1.5,0,17.0"), r"row 2, column 'slip_ratio': slip ratio outside"),
 ])
 def test_bad_one_wheel_data(tmp_path, change, pattern):

@@ -17,8 +17,13 @@ from moonraker_mj.terramechanics import OPTIONS, WheelSoilModel
 from ..conftest import W_NOMINAL
 
 _combos = [dict(zip(OPTIONS, vals)) for vals in itertools.product(*OPTIONS.values())]
-# grouser options only matter with grousers: keep the product small but complete per option
-COMBOS = [c for c in _combos if c["grouser_lever"] == "exact" or c["grousers"] != "none"]
+# grouser options only matter with grousers, the side-wall law only with a bulldozing rule, and the
+# buried limit is exercised with the default grouser rule: the product stays small but covers
+# every value of every option
+COMBOS = [c for c in _combos
+          if (c["grouser_lever"] == "exact" or c["grousers"] != "none")
+          and (c["side_wall"] == "hegedus_strips" or c["bulldozing"] == "ishigami_code")
+          and (c["sinkage_limit"] == "rim" or (c["grousers"] == "full_revolution" and c["grouser_lever"] == "exact"))]
 
 
 def _all_moduli_soil():
@@ -217,3 +222,17 @@ def test_slip_angle_sinkage_deepens_with_slip_angle_only():
     assert h1[0] == pytest.approx(h0[0], rel=1e-12)                        # β = 0: unchanged
     assert np.all(h1[1:] > h0[1:]) and np.all(np.diff(h1 / h0) > 0)
     assert np.allclose(m1.at_load(0.3, -b, W_NOMINAL).sinkage_m, h1)      # even in β
+
+
+def test_buried_side_wall_force_grows_with_sinkage():
+    """Both side-wall laws stay positive and rising when the wheel sinks past its axle."""
+    h = np.linspace(0.3, 1.5, 25) * 0.058
+    for sw in ("hegedus_strips", "passive_segment"):
+        m = WheelSoilModel("cmu-lab-sand", "cmu-k10-smooth",
+                           f"b0,pressure=bekker,shear=isotropic,sinkage_limit=buried,side_wall={sw}")
+        fs = m.at_sinkage(0.3, math.radians(60.0), h).Fs
+        # the strips are cut at the axle and at zero width inside a quadrature segment: rising
+        # to within 2 % (quadrature), the closed-form segment strictly
+        tol = 0.02 if sw == "hegedus_strips" else 0.0
+        assert np.all(fs > 0) and np.all(np.diff(fs) > -tol * fs[1:]), (sw, fs)
+        assert fs[-1] > 1.4 * fs[len(h) // 2]  # still growing past the axle

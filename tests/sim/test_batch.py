@@ -166,6 +166,13 @@ def test_covariance_files_are_checked(tmp_path):
 
     _, vals, _, _ = sample_soils(load_soil("toyoura"), covariance=(names, mean, cov), n=16)
     assert np.all(vals[:, 1] == 1.0) and 5 < np.std(vals[:, 0]) < 15
+    # a mean on a bound would be sampled as a biased half-normal: refused
+    with pytest.raises(MoonrakerError, match="lies on its bound"):
+        sample_soils(load_soil("toyoura"), covariance=(["c"], np.array([0.0]), np.array([[100.0]])), n=16)
+    # a fitted set's file from before scales were relative to the set: refused, not applied twice
+    f.write_text(json.dumps({"names": ["k_scale"], "mean": [3.0], "covariance": [[0.01]], "soil": "toyoura-fit-1"}))
+    with pytest.raises(MoonrakerError, match="older version"):
+        load_covariance(f)
 
 
 def test_sensitivity_ranks_every_parameter(tmp_path):

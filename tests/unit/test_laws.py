@@ -191,3 +191,20 @@ def test_lateral_travel_share():
     b = np.radians([0.0, 60.0, 90.0])
     assert np.allclose(ps.lateral_travel_share(b), [0.0, 0.5, 1.0])
     assert np.allclose(ps.lateral_travel_share(-b), ps.lateral_travel_share(b))
+
+
+def test_passive_side_wall_force_closed_form():
+    r, c, gamma, N = 0.058, 800.0, 13000.0, 3.0
+    # half and full disc: areas πr²/2, πr²; first moments 2r³/3 (about the diameter) and r·πr²
+    half = bd.passive_side_wall_force(r, r, c, gamma, N)
+    assert half == pytest.approx(N * gamma * 2 * r**3 / 3 + 2 * c * math.sqrt(N) * math.pi * r**2 / 2, rel=1e-12)
+    full = bd.passive_side_wall_force(2 * r, r, c, gamma, N)
+    assert full == pytest.approx(N * gamma * r * math.pi * r**2 + 2 * c * math.sqrt(N) * math.pi * r**2, rel=1e-12)
+    # against a numerical integral over the submerged segment, also above the axle
+    for h in (0.01, 0.04, 0.07):
+        y = np.linspace(-r, h - r, 200001)
+        w = 2 * np.sqrt(np.maximum(r * r - y * y, 0.0))
+        p = N * gamma * ((h - r) - y) + 2 * c * math.sqrt(N)
+        assert bd.passive_side_wall_force(h, r, c, gamma, N) == pytest.approx(np.trapezoid(p * w, y), rel=1e-6)
+    assert bd.passive_side_wall_force(0.0, r, c, gamma, N) == 0.0
+    assert bd.passive_side_wall_force(3 * r, r, c, gamma, N) == pytest.approx(full)  # clipped at 2r
