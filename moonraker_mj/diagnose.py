@@ -115,8 +115,9 @@ CATALOGUE = {c.name: c for c in (
 def base_value(pname, soil: ParameterSet, run_defaults=None):
     """The 'no change' value of a cause parameter for this soil (and run)."""
     v = soil.values
-    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "kappa": v.kappa, "a0": v.a0, "a1": v.a1,
-              "bulldozing_scale": v.bulldozing_scale, "grouser_scale": v.grouser_scale, "k_speed": v.k_speed}
+    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "kappa": v.kappa, "a0": v.a0,
+              "a1": v.a1, "bulldozing_scale": v.bulldozing_scale, "grouser_scale": v.grouser_scale,
+              "k_speed": v.k_speed}
     if pname in direct:
         return float(direct[pname])
     return {"slope_offset": 0.0, "heading_offset": 0.0}.get(pname, 1.0)
@@ -725,9 +726,9 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
         cov = _soil_covariance(fit)
         if cov["names"]:
             cpath = path.with_name(f"{name}.covariance.json")
-            write_json_atomic(cpath, {**cov, "soil": name, "relative_to_set": True, "note": "linearised covariance of the fitted soil "
-                                      "parameters about this fitted set (scales relative to it); moonraker "
-                                      "uncertainty --soil NAME --covariance FILE"})
+            note = ("linearised covariance of the fitted soil parameters about this fitted set (scales "
+                    "relative to it); moonraker uncertainty --soil NAME --covariance FILE")
+            write_json_atomic(cpath, {**cov, "soil": name, "relative_to_set": True, "note": note})
             out["covariance_path"] = str(cpath)
     if "mass_scale" in run and problem.kind == "traverse":
         name = f"{problem.rover.name}-fit-{tag}"
