@@ -840,27 +840,36 @@ def write_report(problem, result, base_pred, final: Fit | None, report_dir) -> d
         after = problem.predict(soil_f, run_f)
     if problem.kind == "one_wheel":
         d = problem.data
-        betas = np.unique(np.round(np.degrees(d.beta)))
+        bdeg = np.round(np.degrees(d.beta))
+        betas = np.unique(bdeg)
         lev = np.round(d.load / (0.1 * np.median(d.load))) * 0.1 * np.median(d.load)
-        loads = np.unique(lev) if len(np.unique(lev)) <= 5 else None
+        # loads as a designed factor (a few levels, each with a curve of >= 3 rows per slip
+        # angle); a load measured per row (as in the CMU data) is not split into series
+        designed = len(np.unique(lev)) <= 5 and all(
+            np.sum((bdeg == b) & (lev == L)) >= 3 for b in betas for L in np.unique(lev[bdeg == b]))
+        loads = np.unique(lev) if designed else None
         colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
         for k in problem.outputs:
             fig, axes = plt.subplots(1, len(betas), figsize=(3.0 * len(betas), 3.0), sharey=True, squeeze=False)
             for ax, b in zip(axes[0], betas):
+                at_b = bdeg == b
+                # at β = 90° eq 10 gives s = 0 (no spin) or 1 (any spin): plot against the rim speed
+                by_rim = d.rim_speed is not None and np.ptp(d.rim_speed[at_b]) > 0 and (
+                    b >= 89.5 or np.ptp(d.slip[at_b]) < 0.05)
+                xall = d.rim_speed * 1e3 if by_rim else d.slip
                 for j, L in enumerate(loads if loads is not None else [None]):
-                    m = (np.round(np.degrees(d.beta)) == b) & (True if L is None else lev == L)
-                    o = np.argsort(d.slip[m])
+                    m = at_b & (True if L is None else lev == L)
+                    o = np.argsort(xall[m])
+                    x = xall[m][o]
                     col = colors[j % len(colors)]
                     lab = "" if L is None else f" {L:.0f} N"
-                    ax.errorbar(d.slip[m][o], d.outputs[k][m][o], yerr=problem.sigma[k][m][o], fmt="o", ms=3,
+                    ax.errorbar(x, d.outputs[k][m][o], yerr=problem.sigma[k][m][o], fmt="o", ms=3,
                                 color=col, label="measured" + lab)
-                    ax.plot(d.slip[m][o], base_pred[k][m][o], "--", color=col, lw=1,
-                            label="before" + lab if j == 0 else None)
+                    ax.plot(x, base_pred[k][m][o], "--", color=col, lw=1, label="before" + lab if j == 0 else None)
                     if after is not None:
-                        ax.plot(d.slip[m][o], after[k][m][o], "-", color=col, lw=1.2,
-                                label="after" + lab if j == 0 else None)
+                        ax.plot(x, after[k][m][o], "-", color=col, lw=1.2, label="after" + lab if j == 0 else None)
                 ax.set_title(f"β = {b:g}°", fontsize=8)
-                ax.set_xlabel("slip ratio")
+                ax.set_xlabel("rim speed rω [mm/s]" if by_rim else "slip ratio")
                 ax.grid(alpha=0.3)
             axes[0][0].set_ylabel(k)
             axes[0][0].legend(fontsize=5)
