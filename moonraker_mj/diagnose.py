@@ -750,7 +750,8 @@ def _soil_covariance(fit: Fit) -> dict:
     --covariance``: about the *fitted* set, so a scale (k_scale, kshear_scale, already applied
     in that set) has mean 1 and a relative standard error. A parameter the fit left on a bound
     has no meaningful linearised error: it is left out (listed under ``fixed_at_bound``)."""
-    names = [p.name for c in fit.causes if c.target == "soil" for p in c.params if p.name not in fit.at_bound]
+    soil_params = [p.name for c in fit.causes if c.target == "soil" for p in c.params]
+    names = [n for n in soil_params if n not in fit.at_bound]
     all_names = [p.name for c in fit.causes for p in c.params]
     idx = [all_names.index(n) for n in names]
     rel = np.array([fit.values[n] if n in SCALES else 1.0 for n in names])
@@ -759,8 +760,7 @@ def _soil_covariance(fit: Fit) -> dict:
     C = corr[np.ix_(idx, idx)] * np.outer(se, se)
     mean = [1.0 if n in SCALES else fit.values[n] for n in names]
     return {"names": names, "mean": mean, "covariance": C.tolist(),
-            "fixed_at_bound": [n for n in fit.at_bound if n in {p.name for c in fit.causes if c.target == "soil"
-                                                                for p in c.params}]}
+            "fixed_at_bound": [n for n in soil_params if n in fit.at_bound]}
 
 
 def _data_hash(data) -> str:
@@ -805,12 +805,14 @@ def _soil_toml(base: ParameterSet, fitted: ParameterSet, name, fit: Fit, data, o
 
 
 def _rover_toml(base: ParameterSet, scale, name, fit: Fit, data) -> str:
-    v = base.values
+    from .sim.run import scaled_rover
+
+    v = scaled_rover(base, scale).values
     lines = [f"name = {json.dumps(name)}", 'kind = "fitted"',
              f"source = {json.dumps(f'moonraker diagnose: rover_weight fitted to {data.path} (x{scale:.4f})')}",
              "", "[values]", f"wheel_set = {json.dumps(v.wheel_set)}",
-             f"body_mass = {v.body_mass * scale!r}", f"body_inertia = {_toml_value([x * scale for x in v.body_inertia])}",
-             f"wheel_mass = {v.wheel_mass * scale!r}", f"wheel_inertia = {_toml_value([x * scale for x in v.wheel_inertia])}",
+             f"body_mass = {v.body_mass!r}", f"body_inertia = {_toml_value(list(v.body_inertia))}",
+             f"wheel_mass = {v.wheel_mass!r}", f"wheel_inertia = {_toml_value(list(v.wheel_inertia))}",
              f"wheel_positions = {_toml_value([list(p) for p in v.wheel_positions])}"]
     if v.body_size:
         lines.append(f"body_size = {_toml_value(list(v.body_size))}")

@@ -288,7 +288,6 @@ def uncertainty(base: RunConfig, *, dists=(), covariance=None, n=32, seed=0, dis
     soil = base.soil if isinstance(base.soil, ParameterSet) else load_soil(base.soil)
     if not 1 <= n <= 10000:
         raise MoonrakerError(f"--samples = {n} is outside the valid range [1, 10000]")
-    _check_distance(distance, base)
     if threshold is not None:
         check_range("--threshold", threshold, 0.0, 1000.0, unit="m")
     sets, vals, names, info = sample_soils(soil, dists, covariance, n=n, seed=seed)
@@ -384,7 +383,6 @@ def sensitivity(base: RunConfig, *, params=SENSITIVITY_PARAMS, points=5, distanc
     soil = base.soil if isinstance(base.soil, ParameterSet) else load_soil(base.soil)
     if not 2 <= points <= 50:
         raise MoonrakerError(f"--points = {points} is outside the valid range [2, 50]")
-    _check_distance(distance, base)
     sets, meta = [soil], []
     for p in params:
         if p not in _LIT_RANGE:

@@ -99,6 +99,12 @@ def held_out_physical(problem_data, res, options=None):
     return err
 
 
+def _pass_summary(res, held_out) -> dict:
+    return {"verdict": res["verdict"], "causes": res["causes"], "fitted": res["fitted"],
+            "baseline": res["baseline_error"], "held_out": held_out, "gain": res["gain"],
+            "extended_set": res["extended_set"]}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=str(DEFAULT_DATA))
@@ -121,15 +127,9 @@ def main(argv=None) -> int:
         "rows": full["rows"], "noise_force_over_load": noise, "target_force_over_load": 3 * noise,
         "noise_rms_force_over_load": full["noise_force_over_load"],
         "target_sinkage_m": 0.005,
-        "all": {"verdict": full["verdict"], "causes": full["causes"], "fitted": full["fitted"],
-                "baseline": full["baseline_error"], "held_out": ho_full, "gain": full["gain"],
-                "extended_set": full["extended_set"]},
-        "slip_angle_le_75": {"verdict": sub["verdict"], "causes": sub["causes"], "fitted": sub["fitted"],
-                             "baseline": sub["baseline_error"], "held_out": ho_sub, "gain": sub["gain"],
-                             "extended_set": sub["extended_set"]},
-        "slip_angle_le_75_hegedus_strips": {"verdict": alt["verdict"], "causes": alt["causes"],
-                                            "fitted": alt["fitted"], "baseline": alt["baseline_error"],
-                                            "held_out": ho_alt, "gain": alt["gain"], "extended_set": alt["extended_set"]},
+        "all": _pass_summary(full, ho_full),
+        "slip_angle_le_75": _pass_summary(sub, ho_sub),
+        "slip_angle_le_75_hegedus_strips": _pass_summary(alt, ho_alt),
         "by_slip_angle": full["by_slip_angle"],
     }
     write_json_atomic(out / "cmu_summary.json", summary)
