@@ -45,6 +45,11 @@ DELTA_BIC_SIGNIFICANT = 10.0
 DELTA_BIC_CONFOUNDED = 6.0
 
 
+# a bearing ratio (load carried at the measured sinkage / measured load) inside this band is
+# taken as a right pressure–sinkage law: a 50 % load error is ~10–30 % in sinkage for n ≈ 1–2
+BEARING_OK = (0.67, 1.5)
+
+
 def within_noise(chi2, dof) -> bool:
     """χ² consistent with the stated noise: χ²/dof ≤ 1 + 3 √(2/dof) (3σ of the χ² distribution)."""
     dof = max(dof, 1)
@@ -171,20 +176,87 @@ class OneWheelProblem:
     def predict(self, soil: ParameterSet, run=None):
         """The model at every row: the velocity form where travel and rim speeds are known (it
         keeps vy/ω, which eq 10's slip loses at large slip angles), else the slip form."""
-        m = WheelSoilModel(soil, self.data.wheel, self.options)
-        d = self.data
-        if d.speed is not None and d.rim_speed is not None:
-            om = d.rim_speed / self.data.wheel.values.r
-            res, _, _ = m.at_velocity(d.speed * np.cos(d.beta), d.speed * np.sin(d.beta), om, W=d.load)
-        elif d.speed is not None and soil.values.k_speed != 0.0:
-            vx, vy = d.speed * np.cos(d.beta), d.speed * np.sin(d.beta)
-            r_e = m.slip_radius
-            om = np.where(d.slip >= 0, vx / (r_e * np.maximum(1 - d.slip, 1e-9)), vx * (1 + d.slip) / r_e)
-            res, _, _ = m.at_velocity(vx, vy, om, W=d.load)
-        else:
-            res = m.at_load(d.slip, d.beta, d.load)
+        res = self._evaluate(WheelSoilModel(soil, self.data.wheel, self.options), W=self.data.load)
         return {"Fx_N": res.Fx, "Fy_N": res.Fy, "sinkage_m": res.sinkage_m, "Mx_Nm": res.Mx, "My_Nm": res.My,
                 "Mz_Nm": res.Mz, "status": res.status}
+
+    def _evaluate(self, m: WheelSoilModel, *, W=None, h=None, rows=slice(None)):
+        """The model at the rows (default all) at the given load (sinkage solved) or sinkage."""
+        d = self.data
+        slip, beta = d.slip[rows], d.beta[rows]
+        if d.speed is not None and (d.rim_speed is not None or m.soil.values.k_speed != 0.0):
+            speed = d.speed[rows]
+            vx, vy = speed * np.cos(beta), speed * np.sin(beta)
+            if d.rim_speed is not None:
+                om = d.rim_speed[rows] / d.wheel.values.r
+            else:
+                r_e = m.slip_radius
+                om = np.where(slip >= 0, vx / (r_e * np.maximum(1 - slip, 1e-9)), vx * (1 + slip) / r_e)
+            return m.at_velocity(vx, vy, om, W=W, h=h)[0]
+        return m.at_load(slip, beta, W) if h is None else m.at_sinkage(slip, beta, h)
+
+    def sinkage_split(self, soil: ParameterSet, run=None, pred=None) -> dict | None:
+        """Which law the error lies in, where the sinkage is measured: the model evaluated at the
+        measured sinkage instead of its own. The load the soil carries there over the measured
+        load (the *bearing ratio*, 1 for a right pressure–sinkage law) tests the sinkage law; the
+        force errors there test the force laws (shear, side wall, bulldozing) on the measured
+        geometry, with the pressure–sinkage modulus rescaled per row so that the measured sinkage
+        carries the measured load. None without measured sinkage."""
+        if "sinkage_m" not in self.outputs:
+            return None
+        d = self.data
+        m = WheelSoilModel(soil, d.wheel, self.options)
+        h = np.clip(d.outputs["sinkage_m"], 0.0, m.h_bound)
+        W = d.load
+        res = self._evaluate(m, h=h)
+        ratio = res.Fz / W
+        # the forces the model gives with its pressure–sinkage modulus corrected row by row so
+        # that the measured sinkage carries the measured load: at a given sinkage every output is
+        # affine in a modulus factor f (σ ∝ f, τ = c' + σ tanδ', the side wall does not depend on
+        # it), so two evaluations give each row's f and its forces exactly
+        lo, hi = SCALES["k_scale"][2:]
+        res2 = self._evaluate(WheelSoilModel(soil_variant(soil, {"k_scale": 2.0}), d.wheel, self.options), h=h)
+        dz = res2.Fz - res.Fz
+        f = np.clip(1.0 + (W - res.Fz) / np.where(np.abs(dz) > 1e-12, dz, np.inf), lo, hi)
+        fixed = {"Fx_N": res.Fx + (f - 1.0) * (res2.Fx - res.Fx), "Fy_N": res.Fy + (f - 1.0) * (res2.Fy - res.Fy)}
+        pred = self.predict(soil, run) if pred is None else pred
+
+        def rmse(p, k, mask):
+            return float(np.sqrt(np.mean(((p[k][mask] - d.outputs[k][mask]) / W[mask]) ** 2)))
+
+        label, keys = self.groups
+        groups = []
+        for g in np.unique(keys):
+            mk = keys == g
+            groups.append({"group": float(g), "n": int(mk.sum()),
+                           "bearing_ratio_median": float(np.median(ratio[mk])),
+                           "bearing_ratio_range": [float(ratio[mk].min()), float(ratio[mk].max())],
+                           "Fx_rmse_over_load_at_measured_sinkage": rmse(fixed, "Fx_N", mk),
+                           "Fy_rmse_over_load_at_measured_sinkage": rmse(fixed, "Fy_N", mk),
+                           "Fx_rmse_over_load": rmse(pred, "Fx_N", mk), "Fy_rmse_over_load": rmse(pred, "Fy_N", mk)})
+        every = np.ones(self.n_rows, bool)
+        at_meas = np.hypot(rmse(fixed, "Fx_N", every), rmse(fixed, "Fy_N", every)) / np.sqrt(2)
+        own = np.hypot(rmse(pred, "Fx_N", every), rmse(pred, "Fy_N", every)) / np.sqrt(2)
+        off = [g for g in groups if not BEARING_OK[0] <= g["bearing_ratio_median"] <= BEARING_OK[1]]
+        reading = []
+        if off:
+            worst = max(off, key=lambda g: abs(np.log(max(g["bearing_ratio_median"], 1e-12))))
+            reading.append(f"pressure–sinkage law: at the measured sinkage the soil would carry "
+                           f"{worst['bearing_ratio_median']:.2g} × the load ({label} {worst['group']:g}; "
+                           f"{len(off)} of {len(groups)} groups outside {BEARING_OK[0]:g}–{BEARING_OK[1]:g})")
+        else:
+            reading.append("pressure–sinkage law: at the measured sinkage the soil carries the measured load "
+                           f"within {BEARING_OK[0]:g}–{BEARING_OK[1]:g} × in every {label} group")
+        share = at_meas / max(own, 1e-12)
+        if share < 0.5:
+            reading.append(f"force laws: given the measured sinkage the force error falls to {share:.0%} of the "
+                           "model's own: most of it comes through the predicted sinkage")
+        else:
+            reading.append(f"force laws: given the measured sinkage the force error is still {share:.0%} of the "
+                           "model's own: it lies in the shear, side-wall or bulldozing laws, not only in the sinkage")
+        return {"held_out_by": label, "groups": groups,
+                "force_rmse_over_load_at_measured_sinkage": float(at_meas), "force_rmse_over_load": float(own),
+                "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] > m.h_bound)), "reading": reading}
 
     def residuals(self, pred, mask=None):
         parts = []
@@ -652,8 +724,13 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
                  "held_out_model_error_after": final.cv_model_error if final is not None else base_err["model_error"],
                  "details_after": final.error_after if final is not None else base_err},
         "extended_set": extended,
-        "wall_s": time.perf_counter() - t0,
     }
+    if problem.kind == "one_wheel" and "sinkage_m" in problem.outputs:
+        split = {"before": problem.sinkage_split(problem.soil, pred=base_pred)}
+        if final is not None:
+            split["after"] = problem.sinkage_split(soil_f, run_f)
+        result["sinkage_split"] = split
+    result["wall_s"] = time.perf_counter() - t0
     if report_dir:
         result["report"] = write_report(problem, result, base_pred, final, report_dir)
     return result
@@ -904,6 +981,27 @@ def write_report(problem, result, base_pred, final: Fit | None, report_dir) -> d
     g = result["gain"]
     md += ["", f"Gain: error {g['error_before']:.4f} → {g['error_after']:.4f}; held out ({g['held_out_by']}) "
            f"{g['held_out_error_before']:.4f} → {g['held_out_error_after']:.4f}.", ""]
+    split = result.get("sinkage_split")
+    if split:
+        md += ["## Sinkage law or force laws?", "",
+               "The model evaluated at the measured sinkage instead of its own: the bearing ratio (load the "
+               "soil carries there / measured load) tests the pressure–sinkage law, the force errors there "
+               "the shear, side-wall and bulldozing laws (with the modulus rescaled per row so that the measured "
+               "sinkage carries the measured load).", "",
+               f"| {split['before']['held_out_by']} | model | bearing ratio (median, range) | Fx/W error own → at "
+               "measured sinkage | Fy/W error own → at measured sinkage |", "|---|---|---|---|---|"]
+        for which, sp in split.items():
+            for g in sp["groups"]:
+                lo, hi = g["bearing_ratio_range"]
+                md.append(f"| {g['group']:g} | {which} | {g['bearing_ratio_median']:.2f} ({lo:.2f}–{hi:.2f}) | "
+                          f"{g['Fx_rmse_over_load']:.3f} → {g['Fx_rmse_over_load_at_measured_sinkage']:.3f} | "
+                          f"{g['Fy_rmse_over_load']:.3f} → {g['Fy_rmse_over_load_at_measured_sinkage']:.3f} |")
+        for which, sp in split.items():
+            md += [""] + [f"* {which}: {line}" for line in sp["reading"]]
+            if sp["rows_beyond_sinkage_range"]:
+                md.append(f"* {which}: {sp['rows_beyond_sinkage_range']} rows sank deeper than the model's range "
+                          "(evaluated at its limit)")
+        md.append("")
     md += [f"![{k}]({Path(v).name})" for k, v in files.items()]
     write_text_atomic(out / "report.md", "\n".join(md) + "\n")
     files["markdown"] = str(out / "report.md")
