@@ -148,7 +148,7 @@ class OneWheelProblem:
     def __init__(self, data: OneWheelDataset, options=None):
         self.data = data
         self.soil = load_soil(data.soil)
-        self.options = resolve_options(options) if options else (data.model or _options_for(self.soil))
+        self.options = resolve_options(options) if options else _dataset_options(data, self.soil)
         self.outputs = [k for k in ("Fx_N", "Fy_N", "sinkage_m", "Mx_Nm", "My_Nm", "Mz_Nm") if k in data.outputs]
         W = data.load
         r = data.wheel.values.r
@@ -326,7 +326,7 @@ class TraverseProblem:
         self.soil = load_soil(data.soil)
         self.rover = load_rover(data.rover)
         self._rover_ref = _set_reference(self.rover, load_rover)
-        self.options = resolve_options(options) if options else (data.model or _options_for(self.soil))
+        self.options = resolve_options(options) if options else _dataset_options(data, self.soil)
         self.sig_pos, self.sig_yaw = position_sigma, math.radians(yaw_sigma_deg)
         self.workers = workers
         self.n_rows = sum(len(r.t) for r in data.runs)
@@ -443,6 +443,17 @@ def _set_reference(pset: ParameterSet, loader):
     except MoonrakerError:
         pass
     return pset.meta.path or pset.name
+
+
+def _dataset_options(data, soil: ParameterSet) -> dict:
+    """The dataset's ``[model] preset`` resolved (a bad one is named with its dataset, not
+    swallowed later as a trial the soil cannot carry), else what the soil set was made for."""
+    if not data.model:
+        return _options_for(soil)
+    try:
+        return resolve_options(data.model)
+    except MoonrakerError as e:
+        raise MoonrakerError(f"{data.name}: [model] preset: {e}") from None
 
 
 def _options_for(soil: ParameterSet):

@@ -187,3 +187,19 @@ def test_synth_refuses_what_it_cannot_hide(tmp_path, capsys, args, pattern):
     assert main(["synth", "--out", str(tmp_path / "x"), *args]) == 2
     assert re.search(pattern, capsys.readouterr().err)
     assert not list(tmp_path.iterdir())  # nothing written
+
+
+def test_an_unknown_model_preset_is_named_not_fitted(tmp_path):
+    """A bad [model] preset used to surface only inside the traverse fit, where it read as a soil
+    that cannot carry the rover (a confident 'unexplained'); it is an error naming the dataset."""
+    from moonraker_mj.diagnose import OneWheelProblem, TraverseProblem
+    from moonraker_mj.synth import synth_traverse
+
+    one = load_one_wheel(_one_wheel(tmp_path, toml=TOML + '\n[model]\npreset = "xx"\n'))
+    with pytest.raises(MoonrakerError, match=r"\[model\] preset: unknown model preset 'xx'"):
+        OneWheelProblem(one)
+    folder = synth_traverse(tmp_path / "t", effect="none", seed=1)
+    man = folder / "manifest.toml"
+    man.write_text(man.read_text() + '\n[model]\npreset = "xx"\n')
+    with pytest.raises(MoonrakerError, match=r"\[model\] preset: unknown model preset 'xx'"):
+        TraverseProblem(load_traverse(folder))
