@@ -51,6 +51,8 @@ def check_output_dir(d, flag="output") -> Path:
     from .errors import MoonrakerError
 
     d = Path(d).expanduser() if str(d) else Path(".")
+    if d.exists() and not d.is_dir():
+        raise MoonrakerError(f"{flag}: {d} is a file, not a folder")
     try:
         d.mkdir(parents=True, exist_ok=True)
     except OSError as e:

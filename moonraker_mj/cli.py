@@ -406,8 +406,8 @@ def cmd_diagnose(args) -> int:
     print(f"  baseline: error {b['error']:.4f}, chi2 per point {res['baseline_chi2_per_point']:.2f}")
     print(f"  verdict: {res['verdict']}")
     if res["fitted"]:
-        print("  fitted: " + ", ".join(f"{k} = {v['value']:.5g} ± {v['stderr']:.2g} {v['unit']}"
-                                       for k, v in res["fitted"].items()))
+        print("  fitted: " + ", ".join(f"{k} = {v['value']:.5g} ± {v['stderr']:.2g}"
+                                       + ("" if v["unit"] == "1" else f" {v['unit']}") for k, v in res["fitted"].items()))
     for c in res["confounded_with"]:
         sep = c["separate_by"]
         print(f"  not separable from {c['name']} (dBIC {c['delta_bic']:.1f}); separate them by measuring "
@@ -415,8 +415,15 @@ def cmd_diagnose(args) -> int:
                                                        if k not in ('measure', 'difference_sigma')))
     print(f"  gain: error {g['error_before']:.4f} -> {g['error_after']:.4f}; held out by {g['held_out_by']}: "
           f"{g['held_out_error_before']:.4f} -> {g['held_out_error_after']:.4f}")
-    if res["extended_set"]:
-        print(f"  extended: {res['extended_set']}")
+    for which, split in (res.get("sinkage_split") or {}).items():
+        for line in split["reading"]:
+            print(f"  sinkage split ({which}): {line}")
+    ext = res["extended_set"]
+    if ext:
+        parts = [f"{kind} set {ext[kind]} ({ext[kind + '_path']})" for kind in ("soil", "rover") if kind in ext]
+        if ext.get("calibration"):
+            parts.append("calibration " + ", ".join(f"{k} = {v:.4g}" for k, v in ext["calibration"].items()))
+        print("  extended: " + "; ".join(parts))
     if res.get("report"):
         print(f"  report: {res['report'].get('markdown')}")
     return 0
@@ -441,6 +448,8 @@ def _json_deep(x):
 def cmd_synth(args) -> int:
     from .synth import default_magnitude, synth_one_wheel, synth_traverse
 
+    if args.magnitude is not None and args.effect in (None, "none"):
+        raise MoonrakerError("--magnitude: the data without an effect (--effect none) has no magnitude")
     mag = _float_list("--magnitude", args.magnitude) if args.magnitude else default_magnitude(args.effect)
     if isinstance(mag, list) and len(mag) == 1:
         mag = mag[0]

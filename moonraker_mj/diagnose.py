@@ -38,6 +38,7 @@ from .errors import MoonrakerError
 from .measured import OneWheelDataset, TraverseDataset, load_dataset
 from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
+from .terramechanics.kinematics import V_EPS
 from .terramechanics.options import resolve_options
 from .variants import SCALES, soil_variant
 
@@ -48,6 +49,8 @@ DELTA_BIC_CONFOUNDED = 6.0
 # a bearing ratio (load carried at the measured sinkage / measured load) inside this band is
 # taken as a right pressure–sinkage law: a 50 % load error is ~10–30 % in sinkage for n ≈ 1–2
 BEARING_OK = (0.67, 1.5)
+# regularising speed of a one-wheel diagnosis, as a share of the data's median travel speed
+DATA_V_EPS_SHARE = 1e-3
 
 
 def within_noise(chi2, dof) -> bool:
@@ -160,9 +163,18 @@ class OneWheelProblem:
                 self.sigma[k] = default
             else:  # measured SDs, floored (a 3-trial SD can be accidentally tiny)
                 self.sigma[k] = np.maximum(sd, 0.5 * np.median(sd[sd > 0]) if np.any(sd > 0) else default)
-        self.noise_source = "measured" if data.sd else "assumed (2 % of the load, 0.5 mm)"
+        assumed = [k for k in self.outputs if k not in data.sd or not np.any(data.sd[k] > 0)]
+        self.noise_source = ("assumed (2 % of the load, 0.5 mm)" if len(assumed) == len(self.outputs) else
+                             "measured" + (f" (assumed for {', '.join(assumed)}: no SD given above 0)" if assumed else ""))
         self.n_rows = len(data)
         self.groups = self._cv_groups()
+        # steady-state rows need no regularisation at the simulator's scale (v_ε = 2 mm/s, the
+        # standstill band 6 mm/s): a testbed's speed components can be smaller (the CMU wheel
+        # locked at β = 75° moves 2.6 mm/s forward, and with the simulator's v_ε was taken as 60 %
+        # at rest: Fx +8.8 N instead of the locked wheel's −19.9 N). Regularise only far below
+        # the data's speeds.
+        moving = data.speed[data.speed > 0] if data.speed is not None else np.empty(0)
+        self.v_eps = DATA_V_EPS_SHARE * float(np.median(moving)) if moving.size else V_EPS
 
     def _cv_groups(self):
         b = np.round(np.degrees(self.data.beta), 0)
@@ -180,20 +192,18 @@ class OneWheelProblem:
         return {"Fx_N": res.Fx, "Fy_N": res.Fy, "sinkage_m": res.sinkage_m, "Mx_Nm": res.Mx, "My_Nm": res.My,
                 "Mz_Nm": res.Mz, "status": res.status}
 
-    def _evaluate(self, m: WheelSoilModel, *, W=None, h=None, rows=slice(None)):
-        """The model at the rows (default all) at the given load (sinkage solved) or sinkage."""
+    def _evaluate(self, m: WheelSoilModel, *, W=None, h=None):
+        """The model at every row at the given load (sinkage solved) or the given sinkage."""
         d = self.data
-        slip, beta = d.slip[rows], d.beta[rows]
         if d.speed is not None and (d.rim_speed is not None or m.soil.values.k_speed != 0.0):
-            speed = d.speed[rows]
-            vx, vy = speed * np.cos(beta), speed * np.sin(beta)
+            vx, vy = d.speed * np.cos(d.beta), d.speed * np.sin(d.beta)
             if d.rim_speed is not None:
-                om = d.rim_speed[rows] / d.wheel.values.r
+                om = d.rim_speed / d.wheel.values.r
             else:
                 r_e = m.slip_radius
-                om = np.where(slip >= 0, vx / (r_e * np.maximum(1 - slip, 1e-9)), vx * (1 + slip) / r_e)
-            return m.at_velocity(vx, vy, om, W=W, h=h)[0]
-        return m.at_load(slip, beta, W) if h is None else m.at_sinkage(slip, beta, h)
+                om = np.where(d.slip >= 0, vx / (r_e * np.maximum(1 - d.slip, 1e-9)), vx * (1 + d.slip) / r_e)
+            return m.at_velocity(vx, vy, om, W=W, h=h, v_eps=self.v_eps)[0]
+        return m.at_load(d.slip, d.beta, W) if h is None else m.at_sinkage(d.slip, d.beta, h)
 
     def sinkage_split(self, soil: ParameterSet, run=None, pred=None) -> dict | None:
         """Which law the error lies in, where the sinkage is measured: the model evaluated at the
@@ -212,31 +222,27 @@ class OneWheelProblem:
         ratio = res.Fz / W
         # the forces the model gives with its pressure–sinkage modulus corrected row by row so
         # that the measured sinkage carries the measured load: at a given sinkage every output is
-        # affine in a modulus factor f (σ ∝ f, τ = c' + σ tanδ', the side wall does not depend on
-        # it), so two evaluations give each row's f and its forces exactly
-        lo, hi = SCALES["k_scale"][2:]
+        # affine in a modulus factor f (σ ∝ f, τ = (c + σ tanφ)(1 − e^(−j/K)), the side wall and
+        # bulldozing do not depend on it), so two evaluations give each row's f and forces exactly;
+        # f < 0 (the load carried even without the modulus) is floored at 0
         res2 = self._evaluate(WheelSoilModel(soil_variant(soil, {"k_scale": 2.0}), d.wheel, self.options), h=h)
         dz = res2.Fz - res.Fz
-        f = np.clip(1.0 + (W - res.Fz) / np.where(np.abs(dz) > 1e-12, dz, np.inf), lo, hi)
-        fixed = {"Fx_N": res.Fx + (f - 1.0) * (res2.Fx - res.Fx), "Fy_N": res.Fy + (f - 1.0) * (res2.Fy - res.Fy)}
+        f = np.maximum(1.0 + (W - res.Fz) / np.where(np.abs(dz) > 1e-12, dz, np.inf), 0.0)
+        fixed = {"Fx_N": res.Fx + (f - 1.0) * (res2.Fx - res.Fx), "Fy_N": res.Fy + (f - 1.0) * (res2.Fy - res.Fy),
+                 "sinkage_m": h}
         pred = self.predict(soil, run) if pred is None else pred
-
-        def rmse(p, k, mask):
-            return float(np.sqrt(np.mean(((p[k][mask] - d.outputs[k][mask]) / W[mask]) ** 2)))
-
         label, keys = self.groups
         groups = []
         for g in np.unique(keys):
             mk = keys == g
+            e_own, e_fix = self.errors(pred, mk), self.errors(fixed, mk)
             groups.append({"group": float(g), "n": int(mk.sum()),
                            "bearing_ratio_median": float(np.median(ratio[mk])),
                            "bearing_ratio_range": [float(ratio[mk].min()), float(ratio[mk].max())],
-                           "Fx_rmse_over_load_at_measured_sinkage": rmse(fixed, "Fx_N", mk),
-                           "Fy_rmse_over_load_at_measured_sinkage": rmse(fixed, "Fy_N", mk),
-                           "Fx_rmse_over_load": rmse(pred, "Fx_N", mk), "Fy_rmse_over_load": rmse(pred, "Fy_N", mk)})
-        every = np.ones(self.n_rows, bool)
-        at_meas = np.hypot(rmse(fixed, "Fx_N", every), rmse(fixed, "Fy_N", every)) / np.sqrt(2)
-        own = np.hypot(rmse(pred, "Fx_N", every), rmse(pred, "Fy_N", every)) / np.sqrt(2)
+                           "Fx_rmse_over_load_at_measured_sinkage": e_fix["Fx_rmse_over_load"],
+                           "Fy_rmse_over_load_at_measured_sinkage": e_fix["Fy_rmse_over_load"],
+                           "Fx_rmse_over_load": e_own["Fx_rmse_over_load"], "Fy_rmse_over_load": e_own["Fy_rmse_over_load"]})
+        own, at_meas = self.errors(pred), self.errors(fixed)
         off = [g for g in groups if not BEARING_OK[0] <= g["bearing_ratio_median"] <= BEARING_OK[1]]
         reading = []
         if off:
@@ -247,15 +253,22 @@ class OneWheelProblem:
         else:
             reading.append("pressure–sinkage law: at the measured sinkage the soil carries the measured load "
                            f"within {BEARING_OK[0]:g}–{BEARING_OK[1]:g} × in every {label} group")
-        share = at_meas / max(own, 1e-12)
-        if share < 0.5:
-            reading.append(f"force laws: given the measured sinkage the force error falls to {share:.0%} of the "
-                           "model's own: most of it comes through the predicted sinkage")
+        # the model's part of the error (noise removed in quadrature), own sinkage against measured
+        if own["force_rmse_over_load"] <= 1.5 * own["force_noise_over_load"]:
+            reading.append(f"force laws: the forces are within the noise ({own['force_rmse_over_load']:.3g} W "
+                           f"against {own['force_noise_over_load']:.3g} W)")
         else:
-            reading.append(f"force laws: given the measured sinkage the force error is still {share:.0%} of the "
-                           "model's own: it lies in the shear, side-wall or bulldozing laws, not only in the sinkage")
+            share = at_meas["model_error"] / max(own["model_error"], 1e-12)
+            if share < 0.5:
+                reading.append(f"force laws: given the measured sinkage the model's force error falls to {share:.0%} "
+                               "of its own: most of it comes through the predicted sinkage")
+            else:
+                reading.append(f"force laws: given the measured sinkage the model's force error is still {share:.0%} "
+                               "of its own: it lies in the shear, side-wall or bulldozing laws, not only in the sinkage")
         return {"held_out_by": label, "groups": groups,
-                "force_rmse_over_load_at_measured_sinkage": float(at_meas), "force_rmse_over_load": float(own),
+                "force_rmse_over_load_at_measured_sinkage": at_meas["force_rmse_over_load"],
+                "force_rmse_over_load": own["force_rmse_over_load"],
+                "model_force_error_at_measured_sinkage": at_meas["model_error"], "model_force_error": own["model_error"],
                 "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] > m.h_bound)), "reading": reading}
 
     def residuals(self, pred, mask=None):
@@ -446,14 +459,8 @@ def _set_reference(pset: ParameterSet, loader):
 
 
 def _dataset_options(data, soil: ParameterSet) -> dict:
-    """The dataset's ``[model] preset`` resolved (a bad one is named with its dataset, not
-    swallowed later as a trial the soil cannot carry), else what the soil set was made for."""
-    if not data.model:
-        return _options_for(soil)
-    try:
-        return resolve_options(data.model)
-    except MoonrakerError as e:
-        raise MoonrakerError(f"{data.name}: [model] preset: {e}") from None
+    """The dataset's ``[model] preset`` (checked by its reader), else what the soil set was made for."""
+    return resolve_options(data.model) if data.model else _options_for(soil)
 
 
 def _options_for(soil: ParameterSet):
@@ -499,6 +506,25 @@ class Fit:
         return out
 
 
+def param_range(p: Param, soil: ParameterSet) -> tuple[float, float]:
+    """The cause parameter's bounds narrowed to what ``soil`` allows: a scale (k_scale,
+    kshear_scale) must keep every field it multiplies inside that field's valid range (toyoura's
+    kx1 = −0.0403 m/rad may grow only 24.8×, not the scale's 50×, within [−1, 1])."""
+    lo, hi = p.lo, p.hi
+    if p.name in SCALES:
+        from .variants import bounds
+
+        sv = soil.values
+        for f in SCALES[p.name][1]:
+            v = getattr(sv, f)
+            if not v:
+                continue
+            a, b = sorted(x / v for x in bounds(f)[:2])
+            # a hair inside, so that an open field bound is not reached either
+            lo, hi = max(lo, a * (1 + 1e-9) if a > 0 else a), min(hi, b * (1 - 1e-9) if b > 0 else b)
+    return lo, hi
+
+
 def _to_u(p: Param, x):
     return math.log(x) if p.log else x
 
@@ -515,8 +541,9 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
     x0 = {p.name: base_value(p.name, problem.soil) for p in params}
     if start:
         x0.update({k: v for k, v in start.items() if k in x0})
-    lo = np.array([_to_u(p, p.lo if not p.log else max(p.lo, 1e-12)) for p in params])
-    hi = np.array([_to_u(p, p.hi) for p in params])
+    ranges = [param_range(p, problem.soil) for p in params]
+    lo = np.array([_to_u(p, a if not p.log else max(a, 1e-12)) for p, (a, _) in zip(params, ranges)])
+    hi = np.array([_to_u(p, b) for p, (_, b) in zip(params, ranges)])
     span = hi - lo
     u0 = np.array([_to_u(p, max(x0[p.name], 1e-12) if p.log else x0[p.name]) for p in params])
     # optimise in z = (u - lo)/(hi - lo) in [0, 1], so finite-difference steps are a fixed share of

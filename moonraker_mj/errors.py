@@ -16,6 +16,8 @@ def check_range(name, value, lo, hi, *, unit="", where="", lo_open=False, hi_ope
     parentheses in the message so that the valid range reads exactly as enforced.
     """
     prefix = f"{where}: " if where else ""
+    if isinstance(value, (bool, str, bytes)):  # float() would take true as 1 and "0.09" as 0.09
+        raise MoonrakerError(f"{prefix}{name} = {value!r} is not a number")
     try:
         v = float(value)
     except (TypeError, ValueError):

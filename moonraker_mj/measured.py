@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MoonrakerError, check_range
-from .parameters import parse_set
+from .parameters import load_rover, load_soil, parse_set
 
 ONE_WHEEL_OUTPUTS = ("Fx_N", "Fy_N", "sinkage_m", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")
 
@@ -96,38 +96,62 @@ def _meta_str(path, meta, table, key, default=None):
     return v
 
 
+def _named(path, meta, table, key, loader, what):
+    """``[table] key``: a set name (or model preset) that ``loader`` must know, required; a name
+    it does not know is an error naming this file."""
+    v = _meta_str(path, meta, table, key)
+    if not v:
+        _fail(path, f"missing [{table}] {key} = NAME ({what})")
+    try:
+        loader(v)
+    except MoonrakerError as e:
+        raise MoonrakerError(f"{path} [{table}] {key}: {e}") from None
+    return v
+
+
+def _model_preset(path, meta):
+    """The optional ``[model] preset`` (a preset or option string), checked now."""
+    from .terramechanics.options import resolve_options
+
+    return _named(path, meta, "model", "preset", resolve_options, "") if "model" in meta else None
+
+
 def _meta_source(path, meta):
     src = meta.get("source", "")
     return str(_meta_str(path, meta, "source", "text", "")) if isinstance(src, dict) else str(src)
 
 
-def _read_csv(path) -> tuple[list[str], np.ndarray]:
+def _read_csv(path) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """(header, data, file line of each data row): comment lines (#…) and blank lines are
+    skipped but counted, so messages name the line an editor shows; a UTF-8 byte-order mark
+    (spreadsheet exports) is dropped."""
     path = Path(path)
     try:
-        with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
-    except (OSError, UnicodeDecodeError) as e:
+        with open(path, newline="", encoding="utf-8-sig") as f:
+            reader = csv.reader(f)
+            rows = [(reader.line_num, r) for r in reader if r and not r[0].startswith("#")]
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
         raise MoonrakerError(f"{path}: cannot read ({e})") from None
-    rows = [r for r in rows if r and not r[0].startswith("#")]
     if len(rows) < 2:
         _fail(path, "no data rows")
-    header = [h.strip() for h in rows[0]]
+    header = [h.strip() for h in rows[0][1]]
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
         _fail(path, "duplicated column", col=dup)
     data = np.empty((len(rows) - 1, len(header)))
-    for i, r in enumerate(rows[1:], start=2):
+    lines = np.array([n for n, _ in rows[1:]])
+    for i, (n, r) in enumerate(rows[1:]):
         if len(r) != len(header):
-            _fail(path, f"{len(r)} values for {len(header)} columns", row=i)
+            _fail(path, f"{len(r)} values for {len(header)} columns", row=n)
         for j, v in enumerate(r):
             try:
                 x = float(v)
             except ValueError:
-                _fail(path, f"value {v!r} is not a number", row=i, col=header[j])
+                _fail(path, f"value {v!r} is not a number", row=n, col=header[j])
             if not math.isfinite(x):
-                _fail(path, f"value {v!r} is not finite", row=i, col=header[j])
-            data[i - 2, j] = x
-    return header, data
+                _fail(path, f"value {v!r} is not finite", row=n, col=header[j])
+            data[i, j] = x
+    return header, data, lines
 
 
 def _col(path, header, data, name, required=True):
@@ -149,14 +173,13 @@ def load_one_wheel(path) -> OneWheelDataset:
         if not p.is_file():
             raise MoonrakerError(f"one-wheel dataset {path.stem}: {p} is missing (need NAME.csv and NAME.toml)")
     try:
-        meta = tomllib.loads(toml_path.read_text(encoding="utf-8"))
+        meta = tomllib.loads(toml_path.read_text(encoding="utf-8-sig"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise MoonrakerError(f"{toml_path}: not valid TOML ({e})") from None
     wheel = _wheel_from_toml(toml_path, meta)
-    soil = _meta_str(toml_path, meta, "soil", "set")
-    if not soil:
-        _fail(toml_path, "missing [soil] set = NAME (the soil set to start from)")
-    header, data = _read_csv(csv_path)
+    soil = _named(toml_path, meta, "soil", "set", load_soil, "the soil set to start from")
+    model = _model_preset(toml_path, meta)
+    header, data, lines = _read_csv(csv_path)
     known = {"slip_ratio", "travel_speed_m_s", "rim_speed_m_s", "slip_angle_deg", "load_N", *ONE_WHEEL_OUTPUTS}
     known |= {f"{k}_sd" for k in ONE_WHEEL_OUTPUTS} | {"trial", "group"}
     for h in header:
@@ -179,11 +202,11 @@ def load_one_wheel(path) -> OneWheelDataset:
     outputs = {k: _col(csv_path, header, data, k, required=k in ("Fx_N", "Fy_N")) for k in ONE_WHEEL_OUTPUTS}
     outputs = {k: v for k, v in outputs.items() if v is not None}
     sd = {k: data[:, header.index(f"{k}_sd")] for k in outputs if f"{k}_sd" in header}
-    _check_one_wheel(csv_path, header, slip, beta_deg, load, outputs, sd, wheel)
+    _check_one_wheel(csv_path, slip, beta_deg, load, outputs, sd, wheel, speed, rim, lines=lines)
     groups = {g: data[:, header.index(g)] for g in ("trial", "group") if g in header}
     return OneWheelDataset(
         name=csv_path.stem, path=str(csv_path), slip=slip, beta=np.radians(beta_deg), load=load,
-        outputs=outputs, sd=sd, wheel=wheel, soil=str(soil), model=_meta_str(toml_path, meta, "model", "preset"),
+        outputs=outputs, sd=sd, wheel=wheel, soil=soil, model=model,
         source=_meta_source(toml_path, meta), speed=speed, rim_speed=rim,
         groups=groups)
 
@@ -195,11 +218,23 @@ def eq10_slip(rim_speed, travel_speed):
     return np.clip((rw - vx) / den, -1.0, 1.0)
 
 
+def _known_keys(path, table, given: dict, known) -> None:
+    """A key the reader does not know is refused (a typo would otherwise be silently ignored)."""
+    import difflib
+
+    for k in given:
+        if k not in known:
+            close = difflib.get_close_matches(k, sorted(known), n=1, cutoff=0.5)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            _fail(path, f"{table}: unknown key {k!r}; {hint}(known: {', '.join(known)})")
+
+
 def _wheel_from_toml(path, meta):
     w = meta.get("wheel")
     if not isinstance(w, dict):
         _fail(path, "missing [wheel] table (radius_m, width_m, grouser_count, grouser_height_m)")
     names = {"radius_m": "r", "width_m": "b", "grouser_count": "grouser_count", "grouser_height_m": "grouser_height"}
+    _known_keys(path, "[wheel]", w, names)
     values = {}
     for k, v in names.items():
         if k not in w:
@@ -209,22 +244,48 @@ def _wheel_from_toml(path, meta):
                      path=f"{path} [wheel]", default_name=f"{Path(path).stem}-wheel")
 
 
-def _check_one_wheel(path, header, slip, beta_deg, load, outputs, sd, wheel):
+# the highest mean pressure W / (2 r b) a row may put on the soil: planetary and lab soils carry
+# tens of kPa, a car tyre some 200 kPa; above this the load is in the wrong unit or the wheel wrong
+MAX_MEAN_PRESSURE = 5e5  # [Pa]
+RUN_KEYS = ("file", "slope_deg", "heading_deg", "speed_m_s", "wheel_rate_rad_s")
+
+
+def _check_one_wheel(path, slip, beta_deg, load, outputs, sd, wheel, speed=None, rim=None, names=None, lines=None):
+    """Values a one-wheel dataset can physically have; ``names`` maps our column names to the
+    file's (for readers of other formats), so that the message names the file's column;
+    ``lines`` are the file lines of the rows (default: one header line, no gaps)."""
+    names = names or {}
+
     def bad(mask, col, msg):
         if np.any(mask):
-            _fail(path, msg, row=int(np.argmax(mask)) + 2, col=col)
+            i = int(np.argmax(mask))
+            _fail(path, msg, row=int(lines[i]) if lines is not None else i + 2, col=names.get(col, col))
 
+    r, b = wheel.values.r, wheel.values.b
     bad((slip < -1) | (slip > 1), "slip_ratio", "slip ratio outside [-1, 1]")
     bad(np.abs(beta_deg) > 90, "slip_angle_deg", "slip angle outside [-90, 90] deg")
     if np.all(np.abs(beta_deg) <= math.pi / 2 + 1e-9) and np.any(np.abs(beta_deg) > 0.05):
         _fail(path, "all slip angles are within ±1.6: they look like radians; the column is in degrees",
-              col="slip_angle_deg")
+              col=names.get("slip_angle_deg", "slip_angle_deg"))
     bad(load <= 0, "load_N", "load must be > 0 N")
     if np.median(load) < 0.05:
-        _fail(path, f"median load {np.median(load):g} N: clearly not in newtons (kN?)", col="load_N")
-    for k in ("Fx_N", "Fy_N"):
-        bad(np.abs(outputs[k]) > 20 * load, k, "force over 20 times the load: units clearly off")
-    r = wheel.values.r
+        _fail(path, f"median load {np.median(load):g} N: clearly not in newtons (kN?)", col=names.get("load_N", "load_N"))
+    bad(load > MAX_MEAN_PRESSURE * 2 * r * b, "load_N",
+        f"load over {MAX_MEAN_PRESSURE * 2 * r * b:.4g} N, a mean pressure above {MAX_MEAN_PRESSURE / 1e3:g} kPa on "
+        f"the {2 * r:g} × {b:g} m wheel of [wheel]: the wrong unit (mN?) or the wrong wheel")
+    for k in ("Fx_N", "Fy_N", "Fz_N"):
+        if k in outputs:
+            bad(np.abs(outputs[k]) > 20 * load, k, "force over 20 times the load: units clearly off")
+    for k in ("Mx_Nm", "My_Nm", "Mz_Nm"):
+        if k in outputs:
+            bad(np.abs(outputs[k]) > 20 * load * r, k,
+                f"moment over 20 × load × radius ({r:g} m): units clearly off (N·mm?)")
+    if speed is not None:
+        bad(speed <= 0, "travel_speed_m_s", "travel speed must be > 0 m/s (the slip angle carries the direction)")
+        bad(speed > 10, "travel_speed_m_s", "travel speed over 10 m/s: units clearly off (mm/s?)")
+    if rim is not None:
+        bad(rim < 0, "rim_speed_m_s", "rim speed < 0 while travelling forward: outside eq 10 (give the mirrored row)")
+        bad(rim > 50, "rim_speed_m_s", "rim speed over 50 m/s: units clearly off (mm/s?)")
     if "sinkage_m" in outputs:
         bad(outputs["sinkage_m"] < -0.1 * r, "sinkage_m", "sinkage far below zero")
         bad(outputs["sinkage_m"] > 1.5 * r, "sinkage_m",
@@ -239,7 +300,8 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
 
     * slip recomputed for eq 10 with the longitudinal speed: s = (rω − V cosβ)/max(rω, V cosβ);
     * Fy: the authors' Fy is positive for β > 0 (opposing the sliding); ours is negative;
-    * load = the measured Fz of each row; sinkage mm → m;
+    * load = the measured Fz of each row; sinkage mm → m; a measured slip angle up to 1° past 90°
+      (the 90° trials scatter to 90.3°) is taken as 90°;
     * uncertainties: between-trial SD (condition means file) or within-trial SD (trials file).
     """
     from .parameters import load_wheel
@@ -250,11 +312,12 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
                        else "single_wheel_slip_angle_condition_means_smooth.csv")
     if not path.is_file():
         raise MoonrakerError(f"CMU data file {path} not found (github.com/robomechanics/3d-terramechanics)")
-    with open(path, newline="", encoding="utf-8") as f:
+    with open(path, newline="", encoding="utf-8-sig") as f:
         rows = list(csv.DictReader(f))
     if not rows:
         raise MoonrakerError(f"{path}: no rows")
-    need = ["meas_Vx_mm_s", "meas_Vry_mm_s", "Fx_long_N", "Fy_lat_N", "Fz_load_N", "sinkage_mm"]
+    need = ["cmd_beta_deg", "cmd_Vry_mm_s", "meas_Vx_mm_s", "meas_Vry_mm_s", "Fx_long_N", "Fy_lat_N",
+            "Fz_load_N", "sinkage_mm"]
     for k in need:
         if k not in rows[0]:
             _fail(path, "missing column", col=k)
@@ -264,11 +327,16 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
         for n, r in enumerate(rows, start=2):
             try:
                 out.append(float(r[k]))
-            except (KeyError, ValueError):
+            except (KeyError, ValueError, TypeError):
                 _fail(path, f"value {r.get(k)!r} is not a number", row=n, col=k)
+            if not math.isfinite(out[-1]):
+                _fail(path, f"value {r[k]!r} is not finite", row=n, col=k)
         return np.array(out)
 
     beta_deg = col("meas_beta_deg") if "meas_beta_deg" in rows[0] else col("cmd_beta_deg")
+    # the measured slip angle of the 90° trials scatters up to 90.3°: noise about the axle
+    # direction, taken as 90° (beyond 1° over, the check below refuses the row)
+    beta_deg = np.where((np.abs(beta_deg) > 90.0) & (np.abs(beta_deg) <= 91.0), np.sign(beta_deg) * 90.0, beta_deg)
     V, rw = col("meas_Vx_mm_s") * 1e-3, col("meas_Vry_mm_s") * 1e-3
     slip = eq10_slip(rw, V * np.cos(np.radians(beta_deg)))
     sdk = "_sd_between_trials" if "Fx_long_N_sd_between_trials" in rows[0] else None
@@ -285,31 +353,45 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
     groups = {"cmd_beta_deg": col("cmd_beta_deg"), "cmd_Vry_mm_s": col("cmd_Vry_mm_s")}
     if "trial" in rows[0]:
         groups["trial"] = col("trial")
+    wheel = load_wheel(wheel)
+    beta_col = "meas_beta_deg" if "meas_beta_deg" in rows[0] else "cmd_beta_deg"
+    names = {"slip_angle_deg": beta_col, "load_N": "Fz_load_N", "Fx_N": "Fx_long_N", "Fy_N": "Fy_lat_N",
+             "Fz_N": "Fz_load_N", "sinkage_m": "sinkage_mm", "travel_speed_m_s": "meas_Vx_mm_s",
+             "rim_speed_m_s": "meas_Vry_mm_s", "slip_ratio": "meas_Vry_mm_s"}
+    names.update({f"{k}_sd": (names[k] + sdk) if sdk else "std_" + names[k] for k in sd})
+    _check_one_wheel(path, slip, beta_deg, load, outputs, sd, wheel, V, rw, names)
     return OneWheelDataset(
         name=path.stem, path=str(path), slip=slip, beta=np.radians(beta_deg), load=load, outputs=outputs, sd=sd,
-        wheel=load_wheel(wheel), soil=soil, model=None,
+        wheel=wheel, soil=soil, model=None,
         source="CMU Robomechanics Lab (Pavlov & Johnson), github.com/robomechanics/3d-terramechanics @ 55a6e92, MIT",
         speed=V, rim_speed=rw, groups=groups)
 
 
 def load_traverse(path) -> TraverseDataset:
     """Read a traverse dataset folder (``manifest.toml`` + run CSVs)."""
+    from .sim.run import MAX_DURATION_S
+
     path = Path(path)
     man = path / "manifest.toml" if path.is_dir() else path
     if not man.is_file():
         raise MoonrakerError(f"traverse dataset {path}: manifest.toml not found")
     try:
-        meta = tomllib.loads(man.read_text(encoding="utf-8"))
+        meta = tomllib.loads(man.read_text(encoding="utf-8-sig"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise MoonrakerError(f"{man}: not valid TOML ({e})") from None
+    rover = _named(man, meta, "rover", "set", load_rover, "the rover set of the runs")
+    soil = _named(man, meta, "soil", "set", load_soil, "the soil set to start from")
+    model = _model_preset(man, meta)
     runs_meta = meta.get("run")
     if not isinstance(runs_meta, list) or not runs_meta:
         _fail(man, "needs one [[run]] table per run (file, slope_deg, speed_m_s or wheel_rate_rad_s, heading_deg)")
     runs = []
+    files = set()
     for k, rm in enumerate(runs_meta, start=1):
         where = f"{man} [[run]] #{k}"
         if not isinstance(rm, dict):
             raise MoonrakerError(f"{where}: must be a table")
+        _known_keys(man, f"[[run]] #{k}", rm, RUN_KEYS)
         for key in ("file", "slope_deg", "heading_deg"):
             if key not in rm:
                 raise MoonrakerError(f"{where}: missing {key}")
@@ -325,24 +407,40 @@ def load_traverse(path) -> TraverseDataset:
         rate = check_range("wheel_rate_rad_s", rm["wheel_rate_rad_s"], 0.0, 50.0, unit="rad/s", where=where,
                            lo_open=True) if "wheel_rate_rad_s" in rm else None
         f = man.parent / rm["file"]
-        header, data = _read_csv(f)
+        if f.resolve() in files:
+            raise MoonrakerError(f"{where}: file {rm['file']!r} is already the file of an earlier run")
+        files.add(f.resolve())
+        header, data, lines = _read_csv(f)
         if len(data) < 2:
             _fail(f, f"needs at least two samples, has {len(data)}")
         t = _col(f, header, data, "time_s")
         x, y, yaw = (_col(f, header, data, c) for c in ("x_m", "y_m", "yaw_deg"))
         d = np.diff(t)
         if np.any(d == 0):
-            _fail(f, "duplicated time", row=int(np.argmax(d == 0)) + 3, col="time_s")
+            _fail(f, "duplicated time", row=int(lines[np.argmax(d == 0) + 1]), col="time_s")
         if np.any(d < 0):
-            _fail(f, "time not increasing", row=int(np.argmax(d < 0)) + 3, col="time_s")
-        if np.max(np.abs(np.diff(x))) > 5.0 or np.max(np.abs(np.diff(y))) > 5.0:
-            _fail(f, "jumps of more than 5 m between samples: units clearly off (mm?)", col="x_m")
+            _fail(f, "time not increasing", row=int(lines[np.argmax(d < 0) + 1]), col="time_s")
+        if t[0] < 0:
+            _fail(f, f"time starts at {t[0]:g} s: the run starts at t = 0", row=int(lines[0]), col="time_s")
+        if t[-1] > MAX_DURATION_S:
+            _fail(f, f"run of {t[-1]:g} s, longer than the {MAX_DURATION_S:g} s a simulation may run: milliseconds?",
+                  row=int(lines[-1]), col="time_s")
+        for c, v in (("x_m", x), ("y_m", y)):
+            if np.max(np.abs(np.diff(v))) > 5.0:
+                _fail(f, "jumps of more than 5 m between samples: units clearly off (mm?)",
+                      row=int(lines[np.argmax(np.abs(np.diff(v)) > 5.0) + 1]), col=c)
+        if speed is not None and t[-1] > t[0]:
+            moved = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
+            if moved > 10.0 * speed * (t[-1] - t[0]) + 0.05:
+                _fail(f, f"the positions travel {moved:.3g} m in {t[-1] - t[0]:g} s, over 10 times what "
+                      f"speed_m_s = {speed:g} of the manifest allows: units clearly off (cm, mm?)", col="x_m")
+        if abs(heading) >= 5.0 and abs(yaw[0] - heading) > 3.0 and abs(yaw[0] - math.radians(heading)) < 0.5:
+            _fail(f, f"yaw starts at {yaw[0]:g} for heading_deg = {heading:g}: it looks like radians; the column "
+                  "is in degrees", row=int(lines[0]), col="yaw_deg")
         runs.append(TraverseRun(file=str(f), slope_deg=slope, heading_deg=heading, speed=speed, wheel_rate=rate,
                                 t=t, x=x, y=y, yaw=np.radians(yaw)))
     return TraverseDataset(name=path.name if path.is_dir() else path.parent.name, path=str(path),
-                           rover=_meta_str(man, meta, "rover", "set", "moonraker"),
-                           soil=_meta_str(man, meta, "soil", "set", "toyoura"),
-                           model=_meta_str(man, meta, "model", "preset"), runs=runs,
+                           rover=rover, soil=soil, model=model, runs=runs,
                            source=_meta_source(man, meta))
 
 
@@ -357,5 +455,7 @@ def load_dataset(path):
         return read_cmu_single_wheel(p)
     if p.suffix in (".csv", ".toml", "") and (p.with_suffix(".toml").is_file() or p.with_suffix(".csv").is_file()):
         return load_one_wheel(p)
+    if not p.exists() and not p.with_suffix(".csv").exists():
+        raise MoonrakerError(f"{path}: does not exist")
     raise MoonrakerError(f"{path}: not a one-wheel dataset (NAME.csv + NAME.toml), a traverse folder "
                          "(manifest.toml) or the CMU data")

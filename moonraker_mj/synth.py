@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_path, check_output_dir, write_text_atomic
-from .diagnose import CATALOGUE, apply_causes
+from .diagnose import CATALOGUE, apply_causes, param_range
 from .errors import MoonrakerError, check_range
 from .parameters import load_soil, load_wheel
 from .terramechanics import WheelSoilModel
@@ -53,9 +53,10 @@ def _truth(soil_name, effect, magnitude, *, kind, wheel=None):
     values = {}
     for p, m in zip(cause.params, mags):
         x = m / p.display
-        if not p.lo <= x <= p.hi:
-            raise MoonrakerError(f"--magnitude {m:g} for {p.name} is outside [{p.lo * p.display:g}, "
-                                 f"{p.hi * p.display:g}] {p.display_unit or p.unit}")
+        lo, hi = param_range(p, soil)
+        if not lo <= x <= hi:
+            raise MoonrakerError(f"--magnitude {m:g} for {p.name} is outside [{lo * p.display:g}, "
+                                 f"{hi * p.display:g}] {p.display_unit or p.unit} (soil {soil.name!r})")
         values[p.name] = x
     return apply_causes(soil, [cause], values)
 
@@ -95,6 +96,8 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
         "Fx_N_sd": sdF, "Fy_N_sd": sdF, "sinkage_m_sd": np.full_like(h, sinkage_noise),
     }
     out = Path(out)
+    if not out.name or out.name in (".", ".."):
+        raise MoonrakerError(f"--out {str(out)!r}: give NAME (writes NAME.csv and NAME.toml)")
     check_output_dir(out.parent if str(out.parent) else Path("."), "--out")
     _write_csv(out.with_suffix(".csv"), cols)
     v = w.values

@@ -29,6 +29,8 @@ from ..terramechanics.kinematics import V_EPS
 from . import coupling as CP
 from .scene import WHEEL_NAMES, load_scene, place_rover
 
+MAX_DURATION_S = 7200.0  # the longest run a configuration may ask for [s]
+
 INPUTS = ("velocity", "torque")
 TURNS = {"none": CP.TURN_NONE, "spot": CP.TURN_SPOT, "skid": CP.TURN_SKID}
 WHEEL_RATE_LAWS = {
@@ -86,7 +88,7 @@ class RunConfig:
         check_range("--slope", self.slope_deg, -90.0, 90.0, unit="deg", lo_open=True, hi_open=True)
         check_range("--heading", self.heading_deg, -180.0, 180.0, unit="deg")
         check_range("--speed", self.speed, 0.0, 1.0, unit="m/s", lo_open=True)
-        check_range("--duration", self.duration, 0.0, 7200.0, unit="s", lo_open=True)
+        check_range("--duration", self.duration, 0.0, MAX_DURATION_S, unit="s", lo_open=True)
         check_range("--dt", self.dt, 1e-5, 5e-3, unit="s")
         check_range("--record-hz", self.record_hz, 1.0, 1.0 / self.dt, unit="Hz")
         if self.duration < 1.0 / self.record_hz:

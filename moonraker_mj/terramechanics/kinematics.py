@@ -93,23 +93,19 @@ def needs_mirror(omega, v_x):
     return (omega < 0.0) | ((omega == 0.0) & (v_x < 0.0))
 
 
-def standstill_factor(v_x, v_y, r_omega, v_eps=V_EPS):
-    r"""Weight of motion near standstill: a C¹ smoothstep of the larger of the travel speed
-    :math:`|v| = \sqrt{v_x^2 + v_y^2}` and the rim speed |rω|,
+def standstill_factor(v_x, r_omega, v_eps=V_EPS):
+    r"""Weight of motion near standstill: a C¹ smoothstep of the larger of |vx| and |rω|,
 
-    .. math:: w = 3u^2 - 2u^3,\qquad u = \min\left(\frac{\max(|v|, |r\omega|)}{3 v_\varepsilon}, 1\right)
+    .. math:: w = 3u^2 - 2u^3,\qquad u = \min\left(\frac{\max(|v_x|, |r\omega|)}{3 v_\varepsilon}, 1\right)
 
     At rest the slip variables regularise to s = 0, β = 0, which is *free rolling*: the
     model then returns the rolling resistance (Fx ≈ −2 N for PFM2, from the asymmetric
     Wong–Reece stress and the rolling shear; spec §3.2 item 9), which would push a resting
     rover. The simulator subtracts (1 − w) times the free-rolling forces F(0, 0, W), so a
     wheel at rest carries no tangential force, and one moving faster than 3 v_ε (6 mm/s)
-    is untouched (w = 1 exactly). The lateral speed counts: a wheel sliding along its axle
-    without rolling (vx ≈ 0, ω = 0) is not at rest (with |vx| alone, the CMU wheel locked at
-    β = 75° and 2.6 mm/s forward was given the rolling resistance of its 53 mm sinkage back,
-    Fx +8.8 N instead of −19.9 N).
+    is untouched (w = 1 exactly).
     """
-    u = np.minimum(np.maximum(np.sqrt(v_x * v_x + v_y * v_y), np.abs(r_omega)) / (3.0 * v_eps), 1.0)
+    u = np.minimum(np.maximum(np.abs(v_x), np.abs(r_omega)) / (3.0 * v_eps), 1.0)
     return u * u * (3.0 - 2.0 * u)
 
 

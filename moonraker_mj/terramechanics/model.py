@@ -28,7 +28,7 @@ from .pressure_sinkage import bekker_pressure_modulus, pressure_sinkage, reece_p
 
 STANDARD_GRAVITY = 9.80665  # [m/s²] the soil parameters were measured on Earth
 # Bumped whenever the physics changes the numbers (it is part of every force-table id).
-MODEL_REVISION = "2026-12-15.3"
+MODEL_REVISION = "2026-12-15.2"
 JFR07_SMOOTHING = math.radians(2.0)  # β0 of the smoothed JFR 2007 bulldozing form
 
 

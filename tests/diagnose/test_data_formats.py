@@ -54,6 +54,7 @@ def test_one_wheel_reads(tmp_path):
     (("17.0,-1.4", "0.017,-1.4"), r"force over 20 times the load|not in newtons"),
     (("0.0145", "14.5"), r"row 2, column 'sinkage_m': sinkage exceeds 1.5 × the wheel radius"),
     (("0.1,0,17.0", "1.5,0,17.0"), r"row 2, column 'slip_ratio': slip ratio outside"),
+    (("0.2,10,17.0", "0.2,10,17000.0"), r"row 3, column 'load_N': load over .* mean pressure above 500 kPa"),
 ])
 def test_bad_one_wheel_data(tmp_path, change, pattern):
     with pytest.raises(MoonrakerError, match=pattern):
@@ -123,6 +124,7 @@ def test_cmu_reader_maps_signs_and_slip():
     assert d.sd["Fx_N"].shape == (63,) and 0.1 < np.median(d.sd["Fx_N"]) < 1.0
     trials = read_cmu_single_wheel(path, per_trial=True)
     assert len(trials) == 189 and "trial" in trials.groups
+    assert np.degrees(trials.beta).max() == 90.0  # measured up to 90.3°: noise about the axle
     assert load_dataset(path).name == d.name
 
 
@@ -142,7 +144,7 @@ def test_cli_synth_and_diagnose(tmp_path, capsys):
     assert {"error_before", "error_after", "held_out_error_before", "held_out_error_after"} <= set(d["gain"])
     assert (tmp_path / "r" / "report.md").exists() and (tmp_path / "r" / "Fy_N.png").exists()
     assert main(["diagnose", str(tmp_path / "nothing.csv")]) == 2
-    assert re.search("not a one-wheel dataset|missing", capsys.readouterr().err)
+    assert re.search("does not exist", capsys.readouterr().err)
     assert main(["synth", "--effect", "gravity_waves", "--out", str(tmp_path / "x")]) == 2
 
 
@@ -182,6 +184,10 @@ def test_short_data_is_refused_with_a_reason(tmp_path):
     (["--noise", "-0.1"], r"--noise = -0.1 is outside"),
     (["--noise", "nan"], "not finite"),
     (["--kind", "traverse", "--effect", "fx_offset"], "one-wheel data only"),
+    (["--out", ""], r"--out '\.': give NAME"),
+    (["--effect", "none", "--magnitude", "5"], r"--effect none\) has no magnitude"),
+    # toyoura's kx1 = −0.0403 m/rad stays inside [−1, 1] only up to 24.8×
+    (["--effect", "shear_modulus", "--magnitude", "30"], r"outside \[0\.02, 24\.81\d*\] 1 \(soil 'toyoura'\)"),
 ])
 def test_synth_refuses_what_it_cannot_hide(tmp_path, capsys, args, pattern):
     assert main(["synth", "--out", str(tmp_path / "x"), *args]) == 2
@@ -189,17 +195,110 @@ def test_synth_refuses_what_it_cannot_hide(tmp_path, capsys, args, pattern):
     assert not list(tmp_path.iterdir())  # nothing written
 
 
-def test_an_unknown_model_preset_is_named_not_fitted(tmp_path):
+def test_set_names_and_presets_are_checked_by_the_reader(tmp_path):
     """A bad [model] preset used to surface only inside the traverse fit, where it read as a soil
-    that cannot carry the rover (a confident 'unexplained'); it is an error naming the dataset."""
-    from moonraker_mj.diagnose import OneWheelProblem, TraverseProblem
+    that cannot carry the rover (exit 0, 'unexplained'); an unknown set name did not name the
+    file. The readers now check both, naming the file and the key."""
     from moonraker_mj.synth import synth_traverse
 
-    one = load_one_wheel(_one_wheel(tmp_path, toml=TOML + '\n[model]\npreset = "xx"\n'))
-    with pytest.raises(MoonrakerError, match=r"\[model\] preset: unknown model preset 'xx'"):
-        OneWheelProblem(one)
-    folder = synth_traverse(tmp_path / "t", effect="none", seed=1)
+    with pytest.raises(MoonrakerError, match=r"d\.toml \[model\] preset: unknown model preset 'xx'"):
+        load_one_wheel(_one_wheel(tmp_path, toml=TOML + '\n[model]\npreset = "xx"\n'))
+    with pytest.raises(MoonrakerError, match=r"d\.toml \[soil\] set: unknown soil set 'toyorua'"):
+        load_one_wheel(_one_wheel(tmp_path, toml=TOML.replace('"toyoura"', '"toyorua"')))
+    folder = synth_traverse(tmp_path / "t", effect="none", seed=1, duration=2.0)
     man = folder / "manifest.toml"
-    man.write_text(man.read_text() + '\n[model]\npreset = "xx"\n')
-    with pytest.raises(MoonrakerError, match=r"\[model\] preset: unknown model preset 'xx'"):
-        TraverseProblem(load_traverse(folder))
+    text = man.read_text()
+    for edit, pattern in ((text + '\n[model]\npreset = "xx"\n', r"\[model\] preset: unknown model preset 'xx'"),
+                          (text.replace('set = "moonraker"', 'set = "moonrakr"'), r"\[rover\] set: unknown rover"),
+                          (text.replace('[soil]\nset = "toyoura"\n', ""), r"missing \[soil\] set = NAME")):
+        man.write_text(edit)
+        with pytest.raises(MoonrakerError, match=r"manifest\.toml:? " + pattern):
+            load_traverse(folder)
+
+
+def test_slow_testbed_rows_are_not_regularised_as_standstill(tmp_path):
+    """A locked wheel at β = 75° and 10 mm/s moves 2.6 mm/s forward: inside the simulator's
+    standstill band (3 v_ε = 6 mm/s), where the free-rolling force is removed. A steady-state
+    diagnosis regularises only far below the data's speeds, so its velocity form gives the
+    locked wheel's forces (with the simulator's v_ε, Fx came out about 1 N off here, 28 N on the CMU wheel)."""
+    import math
+
+    from moonraker_mj.diagnose import OneWheelProblem
+    from moonraker_mj.terramechanics import WheelSoilModel
+
+    csv = ("travel_speed_m_s,rim_speed_m_s,slip_angle_deg,load_N,Fx_N,Fy_N\n"
+           "0.01,0.0,75,12.0,-5.0,-8.0\n0.01,0.0,75,17.0,-6.0,-10.0\n0.01,0.0,60,17.0,-7.0,-9.0\n")
+    p = OneWheelProblem(load_one_wheel(_one_wheel(tmp_path, csv)))
+    pred = p.predict(p.soil)
+    locked = WheelSoilModel(p.soil, p.data.wheel, p.options).at_load(-1.0, np.radians([75, 75, 60]), [12, 17, 17])
+    assert np.allclose(pred["Fx_N"], locked.Fx, rtol=1e-6) and np.allclose(pred["Fy_N"], locked.Fy, rtol=1e-6)
+    assert p.v_eps < 0.01 * 0.01 * math.cos(math.radians(75))
+
+
+@pytest.mark.parametrize("header_row, pattern", [
+    ("travel_speed_m_s,rim_speed_m_s,slip_angle_deg,load_N,Fx_N,Fy_N,My_Nm\n0.03,0.04,0,17,-1,0,500\n",
+     r"row 2, column 'My_Nm': moment over 20 × load × radius"),
+    ("travel_speed_m_s,rim_speed_m_s,slip_angle_deg,load_N,Fx_N,Fy_N\n-0.03,0.04,0,17,-1,0\n",
+     r"row 2, column 'travel_speed_m_s': travel speed must be > 0"),
+    ("travel_speed_m_s,rim_speed_m_s,slip_angle_deg,load_N,Fx_N,Fy_N\n30,40,0,17,-1,0\n",
+     r"row 2, column 'travel_speed_m_s': travel speed over 10 m/s"),
+    ("travel_speed_m_s,rim_speed_m_s,slip_angle_deg,load_N,Fx_N,Fy_N\n0.03,-0.05,0,17,-1,0\n",
+     r"row 2, column 'rim_speed_m_s': rim speed < 0"),
+    ("slip_ratio,slip_angle_deg,load_N,Fx_N,Fy_N,Fz_N\n0.1,0,17,-1,0,17000\n",
+     r"row 2, column 'Fz_N': force over 20 times the load"),
+])
+def test_speeds_moments_and_fz_in_the_wrong_unit(tmp_path, header_row, pattern):
+    with pytest.raises(MoonrakerError, match=pattern):
+        load_one_wheel(_one_wheel(tmp_path, header_row))
+
+
+def test_cmu_reader_checks_values(tmp_path):
+    """The CMU reader checks what the generic reader checks, naming the CMU file's columns."""
+    path = shared_data_or_skip("cmu-3d-terramechanics")
+    lines = (path / "single_wheel_slip_angle_condition_means_smooth.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    for column, value, pattern in (("Fx_long_N", "nan", r"row 3, column 'Fx_long_N': value 'nan' is not finite"),
+                                   ("Fz_load_N", "-5", r"row 3, column 'Fz_load_N': load must be > 0 N"),
+                                   ("meas_Vx_mm_s", "0", r"row 3, column 'meas_Vx_mm_s': travel speed must be > 0")):
+        row = lines[2].split(",")
+        row[head.index(column)] = value
+        bad = tmp_path / f"cmu_{column}.csv"
+        bad.write_text("\n".join([lines[0], lines[1], ",".join(row), *lines[3:]]) + "\n")
+        with pytest.raises(MoonrakerError, match=pattern):
+            read_cmu_single_wheel(bad)
+
+
+@pytest.mark.parametrize("run, manifest_edit, pattern", [
+    ("time_s,x_m,y_m,yaw_deg\n0,0,0,0\n200,0.007,0,0\n9000,0.014,0,0\n", None,
+     r"r1.csv, row 4, column 'time_s': run of 9000 s, longer than the 7200 s .*milliseconds"),
+    ("time_s,x_m,y_m,yaw_deg\n-1,0,0,0\n0.2,0.007,0,0\n", None, r"row 2, column 'time_s': time starts at -1 s"),
+    ("time_s,x_m,y_m,yaw_deg\n0,0,0,0\n0.2,0.007,-9,0\n", None, r"row 3, column 'y_m': jumps of more than 5 m"),
+    ("time_s,x_m,y_m,yaw_deg\n0,0,0,0\n0.2,0.7,0,0\n0.4,1.4,0,0\n", None,
+     r"column 'x_m': the positions travel 1.4 m in 0.4 s, over 10 times what speed_m_s = 0.03"),
+    ("time_s,x_m,y_m,yaw_deg\n0,0,0,0.1745\n0.2,0.007,0,0.1745\n", ("heading_deg = 0.0", "heading_deg = 10.0"),
+     r"row 2, column 'yaw_deg': yaw starts at 0.1745 for heading_deg = 10: it looks like radians"),
+    ("# logged 2026-12-15\n\ntime_s,x_m,y_m,yaw_deg\n0,0,0,0\n# pause\n0.2,0.007,0,0\n0.2,0.014,0,0\n", None,
+     r"row 7, column 'time_s': duplicated time"),  # the line an editor shows
+])
+def test_traverse_units_and_lines_are_checked(tmp_path, run, manifest_edit, pattern):
+    manifest = MANIFEST.replace(*manifest_edit) if manifest_edit else MANIFEST
+    with pytest.raises(MoonrakerError, match=pattern):
+        load_traverse(_traverse(tmp_path, run, manifest))
+
+
+def test_a_byte_order_mark_is_read(tmp_path):
+    """Spreadsheet exports start with a UTF-8 byte-order mark."""
+    path = _one_wheel(tmp_path)
+    path.write_text("\ufeff" + CSV, encoding="utf-8")
+    path.with_suffix(".toml").write_text("\ufeff" + TOML, encoding="utf-8")
+    assert len(load_one_wheel(path)) == 3
+
+
+def test_unknown_keys_and_a_file_used_twice_are_refused(tmp_path):
+    with pytest.raises(MoonrakerError, match=r"\[wheel\]: unknown key 'radius'; did you mean 'radius_m'"):
+        load_one_wheel(_one_wheel(tmp_path, toml=TOML.replace("grouser_count = 0", "grouser_count = 0\nradius = 1")))
+    with pytest.raises(MoonrakerError, match=r"\[\[run\]\] #1: unknown key 'slope'; did you mean 'slope_deg'"):
+        load_traverse(_traverse(tmp_path, manifest=MANIFEST + "slope = 3\n"))
+    twice = MANIFEST + MANIFEST[MANIFEST.index("[[run]]"):]
+    with pytest.raises(MoonrakerError, match=r"\[\[run\]\] #2: file 'r1.csv' is already the file of an earlier run"):
+        load_traverse(_traverse(tmp_path, manifest=twice))

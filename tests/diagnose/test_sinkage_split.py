@@ -41,3 +41,9 @@ def test_no_split_without_measured_sinkage(tmp_path):
     assert "sinkage_m" not in data.outputs
     p = OneWheelProblem(data)
     assert p.sinkage_split(p.soil) is None
+
+
+def test_data_the_model_explains_blames_no_law(tmp_path):
+    sp = _split(tmp_path, "none", 0.0)
+    assert "carries the measured load" in sp["reading"][0]
+    assert sp["reading"][1].startswith("force laws: the forces are within the noise")
