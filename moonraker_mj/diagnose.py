@@ -623,6 +623,12 @@ def cross_validate(problem, causes, fit: Fit):
     return err, chi2
 
 
+def _cross_validate_fit(problem, f: Fit) -> None:
+    """Cross-validate ``f``'s causes and keep the held-out error, χ² and model error on it."""
+    err, chi2 = cross_validate(problem, list(f.causes), f)
+    f.cv_error, f.cv_chi2, f.cv_model_error = err["error"], chi2, err["model_error"]
+
+
 def _held_out_error(problem, held):
     if problem.kind == "one_wheel":
         assembled = {}
@@ -678,8 +684,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         singles = sorted(lead + singles[3:], key=lambda f: f.bic)
     best = singles[0]
     for f in singles[: 2 if screen else 4]:  # cross-validate the leading candidates
-        err, chi2 = cross_validate(problem, list(f.causes), f)
-        f.cv_error, f.cv_chi2, f.cv_model_error = err["error"], chi2, err["model_error"]
+        _cross_validate_fit(problem, f)
     for f in singles:
         soil, run = apply_causes(problem.soil, list(f.causes), f.values)
         f.error_after = problem.errors(problem.predict(soil, run))
@@ -700,8 +705,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
             for f in sorted(trials, key=lambda f: f.bic)[:3]:
                 if current.bic - f.bic < DELTA_BIC_SIGNIFICANT:
                     break
-                err, chi2 = cross_validate(problem, list(f.causes), f)
-                f.cv_error, f.cv_chi2, f.cv_model_error = err["error"], chi2, err["model_error"]
+                _cross_validate_fit(problem, f)
                 if current.cv_error is None or f.cv_error < current.cv_error:
                     nxt = f
                     break
@@ -713,12 +717,13 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         final = current
     else:
         final = best if significant else None
+    final_pred = None
     if final is not None:
         soil_f, run_f = apply_causes(problem.soil, list(final.causes), final.values)
-        final.error_after = problem.errors(problem.predict(soil_f, run_f))
+        final_pred = problem.predict(soil_f, run_f)
+        final.error_after = problem.errors(final_pred)
         if final.cv_error is None:
-            err, chi2 = cross_validate(problem, list(final.causes), final)
-            final.cv_error, final.cv_chi2, final.cv_model_error = err["error"], chi2, err["model_error"]
+            _cross_validate_fit(problem, final)
     # verdict
     if final is None and within_noise(base.chi2, base.n):
         cause, verdict = "none", "no discrepancy beyond noise"
@@ -766,11 +771,11 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     if problem.kind == "one_wheel" and "sinkage_m" in problem.outputs:
         split = {"before": problem.sinkage_split(problem.soil, pred=base_pred)}
         if final is not None:
-            split["after"] = problem.sinkage_split(soil_f, run_f)
+            split["after"] = problem.sinkage_split(soil_f, run_f, pred=final_pred)
         result["sinkage_split"] = split
     result["wall_s"] = time.perf_counter() - t0
     if report_dir:
-        result["report"] = write_report(problem, result, base_pred, final, report_dir)
+        result["report"] = write_report(problem, result, base_pred, final_pred, report_dir)
     return result
 
 
@@ -940,8 +945,9 @@ def _si_unit(kind, key):
     return field_specs(SCHEMAS[kind])[key].unit
 
 
-def write_report(problem, result, base_pred, final: Fit | None, report_dir) -> dict:
-    """Plots of measured against simulated (before/after) and the result as JSON and Markdown."""
+def write_report(problem, result, base_pred, after, report_dir) -> dict:
+    """Plots of measured against simulated (before, and ``after`` the extension: its prediction or
+    None) and the result as JSON and Markdown."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -951,10 +957,6 @@ def write_report(problem, result, base_pred, final: Fit | None, report_dir) -> d
 
     out = check_output_dir(report_dir, "--report")
     files = {}
-    after = None
-    if final is not None:
-        soil_f, run_f = apply_causes(problem.soil, list(final.causes), final.values)
-        after = problem.predict(soil_f, run_f)
     if problem.kind == "one_wheel":
         d = problem.data
         bdeg = np.round(np.degrees(d.beta))
@@ -1029,11 +1031,11 @@ def write_report(problem, result, base_pred, final: Fit | None, report_dir) -> d
                f"| {split['before']['held_out_by']} | model | bearing ratio (median, range) | Fx/W error own → at "
                "measured sinkage | Fy/W error own → at measured sinkage |", "|---|---|---|---|---|"]
         for which, sp in split.items():
-            for g in sp["groups"]:
-                lo, hi = g["bearing_ratio_range"]
-                md.append(f"| {g['group']:g} | {which} | {g['bearing_ratio_median']:.2f} ({lo:.2f}–{hi:.2f}) | "
-                          f"{g['Fx_rmse_over_load']:.3f} → {g['Fx_rmse_over_load_at_measured_sinkage']:.3f} | "
-                          f"{g['Fy_rmse_over_load']:.3f} → {g['Fy_rmse_over_load_at_measured_sinkage']:.3f} |")
+            for grp in sp["groups"]:
+                lo, hi = grp["bearing_ratio_range"]
+                md.append(f"| {grp['group']:g} | {which} | {grp['bearing_ratio_median']:.2f} ({lo:.2f}–{hi:.2f}) | "
+                          f"{grp['Fx_rmse_over_load']:.3f} → {grp['Fx_rmse_over_load_at_measured_sinkage']:.3f} | "
+                          f"{grp['Fy_rmse_over_load']:.3f} → {grp['Fy_rmse_over_load_at_measured_sinkage']:.3f} |")
         for which, sp in split.items():
             md += [""] + [f"* {which}: {line}" for line in sp["reading"]]
             if sp["rows_beyond_sinkage_range"]:

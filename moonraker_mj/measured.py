@@ -113,7 +113,8 @@ def _model_preset(path, meta):
     """The optional ``[model] preset`` (a preset or option string), checked now."""
     from .terramechanics.options import resolve_options
 
-    return _named(path, meta, "model", "preset", resolve_options, "") if "model" in meta else None
+    return _named(path, meta, "model", "preset", resolve_options,
+                  "a preset or option string, e.g. b0,shear=isotropic") if "model" in meta else None
 
 
 def _meta_source(path, meta):
@@ -182,13 +183,7 @@ def load_one_wheel(path) -> OneWheelDataset:
     header, data, lines = _read_csv(csv_path)
     known = {"slip_ratio", "travel_speed_m_s", "rim_speed_m_s", "slip_angle_deg", "load_N", *ONE_WHEEL_OUTPUTS}
     known |= {f"{k}_sd" for k in ONE_WHEEL_OUTPUTS} | {"trial", "group"}
-    for h in header:
-        if h not in known:
-            import difflib
-
-            close = difflib.get_close_matches(h, sorted(known), n=1, cutoff=0.5)
-            hint = f"did you mean {close[0]!r}? " if close else ""
-            _fail(csv_path, f"unknown column {h!r}; {hint}(known: {', '.join(sorted(known))})")
+    _known_keys(csv_path, "", header, sorted(known), what="column")
     speed = _col(csv_path, header, data, "travel_speed_m_s", required=False)
     rim = _col(csv_path, header, data, "rim_speed_m_s", required=False)
     if "slip_ratio" in header:
@@ -218,15 +213,16 @@ def eq10_slip(rim_speed, travel_speed):
     return np.clip((rw - vx) / den, -1.0, 1.0)
 
 
-def _known_keys(path, table, given: dict, known) -> None:
-    """A key the reader does not know is refused (a typo would otherwise be silently ignored)."""
+def _known_keys(path, table, given, known, what="key") -> None:
+    """A key (or column) the reader does not know is refused with the nearest known one (a typo
+    would otherwise be silently ignored)."""
     import difflib
 
     for k in given:
         if k not in known:
             close = difflib.get_close_matches(k, sorted(known), n=1, cutoff=0.5)
             hint = f"did you mean {close[0]!r}? " if close else ""
-            _fail(path, f"{table}: unknown key {k!r}; {hint}(known: {', '.join(known)})")
+            _fail(path, f"{table + ': ' if table else ''}unknown {what} {k!r}; {hint}(known: {', '.join(known)})")
 
 
 def _wheel_from_toml(path, meta):

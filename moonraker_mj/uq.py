@@ -32,6 +32,7 @@ from .forcetable.build import default_grid_for
 from .parameters import ParameterSet, load_rover, load_soil
 from .parameters.schema import UNIT_FACTORS
 from .sim import RunConfig
+from .sim.run import MAX_DURATION_S
 from .terramechanics import WheelSoilModel
 
 
@@ -221,9 +222,9 @@ def _check_distance(distance, base: RunConfig) -> None:
     """--distance in (0, 1000] m, and a traverse that ends within the 2 h a run may last."""
     check_range("--distance", distance, 0.0, 1000.0, unit="m", lo_open=True)
     t = 3.0 * distance / base.speed + 30.0
-    if t > 7200.0:
+    if t > MAX_DURATION_S:
         raise MoonrakerError(f"--distance {distance:g} m at --speed {base.speed:g} m/s would need a {t:.0f} s run; "
-                             "runs are limited to 7200 s: shorten --distance or raise --speed")
+                             f"runs are limited to {MAX_DURATION_S:g} s: shorten --distance or raise --speed")
 
 
 def _run_samples(soil_sets, base: RunConfig, *, distance, workers, progress):
