@@ -129,6 +129,7 @@ RUN_KEYS = ("slope_deg", "heading_deg", "duration_s", "distance_m", "side_slip_m
 
 
 def cmd_run(args) -> int:
+    from .measured import read_wheel_rates
     from .sim import RunConfig, simulate
     from .sim.output import write_csv
 
@@ -138,6 +139,7 @@ def cmd_run(args) -> int:
         heading_hold=args.heading_hold, initial_speed=args.initial_speed, soil=args.soil, wheel=args.wheel,
         model=args.model, direct=args.direct, gravity=args.gravity if args.gravity is not None else 9.80665,
         dt=args.dt, record_hz=args.record_hz, table_dir=args.table_dir,
+        wheel_rate_profile=read_wheel_rates(args.wheel_rates) if args.wheel_rates else None,
     ).validate()
     cfg = _calibrated(cfg, args)
     if args.table_dir:
@@ -403,6 +405,8 @@ def cmd_diagnose(args) -> int:
     b, g = res["baseline_error"], res["gain"]
     print(f"{res['dataset']} ({res['kind']}, {res['rows']} {'rows' if res['kind'] == 'one_wheel' else 'samples'}; "
           f"noise {res['noise']}):")
+    if "wheel_rates" in res:
+        print(f"  wheel rates: {res['wheel_rates']}")
     print(f"  baseline: error {b['error']:.4f}, chi2 per point {res['baseline_chi2_per_point']:.2f}")
     print(f"  verdict: {res['verdict']}")
     if res["fitted"]:
@@ -526,6 +530,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="velocity input law (default open_loop: w = v/(r_e (1 - s_ref) cos gamma))")
     r.add_argument("--slip-ref", type=float, default=0.2, help="reference slip of the wheel-rate law")
     r.add_argument("--heading-hold", action="store_true", help="hold the initial heading by skid steering")
+    r.add_argument("--wheel-rates", default=None, metavar="CSV",
+                   help="replay measured wheel rates: a CSV with time_s, omega_1_rad_s .. omega_4_rad_s "
+                        "(wheels 1 FL, 2 RL, 3 RR, 4 FR; linear between samples); --speed is then the initial speed only")
     r.add_argument("--initial-speed", type=float, default=None, help="initial speed [m/s] (default: --speed)")
     _add_model_args(r, wheel_default=None)
     _add_rover_args(r)

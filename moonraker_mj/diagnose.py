@@ -345,6 +345,9 @@ class TraverseProblem:
         self.n_rows = sum(len(r.t) for r in data.runs)
         self.groups = ("run", np.concatenate([np.full(len(r.t), i) for i, r in enumerate(data.runs)]))
         self.noise_source = f"assumed ({position_sigma * 1e3:g} mm, {yaw_sigma_deg:g} deg)"
+        k = sum(r.omega is not None for r in data.runs)
+        self.wheel_rates = (f"measured (omega_<i>_rad_s), replayed in {k} of {len(data.runs)} runs" if k else
+                            "commanded (the manifest's speed_m_s or wheel_rate_rad_s; no omega_<i>_rad_s columns)")
         self._tables = {}
 
     def _table(self, soil, mass_scale=1.0):
@@ -372,10 +375,13 @@ class TraverseProblem:
         cfgs = []
         for r in self.data.runs:
             T = float(r.t[-1]) + 0.05
+            # measured wheel rates, where the run has them, are replayed instead of the commanded rate
+            prof = None if r.omega is None else tuple(map(tuple, np.column_stack([r.t, r.omega]).tolist()))
             cfgs.append(RunConfig(
                 slope_deg=r.slope_deg, heading_deg=r.heading_deg,
                 speed=r.speed if r.speed is not None else 0.03, wheel_rate=r.wheel_rate, duration=T,
-                soil=soil, rover=self._rover_ref, model=self.options, record_hz=50.0, **setup_overrides(run)))
+                soil=soil, rover=self._rover_ref, model=self.options, record_hz=50.0, wheel_rate_profile=prof,
+                **setup_overrides(run)))
         return cfgs
 
     def predict(self, soil, run=None):
@@ -768,6 +774,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
                  "details_after": final.error_after if final is not None else base_err},
         "extended_set": extended,
     }
+    if problem.kind == "traverse":
+        result["wheel_rates"] = problem.wheel_rates
     if problem.kind == "one_wheel" and "sinkage_m" in problem.outputs:
         split = {"before": problem.sinkage_split(problem.soil, pred=base_pred)}
         if final is not None:
@@ -936,6 +944,18 @@ def _rover_toml(base: ParameterSet, scale, name, fit: Fit, data) -> str:
              f"wheel_positions = {_toml_value([list(p) for p in v.wheel_positions])}"]
     if v.body_size:
         lines.append(f"body_size = {_toml_value(list(v.body_size))}")
+    return "\n".join(lines) + "\n"
+
+
+def _wheel_toml(wheel: ParameterSet, scale, se, name, data) -> str:
+    v = wheel.values
+    r = v.r * scale
+    lines = [f"# Fitted by moonraker diagnose from {data.name}: the data fit a wheel of radius {r:.5g} m "
+             f"(± {v.r * se:.2g} m), not the {v.r:g} m of its [wheel] table.",
+             f"name = {json.dumps(name)}", 'kind = "fitted"',
+             f"source = {json.dumps(f'moonraker diagnose: wheel_radius fitted to {data.path} (x{scale:.4f} ± {se:.2g})')}",
+             "", "[values]", f"r = {r!r}", f"b = {v.b!r}", f"grouser_count = {v.grouser_count}",
+             f"grouser_height = {v.grouser_height!r}"]
     return "\n".join(lines) + "\n"
 
 

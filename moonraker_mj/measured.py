@@ -63,6 +63,7 @@ class TraverseRun:
     x: np.ndarray
     y: np.ndarray
     yaw: np.ndarray               # [rad]
+    omega: np.ndarray | None = None  # measured wheel rates (n, 4) [rad/s], wheels 1..4, where given
 
 
 @dataclass
@@ -244,6 +245,8 @@ def _wheel_from_toml(path, meta):
 # tens of kPa, a car tyre some 200 kPa; above this the load is in the wrong unit or the wheel wrong
 MAX_MEAN_PRESSURE = 5e5  # [Pa]
 RUN_KEYS = ("file", "slope_deg", "heading_deg", "speed_m_s", "wheel_rate_rad_s")
+OMEGA_COLUMNS = tuple(f"omega_{i}_rad_s" for i in range(1, 5))  # the thesis's wheel numbering
+RUN_COLUMNS = ("time_s", "x_m", "y_m", "yaw_deg", *OMEGA_COLUMNS)
 
 
 def _check_one_wheel(path, slip, beta_deg, load, outputs, sd, wheel, speed=None, rim=None, names=None, lines=None):
@@ -365,8 +368,6 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
 
 def load_traverse(path) -> TraverseDataset:
     """Read a traverse dataset folder (``manifest.toml`` + run CSVs)."""
-    from .sim.run import MAX_DURATION_S
-
     path = Path(path)
     man = path / "manifest.toml" if path.is_dir() else path
     if not man.is_file():
@@ -376,6 +377,7 @@ def load_traverse(path) -> TraverseDataset:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise MoonrakerError(f"{man}: not valid TOML ({e})") from None
     rover = _named(man, meta, "rover", "set", load_rover, "the rover set of the runs")
+    rim_radius = _rover_slip_radius(rover)
     soil = _named(man, meta, "soil", "set", load_soil, "the soil set to start from")
     model = _model_preset(man, meta)
     runs_meta = meta.get("run")
@@ -402,7 +404,11 @@ def load_traverse(path) -> TraverseDataset:
             if "speed_m_s" in rm else None
         rate = check_range("wheel_rate_rad_s", rm["wheel_rate_rad_s"], 0.0, 50.0, unit="rad/s", where=where,
                            lo_open=True) if "wheel_rate_rad_s" in rm else None
-        f = man.parent / rm["file"]
+        rel = Path(rm["file"])
+        if rel.is_absolute() or ".." in rel.parts:
+            raise MoonrakerError(f"{where}: file = {rm['file']!r} must be a path inside the dataset folder "
+                                 f"{man.parent} (relative, no '..'), so that the folder is the whole dataset")
+        f = man.parent / rel
         if f.resolve() in files:
             raise MoonrakerError(f"{where}: file {rm['file']!r} is already the file of an earlier run")
         files.add(f.resolve())
@@ -411,16 +417,8 @@ def load_traverse(path) -> TraverseDataset:
             _fail(f, f"needs at least two samples, has {len(data)}")
         t = _col(f, header, data, "time_s")
         x, y, yaw = (_col(f, header, data, c) for c in ("x_m", "y_m", "yaw_deg"))
-        d = np.diff(t)
-        if np.any(d == 0):
-            _fail(f, "duplicated time", row=int(lines[np.argmax(d == 0) + 1]), col="time_s")
-        if np.any(d < 0):
-            _fail(f, "time not increasing", row=int(lines[np.argmax(d < 0) + 1]), col="time_s")
-        if t[0] < 0:
-            _fail(f, f"time starts at {t[0]:g} s: the run starts at t = 0", row=int(lines[0]), col="time_s")
-        if t[-1] > MAX_DURATION_S:
-            _fail(f, f"run of {t[-1]:g} s, longer than the {MAX_DURATION_S:g} s a simulation may run: milliseconds?",
-                  row=int(lines[-1]), col="time_s")
+        _known_keys(f, "", header, RUN_COLUMNS, what="column")
+        _check_times(f, t, lines)
         for c, v in (("x_m", x), ("y_m", y)):
             if np.max(np.abs(np.diff(v))) > 5.0:
                 _fail(f, "jumps of more than 5 m between samples: units clearly off (mm?)",
@@ -433,11 +431,90 @@ def load_traverse(path) -> TraverseDataset:
         if abs(heading) >= 5.0 and abs(yaw[0] - heading) > 3.0 and abs(yaw[0] - math.radians(heading)) < 0.5:
             _fail(f, f"yaw starts at {yaw[0]:g} for heading_deg = {heading:g}: it looks like radians; the column "
                   "is in degrees", row=int(lines[0]), col="yaw_deg")
+        omega = _wheel_rates(f, header, data, lines, t, x, y, rim_radius)
         runs.append(TraverseRun(file=str(f), slope_deg=slope, heading_deg=heading, speed=speed, wheel_rate=rate,
-                                t=t, x=x, y=y, yaw=np.radians(yaw)))
+                                t=t, x=x, y=y, yaw=np.radians(yaw), omega=omega))
     return TraverseDataset(name=path.name if path.is_dir() else path.parent.name, path=str(path),
                            rover=rover, soil=soil, model=model, runs=runs,
                            source=_meta_source(man, meta))
+
+
+def _rover_slip_radius(rover_name) -> float:
+    """The slip radius of the rover set's wheels (rim radius, or the grouser effective radius)."""
+    from .parameters import load_rover, load_wheel
+    from .terramechanics.grousers import grouser_effective_radius
+
+    w = load_wheel(load_rover(rover_name).values.wheel_set).values
+    return float(grouser_effective_radius(w.r, w.grouser_height, w.grouser_count)) if w.grouser_count > 0 else w.r
+
+
+def _omega_columns(f, header, data, lines):
+    """The measured wheel rates ``omega_1_rad_s .. omega_4_rad_s`` (all four or none) as (n, 4),
+    None without; rates over 50 rad/s (deg/s, rpm: far above a rover's rates) are refused."""
+    given = [c for c in OMEGA_COLUMNS if c in header]
+    if not given:
+        return None
+    if len(given) != len(OMEGA_COLUMNS):
+        _fail(f, f"has {', '.join(given)} but not {', '.join(c for c in OMEGA_COLUMNS if c not in given)}: "
+              "give the rates of all four wheels (1 front left, 2 rear left, 3 rear right, 4 front right) or none")
+    om = np.stack([data[:, header.index(c)] for c in OMEGA_COLUMNS], axis=1)
+    big = np.abs(om) > 50.0
+    if np.any(big):
+        i, j = np.unravel_index(int(np.argmax(big)), big.shape)
+        _fail(f, f"wheel rate {om[i, j]:g} rad/s over 50 rad/s: units clearly off (deg/s? rpm?)",
+              row=int(lines[i]), col=OMEGA_COLUMNS[j])
+    return om
+
+
+def _check_times(f, t, lines):
+    """Sample times from t ≥ 0, strictly increasing, no longer than a simulation may run."""
+    from .sim.run import MAX_DURATION_S
+
+    d = np.diff(t)
+    if np.any(d == 0):
+        _fail(f, "duplicated time", row=int(lines[np.argmax(d == 0) + 1]), col="time_s")
+    if np.any(d < 0):
+        _fail(f, "time not increasing", row=int(lines[np.argmax(d < 0) + 1]), col="time_s")
+    if t[0] < 0:
+        _fail(f, f"time starts at {t[0]:g} s: the run starts at t = 0", row=int(lines[0]), col="time_s")
+    if t[-1] > MAX_DURATION_S:
+        _fail(f, f"run of {t[-1]:g} s, longer than the {MAX_DURATION_S:g} s a simulation may run: milliseconds?",
+              row=int(lines[-1]), col="time_s")
+
+
+def _wheel_rates(f, header, data, lines, t, x, y, r_e):
+    """A traverse run's measured wheel rates (:func:`_omega_columns`), checked against the wheel
+    geometry: a rover cannot travel much faster than its rims carry it (eq 10: that would be a
+    skid beyond −0.67 over a whole run), so ground speed over 3 × the mean rim speed ω·r of the
+    rover set's wheels means that set's wheels are not the ones measured (or ω is not in rad/s)."""
+    om = _omega_columns(f, header, data, lines)
+    if om is None:
+        return None
+    T = float(t[-1] - t[0])
+    ground = float(np.sum(np.hypot(np.diff(x), np.diff(y)))) / T
+    rim = float(np.mean(np.abs(om))) * r_e
+    if ground > 3.0 * rim + 0.005:
+        _fail(f, f"the rover travels {ground:.3g} m/s but wheels of radius {r_e:g} m (the [rover] set's) turning "
+              f"at a mean {np.mean(np.abs(om)):.3g} rad/s carry it only {rim:.3g} m/s: the set's wheels do not "
+              "match the measured ones (or the rates are not in rad/s)", col=OMEGA_COLUMNS[0])
+    return om
+
+
+def read_wheel_rates(path) -> tuple:
+    """A wheel-rate profile for :class:`~moonraker_mj.sim.RunConfig` (``wheel_rate_profile``) from a
+    CSV with ``time_s`` and ``omega_1_rad_s .. omega_4_rad_s`` (a traverse run file will do):
+    rows (t, ω1, ω2, ω3, ω4)."""
+    f = Path(path)
+    if not f.is_file():
+        raise MoonrakerError(f"{f}: does not exist" if not f.exists() else f"{f}: is not a file")
+    header, data, lines = _read_csv(f)
+    t = _col(f, header, data, "time_s")
+    _known_keys(f, "", header, RUN_COLUMNS, what="column")
+    _check_times(f, t, lines)
+    om = _omega_columns(f, header, data, lines)
+    if om is None:
+        _fail(f, f"missing columns {', '.join(OMEGA_COLUMNS)} (the measured wheel rates)")
+    return tuple(map(tuple, np.column_stack([t, om]).tolist()))
 
 
 def load_dataset(path):

@@ -52,8 +52,8 @@ N_COLS = NB_COLS + 4 * NW_COLS
 # --- loop state / summary vector ------------------------------------------------------------
 (ST_H0, ST_H1, ST_H2, ST_H3, ST_E0, ST_E1, ST_E2, ST_E3, ST_CLIP, ST_STALL, ST_SLIDE, ST_INT, ST_VPREV,
  ST_MAXLOAD, ST_BOGGED, ST_STEPS, ST_CHATTER, ST_S0, ST_S1, ST_S2, ST_S3, ST_SF0, ST_SF1, ST_SF2,
- ST_SF3, ST_PHASE, ST_TURN_SIGN, ST_X0, ST_TURN_END, ST_CMD0, ST_CMD1, ST_CMD2, ST_CMD3) = range(33)
-N_ST = 33
+ ST_SF3, ST_PHASE, ST_TURN_SIGN, ST_X0, ST_TURN_END, ST_CMD0, ST_CMD1, ST_CMD2, ST_CMD3, ST_PROF) = range(34)
+N_ST = 34
 CHATTER_SLIP_STEP = 0.05   # mean |Δs| per step that no physical transient reaches at dt ≤ 5 ms
 CHATTER_STEPS = 200        # ... sustained this many steps: a numerical limit cycle
 
@@ -140,11 +140,33 @@ def _wrap(a):
 
 
 @nb.njit(cache=True, nogil=True)
+def _profile_rate(prof, t, i, st):
+    """Wheel i's rate in the profile at time t: linear between rows, held beyond the ends.
+    st[ST_PROF] keeps the row reached, so a run walks the profile once."""
+    n = prof.shape[0]
+    j = int(st[ST_PROF])
+    while j > 0 and prof[j, 0] > t:
+        j -= 1
+    while j < n - 1 and prof[j + 1, 0] <= t:
+        j += 1
+    st[ST_PROF] = j
+    if t <= prof[0, 0]:
+        return prof[0, 1 + i]
+    if j >= n - 1:
+        return prof[n - 1, 1 + i]
+    u = (t - prof[j, 0]) / (prof[j + 1, 0] - prof[j, 0])
+    return prof[j, 1 + i] + u * (prof[j + 1, 1 + i] - prof[j, 1 + i])
+
+
+@nb.njit(cache=True, nogil=True)
 def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
                   xpos, xquat, xmat, xaxis, cvel, subtree_com, sensordata, qpos, qvel, ctrl, xfrc, qfrc,
                   root_body, root_qpos, root_dof, wb, wj, wdof, wqpos, load_adr, kv, dof_damping,
-                  mode, P, s_ax, b_ax, w_ax, vals, odd, cp, st):
+                  mode, P, s_ax, b_ax, w_ax, vals, odd, cp, st, prof):
     """Advance ``n_steps`` steps of dt, recording every ``rec_every`` steps into ``rec``.
+
+    ``prof`` is a wheel-rate profile, rows (t, ω1, ω2, ω3, ω4) [s, rad/s] with t increasing, that
+    the open-loop law follows instead of CP_OMEGA0 (measured rates replayed); no rows: none.
 
     Returns (status, steps done, records written). ``st`` carries the warm-start sinkage,
     energy per wheel, counters and the controller state (see ``ST_*``). Runs without the GIL,
@@ -298,7 +320,10 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
                 st[ST_SF0 + i] += a_f * (slip[i] - st[ST_SF0 + i])
                 sf = st[ST_SF0 + i]
                 if cp[CP_LAW] == LAW_OPEN_LOOP:
-                    w_i = cp[CP_OMEGA0]
+                    if prof.shape[0] > 0:
+                        w_i = cp[CP_OMEGA0] * _profile_rate(prof, t0 + k * dt, i, st)
+                    else:
+                        w_i = cp[CP_OMEGA0]
                 elif cp[CP_LAW] == LAW_EQ57:
                     w_i = cp[CP_VDES] / (max(1.0 - (cp[CP_SREF] - sf), 0.05) * cg * cp[CP_RE])
                 else:

@@ -80,6 +80,7 @@ class RunConfig:
     wheel_acceleration: float = 2.0    # largest change of a wheel-rate command [rad/s²]
     wheel_rate: float | None = None    # open-loop wheel rate [rad/s] instead of the speed law
     wheel_rate_scale: float = 1.0      # factor on the open-loop wheel rate (a speed bias)
+    wheel_rate_profile: tuple | None = None  # rows (t, ω1..ω4) [s, rad/s]: measured rates to replay
     mass_scale: float = 1.0            # factor on every mass and inertia of the rover
     slope_offset_deg: float = 0.0      # setup calibration: true slope = slope_deg + this [deg]
     heading_offset_deg: float = 0.0    # setup calibration: true initial heading = heading_deg + this [deg]
@@ -121,6 +122,8 @@ class RunConfig:
             raise MoonrakerError(f"wheel_rate_scale = {self.wheel_rate_scale:g} (a wheel-speed calibration) scales the "
                                  "open-loop wheel rate; it does not apply with "
                                  f"{'--input torque' if self.input != 'velocity' else '--wheel-rate-law ' + self.wheel_rate_law}")
+        if self.wheel_rate_profile is not None:
+            self._check_profile()
         check_range("mass_scale", self.mass_scale, 0.05, 20.0)
         check_range("slope_offset_deg", self.slope_offset_deg, *CALIBRATION_RANGES["slope_offset"], unit="deg")
         check_range("heading_offset_deg", self.heading_offset_deg, *CALIBRATION_RANGES["heading_offset"], unit="deg")
@@ -129,6 +132,33 @@ class RunConfig:
         if self.hold_heading_deg is not None:
             check_range("hold_heading_deg", self.hold_heading_deg, -180.0, 180.0, unit="deg")
         return self
+
+    def _check_profile(self):
+        """A wheel-rate profile: rows (t, ω1, ω2, ω3, ω4), t from 0 increasing, finite rates within
+        ±50 rad/s, replayed by the open-loop velocity law (wheels in the thesis's numbering 1..4)."""
+        try:
+            prof = np.asarray(self.wheel_rate_profile, dtype=float)
+        except (TypeError, ValueError):
+            raise MoonrakerError("wheel_rate_profile must be rows of 5 numbers (t, omega_1..omega_4)") from None
+        if prof.ndim != 2 or prof.shape[1] != 5 or prof.shape[0] < 1:
+            raise MoonrakerError(f"wheel_rate_profile must be rows of 5 numbers (t, omega_1..omega_4), "
+                                 f"got shape {prof.shape}")
+        if not np.all(np.isfinite(prof)):
+            raise MoonrakerError("wheel_rate_profile has a value that is not finite (NaN or inf)")
+        if prof[0, 0] < 0.0 or np.any(np.diff(prof[:, 0]) <= 0.0):
+            raise MoonrakerError("wheel_rate_profile: times must start at t ≥ 0 and increase")
+        if np.max(np.abs(prof[:, 1:])) > 50.0:
+            raise MoonrakerError(f"wheel_rate_profile: a rate of {np.max(np.abs(prof[:, 1:])):g} rad/s is outside "
+                                 "[-50, 50] rad/s")
+        if self.input != "velocity" or self.wheel_rate_law != "open_loop" or self.turn != "none" or self.heading_hold:
+            raise MoonrakerError("--wheel-rates (wheel_rate_profile, measured rates) replaces the wheel-rate law: it needs "
+                                 "--input velocity, --wheel-rate-law open_loop, no turn and no heading hold")
+
+    def profile_array(self) -> np.ndarray:
+        """The wheel-rate profile as an (n, 5) array; (0, 5) without one."""
+        if self.wheel_rate_profile is None:
+            return np.zeros((0, 5))
+        return np.ascontiguousarray(np.asarray(self.wheel_rate_profile, dtype=float))
 
 
 @dataclass
@@ -291,7 +321,8 @@ def control_vector(cfg: RunConfig, model: WheelSoilModel, scene) -> np.ndarray:
     cp[CP.CP_SREF] = cfg.slip_ref
     omega0 = cfg.wheel_rate if cfg.wheel_rate is not None else \
         cfg.speed / (r_e * (1.0 - cfg.slip_ref) * max(abs(math.cos(g0)), 0.5))
-    cp[CP.CP_OMEGA0] = omega0 * cfg.wheel_rate_scale
+    # with a measured profile the open-loop law follows it, CP_OMEGA0 being its factor
+    cp[CP.CP_OMEGA0] = (1.0 if cfg.wheel_rate_profile is not None else omega0) * cfg.wheel_rate_scale
     cp[CP.CP_SLIP_TAU] = 0.25  # [s] slip filter of the feedback wheel-rate laws
     cp[CP.CP_HOLD] = 1.0 if cfg.heading_hold else 0.0
     cp[CP.CP_KPSI] = cfg.heading_gain
@@ -325,6 +356,9 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
     cp = control_vector(cfg, model, scene)
     v0 = cfg.speed if cfg.initial_speed is None else cfg.initial_speed
     omega_init = cp[CP.CP_OMEGA0] * (v0 / cfg.speed) if cfg.input == "velocity" else v0 / model.slip_radius
+    prof = cfg.profile_array()
+    if prof.shape[0]:
+        omega_init = cp[CP.CP_OMEGA0] * prof[0, 1:]  # the measured rates at the start
     if cfg.turn != "none":
         v0, omega_init = 0.0, 0.0  # a manoeuvre starts at rest
     place_rover(scene, math.radians(cfg.heading_deg + cfg.heading_offset_deg), v0, omega_init)
@@ -354,7 +388,8 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
             d.xpos, d.xquat, d.xmat, d.xaxis, d.cvel, d.subtree_com, d.sensordata, d.qpos, d.qvel, d.ctrl,
             d.xfrc_applied, d.qfrc_applied,
             scene.root_body, scene.root_qpos, scene.root_dof, scene.wheel_body, scene.wheel_joint, scene.wheel_dof,
-            scene.wheel_qpos, scene.load_adr, kv, m.dof_damping, mode, model.params, s_ax, b_ax, w_ax, vals, odd, cp, st)
+            scene.wheel_qpos, scene.load_adr, kv, m.dof_damping, mode, model.params, s_ax, b_ax, w_ax, vals, odd, cp, st,
+            prof)
 
     advance(0, 0.0, rec)  # load (or, the first time, compile) the loop before timing: no state change
     bar = Progress(n_steps, f"traverse {cfg.slope_deg:g} deg", enabled=progress)

@@ -302,3 +302,56 @@ def test_unknown_keys_and_a_file_used_twice_are_refused(tmp_path):
     twice = MANIFEST + MANIFEST[MANIFEST.index("[[run]]"):]
     with pytest.raises(MoonrakerError, match=r"\[\[run\]\] #2: file 'r1.csv' is already the file of an earlier run"):
         load_traverse(_traverse(tmp_path, manifest=twice))
+
+
+OMEGA_HEAD = "time_s,x_m,y_m,yaw_deg,omega_1_rad_s,omega_2_rad_s,omega_3_rad_s,omega_4_rad_s\n"
+
+
+def test_measured_wheel_rates_are_read_and_checked(tmp_path):
+    ok = OMEGA_HEAD + "0,0,0,0,0.3,0.3,0.3,0.3\n0.2,0.007,0,0,0.31,0.3,0.29,0.3\n"
+    run = load_traverse(_traverse(tmp_path, ok)).runs[0]
+    assert run.omega.shape == (2, 4) and run.omega[1, 2] == 0.29
+    assert load_traverse(_traverse(tmp_path)).runs[0].omega is None
+    partial = "time_s,x_m,y_m,yaw_deg,omega_1_rad_s,omega_2_rad_s\n0,0,0,0,0.3,0.3\n0.2,0.007,0,0,0.3,0.3\n"
+    with pytest.raises(MoonrakerError, match=r"has omega_1_rad_s, omega_2_rad_s but not omega_3_rad_s, omega_4_rad_s"):
+        load_traverse(_traverse(tmp_path, partial))
+    degs = OMEGA_HEAD + "0,0,0,0,17,17,17,17\n0.2,0.007,0,0,17,17,17,180\n"
+    with pytest.raises(MoonrakerError, match=r"row 3, column 'omega_4_rad_s': wheel rate 180 rad/s .*deg/s\? rpm\?"):
+        load_traverse(_traverse(tmp_path, degs))
+    # 0.5 m/s over ground on wheels of 0.109 m turning at 0.3 rad/s (0.033 m/s): not this rover's wheels
+    fast = OMEGA_HEAD + "0,0,0,0,0.3,0.3,0.3,0.3\n0.2,0.1,0,0,0.3,0.3,0.3,0.3\n"
+    with pytest.raises(MoonrakerError, match=r"travels 0.5 m/s but wheels of radius 0.109.* m .* do not match"):
+        load_traverse(_traverse(tmp_path, fast, MANIFEST.replace("0.03", "0.3")))
+    with pytest.raises(MoonrakerError, match=r"unknown column 'omega_5_rad_s'"):
+        load_traverse(_traverse(tmp_path, ok.replace("omega_4", "omega_5")))
+
+
+@pytest.mark.parametrize("file", ["/tmp/r1.csv", "../r1.csv", "sub/../../r1.csv"])
+def test_run_files_must_lie_inside_the_dataset_folder(tmp_path, file):
+    with pytest.raises(MoonrakerError, match=r"must be a path inside the dataset folder"):
+        load_traverse(_traverse(tmp_path, manifest=MANIFEST.replace('"r1.csv"', f'"{file}"')))
+
+
+def test_measured_wheel_rates_are_replayed_by_the_diagnosis(tmp_path):
+    """A run driven with rates other than the commanded ones: with its omega columns the model
+    replays them and reproduces the run; without them it follows the manifest's rate."""
+    from moonraker_mj.diagnose import TraverseProblem
+    from moonraker_mj.sim import RunConfig, simulate
+
+    steer = ((0.0, 0.3, 0.3, 0.3, 0.3), (2.0, 0.36, 0.36, 0.24, 0.24))
+    res = simulate(RunConfig(slope_deg=10.0, duration=6.0, wheel_rate=0.3, wheel_rate_profile=steer, record_hz=20))
+    cols = [res.column("time_s"), res.column("x_m"), res.column("y_m"), np.degrees(res.column("yaw_rad"))]
+    cols += [res.wheel("omega_rad_s", i) for i in range(1, 5)]
+    def csv(head, cs):
+        return head + "".join(",".join(f"{v:.6g}" for v in row) + "\n" for row in np.column_stack(cs))
+
+    manifest = MANIFEST.replace("speed_m_s = 0.03", "wheel_rate_rad_s = 0.3")
+    side = {}
+    for label, run in (("measured", csv(OMEGA_HEAD, cols)), ("commanded", csv("time_s,x_m,y_m,yaw_deg\n", cols[:4]))):
+        (tmp_path / label).mkdir()
+        problem = TraverseProblem(load_traverse(_traverse(tmp_path / label, run, manifest)))
+        pred = problem.predict(problem.soil)[0]
+        r = problem.data.runs[0]
+        side[label] = float(np.max(np.hypot(pred["x"] - r.x, pred["y"] - r.y)))
+    assert "replayed in 1 of 1" in TraverseProblem(load_traverse(tmp_path / "measured" / "trav")).wheel_rates
+    assert side["measured"] < 0.001 < 0.005 < side["commanded"], side  # 0.16 mm against 10 mm
