@@ -424,7 +424,7 @@ def cmd_diagnose(args) -> int:
             print(f"  sinkage split ({which}): {line}")
     ext = res["extended_set"]
     if ext:
-        parts = [f"{kind} set {ext[kind]} ({ext[kind + '_path']})" for kind in ("soil", "rover") if kind in ext]
+        parts = [f"{kind} set {ext[kind]} ({ext[kind + '_path']})" for kind in ("soil", "rover", "wheel") if kind in ext]
         if ext.get("calibration"):
             parts.append("calibration " + ", ".join(f"{k} = {v:.4g}" for k, v in ext["calibration"].items()))
         print("  extended: " + "; ".join(parts))

@@ -40,7 +40,7 @@ from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
 from .terramechanics.kinematics import V_EPS
 from .terramechanics.options import resolve_options
-from .variants import SCALES, soil_variant
+from .variants import SCALES, soil_variant, wheel_with_radius
 
 DELTA_BIC_SIGNIFICANT = 10.0
 DELTA_BIC_CONFOUNDED = 6.0
@@ -106,6 +106,9 @@ CATALOGUE = {c.name: c for c in (
     Cause("grouser_effectiveness", "grouser forces, as a factor", (Param("grouser_scale", "1", 0.0, 5.0),), "soil"),
     Cause("speed_dependence", "lateral force rate sensitivity k_v: Fy × (1 + k_v ln(v / v_ref))",
           (Param("k_speed", "1", -0.6, 0.6),), "soil"),
+    Cause("wheel_radius", "wheel radius different from the dataset's [wheel] radius_m (the grouser tips' radius "
+          "given for the rim's, a tyre's diameter for its radius), as a factor; the kinematics (slip, speeds) stay as measured",
+          (Param("radius_scale", "1", 0.25, 4.0, log=True),), "wheel", ("one_wheel",)),
     Cause("rover_weight", "rover mass (all masses and inertias), as a factor",
           (Param("mass_scale", "1", 0.5, 1.6),), "rover", ("traverse",)),
     Cause("slope_offset", "slope different from the recorded one",
@@ -188,9 +191,18 @@ class OneWheelProblem:
     def predict(self, soil: ParameterSet, run=None):
         """The model at every row: the velocity form where travel and rim speeds are known (it
         keeps vy/ω, which eq 10's slip loses at large slip angles), else the slip form."""
-        res = self._evaluate(WheelSoilModel(soil, self.data.wheel, self.options), W=self.data.load)
+        res = self._evaluate(self._model(soil, run), W=self.data.load)
         return {"Fx_N": res.Fx, "Fy_N": res.Fy, "sinkage_m": res.sinkage_m, "Mx_Nm": res.Mx, "My_Nm": res.My,
                 "Mz_Nm": res.Mz, "status": res.status}
+
+    def _model(self, soil: ParameterSet, run=None):
+        """The wheel–soil model of the rows: with a ``radius_scale`` (cause ``wheel_radius``) the
+        wheel's radius × that factor. The kinematics stay as measured: the rows' slip, travel
+        speed and rim speed rω (so the spin is rim speed over the radius of the model's wheel)."""
+        d = self.data
+        k = float((run or {}).get("radius_scale", 1.0))
+        wheel = d.wheel if k == 1.0 else wheel_with_radius(d.wheel, d.wheel.values.r * k)
+        return WheelSoilModel(soil, wheel, self.options)
 
     def _evaluate(self, m: WheelSoilModel, *, W=None, h=None):
         """The model at every row at the given load (sinkage solved) or the given sinkage."""
@@ -198,7 +210,7 @@ class OneWheelProblem:
         if d.speed is not None and (d.rim_speed is not None or m.soil.values.k_speed != 0.0):
             vx, vy = d.speed * np.cos(d.beta), d.speed * np.sin(d.beta)
             if d.rim_speed is not None:
-                om = d.rim_speed / d.wheel.values.r
+                om = d.rim_speed / m.wheel.values.r
             else:
                 r_e = m.slip_radius
                 om = np.where(d.slip >= 0, vx / (r_e * np.maximum(1 - d.slip, 1e-9)), vx * (1 + d.slip) / r_e)
@@ -215,7 +227,7 @@ class OneWheelProblem:
         if "sinkage_m" not in self.outputs:
             return None
         d = self.data
-        m = WheelSoilModel(soil, d.wheel, self.options)
+        m = self._model(soil, run)
         h = np.clip(d.outputs["sinkage_m"], 0.0, m.h_bound)
         W = d.load
         res = self._evaluate(m, h=h)
@@ -225,7 +237,7 @@ class OneWheelProblem:
         # affine in a modulus factor f (σ ∝ f, τ = (c + σ tanφ)(1 − e^(−j/K)), the side wall and
         # bulldozing do not depend on it), so two evaluations give each row's f and forces exactly;
         # f < 0 (the load carried even without the modulus) is floored at 0
-        res2 = self._evaluate(WheelSoilModel(soil_variant(soil, {"k_scale": 2.0}), d.wheel, self.options), h=h)
+        res2 = self._evaluate(WheelSoilModel(soil_variant(soil, {"k_scale": 2.0}), m.wheel, self.options), h=h)
         dz = res2.Fz - res.Fz
         f = np.maximum(1.0 + (W - res.Fz) / np.where(np.abs(dz) > 1e-12, dz, np.inf), 0.0)
         fixed = {"Fx_N": res.Fx + (f - 1.0) * (res2.Fx - res.Fx), "Fy_N": res.Fy + (f - 1.0) * (res2.Fy - res.Fy),
@@ -512,11 +524,18 @@ class Fit:
         return out
 
 
-def param_range(p: Param, soil: ParameterSet) -> tuple[float, float]:
-    """The cause parameter's bounds narrowed to what ``soil`` allows: a scale (k_scale,
-    kshear_scale) must keep every field it multiplies inside that field's valid range (toyoura's
-    kx1 = −0.0403 m/rad may grow only 24.8×, not the scale's 50×, within [−1, 1])."""
+def param_range(p: Param, soil: ParameterSet, wheel: ParameterSet | None = None) -> tuple[float, float]:
+    """The cause parameter's bounds narrowed to what ``soil`` (and ``wheel``) allow: a scale
+    (k_scale, kshear_scale) must keep every field it multiplies inside that field's valid range
+    (toyoura's kx1 = −0.0403 m/rad may grow only 24.8×, not the scale's 50×, within [−1, 1]); a
+    radius scale the wheel radius inside its own."""
     lo, hi = p.lo, p.hi
+    if p.name == "radius_scale" and wheel is not None:
+        from .parameters.schema import WheelParameters, field_specs
+
+        spec = field_specs(WheelParameters)["r"]
+        r = wheel.values.r
+        return max(lo, spec.lo / r * (1 + 1e-9)), min(hi, spec.hi / r * (1 - 1e-9))
     if p.name in SCALES:
         from .variants import bounds
 
@@ -547,7 +566,7 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
     x0 = {p.name: base_value(p.name, problem.soil) for p in params}
     if start:
         x0.update({k: v for k, v in start.items() if k in x0})
-    ranges = [param_range(p, problem.soil) for p in params]
+    ranges = [param_range(p, problem.soil, getattr(problem.data, "wheel", None)) for p in params]
     lo = np.array([_to_u(p, a if not p.log else max(a, 1e-12)) for p, (a, _) in zip(params, ranges)])
     hi = np.array([_to_u(p, b) for p, (_, b) in zip(params, ranges)])
     span = hi - lo
@@ -843,7 +862,7 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
     soil_f, run = apply_causes(problem.soil, list(fit.causes), fit.values)
     tag = canonical_hash({"data": _data_hash(data), "fit": fit.values}, n=8)
     out = {"calibration": {k: (math.degrees(v) if k.endswith("offset") else v) for k, v in run.items()
-                           if k not in ("mass_scale",)}}
+                           if k not in ("mass_scale", "radius_scale")}}
     set_dir = Path(set_dir) if set_dir else user_dir()
     if soil_f is not problem.soil:
         name = f"{problem.soil.name}-fit-{tag}"
@@ -864,6 +883,13 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
         write_text_atomic(path, _rover_toml(problem.rover, run["mass_scale"], name, fit, data))
         out["rover"] = name
         out["rover_path"] = str(path)
+    if "radius_scale" in run and problem.kind == "one_wheel":
+        w = problem.data.wheel
+        name = f"{data.name}-wheel-fit-{tag}"
+        path = check_output_dir(set_dir / "wheel", "fitted set") / f"{name}.toml"
+        write_text_atomic(path, _wheel_toml(w, run["radius_scale"], fit.stderr["radius_scale"], name, data))
+        out["wheel"] = name
+        out["wheel_path"] = str(path)
     if out["calibration"]:
         path = check_output_dir(set_dir / "calibration", "calibration") / f"{data.name}-fit-{tag}.json"
         write_json_atomic(path, {"dataset": data.name, "calibration": out["calibration"],
@@ -1031,7 +1057,8 @@ def write_report(problem, result, base_pred, after, report_dir) -> dict:
     write_json_atomic(out / "diagnosis.json", result)
     md = [f"# Diagnosis of {result['dataset']}", "", f"**Verdict:** {result['verdict']} (cause: `{result['cause']}`)",
           "", f"Noise: {result['noise']}. Baseline error {result['baseline_error']['error']:.4f}, "
-          f"χ² per point {result['baseline_chi2_per_point']:.2f}.", "",
+          f"χ² per point {result['baseline_chi2_per_point']:.2f}."
+          + (f" Wheel rates: {result['wheel_rates']}." if "wheel_rates" in result else ""), "",
           "| candidate | ΔBIC | χ²/dof | error after | held-out error | parameters |", "|---|---|---|---|---|---|"]
     for c in result["candidates"]:
         ps = ", ".join(f"{k} = {v:.4g} ± {c['stderr'][k]:.2g} {c['units'][k]}" for k, v in c["params"].items())

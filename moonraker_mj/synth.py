@@ -18,6 +18,7 @@ from .diagnose import CATALOGUE, apply_causes, param_range
 from .errors import MoonrakerError, check_range
 from .parameters import load_soil, load_wheel
 from .terramechanics import WheelSoilModel
+from .variants import wheel_with_radius
 
 # effects outside the catalogue: a constant force-sensor offset, a zero error of the sinkage gauge
 OUTSIDE_EFFECTS = {"fx_offset": "N", "sinkage_offset": "m"}
@@ -53,10 +54,13 @@ def _truth(soil_name, effect, magnitude, *, kind, wheel=None):
     values = {}
     for p, m in zip(cause.params, mags):
         x = m / p.display
-        lo, hi = param_range(p, soil)
+        lo, hi = param_range(p, soil, load_wheel(wheel) if wheel is not None else None)
         if not lo <= x <= hi:
+            unit = p.display_unit or p.unit
+            of = f"soil {soil.name!r}" if cause.target == "soil" else f"wheel {wheel!r}" if cause.target == "wheel" \
+                else cause.target
             raise MoonrakerError(f"--magnitude {m:g} for {p.name} is outside [{lo * p.display:g}, "
-                                 f"{hi * p.display:g}] {p.display_unit or p.unit} (soil {soil.name!r})")
+                                 f"{hi * p.display:g}]{'' if unit == '1' else ' ' + unit} ({of})")
         values[p.name] = x
     return apply_causes(soil, [cause], values)
 
@@ -67,7 +71,7 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
     check_range("--noise", noise, 0.0, 0.5)
     check_range("sinkage_noise", sinkage_noise, 0.0, 0.05, unit="m")
     rng = np.random.default_rng(seed)
-    soil_t, _ = _truth(soil, effect, magnitude, kind="one_wheel", wheel=wheel)
+    soil_t, run_t = _truth(soil, effect, magnitude, kind="one_wheel", wheel=wheel)
     w = load_wheel(wheel)
     s = np.array([-0.5, -0.2, 0.0, 0.1, 0.2, 0.35, 0.5, 0.7])
     b = np.radians([0.0, 8.0, 16.0, 30.0])
@@ -75,6 +79,8 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
     S, B, W = (x.ravel() for x in np.meshgrid(s, b, L, indexing="ij"))
     V = np.where(np.arange(S.size) % 2 == 0, 0.02, 0.08)  # travel speeds [m/s]
     m = WheelSoilModel(soil_t, w, _options(soil))
+    if "radius_scale" in run_t:  # the wheel is not the one the file describes (its slip is right)
+        m = WheelSoilModel(soil_t, wheel_with_radius(w, w.values.r * run_t["radius_scale"]), _options(soil))
     if soil_t.values.k_speed != 0.0:
         vx, vy = V * np.cos(B), V * np.sin(B)
         om = np.where(S >= 0, vx / (m.slip_radius * np.maximum(1 - S, 1e-9)), vx * (1 + S) / m.slip_radius)
@@ -162,7 +168,7 @@ def default_magnitude(effect):
     return {"cohesion": 800.0, "friction_angle": 33.0, "pressure_sinkage_modulus": 0.4, "sinkage_exponent": 1.45,
             "slip_sinkage": 0.6, "shear_modulus": 2.5, "rear_ratio": 0.9, "max_stress_angle": (0.25, 0.3),
             "side_force_scale": 3.0, "grouser_effectiveness": 0.5, "speed_dependence": 0.2,
-            "rover_weight": 0.8, "slope_offset": 2.0, "heading_offset": 3.0, "wheel_speed_bias": 0.9,
+            "wheel_radius": 0.8, "rover_weight": 0.8, "slope_offset": 2.0, "heading_offset": 3.0, "wheel_speed_bias": 0.9,
             "fx_offset": 1.5, "sinkage_offset": 0.004}.get(effect, 0.0)
 
 

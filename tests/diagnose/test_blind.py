@@ -30,6 +30,7 @@ DRAWS = {
     "side_force_scale": [(2.5, 4.0)],
     "grouser_effectiveness": [(0.35, 0.6)],
     "speed_dependence": [(0.3, 0.45)],
+    "wheel_radius": [(0.55, 0.65), (1.7, 2.0)],
 }
 ONE_WHEEL = [c for c in CATALOGUE.values() if "one_wheel" in c.applies]
 
@@ -148,6 +149,28 @@ def test_the_extension_is_a_fitted_set_usable_by_name(tmp_path, monkeypatch):
     assert math.sqrt(cov[0, 0]) == pytest.approx(res["fitted"]["c"]["stderr"], rel=1e-6)
     u = uncertainty(RunConfig(slope_deg=15, soil=ext["soil"]), covariance=(names, mean, cov), n=4, distance=0.3)
     assert u["side_slip_m"]["n"] == 4 and u["parameters"] == ["c"]
+
+
+def test_a_wrong_wheel_radius_is_named_and_the_measured_wheel_written(tmp_path, monkeypatch, capsys):
+    """The [wheel] table says 0.3 m for the 0.091 m wheel that made the data (a slip of the pen);
+    without the geometry cause three soil causes had explained it 'within noise'."""
+    from moonraker_mj.cli import main
+    from moonraker_mj.parameters import load_wheel
+
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
+    path = synth_one_wheel(tmp_path / "d", effect="none", seed=7)
+    r0 = load_wheel("pfm2-smooth").values.r
+    toml = path.with_suffix(".toml")
+    toml.write_text(toml.read_text().replace(f"radius_m = {r0!r}", "radius_m = 0.3"))
+    res = diagnose(path)
+    assert res["cause"] == "wheel_radius" and "within noise" in res["verdict"], res["verdict"]
+    fit = res["fitted"]["radius_scale"]
+    assert abs(fit["value"] - r0 / 0.3) <= 3 * fit["stderr"], fit
+    wheel = load_wheel(res["extended_set"]["wheel"])  # by name, from the user's sets
+    assert wheel.meta.kind == "fitted" and wheel.values.r == pytest.approx(0.3 * fit["value"])
+    assert wheel.values.b == load_wheel("pfm2-smooth").values.b
+    assert main(["diagnose", str(path), "--quiet", "--no-write"]) == 0
+    assert "wheel_radius" in capsys.readouterr().out
 
 
 def test_a_fitted_scale_has_its_covariance_about_the_fitted_set(tmp_path):
