@@ -200,6 +200,9 @@ def cmd_compensate(args) -> int:
     from .sim import RunConfig
 
     slopes = _float_list("--slopes", args.slopes)
+    dup = next((a for i, a in enumerate(slopes) if a in slopes[:i]), None)
+    if dup is not None:
+        raise MoonrakerError(f"--slopes {args.slopes}: {dup:g} is given twice")
     base = RunConfig(speed=args.speed, soil=args.soil, wheel=args.wheel, model=args.model,
                      gravity=args.gravity if args.gravity is not None else 9.80665, direct=args.direct,
                      table_dir=args.table_dir).validate()
@@ -214,13 +217,15 @@ def cmd_compensate(args) -> int:
                        manoeuvres=not args.no_manoeuvres, progress=say)
     if args.plot:
         res["plot"] = C.plot(res, args.plot)
+    failed = None
     if args.curve_out:
-        if res["curve"] is None:
-            raise MoonrakerError("--curve-out: no slope was solved, so there is no curve to write")
-        res["curve_file"] = C.save(res, args.curve_out)
+        if res["curve"] is None:  # said after the per-slope results, which say why
+            failed = "--curve-out: no non-zero slope was solved, so no curve was written"
+        else:
+            res["curve_file"] = C.save(res, args.curve_out)
     if args.json:
-        print(json.dumps(res))
-        return 0
+        print(json.dumps({**res, "error": failed} if failed else res))
+        return 1 if failed else 0
     print(f"slope-attitude solutions ({res['soil']}, {res['wheel']}, {res['speed_m_s']} m/s, "
           f"{res['distance_m']} m traverse, tolerance {res['tolerance_deg']} deg):")
     for row in res["per_slope"]:
@@ -239,11 +244,15 @@ def cmd_compensate(args) -> int:
         fit = ("an exact interpolant of the solved slopes (no error estimate between them)" if c.get("interpolant")
                else f"max error {c['max_error_deg']:.2g} deg")
         print(f"  curve: {c['form']}; coefficients {['%.6g' % x for x in c['coefficients']]}, "
-              f"{fit}, valid for |alpha| <= {c['alpha_range_deg'][1]:g} deg")
+              f"{fit}, valid for " + (f"{c['alpha_min_deg']:g} <= |alpha| <= {c['alpha_range_deg'][1]:g} deg (and 0)"
+                                      if c["alpha_min_deg"] > 0 else f"|alpha| <= {c['alpha_range_deg'][1]:g} deg"))
     for k in ("plot", "curve_file"):
         if k in res:
             print(f"  wrote {res[k]}")
     print(f"  wall {res['wall_s']:.1f} s")
+    if failed:
+        print(f"moonraker compensate: {failed}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -252,10 +261,12 @@ def cmd_attitude(args) -> int:
 
     curve = SlopeAttitudeCurve.load(args.curve)
     g = curve(check_range("--slope", args.slope, -90.0, 90.0, unit="deg", lo_open=True, hi_open=True))
+    note = ("the curve is an exact interpolant of its solved slopes: no error estimate between them"
+            if curve.interpolant else None)
     if args.json:
-        print(json.dumps({"slope_deg": args.slope, "gamma0_deg": g, "curve": args.curve}))
+        print(json.dumps({"slope_deg": args.slope, "gamma0_deg": g, "curve": args.curve, "warning": note}))
     else:
-        print(f"gamma0({args.slope:g} deg) = {g:.3f} deg (nose up-slope)")
+        print(f"gamma0({args.slope:g} deg) = {g:.3f} deg (nose up-slope)" + (f"; note: {note}" if note else ""))
     return 0
 
 

@@ -114,27 +114,23 @@ def solve_attitude(slope_deg, base: RunConfig | None = None, *, manoeuvre="place
         return cache[u][0]
 
     try:
-        f0 = f(0.0)
-        if abs(f0) < 1e-6 * distance:  # flat ground (or no drift): γ0 = 0
-            root = 0.0
+        try:
+            f0 = f(0.0)
+        except NotTraversable as e0:
+            # the γ = 0 run does not get across (on a steep slope it slides away): a nose-up
+            # heading may; the first one that does starts the bracket
+            lo, f_lo = _first_traversable(f, slope_deg, str(e0))
+            try:
+                root = _bracket_and_solve(f, lo, f_lo, lo + math.copysign(5.0, f_lo), tol_deg, brentq)
+            except NotTraversable as e:
+                raise NotTraversable(f"{e0}; from the nose-up heading {lo:g} deg on: {e}") from None
         else:
-            drift = math.degrees(math.atan2(f0, distance))
-            u1 = guess_deg if guess_deg is not None else drift
-            lo, hi = 0.0, u1
-            f_hi = f(hi)
-            n = 0
-            f_lo = f0
-            while f_hi * f0 > 0.0:  # step past the root (secant, 20 % beyond) until the sign changes
-                n += 1
-                if n > 10 or abs(hi) > 75.0:
-                    raise NotTraversable(f"no heading up to {hi:.0f} deg cancels the side slip")
-                slope = (f_hi - f_lo) / (hi - lo) if hi != lo else 0.0
-                secant = -f_hi / slope if slope * f0 < 0.0 else math.copysign(5.0, drift)
-                step = math.copysign(min(max(abs(1.2 * secant), 0.05), 20.0), drift)
-                lo, f_lo, hi = hi, f_hi, hi + step
-                f_hi = f(hi)
-            a, b = sorted((lo, hi))
-            root = brentq(f, a, b, xtol=tol_deg, rtol=1e-12, maxiter=60)
+            if abs(f0) < 1e-6 * distance:  # flat ground (or no drift): γ0 = 0
+                root = 0.0
+            else:
+                drift = math.degrees(math.atan2(f0, distance))
+                u1 = guess_deg if guess_deg is not None else drift
+                root = _bracket_and_solve(f, 0.0, f0, u1, tol_deg, brentq)
     except NotTraversable as e:
         sol.status, sol.reason = "not_traversable", str(e)
         sol.iterations, sol.wall_s = len(cache), time.perf_counter() - t0
@@ -151,6 +147,56 @@ def solve_attitude(slope_deg, base: RunConfig | None = None, *, manoeuvre="place
     _fill_run(sol, side, res, distance)
     sol.wall_s = time.perf_counter() - t0
     return sol
+
+
+def _first_traversable(f, slope_deg, why0, step_deg=5.0, max_deg=75.0):
+    """(γ, side slip) of the first nose-up heading, in ``step_deg`` steps, whose run gets across
+    with its side slip still down-slope (not yet over-compensated); between the last heading that
+    fails and an over-compensating one the gap is searched in 1° steps."""
+    sgn = 1.0 if slope_deg >= 0 else -1.0
+    failed = 0.0
+    k = 1
+    while k * step_deg <= max_deg + 1e-9:
+        u = sgn * k * step_deg
+        try:
+            fu = f(u)
+        except NotTraversable:
+            failed, k = u, k + 1
+            continue
+        if fu * sgn > 0.0:  # side slip down-slope: the root lies further nose-up
+            return u, fu
+        # over-compensated already: a heading in (failed, u) may get across short of the root
+        for v in np.arange(failed + sgn, u, sgn):
+            try:
+                fv = f(float(v))
+            except NotTraversable:
+                continue
+            if fv * sgn > 0.0:
+                return float(v), fv
+        raise NotTraversable(f"{why0}; nose-up headings up to {abs(failed):g} deg do not get across and from "
+                             f"{abs(u):g} deg on they drift up-slope: no heading cancels the side slip")
+    raise NotTraversable(f"{why0}; no nose-up heading up to {max_deg:g} deg gets across either")
+
+
+def _bracket_and_solve(f, lo, f_lo, u1, tol_deg, brentq):
+    """Step from (lo, f(lo)) toward ``u1`` and past the root (secant, 20 % beyond, at most 20° a
+    step) until the side slip changes sign, then Brent's method on the bracket."""
+    f_start = f_lo
+    hi = u1
+    f_hi = f(hi)
+    n = 0
+    sgn = math.copysign(1.0, u1 - lo)
+    while f_hi * f_start > 0.0:
+        n += 1
+        if n > 10 or abs(hi) > 75.0:
+            raise NotTraversable(f"no heading up to {hi:.0f} deg cancels the side slip")
+        slope = (f_hi - f_lo) / (hi - lo) if hi != lo else 0.0
+        secant = -f_hi / slope if slope * f_start < 0.0 else 5.0
+        step = sgn * min(max(abs(1.2 * secant), 0.05), 20.0)
+        lo, f_lo, hi = hi, f_hi, hi + step
+        f_hi = f(hi)
+    a, b = sorted((lo, hi))
+    return brentq(f, a, b, xtol=tol_deg, rtol=1e-12, maxiter=60)
 
 
 def _fill_run(sol, side, res, distance):
@@ -209,6 +255,7 @@ class SlopeAttitudeCurve:
     tolerance_deg: float
     interpolant: bool = False
     form: str = CURVE_FORM
+    alpha_min_deg: float = 0.0  # below it (but not at 0, where γ0 = 0) the curve is not backed by solutions
 
     def __call__(self, alpha_deg):
         a = np.asarray(alpha_deg, dtype=float)
@@ -218,13 +265,19 @@ class SlopeAttitudeCurve:
             bad = a[np.abs(a) > self.alpha_max_deg + 1e-9].ravel()[0]
             raise MoonrakerError(f"slope = {bad:g} deg is outside the curve's range [-{self.alpha_max_deg:g}, "
                                  f"{self.alpha_max_deg:g}] deg; the curve does not extrapolate")
+        gap = (np.abs(a) < self.alpha_min_deg - 1e-9) & (a != 0.0)
+        if np.any(gap):
+            raise MoonrakerError(f"slope = {a[gap].ravel()[0]:g} deg is below the smallest solved slope "
+                                 f"{self.alpha_min_deg:g} deg, further from 0 than the solved slopes are apart: "
+                                 "the curve is not backed there (solve smaller slopes with compensate)")
         out = _curve_basis(np.tan(np.radians(a)), len(self.coefficients)) @ np.asarray(self.coefficients, float)
         return float(out) if np.ndim(out) == 0 else out
 
     def to_json(self) -> dict:
         return {"form": self.form, "coefficients": self.coefficients, "alpha_range_deg": [-self.alpha_max_deg,
                 self.alpha_max_deg], "max_error_deg": self.max_error_deg, "tolerance_deg": self.tolerance_deg,
-                "interpolant": self.interpolant, "slopes_deg": self.slopes_deg, "gamma0_deg": self.gamma0_deg}
+                "interpolant": self.interpolant, "slopes_deg": self.slopes_deg, "gamma0_deg": self.gamma0_deg,
+                "alpha_min_deg": self.alpha_min_deg}
 
     @classmethod
     def from_json(cls, d) -> "SlopeAttitudeCurve":
@@ -237,7 +290,7 @@ class SlopeAttitudeCurve:
             c = cls(coefficients=[float(x) for x in d["coefficients"]], alpha_max_deg=float(d["alpha_range_deg"][1]),
                     max_error_deg=float(d["max_error_deg"]), slopes_deg=[float(x) for x in d["slopes_deg"]],
                     gamma0_deg=[float(x) for x in d["gamma0_deg"]], tolerance_deg=float(d["tolerance_deg"]),
-                    interpolant=bool(d.get("interpolant", False)))
+                    interpolant=bool(d.get("interpolant", False)), alpha_min_deg=float(d.get("alpha_min_deg", 0.0)))
         except (KeyError, TypeError, IndexError, ValueError) as e:
             raise MoonrakerError(f"not a slope-attitude curve file ({type(e).__name__}: {e})") from None
         if not c.coefficients or not all(math.isfinite(x) for x in [*c.coefficients, c.alpha_max_deg]) \
@@ -293,7 +346,20 @@ def fit_curve(slopes_deg, gamma0_deg, tol_deg) -> SlopeAttitudeCurve:
             break
     return SlopeAttitudeCurve(coefficients=[float(x) for x in c], alpha_max_deg=float(np.max(np.abs(a))),
                               max_error_deg=err, slopes_deg=a.tolist(), gamma0_deg=g.tolist(),
-                              tolerance_deg=tol_deg, interpolant=m >= n_max)
+                              tolerance_deg=tol_deg, interpolant=m >= n_max, alpha_min_deg=_backed_from(a))
+
+
+def _backed_from(slopes_deg) -> float:
+    """The smallest |α| the curve is backed by solutions from: 0 (γ0(0) = 0 anchors it) when the
+    smallest solved |α| is no further from 0 than the solved slopes are apart, else that slope
+    (30° and 35° solved say nothing reliable about 10°)."""
+    s = np.unique(np.abs(np.asarray(slopes_deg, dtype=float)))
+    s = s[s > 0]
+    if s.size == 0:
+        return 0.0
+    if s.size == 1:
+        return float(s[0])
+    return 0.0 if s[0] <= float(np.max(np.diff(s))) + 1e-9 else float(s[0])
 
 
 # --- the whole procedure ------------------------------------------------------------------------
@@ -372,7 +438,10 @@ def plot(result: dict, path) -> str:
     if result["curve"]:
         c = SlopeAttitudeCurve.from_json(result["curve"])
         x = np.linspace(0.0 if min(a) >= 0 else -c.alpha_max_deg, c.alpha_max_deg, 200)
-        ax.plot(x, c(x), "-", lw=1.2, label=f"curve, power series in |tan α| ({len(c.coefficients)} terms)")
+        backed = np.abs(x) >= c.alpha_min_deg
+        y = np.full_like(x, np.nan)  # drawn only where solutions back it
+        y[backed] = c(x[backed])
+        ax.plot(x, y, "-", lw=1.2, label=f"curve, power series in |tan α| ({len(c.coefficients)} terms)")
     bad = [r["slope_deg"] for r in result["per_slope"] if r["placed"]["status"] != "solved"]
     for b in bad:
         ax.axvline(b, color="r", ls=":", lw=1)

@@ -54,6 +54,18 @@ def test_fit_selects_the_smallest_degree():
     assert len(c.coefficients) == 1 and c.coefficients[0] == pytest.approx(60.0) and not c.interpolant
 
 
+def test_curve_refuses_slopes_its_solutions_do_not_back():
+    """Solved at 30° and 35° only: 10° is far below them (the fit gave 14.6° against the solved
+    11.6°); 0° stays (γ0 = 0 by symmetry) and so does the range between the solutions."""
+    c = fit_curve([30.0, 35.0], [40.2, 47.9], 0.01)
+    assert c.alpha_min_deg == 30.0 and c(0.0) == 0.0 and 40.2 < c(32.0) < 47.9
+    with pytest.raises(MoonrakerError, match="below the smallest solved slope 30 deg"):
+        c(10.0)
+    assert SlopeAttitudeCurve.from_json(c.to_json()).alpha_min_deg == 30.0
+    assert fit_curve([0.0, 5.0, 10.0], [0.0, 5.4, 11.6], 0.01).alpha_min_deg == 0.0
+    assert fit_curve([20.0], [26.5], 0.01).alpha_min_deg == 20.0  # one solution backs one slope
+
+
 def test_curve_form_fits_between_the_solutions():
     """Solutions of the default traverse every 2.5° (measured, README): the curve through 5, 10,
     15, 20° must stay within 0.04° of the ones in between, with a residual degree of freedom."""
@@ -91,8 +103,17 @@ def test_mirrored_traverse_direction_gives_the_mirrored_attitude():
 
 
 def test_untraversable_slope_is_reported_not_solved():
-    sol = solve_attitude(45, BASE, distance=D, tol_deg=TOL)
+    sol = solve_attitude(52, BASE, distance=D, tol_deg=TOL)
     assert sol.status == "not_traversable" and sol.gamma0_deg is None and "slid_away" in sol.reason
+    assert "nose-up heading" in sol.reason  # the nose-up headings were tried too
+
+
+def test_a_slope_where_heading_zero_slides_away_is_solved_nose_up():
+    """At 37° the γ = 0 run slides away; a nose-up heading gets across, and γ0 is found from it."""
+    sol = solve_attitude(37, BASE, distance=D, tol_deg=TOL)
+    assert sol.status == "solved", sol.reason
+    assert sol.history[0][0] != 0.0 and 40.0 < sol.gamma0_deg < 60.0
+    assert abs(sol.residual_side_slip_m) < 0.01 * D
 
 
 def test_spot_turn_drift_is_accounted_for():
@@ -121,4 +142,14 @@ def test_cli_compensate_and_attitude(capsys, tmp_path):
     assert rc == 0 and a["gamma0_deg"] == pytest.approx(d["gamma0_deg"][1], abs=TOL)
     assert main(["attitude", "--curve", str(curve), "--slope", "15"]) == 2
     assert "does not extrapolate" in capsys.readouterr().err
+    assert main(["attitude", "--curve", str(curve), "--slope", "4"]) == 2  # one solved slope backs only itself
+    assert "below the smallest solved slope 10 deg" in capsys.readouterr().err
+    assert main(["compensate", "--slopes", "5,5"]) == 2
+    assert "5 is given twice" in capsys.readouterr().err
+    # nothing solvable: the per-slope result is still printed, then the missing curve, exit 1
+    rc = main(["compensate", "--slopes", "52", "--speed", "0.05", "--distance", "1", "--no-manoeuvres", "--quiet",
+               "--curve-out", str(tmp_path / "none.json")])
+    out, err = capsys.readouterr()
+    assert rc == 1 and "not_traversable" in out and "no curve was written" in err
+    assert not (tmp_path / "none.json").exists()
     assert main(["compensate", "--slopes", "x"]) == 2
