@@ -187,7 +187,7 @@ def test_short_data_is_refused_with_a_reason(tmp_path):
     (["--out", ""], r"--out '\.': give NAME"),
     (["--effect", "none", "--magnitude", "5"], r"--effect none\) has no magnitude"),
     # toyoura's kx1 = −0.0403 m/rad stays inside [−1, 1] only up to 24.8×
-    (["--effect", "shear_modulus", "--magnitude", "30"], r"outside \[0\.02, 24\.81\d*\] 1 \(soil 'toyoura'\)"),
+    (["--effect", "shear_modulus", "--magnitude", "30"], r"outside \[0\.02, 24\.81\d*\] \(soil 'toyoura'\)"),
 ])
 def test_synth_refuses_what_it_cannot_hide(tmp_path, capsys, args, pattern):
     assert main(["synth", "--out", str(tmp_path / "x"), *args]) == 2
