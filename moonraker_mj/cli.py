@@ -30,7 +30,8 @@ def _add_model_args(p, *, wheel_default="pfm2"):
                    help=f"wheel set name or .toml path (default: {wheel_default or 'the rover wheel, pfm2'})")
     p.add_argument("--model", default=None,
                    help="model preset and options, e.g. 'b0' or 'b0,shear=isotropic' (default: b0)")
-    p.add_argument("--gravity", type=float, default=None, help="gravity for γ = ρg [m/s²] (default 9.80665)")
+    p.add_argument("--gravity", type=float, default=None,
+                   help="gravity [m/s²]: the rover's weight and the soil's γ = ρg (default 9.80665; 1.62 the Moon)")
 
 
 def _add_rover_args(p):
@@ -48,9 +49,10 @@ def _calibrated(cfg, args):
 
 
 def _options(args):
+    """--model, or None: the options the soil set was made for (resolved by the model)."""
     from .terramechanics.options import resolve_options
 
-    return resolve_options(args.model)
+    return resolve_options(args.model) if args.model is not None else None
 
 
 def _gravity_kw(args):
@@ -133,9 +135,16 @@ def cmd_run(args) -> int:
     from .sim import RunConfig, simulate
     from .sim.output import write_csv
 
+    if args.input == "torque":
+        for flag, v in (("--wheel-rate-law", args.wheel_rate_law), ("--slip-ref", args.slip_ref),
+                        ("--wheel-rates", args.wheel_rates)):
+            if v is not None:
+                raise MoonrakerError(f"{flag} sets the wheel rates of --input velocity; with --input torque the "
+                                     "wheel torques follow the speed law (eq 56)")
     cfg = RunConfig(
         slope_deg=args.slope, heading_deg=args.heading, speed=args.speed, duration=args.duration,
-        input=args.input, wheel_rate_law=args.wheel_rate_law, slip_ref=args.slip_ref,
+        input=args.input, wheel_rate_law=args.wheel_rate_law or "open_loop",
+        slip_ref=args.slip_ref if args.slip_ref is not None else 0.2,
         heading_hold=args.heading_hold, initial_speed=args.initial_speed, soil=args.soil, wheel=args.wheel,
         model=args.model, direct=args.direct, gravity=args.gravity if args.gravity is not None else 9.80665,
         dt=args.dt, record_hz=args.record_hz, table_dir=args.table_dir,
@@ -164,12 +173,16 @@ def cmd_run(args) -> int:
         return 0
     print(f"traverse: slope {s['slope_deg']:g} deg, heading {s['heading_deg']:g} deg, "
           f"{s['speed_m_s']:g} m/s for {s['duration_s']:g} s ({s['mode']} mode, {cfg.input} input) -> {s['status']}")
+    if (s["true_slope_deg"], s["true_heading_deg"], s["wheel_rate_scale"]) != (s["slope_deg"], s["heading_deg"], 1.0):
+        print(f"  calibrated: true slope {s['true_slope_deg']:g} deg, true heading {s['true_heading_deg']:g} deg, "
+              f"wheel rates x{s['wheel_rate_scale']:g}")
     if "distance_m" in s:
         print(f"  distance {s['distance_m']:.3f} m, side slip {s['side_slip_m']:.3f} m "
               f"({100 * s['side_slip_ratio']:.1f} % of distance), drift angle {s['drift_angle_deg']:.2f} deg")
         print(f"  mean slip {s['mean_slip']:.3f}, slip angle {s['mean_slip_angle_deg']:.2f} deg, "
               f"heading creep {s.get('heading_creep_deg_s', 0.0):.3f} deg/s, energy {s['energy_J']:.2f} J")
-    print(f"  wall {s['wall_s']:.2f} s ({s['rtf']:.0f}x real time), table {s['table_id']}")
+    print(f"  wall {s['wall_s']:.2f} s ({s['rtf']:.0f}x real time), "
+          + (f"table {s['table_id']}" if s["table_id"] else "model evaluated every step (no table)"))
     if s.get("clipped_lookups"):
         print(f"  warning: {s['clipped_lookups']} force-table lookups were outside the table and clipped "
               "(use --direct, or a table whose range covers this run)", file=sys.stderr)
@@ -537,9 +550,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--duration", type=float, default=60.0, help="simulated time [s] (default 60)")
     r.add_argument("--input", choices=["velocity", "torque"], default="velocity",
                    help="velocity: wheel-rate law; torque: the thesis's PD law (eq 56) on the speed")
-    r.add_argument("--wheel-rate-law", default="open_loop", choices=["open_loop", "eq57", "feedback"],
+    r.add_argument("--wheel-rate-law", default=None, choices=["open_loop", "eq57", "feedback"],
                    help="velocity input law (default open_loop: w = v/(r_e (1 - s_ref) cos gamma))")
-    r.add_argument("--slip-ref", type=float, default=0.2, help="reference slip of the wheel-rate law")
+    r.add_argument("--slip-ref", type=float, default=None, help="reference slip of the wheel-rate law (default 0.2)")
     r.add_argument("--heading-hold", action="store_true", help="hold the initial heading by skid steering")
     r.add_argument("--wheel-rates", default=None, metavar="CSV",
                    help="replay measured wheel rates: a CSV with time_s, omega_1_rad_s .. omega_4_rad_s "

@@ -381,7 +381,8 @@ def compensate(slopes_deg, base: RunConfig | None = None, *, distance=2.0, tol_d
         placed = solve_attitude(a, base, distance=distance, tol_deg=tol_deg, direction=direction, table=table,
                                 progress=progress)
         row = {"slope_deg": a, "placed": placed.to_dict()}
-        say(f"slope {a:g} deg: gamma0 = {placed.gamma0_deg} deg ({placed.status}, {placed.iterations} runs)")
+        say(f"slope {a:g} deg: " + (f"gamma0 = {placed.gamma0_deg:.3f} deg ({placed.iterations} runs)"
+                                    if placed.status == "solved" else f"{placed.status} ({placed.reason})"))
         if manoeuvres and placed.status == "solved" and placed.gamma0_deg != 0.0:
             naive = AttitudeSolution(slope_deg=a, manoeuvre="spot_uncorrected", status="solved",
                                      gamma0_deg=placed.gamma0_deg)

@@ -483,10 +483,9 @@ def _dataset_options(data, soil: ParameterSet) -> dict:
 
 def _options_for(soil: ParameterSet):
     """Model options matching what the soil set was made for."""
-    from .terramechanics.options import NUMERIC_OPTIONS, OPTIONS
+    from .terramechanics.options import options_made_for
 
-    mf = soil.meta.made_for
-    return resolve_options({k: mf[k] for k in (*OPTIONS, *NUMERIC_OPTIONS) if k in mf})
+    return options_made_for(soil.meta.made_for)
 
 
 # --- fitting ----------------------------------------------------------------------------------

@@ -91,6 +91,8 @@ def write_recording(res, path) -> Path:
 
 
 def _log_run(rr, rec, res):
+    from .sim.run import down_slope
+
     c = res.column
     t = c("time_s")
     n = len(t)
@@ -135,7 +137,7 @@ def _log_run(rr, rec, res):
         vals = np.column_stack([res.wheel(col, i) for i in range(1, 5)]) * scale
         rec.send_columns(e, indexes=tc, columns=rr.Scalars.columns(scalars=vals.reshape(-1)).partition([4] * n))
     body = {"speed_m_s": np.hypot(c("vx_m_s"), c("vy_m_s")), "yaw_deg": np.degrees(np.unwrap(c("yaw_rad"))),
-            "side_slip_m": y[0] - y}
+            "side_slip_m": down_slope(res.config) * (y[0] - y)}
     for name, v in body.items():
         rec.log(f"/signals/body/{name}", rr.SeriesLines(names=[name], widths=1.5), static=True)
         rec.send_columns(f"/signals/body/{name}", indexes=tc, columns=rr.Scalars.columns(scalars=v))

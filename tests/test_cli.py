@@ -47,11 +47,13 @@ def test_wheel_text_and_grousered(capsys):
     (["wheel", "--load", "10", "--model", "c7"], "unknown model preset 'c7'"),
     (["wheel", "--load", "10", "--model", "b0,shear=foo"], "model option shear = 'foo' is not valid"),
     (["wheel", "--load", "10", "--model", "b0,colour=red"], "unknown model option 'colour'"),
-    (["wheel", "--soil", "cmu-lab-sand", "--load", "10"], "no Reece moduli"),
+    (["wheel", "--soil", "cmu-lab-sand", "--model", "b0", "--load", "10"], "no Reece moduli"),
     (["wheel"], "give --load"),
     (["table", "--soil", "mud"], "unknown soil set"),
     (["compensate", "--slopes", "0", "--curve-out", "curve.json"], "needs at least one non-zero slope"),
     (["synth", "--kind", "one-wheel", "--out", "x", "--seed", "-1"], r"--seed = -1 is outside the valid range"),
+    (["run", "--input", "torque", "--wheel-rate-law", "eq57"], "--wheel-rate-law sets the wheel rates of --input velocity"),
+    (["run", "--input", "torque", "--slip-ref", "0.5"], "--slip-ref sets the wheel rates of --input velocity"),
 ])
 def test_user_mistakes_exit_2_with_one_line(capsys, argv, pattern):
     import re
@@ -61,6 +63,19 @@ def test_user_mistakes_exit_2_with_one_line(capsys, argv, pattern):
     lines = [ln for ln in err.strip().splitlines() if ln]
     assert len(lines) == 1 and re.search(pattern, lines[0]), err
     assert "Traceback" not in err
+
+
+def test_a_set_is_used_with_the_options_it_was_made_for(capsys):
+    """cmu-lab-sand is made for Bekker pressure, isotropic shear, buried sinkage and the passive side
+    wall: without --model it gets them (with the default b0 it has no Reece moduli at all)."""
+    rc, out, err = run(capsys, "wheel", "--soil", "cmu-lab-sand", "--wheel", "cmu-k10-smooth", "--load", "20",
+                       "--slip", "0.3", "--json")
+    assert rc == 0, err
+    o = json.loads(out)["options"]
+    assert (o["pressure"], o["shear"], o["sinkage_limit"], o["side_wall"]) == ("bekker", "isotropic", "buried",
+                                                                               "passive_segment")
+    rc, out, _ = run(capsys, "wheel", "--load", "17", "--json")
+    assert json.loads(out)["options"]["pressure"] == "reece"  # toyoura: made for what b0 is
 
 
 def test_argparse_errors_are_one_line_too():

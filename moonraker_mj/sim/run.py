@@ -99,6 +99,10 @@ class RunConfig:
         check_range("heading_gain", self.heading_gain, 0.0, 100.0)
         check_range("--gravity", self.gravity, 0.1, 30.0, unit="m/s^2")
         check_range("v_eps", self.v_eps, 1e-5, 0.05, unit="m/s")
+        if self.speed < 3.0 * self.v_eps:
+            raise MoonrakerError(f"--speed = {self.speed:g} m/s is inside the standstill band (below 3 v_eps = "
+                                 f"{3.0 * self.v_eps:g} m/s), where the wheel forces are blended to rest: the "
+                                 f"run would not be physical; use --speed >= {3.0 * self.v_eps:g} m/s")
         if self.initial_speed is not None:
             check_range("--initial-speed", self.initial_speed, 0.0, 1.0, unit="m/s")
         if self.input not in INPUTS:
@@ -423,6 +427,12 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
     return res
 
 
+def down_slope(cfg: RunConfig) -> float:
+    """+1 where y_h points up-slope (α ≥ 0, the true slope with its offset), −1 on a negative
+    slope, whose up-slope side is −y_h: side slip is down-slope displacement on either."""
+    return 1.0 if cfg.slope_deg + cfg.slope_offset_deg >= 0.0 else -1.0
+
+
 def summarize(res: RunResult, *, status: str, steps: int, wall_s: float, st: np.ndarray, mass: float) -> dict:
     cfg = res.config
     t = res.column("time_s")
@@ -431,6 +441,9 @@ def summarize(res: RunResult, *, status: str, steps: int, wall_s: float, st: np.
     sim_s = steps * cfg.dt
     out = {
         "slope_deg": cfg.slope_deg, "heading_deg": cfg.heading_deg, "speed_m_s": cfg.speed,
+        # a setup calibration (moonraker diagnose): what the physics ran at
+        "true_slope_deg": cfg.slope_deg + cfg.slope_offset_deg, "true_heading_deg": cfg.heading_deg + cfg.heading_offset_deg,
+        "wheel_rate_scale": cfg.wheel_rate_scale,
         "duration_s": sim_s, "requested_duration_s": cfg.duration, "status": status,
         "input": cfg.input, "mode": "direct" if cfg.direct else "table",
         "wall_s": wall_s, "rtf": sim_s / wall_s if wall_s > 0 else float("inf"),
@@ -443,7 +456,7 @@ def summarize(res: RunResult, *, status: str, steps: int, wall_s: float, st: np.
         out.update({"distance_m": 0.0, "side_slip_m": 0.0, "drift_angle_deg": 0.0, "side_slip_ratio": 0.0,
                     "mean_slip": float("nan"), "mean_slip_angle_deg": float("nan")})
         return out
-    dx, dy = x[-1] - x[0], y[-1] - y[0]
+    dx, dy = x[-1] - x[0], down_slope(cfg) * (y[-1] - y[0])  # dy: toward up-slope
     dist = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
     steady = t >= t[0] + 0.5 * (t[-1] - t[0])
     slips = np.stack([res.wheel("slip", i) for i in range(1, 5)], axis=1)
@@ -451,7 +464,8 @@ def summarize(res: RunResult, *, status: str, steps: int, wall_s: float, st: np.
     ts = t[steady]
     # steady drift from the velocity direction over the second half
     sx, sy = x[steady], y[steady]
-    drift_steady = math.degrees(math.atan2(-(sy[-1] - sy[0]), sx[-1] - sx[0])) if len(ts) > 1 else float("nan")
+    drift_steady = math.degrees(math.atan2(-down_slope(cfg) * (sy[-1] - sy[0]), sx[-1] - sx[0])) \
+        if len(ts) > 1 else float("nan")
     yaw_rate = float(np.polyfit(ts, np.degrees(yaw[steady]), 1)[0]) if len(ts) > 2 else 0.0
     out.update({
         "distance_m": dist,

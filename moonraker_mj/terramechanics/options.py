@@ -129,6 +129,12 @@ def resolve_options(preset: str | dict | None = None, **overrides) -> dict:
     return opts
 
 
+def options_made_for(made_for: dict) -> dict:
+    """The options a parameter set was made for (its ``[made_for]`` table; other keys, such as
+    notes, ignored) on top of the default preset: what a set is used with unless told otherwise."""
+    return resolve_options({k: v for k, v in (made_for or {}).items() if k in OPTIONS or k in NUMERIC_OPTIONS})
+
+
 def parse_option_string(text: str) -> dict:
     """``"b0"`` or ``"b0,shear=isotropic,nodes=40"`` → resolved options (CLI ``--model``)."""
     if not isinstance(text, str):

@@ -126,6 +126,9 @@ def test_a_rover_set_with_other_masses_drives_the_model(tmp_path, capsys):
     assert main(["run", "--slope", "10", "--duration", "10", "--quiet", "--json", "--calibration", str(cal)]) == 0
     shifted = json.loads(capsys.readouterr().out)
     assert shifted["side_slip_m"] == pytest.approx(out["base"]["side_slip_m"], rel=1e-9)  # 10 + 5 = 15 deg
+    assert shifted["slope_deg"] == 10.0 and shifted["true_slope_deg"] == 15.0  # said, not hidden
+    assert main(["run", "--slope", "10", "--duration", "1", "--quiet", "--calibration", str(cal)]) == 0
+    assert "calibrated: true slope 15 deg" in capsys.readouterr().out
     cal.write_text(json.dumps({"calibration": {"slope_offset": "five"}}))
     assert main(["run", "--calibration", str(cal)]) == 2
     assert "must be a finite number" in capsys.readouterr().err

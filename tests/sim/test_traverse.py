@@ -102,6 +102,14 @@ def test_reversed_traverse_on_a_slope_is_the_mirror_image():
     assert back["mean_slip_angle_deg"] == pytest.approx(-fwd["mean_slip_angle_deg"], abs=1e-6)
 
 
+def test_a_negative_slope_is_the_mirror_image_with_side_slip_still_down_slope():
+    pos = run(slope_deg=15).summary
+    neg = run(slope_deg=-15).summary
+    assert neg["side_slip_m"] == pytest.approx(pos["side_slip_m"], rel=1e-6) and neg["side_slip_m"] > 0.1
+    assert neg["drift_angle_deg"] == pytest.approx(pos["drift_angle_deg"], rel=1e-6)
+    assert neg["mean_slip_angle_deg"] == pytest.approx(-pos["mean_slip_angle_deg"], abs=1e-6)
+
+
 def test_drift_angle_independent_of_speed_over_the_same_distance():
     """The thesis's result (3 against 10 cm/s): drift angle within 0.5° over the same path."""
     d3 = run(slope_deg=20, speed=0.03, duration=1.0 / 0.03).summary
@@ -196,6 +204,7 @@ def test_wheel_rate_laws(law):
     ({"model": "b0,shear=foo"}, "model option shear"),
     ({"wheel": "cmu-k10-smooth"}, "r = 0.058 m but the Moonraker model"),
     ({"input": "torque", "heading_hold": True}, "heading-hold and turns work with --input velocity only"),
+    ({"speed": 0.001}, r"--speed = 0.001 m/s is inside the standstill band \(below 3 v_eps = 0.006 m/s\)"),
 ])
 def test_bad_input(kw, pattern):
     with pytest.raises(MoonrakerError, match=pattern):
