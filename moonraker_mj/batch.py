@@ -121,6 +121,9 @@ def parse_values(flag, text, *, kind=float):
         if n > 10000:
             raise MoonrakerError(f"{flag} {text!r}: {n} values is too many")
         vals = [round(a + k * step, 12) for k in range(n)]
+        if abs(vals[-1] - b) > 1e-9 * max(1.0, abs(b)):
+            raise MoonrakerError(f"{flag} {text!r}: the steps of {step:g} from {a:g} miss the stop {b:g} (last "
+                                 f"{vals[-1]:g}); use a step that divides {b - a:g}, or list the values")
     else:
         try:
             vals = [kind(v) for v in text.split(",") if v.strip()]
@@ -195,7 +198,7 @@ def _write_summary(out: Path, rows: list):
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=SUMMARY_COLUMNS)
     w.writeheader()
-    for r in sorted(rows, key=lambda r: r["case_id"]):
+    for r in rows:
         w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in SUMMARY_COLUMNS})
     with atomic_path(out / "summary.csv", suffix=".csv") as tmp:
         tmp.write_text(buf.getvalue(), encoding="utf-8")
@@ -210,7 +213,8 @@ def completed_cases(out: Path) -> dict:
             try:
                 meta = json.loads(side.read_text(encoding="utf-8"))
                 cid = side.name[: -len(".csv.json")]
-                if (runs / f"{cid}.csv").is_file():
+                trajectory = runs / f"{cid}.csv"
+                if trajectory.is_file() and trajectory.stat().st_size > 0:
                     done[cid] = _summary_row(cid, meta["summary"], meta["config"])
             except (OSError, ValueError, KeyError):
                 continue  # a damaged sidecar: the case runs again
@@ -228,6 +232,11 @@ def sweep(base: RunConfig, axes: dict, out_dir, *, workers=None, scheduler=None,
     from .sim.output import write_csv
 
     out = check_output_dir(out_dir, "--out")
+    for name, is_dir in (("sweep.json", False), ("summary.csv", False), ("runs", True)):
+        p = out / name
+        if p.exists() and p.is_dir() != is_dir:  # found now, not after the runs
+            raise MoonrakerError(f"--out {out}: {p} is a {'file' if is_dir else 'folder'}, where the sweep writes "
+                                 f"its {'runs folder' if is_dir else name}; move it away")
     configs = expand_grid(base, axes)
     ids = [case_id(c) for c in configs]
     if len(set(ids)) != len(ids):
@@ -240,10 +249,13 @@ def sweep(base: RunConfig, axes: dict, out_dir, *, workers=None, scheduler=None,
     t0 = time.perf_counter()
     (out / "runs").mkdir(exist_ok=True)
 
+    def in_grid_order():
+        return [rows[i] for i in ids if i in rows]
+
     def store(cid, res):
         write_csv(res, out / "runs" / f"{cid}.csv")  # its sidecar, written last, marks the case done
         rows[cid] = _summary_row(cid, res.summary, dataclasses.asdict(res.config))
-        _write_summary(out, list(rows.values()))
+        _write_summary(out, in_grid_order())
 
     interrupted = False
     try:
@@ -256,7 +268,7 @@ def sweep(base: RunConfig, axes: dict, out_dir, *, workers=None, scheduler=None,
                       on_result=lambda i, res: store(todo[i][0], res))
     except KeyboardInterrupt:
         interrupted = True
-    _write_summary(out, list(rows.values()))
+    _write_summary(out, in_grid_order())
     return {"out": str(out), "cases": len(configs), "skipped": len(done), "ran": len(rows) - len(done),
             "finished": len(rows), "interrupted": interrupted, "wall_s": time.perf_counter() - t0,
             "summary_csv": str(out / "summary.csv")}

@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from moonraker_mj.batch import case_id, completed_cases, expand_grid, parse_values, run_batch, sweep
+from moonraker_mj.batch import SUMMARY_COLUMNS, case_id, completed_cases, expand_grid, parse_values, run_batch, sweep
 from moonraker_mj.cli import main
 from moonraker_mj.sim import RunConfig, simulate
 from moonraker_mj import MoonrakerError
@@ -40,7 +40,8 @@ def test_grid_parsing_and_case_ids():
     assert case_id(RunConfig(duration=20)) == case_id(RunConfig(duration=20.0))  # int and float alike
     for text, pattern in (("nan:20:5", "finite"), ("0:inf:5", "finite"), ("0:10:5:1", "start:stop:step"),
                           ("1,nan", "finite"), ("5:0:1", "stop >= start"), ("0:10:0", "step > 0"),
-                          ("a,b", "numbers"), ("0:1e9:1e-3", "too many"), ("", "no values")):
+                          ("a,b", "numbers"), ("0:1e9:1e-3", "too many"), ("", "no values"),
+                          ("0:20:7", "miss the stop 20 \\(last 14\\)")):
         with pytest.raises(MoonrakerError, match=pattern):
             parse_values("--slope", text)
 
@@ -97,6 +98,24 @@ def test_a_second_sweep_in_the_same_folder_counts_only_its_own_cases(tmp_path):
     assert (b["cases"], b["skipped"], b["finished"]) == (1, 0, 1)
     assert len((out / "summary.csv").read_text().splitlines()) == 2  # header + its one case
     assert len(list((out / "runs").glob("*.csv.json"))) == 3  # the other sweep's files are kept
+
+
+def test_sweep_rows_in_grid_order_and_bad_folders_found_before_running(tmp_path):
+    out = tmp_path / "sw"
+    base = RunConfig(duration=2, record_hz=10)
+    sweep(base, {"slope_deg": [10.0, 0.0, 5.0]}, out, workers=1, progress=False)
+    slopes = [float(r.split(",")[SUMMARY_COLUMNS.index("slope_deg")]) for r in
+              (out / "summary.csv").read_text().splitlines()[1:]]
+    assert slopes == [10.0, 0.0, 5.0]  # as asked, not by case id
+    # an emptied trajectory is not a finished case
+    first = sorted((out / "runs").glob("*.csv"))[0]
+    first.write_text("")
+    assert len(completed_cases(out)) == 2
+    bad = tmp_path / "bad"
+    (bad / "summary.csv").mkdir(parents=True)
+    with pytest.raises(MoonrakerError, match=r"summary.csv is a folder, where the sweep writes its summary.csv"):
+        sweep(base, {"slope_deg": [0.0]}, bad, workers=1, progress=False)
+    assert not (bad / "runs").exists()  # refused before anything ran
 
 
 def test_uncertainty_with_zero_spread_is_the_nominal_run():
