@@ -644,8 +644,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("file", help="recording (.rrd)")
     rp.add_argument("--web", action="store_true", help="serve the web viewer instead (works without a display)")
     rp.add_argument("--bind", default="127.0.0.1", help="address to serve on with --web")
-    rp.add_argument("--web-port", type=int, default=9090)
-    rp.add_argument("--port", type=int, default=9876, help="data port with --web")
+    rp.add_argument("--web-port", type=int, default=9090, help="web viewer port with --web, 1-65535 (default 9090)")
+    rp.add_argument("--port", type=int, default=9876, help="data port with --web, 1-65535 (default 9876)")
     rp.set_defaults(func=cmd_replay)
 
     s = sub.add_parser("sets", help="list the parameter sets (built-in and user)")

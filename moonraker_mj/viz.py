@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import MoonrakerError
+from .errors import MoonrakerError, check_range
 
 WHEELS = ("wheel_fl", "wheel_rl", "wheel_rr", "wheel_fr")
 COLORS = [(230, 70, 60), (240, 170, 30), (90, 180, 90), (60, 150, 230)]
@@ -204,12 +204,59 @@ def has_display() -> bool:
     return any(os.environ.get(v) for v in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"))
 
 
-def replay_command(path, *, web=False, bind="127.0.0.1", web_port=9090, grpc_port=9876) -> list[str]:
+RRD_MAGIC = b"RRF2"  # the FourCC a recording starts with (12-byte header) in the pinned rerun-sdk 0.41
+
+
+def check_recording(path) -> Path:
+    """``path`` as a Path if it is a file that starts like a Rerun recording, else raise."""
     path = Path(path)
+    if path.is_dir():
+        raise MoonrakerError(f"{path} is a folder, not a recording; give an .rrd file")
     if not path.is_file():
         raise MoonrakerError(f"no such recording: {path}")
     if path.suffix != ".rrd":
         raise MoonrakerError(f"{path} is not a Rerun recording (.rrd)")
+    with open(path, "rb") as f:
+        head = f.read(12)
+    if head[:3] == b"RRF" and head[:4] != RRD_MAGIC:
+        raise MoonrakerError(f"{path} is a recording of an older Rerun (header {head[:4].decode(errors='replace')}) "
+                             f"that this viewer cannot read; record it again with `moonraker run --rrd`")
+    if len(head) < 12 or head[:4] != RRD_MAGIC:
+        what = ("empty file" if not head else "truncated header" if head[:4] == RRD_MAGIC
+                else f"starts with {head[:4]!r}, not {RRD_MAGIC!r}")
+        raise MoonrakerError(f"{path} is not a Rerun recording ({what})")
+    return path
+
+
+def check_serve_args(bind, web_port, grpc_port) -> None:
+    """One-line errors for what the Rerun server would refuse (with its usage text) or fail on."""
+    import ipaddress
+    import socket
+
+    for flag, port in (("--web-port", web_port), ("--port", grpc_port)):
+        if isinstance(port, bool) or not isinstance(port, int):
+            raise MoonrakerError(f"{flag} = {port!r} must be an integer port in [1, 65535]")
+        check_range(flag, port, 1, 65535)
+    if web_port == grpc_port:
+        raise MoonrakerError(f"--web-port and --port are both {web_port}; the web viewer and the data need two ports")
+    try:
+        addr = ipaddress.ip_address(bind)
+    except ValueError:
+        raise MoonrakerError(f"--bind {bind!r} is not an IP address (e.g. 127.0.0.1, 0.0.0.0 or ::1)") from None
+    family = socket.AF_INET6 if addr.version == 6 else socket.AF_INET
+    for flag, port in (("--web-port", web_port), ("--port", grpc_port)):
+        with socket.socket(family, socket.SOCK_STREAM) as s:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server does
+            try:
+                s.bind((str(addr), port))
+            except OSError as e:
+                raise MoonrakerError(f"--bind {bind} {flag} {port}: cannot serve there ({e.strerror or e})") from None
+
+
+def replay_command(path, *, web=False, bind="127.0.0.1", web_port=9090, grpc_port=9876) -> list[str]:
+    path = check_recording(path)
+    if web:
+        check_serve_args(bind, web_port, grpc_port)
     exe = _viewer_exe()
     if web:
         return [exe, "--serve-web", "--bind", bind, "--web-viewer-port", str(web_port), "--port", str(grpc_port),
@@ -224,7 +271,9 @@ def replay_command(path, *, web=False, bind="127.0.0.1", web_port=9090, grpc_por
 def replay(path, *, web=False, bind="127.0.0.1", web_port=9090, grpc_port=9876) -> int:
     cmd = replay_command(path, web=web, bind=bind, web_port=web_port, grpc_port=grpc_port)
     if web:
-        url = f"http://{bind}:{web_port}/?url=rerun%2Bhttp%3A%2F%2F{bind}%3A{grpc_port}%2Fproxy"
+        host = f"[{bind}]" if ":" in bind else bind
+        quoted = host.replace("[", "%5B").replace("]", "%5D")
+        url = f"http://{host}:{web_port}/?url=rerun%2Bhttp%3A%2F%2F{quoted}%3A{grpc_port}%2Fproxy"
         print(f"serving the web viewer: open {url}  (Ctrl-C to stop; from another machine: ssh -L {web_port}:"
               f"localhost:{web_port} -L {grpc_port}:localhost:{grpc_port} HOST)", file=sys.stderr)
     try:
@@ -232,5 +281,8 @@ def replay(path, *, web=False, bind="127.0.0.1", web_port=9090, grpc_port=9876) 
     except KeyboardInterrupt:
         return 0
     if rc not in (0, 130):
+        if web:
+            raise MoonrakerError(f"the web viewer server exited with code {rc} (its messages are above; a port "
+                                 f"taken meanwhile? try other --web-port/--port)")
         raise MoonrakerError(f"the viewer exited with code {rc} (no usable display or GPU?); try --web")
     return 0

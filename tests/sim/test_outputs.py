@@ -45,9 +45,10 @@ def test_npz_output(res, tmp_path):
 
 
 def test_recording_round_trip(res, tmp_path):
-    from moonraker_mj.viz import read_entity_paths, read_series, write_recording
+    from moonraker_mj.viz import check_recording, read_entity_paths, read_series, write_recording
 
     p = write_recording(res, tmp_path / "run.rrd")
+    assert check_recording(p) == p  # what replay checks before it starts the viewer
     paths = read_entity_paths(p)
     for e in ("/world/slope", "/world/slope/ground", "/world/slope/rover/chassis", "/world/slope/rover/wheel_fl",
               "/world/slope/forces", "/world/slope/trajectory", "/signals/slip_ratio", "/signals/load_N",
@@ -99,6 +100,97 @@ def test_cli_run_bad_input(capsys, argv, pattern):
     rc = main(argv)
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and re.search(pattern, err[0]), err
+
+
+def _fake_recording(path):
+    path.write_bytes(b"RRF2" + bytes(8) + b"rest of a recording")
+    return path
+
+
+def _free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def no_viewer(monkeypatch):
+    """Fail the test if replay would start the Rerun viewer or server."""
+    import moonraker_mj.viz as viz
+
+    def refuse(*a, **k):
+        raise AssertionError(f"the viewer was started: {a}")
+
+    monkeypatch.setattr(viz.subprocess, "run", refuse)
+
+
+@pytest.mark.parametrize("web", [[], ["--web"]])
+@pytest.mark.parametrize("content, pattern", [
+    (b"", r"empty\.rrd is not a Rerun recording \(empty file\)"),
+    (b"\x00garbage" * 50, r"empty\.rrd is not a Rerun recording \(starts with"),
+    (b"RRF2", r"not a Rerun recording \(truncated header\)"),
+    (b"RRF0" + bytes(20), r"empty\.rrd is a recording of an older Rerun \(header RRF0\)"),
+    (None, r"adir\.rrd is a folder, not a recording"),
+])
+def test_replay_refuses_what_is_not_a_recording(tmp_path, capsys, no_viewer, monkeypatch, web, content, pattern):
+    import re
+
+    monkeypatch.delenv("DISPLAY", raising=False)  # the file is checked before the display
+    if content is None:
+        f = tmp_path / "adir.rrd"
+        f.mkdir()
+    else:
+        f = tmp_path / "empty.rrd"
+        f.write_bytes(content)
+    rc = main(["replay", *web, str(f)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and re.search(pattern, err[0]), err
+
+
+@pytest.mark.parametrize("argv, pattern", [
+    (["--web-port", "-1"], r"--web-port = -1 is outside the valid range \[1, 65535\]"),
+    (["--web-port", "99999"], r"--web-port = 99999 is outside the valid range \[1, 65535\]"),
+    (["--web-port", "0"], r"--web-port = 0 is outside the valid range \[1, 65535\]"),
+    (["--port", "0"], r"--port = 0 is outside the valid range \[1, 65535\]"),
+    (["--port", "70000"], r"--port = 70000 is outside the valid range"),
+    (["--port", "9090"], r"--web-port and --port are both 9090"),
+    (["--bind", "nonsense.invalid"], r"--bind 'nonsense.invalid' is not an IP address"),
+    (["--bind", "192.0.2.1"], r"--bind 192\.0\.2\.1 --web-port \d+: cannot serve there"),
+    (["--web-port", "{busy}"], r"--web-port \d+: cannot serve there \(Address already in use\)"),
+])
+def test_replay_web_checks_ports_and_address_before_serving(tmp_path, capsys, no_viewer, argv, pattern):
+    import re
+    import socket
+
+    f = _fake_recording(tmp_path / "r.rrd")
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        argv = [a.format(busy=busy.getsockname()[1]) for a in argv]
+        rc = main(["replay", "--web", *argv, str(f)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and re.search(pattern, err[0]), err
+    assert "usage" not in err[0].lower() and "try --web" not in err[0]
+
+
+def test_replay_web_failure_does_not_suggest_web(tmp_path, capsys, monkeypatch):
+    import subprocess
+
+    import moonraker_mj.viz as viz
+
+    f = _fake_recording(tmp_path / "r.rrd")
+    web, data = _free_port(), _free_port()
+    while data == web:
+        data = _free_port()
+    seen = []
+    monkeypatch.setattr(viz.subprocess, "run", lambda cmd: seen.append(cmd) or subprocess.CompletedProcess(cmd, 1))
+    rc = main(["replay", "--web", "--web-port", str(web), "--port", str(data), str(f)])
+    err = capsys.readouterr().err
+    assert rc == 2 and seen and "--serve-web" in seen[0]
+    assert f"127.0.0.1:{web}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{data}%2Fproxy" in err
+    assert "the web viewer server exited with code 1" in err and "try --web" not in err
 
 
 def test_a_rover_set_with_other_masses_drives_the_model(tmp_path, capsys):
