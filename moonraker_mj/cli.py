@@ -476,22 +476,35 @@ def cmd_replay(args) -> int:
 
 # --- sets --------------------------------------------------------------------------------
 def cmd_sets(args) -> int:
-    from .parameters import available_sets, load_set
+    from .parameters import available_sets, builtin_dir, load_set, user_dir
 
     kinds = [args.kind] if args.kind else ["soil", "wheel", "rover"]
-    listing = {}
+    listing, invalid = {}, []
     for k in kinds:
         listing[k] = []
         for name, path in available_sets(k).items():
-            s = load_set(k, path)
+            try:
+                s = load_set(k, path)
+            except (MoonrakerError, OSError) as e:  # one bad user file must not hide the other sets
+                reason = str(e.strerror or e) if isinstance(e, OSError) else str(e)
+                reason = reason.removeprefix(f"{path}: ")
+                invalid.append({"kind": k, "name": name, "path": str(path), "error": reason})
+                continue
             listing[k].append({"name": name, "kind": s.meta.kind, "title": s.meta.title, "path": str(path)})
+        for path in sorted(user_dir(k).glob("*.toml")):
+            if (builtin_dir(k) / path.name).is_file():
+                invalid.append({"kind": k, "name": path.stem, "path": str(path),
+                                "error": f"shadows the built-in set {path.stem!r}; rename the file"})
     if args.json:
-        print(json.dumps(listing))
+        print(json.dumps({**listing, "invalid": invalid}))
     else:
         for k, items in listing.items():
             print(f"{k}:")
             for it in items:
                 print(f"  {it['name']:20s} {it['kind']:10s} {it['title']}")
+            for it in invalid:
+                if it["kind"] == k:
+                    print(f"  BAD  {it['path']}: {it['error']}")
     return 0
 
 

@@ -7,6 +7,7 @@ import sys
 import pytest
 
 from moonraker_mj.cli import main
+from moonraker_mj.parameters import load_rover
 
 WHEEL_KEYS = {"sinkage_m", "Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm", "theta_f_deg", "theta_r_deg",
               "theta_m_deg"}
@@ -84,3 +85,29 @@ def test_sets_listing(capsys):
     rc, out, _ = run(capsys, "sets", "--json")
     d = json.loads(out)
     assert {"toyoura", "cmu-lab-sand", "jsme2005-regolith"} <= {s["name"] for s in d["soil"]}
+
+
+def test_sets_lists_the_good_sets_and_flags_bad_files(user_home, capsys):
+    """One bad user file does not hide the other sets: it is flagged (text and JSON), exit 0."""
+    (user_home / "soil").mkdir(parents=True)
+    (user_home / "rover").mkdir()
+    (user_home / "soil" / "broken.toml").write_text('kind = "measured"\n[values\n')
+    (user_home / "soil" / "toyoura.toml").write_text("")  # shadows the built-in set
+    rover = open(load_rover().meta.path).read().replace('name = "moonraker"', 'name = "light"')
+    (user_home / "rover" / "light.toml").write_text(rover.replace("value = 5.24", "value = 0"))
+    rc, out, err = run(capsys, "sets")
+    assert rc == 0, err
+    assert "toyoura" in out and "pfm2" in out and "moonraker" in out
+    assert f"BAD  {user_home / 'soil' / 'broken.toml'}: not valid TOML" in out
+    assert f"BAD  {user_home / 'rover' / 'light.toml'}: values.body_mass = 0 kg is outside" in out
+    assert "shadows the built-in set 'toyoura'" in out
+    rc, out, _ = run(capsys, "sets", "--kind", "soil", "--json")
+    d = json.loads(out)
+    assert rc == 0 and {"toyoura", "cmu-lab-sand"} <= {s["name"] for s in d["soil"]}
+    assert {(i["name"], i["kind"]) for i in d["invalid"]} == {("broken", "soil"), ("toyoura", "soil")}
+    assert all(i["path"] and i["error"] for i in d["invalid"])
+
+
+def test_sets_json_lists_no_invalid_files_when_all_are_good(user_home, capsys):
+    rc, out, _ = run(capsys, "sets", "--json")
+    assert rc == 0 and json.loads(out)["invalid"] == []
