@@ -686,7 +686,31 @@ def _join_negative_values(argv):
     return out
 
 
+def _quiet_broken_pipe():
+    """Point stdout and stderr at /dev/null so that Python's flush at exit cannot fail again
+    (Python docs, "Note on SIGPIPE")."""
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            os.dup2(devnull, stream.fileno())
+        except (OSError, ValueError):  # not a real file (e.g. captured by a test)
+            pass
+    os.close(devnull)
+
+
 def main(argv=None) -> int:
+    try:
+        rc = _main(argv)
+        sys.stdout.flush()  # a closed pipe shows here, not in Python's flush at exit
+        return rc
+    except BrokenPipeError:  # `moonraker ... | head`: stop quietly, as other tools do
+        _quiet_broken_pipe()
+        return 141  # 128 + SIGPIPE: what a shell reports for a tool stopped by a closed pipe
+
+
+def _main(argv):
     argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
     try:
@@ -698,6 +722,8 @@ def main(argv=None) -> int:
     except MoonrakerError as e:
         print(f"moonraker {args.verb}: error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        raise
     except OSError as e:  # a file the user named could not be read or written
         where = f" {e.filename}" if getattr(e, "filename", None) else ""
         print(f"moonraker {args.verb}: error:{where} {e.strerror or e}", file=sys.stderr)

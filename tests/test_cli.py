@@ -111,3 +111,13 @@ def test_sets_lists_the_good_sets_and_flags_bad_files(user_home, capsys):
 def test_sets_json_lists_no_invalid_files_when_all_are_good(user_home, capsys):
     rc, out, _ = run(capsys, "sets", "--json")
     assert rc == 0 and json.loads(out)["invalid"] == []
+
+
+@pytest.mark.parametrize("argv", [["sets"], ["sets", "--json"], ["wheel", "--load", "10", "--json"]])
+def test_a_closed_pipe_ends_the_command_quietly(argv):
+    """`moonraker sets | head -c 10`: no "Broken pipe" error, status 141 (128 + SIGPIPE)."""
+    p = subprocess.Popen([sys.executable, "-m", "moonraker_mj", *argv], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE)
+    p.stdout.close()  # the reader is gone before the command writes
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 141 and err == "", err
