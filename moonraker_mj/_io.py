@@ -46,24 +46,30 @@ def check_output_path(path, suffixes=None, flag="output") -> Path:
     return p
 
 
-def check_output_dir(d, flag="output") -> Path:
-    """Create folder ``d`` if needed and check it is writable (one-line error otherwise)."""
+def check_output_dir(d, flag="output", *, env=None) -> Path:
+    """Create folder ``d`` if needed and check it is writable (one-line error otherwise).
+
+    ``env``: ``d`` is the value of that environment variable, which the messages name.
+    """
     from .errors import MoonrakerError
 
     d = Path(d).expanduser() if str(d) else Path(".")
+    head = f"{env}={d}" if env else f"{flag}: {d}"
     if d.exists() and not d.is_dir():
-        raise MoonrakerError(f"{flag}: {d} is a file, not a folder")
+        raise MoonrakerError(f"{head} is a file, not a folder")
     try:
         d.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise MoonrakerError(f"{flag}: cannot create the folder {d} ({e.strerror or e})") from None
+        raise MoonrakerError(f"{head}: cannot create the folder ({e.strerror or e})" if env else
+                             f"{flag}: cannot create the folder {d} ({e.strerror or e})") from None
     if not d.is_dir():
-        raise MoonrakerError(f"{flag}: {d} is not a folder")
+        raise MoonrakerError(f"{head} is not a folder")
     try:  # the real test: create (and remove) a file there
         with tempfile.NamedTemporaryFile(dir=d, prefix=".moonraker-write-test."):
             pass
     except OSError as e:
-        raise MoonrakerError(f"{flag}: cannot write in the folder {d} ({e.strerror or e})") from None
+        raise MoonrakerError(f"{head}: cannot write in the folder ({e.strerror or e})" if env else
+                             f"{flag}: cannot write in the folder {d} ({e.strerror or e})") from None
     return d
 
 

@@ -27,6 +27,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -687,7 +688,12 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     if report_dir:
         check_output_dir(report_dir, "--report")  # fail now, not after minutes of fitting
     if write_set:
-        check_output_dir(set_dir or user_dir(), "--sets-dir")
+        env = None if set_dir or not os.environ.get("MOONRAKER_MJ_HOME") else "MOONRAKER_MJ_HOME"
+        base = check_output_dir(set_dir or user_dir(), "--sets-dir", env=env)
+        for sub in ("soil", "rover", "wheel", "calibration"):  # where the fitted files go
+            if (base / sub).exists() and not (base / sub).is_dir():
+                where = f"{env}={base}" if env else f"--sets-dir {base}"
+                raise MoonrakerError(f"{where}: {base / sub} is a file, not a folder (the fitted files go in it)")
     causes = [c for c in CATALOGUE.values() if problem.applicable(c)]
     say(f"diagnose {data.name}: {problem.n_rows} {'rows' if problem.kind == 'one_wheel' else 'samples'}, "
         f"{len(causes)} candidate causes, noise {problem.noise_source}")

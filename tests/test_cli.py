@@ -121,3 +121,37 @@ def test_a_closed_pipe_ends_the_command_quietly(argv):
     p.stdout.close()  # the reader is gone before the command writes
     err = p.stderr.read().decode()
     assert p.wait(timeout=120) == 141 and err == "", err
+
+
+def test_a_bad_table_folder_variable_is_named_before_building(tmp_path, monkeypatch, capsys):
+    from moonraker_mj.forcetable import build
+
+    def no_build(*a, **k):
+        raise AssertionError("the table was built before its folder was checked")
+
+    monkeypatch.setattr(build, "build_force_table", no_build)
+    f = tmp_path / "afile"
+    f.write_text("x")
+    monkeypatch.setenv("MOONRAKER_MJ_TABLES", str(f))
+    rc, _, err = run(capsys, "table", "--quiet")
+    assert rc == 2 and err.strip() == f"moonraker table: error: MOONRAKER_MJ_TABLES={f} is a file, not a folder"
+    monkeypatch.setenv("MOONRAKER_MJ_TABLES", str(f / "sub"))
+    rc, _, err = run(capsys, "table", "--quiet")
+    assert rc == 2 and f"MOONRAKER_MJ_TABLES={f / 'sub'}: cannot create the folder" in err
+
+
+def test_a_bad_home_variable_is_named_before_diagnosing(tmp_path, monkeypatch, capsys):
+    from moonraker_mj.synth import synth_one_wheel
+
+    data = synth_one_wheel(tmp_path / "ow")
+    f = tmp_path / "afile"
+    f.write_text("x")
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(f))
+    rc, _, err = run(capsys, "diagnose", str(data), "--quiet")
+    assert rc == 2 and err.strip() == f"moonraker diagnose: error: MOONRAKER_MJ_HOME={f} is a file, not a folder"
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / "soil").write_text("x")
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(home))
+    rc, _, err = run(capsys, "diagnose", str(data), "--quiet")
+    assert rc == 2 and f"MOONRAKER_MJ_HOME={home}: {home / 'soil'} is a file, not a folder" in err

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from .._io import check_output_dir
 from .._progress import Progress
 from ..errors import MoonrakerError
 from ..parameters import load_rover
@@ -158,11 +159,13 @@ def get_table(soil="toyoura", wheel="pfm2", options=None, *, rover="moonraker", 
     nominal = None
     if grid is None:
         grid, nominal = default_grid_for(model, rover)
+    env = None if directory or not os.environ.get("MOONRAKER_MJ_TABLES") else "MOONRAKER_MJ_TABLES"
     directory = Path(directory) if directory else default_table_dir()
     tid = table_id(table_spec(model, grid))
     path = directory / f"{tid}.npz"
     with _BUILD_LOCK:  # threads asking for the same table build it once
         if not rebuild and (path.exists() or path.with_suffix(".json").exists()):
             return ForceTable.load(path), path, False
+        check_output_dir(directory, "table folder", env=env)  # before the build, not after it
         table = build_force_table(model, grid, progress=progress, nominal_load=nominal)
         return table, table.save(directory), True

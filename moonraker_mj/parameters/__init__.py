@@ -55,7 +55,7 @@ def builtin_dir(kind: str) -> Path:
 
 
 def user_dir(kind: str | None = None) -> Path:
-    base = Path(os.environ.get("MOONRAKER_MJ_HOME", Path.home() / ".moonraker_mj"))
+    base = Path(os.environ.get("MOONRAKER_MJ_HOME") or Path.home() / ".moonraker_mj")
     return base / kind if kind else base
 
 

@@ -117,6 +117,15 @@ def test_unknown_set_lists_the_available_ones():
         load_soil("/nonexistent/x.toml")
 
 
+def test_an_empty_home_variable_means_the_default_folder(monkeypatch):
+    from pathlib import Path
+
+    from moonraker_mj.parameters import user_dir
+
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", "")
+    assert user_dir() == Path.home() / ".moonraker_mj"  # not "" (the current folder)
+
+
 def test_user_folder_adds_sets_and_may_not_shadow_builtins(user_home):
     (user_home / "soil").mkdir(parents=True)
     (user_home / "soil" / "my-sand.toml").write_text(GOOD_SOIL)
