@@ -24,11 +24,19 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def _model_string(text):
+    """argparse type: a --model string with at least a preset or an option (``,`` is not b0)."""
+    if not any(p.strip() for p in text.split(",")):
+        raise argparse.ArgumentTypeError(f"{text!r} is empty; give a preset such as b0 and/or NAME=VALUE options, "
+                                         "e.g. b0,shear=isotropic")
+    return text
+
+
 def _add_model_args(p, *, wheel_default="pfm2"):
     p.add_argument("--soil", default="toyoura", help="soil set name or .toml path (default: toyoura)")
     p.add_argument("--wheel", default=wheel_default,
                    help=f"wheel set name or .toml path (default: {wheel_default or 'the rover wheel, pfm2'})")
-    p.add_argument("--model", default=None,
+    p.add_argument("--model", default=None, type=_model_string,
                    help="model preset and options, e.g. 'b0' or 'b0,shear=isotropic' (default: b0)")
     p.add_argument("--gravity", type=float, default=None, help="gravity for γ = ρg [m/s²] (default 9.80665)")
 

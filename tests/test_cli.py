@@ -48,6 +48,8 @@ def test_wheel_text_and_grousered(capsys):
     (["wheel", "--load", "10", "--model", "c7"], "unknown model preset 'c7'"),
     (["wheel", "--load", "10", "--model", "b0,shear=foo"], "model option shear = 'foo' is not valid"),
     (["wheel", "--load", "10", "--model", "b0,colour=red"], "unknown model option 'colour'"),
+    (["wheel", "--load", "10", "--model", ","], "argument --model: ',' is empty; give a preset"),
+    (["run", "--model", ""], "argument --model: '' is empty"),
     (["wheel", "--soil", "cmu-lab-sand", "--load", "10"], "no Reece moduli"),
     (["wheel"], "give --load"),
     (["table", "--soil", "mud"], "unknown soil set"),

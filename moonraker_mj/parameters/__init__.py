@@ -8,7 +8,8 @@ Where sets are found, in order:
 3. the built-in sets in ``moonraker_mj/parameters/data/<kind>/``.
 
 A user set may not reuse the name of a built-in set (fitted sets never overwrite or
-shadow literature sets).
+shadow literature sets). A set is known by its file name: a ``name`` field, if given,
+must equal it.
 """
 
 from __future__ import annotations
@@ -146,6 +147,9 @@ def load_set(kind: str, name_or_path) -> ParameterSet:
         doc = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise MoonrakerError(f"{path}: not valid TOML ({e})") from None
+    if "name" in doc and doc["name"] != path.stem:  # a set is listed and chosen by its file name
+        raise MoonrakerError(f"{path}: name = {doc['name']!r} differs from the file name {path.stem!r}; "
+                             "make them equal (rename the file or change the name)")
     return parse_set(kind, doc, path=str(path), default_name=path.stem)
 
 
@@ -210,6 +214,12 @@ def _parse_value(path, key, raw, spec):
     if unit not in factors:
         raise MoonrakerError(f"{where}: unit {unit!r} not accepted; use one of {', '.join(factors)}")
     f = factors[unit]
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if unit == "deg" and number and 0 < value < spec.radians_below_deg:
+        raise MoonrakerError(f"{where} = {value:g} deg looks like radians ({value:g} rad = {math.degrees(value):.1f} "
+                             f"deg; valid range {'(' if spec.lo_open else '['}{spec.lo / f:g}, {spec.hi / f:g}"
+                             f"{')' if spec.hi_open else ']'} deg): "
+                             "give it in degrees, or write unit = \"rad\"")
     lo, hi = spec.lo / f, spec.hi / f  # range stated in the file's unit
     shown = "" if unit in ("1", "-", "count") else unit
     if spec.shape:

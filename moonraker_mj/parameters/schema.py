@@ -47,6 +47,9 @@ class FieldSpec:
     hi_open: bool = False
     shape: tuple[int, ...] = ()  # () scalar, (3,) vector, (4, 3) matrix
     equation: str = ""
+    # an angle given in deg below this looks like radians typed as degrees, and is refused
+    # (a friction angle under 1.5° is not a granular soil; 1.5 rad is beyond the valid range)
+    radians_below_deg: float = 0.0
 
 
 def _f(symbol, unit, description, lo, hi, required=True, **kw) -> Any:
@@ -78,7 +81,8 @@ class SoilParameters:
     """Soil parameters (SI).  Pressure law: Reece (k'c, k'phi) and/or Bekker (kc, kphi)."""
 
     c: float = _f("c", "Pa", "cohesion", 0.0, 1e5, equation="eq 14")
-    phi: float = _f("φ", "rad", "internal friction angle", 0.0, 60 * DEG, lo_open=True, equation="eq 14")
+    phi: float = _f("φ", "rad", "internal friction angle", 0.0, 60 * DEG, lo_open=True, equation="eq 14",
+                    radians_below_deg=1.5)
     n: float = _f("n", "1", "pressure-sinkage exponent", 0.2, 3.0, equation="eq 2-3")
     rho: float = _f("ρ", "kg/m^3", "bulk (mass) density; weight density γ = ρ g", 100.0, 4000.0, equation="eq 3, 24")
     a0: float = _f("a0", "1", "max-stress angle coefficient", 0.0, 1.0, equation="eq 13")

@@ -107,7 +107,7 @@ def test_wheel_and_rover_consistency_checks(tmp_path):
     text = (load_rover().meta.path and open(load_rover().meta.path).read())
     swapped = text.replace("[[0.19, 0.24, -0.06], [-0.17, 0.24", "[[-0.17, 0.24, -0.06], [0.19, 0.24")
     with pytest.raises(MoonrakerError, match="row 1.*numbering 1 front-left"):
-        load_rover(_write(tmp_path, swapped))
+        load_rover(_write(tmp_path, swapped, "moonraker.toml"))
 
 
 def test_unknown_set_lists_the_available_ones():
@@ -134,3 +134,34 @@ def test_user_folder_adds_sets_and_may_not_shadow_builtins(user_home):
     (user_home / "soil" / "toyoura.toml").write_text(GOOD_SOIL)
     with pytest.raises(MoonrakerError, match="shadows the built-in set 'toyoura'"):
         load_soil("toyoura")
+
+
+def test_a_name_field_must_match_the_file_name(tmp_path, user_home):
+    """A set is listed and chosen by its file name: a different name field is refused."""
+    (user_home / "soil").mkdir(parents=True)
+    (user_home / "soil" / "filename.toml").write_text('name = "othername"\n' + GOOD_SOIL)
+    with pytest.raises(MoonrakerError, match=r"filename\.toml: name = 'othername' differs from the file name "
+                                             r"'filename'"):
+        load_soil("filename")
+    with pytest.raises(MoonrakerError, match="differs from the file name"):
+        load_soil(_write(tmp_path, 'name = "othername"\n' + GOOD_SOIL, "mine.toml"))
+    assert load_soil(_write(tmp_path, 'name = "mine"\n' + GOOD_SOIL, "mine.toml")).name == "mine"
+
+
+@pytest.mark.parametrize("phi, ok", [("0.663", False), ("1.0", False), ("1.49", False), ("2", True),
+                                     ("38", True)])
+def test_a_friction_angle_in_degrees_that_looks_like_radians_is_refused(tmp_path, phi, ok):
+    path = _write(tmp_path, GOOD_SOIL.replace("phi = { value = 35", f"phi = {{ value = {phi}"))
+    if ok:
+        assert load_soil(path).values.phi == pytest.approx(math.radians(float(phi)))
+        return
+    with pytest.raises(MoonrakerError, match=rf"values\.phi = {float(phi):g} deg looks like radians .*valid range "
+                                             r"\(0, 60\] deg.*unit = \"rad\""):
+        load_soil(path)
+
+
+def test_a_friction_angle_in_radians_is_still_accepted(tmp_path):
+    deg = 'phi = { value = 35, unit = "deg" }'
+    assert load_soil(_write(tmp_path, GOOD_SOIL.replace(deg, "phi = 0.663"))).values.phi == 0.663
+    rad = 'phi = { value = 0.02, unit = "rad" }'  # a tiny angle can still be given, as radians
+    assert load_soil(_write(tmp_path, GOOD_SOIL.replace(deg, rad))).values.phi == 0.02
