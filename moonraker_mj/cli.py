@@ -24,11 +24,19 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def _model_string(text):
+    """argparse type: a --model string with at least a preset or an option (``,`` is not b0)."""
+    if not any(p.strip() for p in text.split(",")):
+        raise argparse.ArgumentTypeError(f"{text!r} is empty; give a preset such as b0 and/or NAME=VALUE options, "
+                                         "e.g. b0,shear=isotropic")
+    return text
+
+
 def _add_model_args(p, *, wheel_default="pfm2"):
     p.add_argument("--soil", default="toyoura", help="soil set name or .toml path (default: toyoura)")
     p.add_argument("--wheel", default=wheel_default,
                    help=f"wheel set name or .toml path (default: {wheel_default or 'the rover wheel, pfm2'})")
-    p.add_argument("--model", default=None,
+    p.add_argument("--model", default=None, type=_model_string,
                    help="model preset and options, e.g. 'b0' or 'b0,shear=isotropic' (default: b0)")
     p.add_argument("--gravity", type=float, default=None,
                    help="gravity [m/s²]: the rover's weight and the soil's γ = ρg (default 9.80665; 1.62 the Moon)")
@@ -500,22 +508,35 @@ def cmd_replay(args) -> int:
 
 # --- sets --------------------------------------------------------------------------------
 def cmd_sets(args) -> int:
-    from .parameters import available_sets, load_set
+    from .parameters import available_sets, builtin_dir, load_set, user_dir
 
     kinds = [args.kind] if args.kind else ["soil", "wheel", "rover"]
-    listing = {}
+    listing, invalid = {}, []
     for k in kinds:
         listing[k] = []
         for name, path in available_sets(k).items():
-            s = load_set(k, path)
+            try:
+                s = load_set(k, path)
+            except (MoonrakerError, OSError) as e:  # one bad user file must not hide the other sets
+                reason = str(e.strerror or e) if isinstance(e, OSError) else str(e)
+                reason = reason.removeprefix(f"{path}: ")
+                invalid.append({"kind": k, "name": name, "path": str(path), "error": reason})
+                continue
             listing[k].append({"name": name, "kind": s.meta.kind, "title": s.meta.title, "path": str(path)})
+        for path in sorted(user_dir(k).glob("*.toml")):
+            if (builtin_dir(k) / path.name).is_file():
+                invalid.append({"kind": k, "name": path.stem, "path": str(path),
+                                "error": f"shadows the built-in set {path.stem!r}; rename the file"})
     if args.json:
-        print(json.dumps(listing))
+        print(json.dumps({**listing, "invalid": invalid}))
     else:
         for k, items in listing.items():
             print(f"{k}:")
             for it in items:
                 print(f"  {it['name']:20s} {it['kind']:10s} {it['title']}")
+            for it in invalid:
+                if it["kind"] == k:
+                    print(f"  BAD  {it['path']}: {it['error']}")
     return 0
 
 
@@ -668,8 +689,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("file", help="recording (.rrd)")
     rp.add_argument("--web", action="store_true", help="serve the web viewer instead (works without a display)")
     rp.add_argument("--bind", default="127.0.0.1", help="address to serve on with --web")
-    rp.add_argument("--web-port", type=int, default=9090)
-    rp.add_argument("--port", type=int, default=9876, help="data port with --web")
+    rp.add_argument("--web-port", type=int, default=9090, help="web viewer port with --web, 1-65535 (default 9090)")
+    rp.add_argument("--port", type=int, default=9876, help="data port with --web, 1-65535 (default 9876)")
     rp.set_defaults(func=cmd_replay)
 
     s = sub.add_parser("sets", help="list the parameter sets (built-in and user)")
@@ -697,7 +718,31 @@ def _join_negative_values(argv):
     return out
 
 
+def _quiet_broken_pipe():
+    """Point stdout and stderr at /dev/null so that Python's flush at exit cannot fail again
+    (Python docs, "Note on SIGPIPE")."""
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            os.dup2(devnull, stream.fileno())
+        except (OSError, ValueError):  # not a real file (e.g. captured by a test)
+            pass
+    os.close(devnull)
+
+
 def main(argv=None) -> int:
+    try:
+        rc = _main(argv)
+        sys.stdout.flush()  # a closed pipe shows here, not in Python's flush at exit
+        return rc
+    except BrokenPipeError:  # `moonraker ... | head`: stop quietly, as other tools do
+        _quiet_broken_pipe()
+        return 141  # 128 + SIGPIPE: what a shell reports for a tool stopped by a closed pipe
+
+
+def _main(argv):
     argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
     try:
@@ -709,6 +754,8 @@ def main(argv=None) -> int:
     except MoonrakerError as e:
         print(f"moonraker {args.verb}: error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        raise
     except OSError as e:  # a file the user named could not be read or written
         where = f" {e.filename}" if getattr(e, "filename", None) else ""
         print(f"moonraker {args.verb}: error:{where} {e.strerror or e}", file=sys.stderr)

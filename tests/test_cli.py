@@ -7,6 +7,7 @@ import sys
 import pytest
 
 from moonraker_mj.cli import main
+from moonraker_mj.parameters import load_rover
 
 WHEEL_KEYS = {"sinkage_m", "Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm", "theta_f_deg", "theta_r_deg",
               "theta_m_deg"}
@@ -47,6 +48,8 @@ def test_wheel_text_and_grousered(capsys):
     (["wheel", "--load", "10", "--model", "c7"], "unknown model preset 'c7'"),
     (["wheel", "--load", "10", "--model", "b0,shear=foo"], "model option shear = 'foo' is not valid"),
     (["wheel", "--load", "10", "--model", "b0,colour=red"], "unknown model option 'colour'"),
+    (["wheel", "--load", "10", "--model", ","], "argument --model: ',' is empty; give a preset"),
+    (["run", "--model", ""], "argument --model: '' is empty"),
     (["wheel", "--soil", "cmu-lab-sand", "--model", "b0", "--load", "10"], "no Reece moduli"),
     (["wheel"], "give --load"),
     (["table", "--soil", "mud"], "unknown soil set"),
@@ -99,3 +102,73 @@ def test_sets_listing(capsys):
     rc, out, _ = run(capsys, "sets", "--json")
     d = json.loads(out)
     assert {"toyoura", "cmu-lab-sand", "jsme2005-regolith"} <= {s["name"] for s in d["soil"]}
+
+
+def test_sets_lists_the_good_sets_and_flags_bad_files(user_home, capsys):
+    """One bad user file does not hide the other sets: it is flagged (text and JSON), exit 0."""
+    (user_home / "soil").mkdir(parents=True)
+    (user_home / "rover").mkdir()
+    (user_home / "soil" / "broken.toml").write_text('kind = "measured"\n[values\n')
+    (user_home / "soil" / "toyoura.toml").write_text("")  # shadows the built-in set
+    rover = open(load_rover().meta.path).read().replace('name = "moonraker"', 'name = "light"')
+    (user_home / "rover" / "light.toml").write_text(rover.replace("value = 5.24", "value = 0"))
+    rc, out, err = run(capsys, "sets")
+    assert rc == 0, err
+    assert "toyoura" in out and "pfm2" in out and "moonraker" in out
+    assert f"BAD  {user_home / 'soil' / 'broken.toml'}: not valid TOML" in out
+    assert f"BAD  {user_home / 'rover' / 'light.toml'}: values.body_mass = 0 kg is outside" in out
+    assert "shadows the built-in set 'toyoura'" in out
+    rc, out, _ = run(capsys, "sets", "--kind", "soil", "--json")
+    d = json.loads(out)
+    assert rc == 0 and {"toyoura", "cmu-lab-sand"} <= {s["name"] for s in d["soil"]}
+    assert {(i["name"], i["kind"]) for i in d["invalid"]} == {("broken", "soil"), ("toyoura", "soil")}
+    assert all(i["path"] and i["error"] for i in d["invalid"])
+
+
+def test_sets_json_lists_no_invalid_files_when_all_are_good(user_home, capsys):
+    rc, out, _ = run(capsys, "sets", "--json")
+    assert rc == 0 and json.loads(out)["invalid"] == []
+
+
+@pytest.mark.parametrize("argv", [["sets"], ["sets", "--json"], ["wheel", "--load", "10", "--json"]])
+def test_a_closed_pipe_ends_the_command_quietly(argv):
+    """`moonraker sets | head -c 10`: no "Broken pipe" error, status 141 (128 + SIGPIPE)."""
+    p = subprocess.Popen([sys.executable, "-m", "moonraker_mj", *argv], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE)
+    p.stdout.close()  # the reader is gone before the command writes
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 141 and err == "", err
+
+
+def test_a_bad_table_folder_variable_is_named_before_building(tmp_path, monkeypatch, capsys):
+    from moonraker_mj.forcetable import build
+
+    def no_build(*a, **k):
+        raise AssertionError("the table was built before its folder was checked")
+
+    monkeypatch.setattr(build, "build_force_table", no_build)
+    f = tmp_path / "afile"
+    f.write_text("x")
+    monkeypatch.setenv("MOONRAKER_MJ_TABLES", str(f))
+    rc, _, err = run(capsys, "table", "--quiet")
+    assert rc == 2 and err.strip() == f"moonraker table: error: MOONRAKER_MJ_TABLES={f} is a file, not a folder"
+    monkeypatch.setenv("MOONRAKER_MJ_TABLES", str(f / "sub"))
+    rc, _, err = run(capsys, "table", "--quiet")
+    assert rc == 2 and f"MOONRAKER_MJ_TABLES={f / 'sub'}: cannot create the folder" in err
+
+
+def test_a_bad_home_variable_is_named_before_diagnosing(tmp_path, monkeypatch, capsys):
+    from moonraker_mj.synth import synth_one_wheel
+
+    data = synth_one_wheel(tmp_path / "ow")
+    f = tmp_path / "afile"
+    f.write_text("x")
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(f))
+    rc, _, err = run(capsys, "diagnose", str(data), "--quiet")
+    assert rc == 2 and err.strip() == f"moonraker diagnose: error: MOONRAKER_MJ_HOME={f} is a file, not a folder"
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / "soil").write_text("x")
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(home))
+    rc, _, err = run(capsys, "diagnose", str(data), "--quiet")
+    assert rc == 2 and f"MOONRAKER_MJ_HOME={home}: {home / 'soil'} is a file, not a folder" in err
