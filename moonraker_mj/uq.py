@@ -113,19 +113,41 @@ def load_covariance(path, soil: str | None = None) -> tuple[list[str], np.ndarra
     """``{"names": [...], "mean": [...], "covariance": [[...]]}`` (SI), as ``moonraker diagnose``
     writes it (``covariance.json`` of a fitted set); names are soil parameters or scales. A file
     that names its set (``"soil"``) must be used with that set (``soil``): a scale is relative to it."""
+    where = f"--covariance {path}"
+    p = Path(path).expanduser()
+    if not p.exists():
+        raise MoonrakerError(f"{where} does not exist")
+    if p.is_dir():
+        raise MoonrakerError(f"{where} is a folder, not a covariance file")
     try:
-        d = json.loads(Path(path).read_text(encoding="utf-8"))
-        names, mean, cov = list(d["names"]), np.asarray(d["mean"], float), np.asarray(d["covariance"], float)
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise MoonrakerError(f"--covariance {path}: not a covariance file ({type(e).__name__}: {e})") from None
+        d = json.loads(p.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise MoonrakerError(f"{where}: cannot read it ({e.strerror or e})") from None
+    except UnicodeDecodeError:
+        raise MoonrakerError(f"{where}: not a covariance file (not UTF-8 text)") from None
+    except json.JSONDecodeError as e:
+        raise MoonrakerError(f"{where}: not a covariance file (invalid JSON at line {e.lineno}, column {e.colno}: "
+                             f"{e.msg})") from None
+    if not isinstance(d, dict):
+        raise MoonrakerError(f"{where}: not a covariance file (a JSON object with names, mean, covariance)")
+    names = d.get("names")
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise MoonrakerError(f"{where} has no 'names' list (the parameter names, as strings)")
+    for n in names:
+        if names.count(n) > 1:
+            raise MoonrakerError(f"{where}: {n!r} appears {names.count(n)} times in 'names'; name each parameter once")
+    mean, cov = _number_array(d.get("mean")), _number_array(d.get("covariance"))
+    if mean is None or mean.shape != (len(names),):
+        raise MoonrakerError(f"{where}: 'mean' must be a list of {len(names)} numbers, one per name")
+    if cov is None or cov.shape != (len(names), len(names)):
+        raise MoonrakerError(f"{where}: 'covariance' must be a square N x N matrix of numbers, "
+                             f"N = number of names ({len(names)})")
     if d.get("soil") and not d.get("relative_to_set") and any(n in V.SCALES for n in names):
         raise MoonrakerError(f"--covariance {path}: written by an older version, whose scales are not relative to "
                              f"the fitted set {d['soil']!r} (they would apply twice); run `moonraker diagnose` again")
     if soil is not None and d.get("soil") not in (None, soil):
         raise MoonrakerError(f"--covariance {path} is about the soil set {d['soil']!r}, not {soil!r}: use "
                              f"--soil {d['soil']}")
-    if cov.shape != (len(names), len(names)) or mean.shape != (len(names),):
-        raise MoonrakerError(f"--covariance {path}: shapes of names, mean and covariance do not match")
     if not (np.all(np.isfinite(cov)) and np.all(np.isfinite(mean))):
         raise MoonrakerError(f"--covariance {path}: mean and covariance must be finite")
     for n, m in zip(names, mean):
@@ -133,8 +155,6 @@ def load_covariance(path, soil: str | None = None) -> tuple[list[str], np.ndarra
             raise MoonrakerError(f"--covariance {path}: {n!r} is not a soil parameter or scale; known: "
                                  f"{', '.join(V.variable_names())}")
         V.check_value(n, m, f"--covariance {path}: the mean ")
-    if len(set(names)) != len(names):
-        raise MoonrakerError(f"--covariance {path}: a name is repeated")
     if not np.allclose(cov, cov.T, rtol=1e-8, atol=0.0):
         raise MoonrakerError(f"--covariance {path}: the covariance is not symmetric")
     ev = np.linalg.eigvalsh(cov)
@@ -142,6 +162,24 @@ def load_covariance(path, soil: str | None = None) -> tuple[list[str], np.ndarra
         raise MoonrakerError(f"--covariance {path}: the covariance is not positive semi-definite "
                              f"(smallest eigenvalue {ev.min():.3g})")
     return names, mean, cov
+
+
+def _number_array(x):
+    """``x`` as a float array if it is a (nested, rectangular) list of numbers, else None."""
+    if not isinstance(x, list) or any(isinstance(v, (bool, str)) for v in _flat(x)):
+        return None
+    try:
+        return np.asarray(x, float)
+    except (TypeError, ValueError):  # ragged, or not numbers
+        return None
+
+
+def _flat(x):
+    for v in x:
+        if isinstance(v, list):
+            yield from _flat(v)
+        else:
+            yield v
 
 
 def _covariance_factor(cov):
@@ -194,10 +232,18 @@ def sample_soils(soil: ParameterSet, dists=(), covariance=None, n=32, seed=0) ->
         sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
         for nm, m, sdi in zip(cov_names, mean, sd):
             lo, hi, _, _ = V.bounds(nm)
-            if sdi > 0 and min(m - lo, hi - m) < 0.1 * sdi:
-                raise MoonrakerError(f"--covariance: the mean of {nm} ({m:g}) lies on its bound [{lo:g}, {hi:g}]: a "
-                                     "normal about it cannot be sampled in range without bias; leave it out of the "
-                                     "covariance (or give it with --vary as a truncated normal)")
+            unit = V.unit_of(nm)
+            if sdi > hi - lo:  # then at most 38 % of the normal lies in the range, wherever the mean is
+                raise MoonrakerError(f"--covariance: the standard deviation of {nm} ({sdi:g} {unit}) is larger than "
+                                     f"its whole valid range [{lo:g}, {hi:g}] {unit}, so most draws would fall "
+                                     "outside it; give a smaller variance (or leave it out of the covariance)")
+            if sdi > 0 and min(m - lo, hi - m) < 0.1 * sdi:  # within a tenth of an sd of a bound
+                bound = lo if m - lo < hi - m else hi
+                raise MoonrakerError(f"--covariance: the mean of {nm} ({m:g} {unit}) lies on its bound {bound:g} of "
+                                     f"the valid range [{lo:g}, {hi:g}] {unit} (closer than a tenth of its standard "
+                                     f"deviation {sdi:g}): a normal about it cannot be sampled in range without "
+                                     "bias; leave it out of the covariance (or give it with --vary as a truncated "
+                                     "normal)")
         L = _covariance_factor(cov)
         block = mean + norm.ppf(u[:, len(names):]) @ L.T
         rng = np.random.default_rng(seed + 7919)

@@ -153,7 +153,7 @@ def test_covariance_files_are_checked(tmp_path):
     f = tmp_path / "cov.json"
     for doc, pattern in (({"names": ["c", "n"], "mean": [100, 1.0], "covariance": [[1, 2], [2, 1]]},
                           "not positive semi-definite"),
-                         ({"names": ["c"], "mean": [100], "covariance": [[1, 2]]}, "shapes"),
+                         ({"names": ["c"], "mean": [100], "covariance": [[1, 2]]}, "square N x N matrix"),
                          ({"names": ["q"], "mean": [1], "covariance": [[1]]}, "not a soil parameter"),
                          ({"names": ["c"], "mean": [-5], "covariance": [[1]]}, "outside its valid range")):
         f.write_text(json.dumps(doc))
@@ -173,6 +173,43 @@ def test_covariance_files_are_checked(tmp_path):
     f.write_text(json.dumps({"names": ["k_scale"], "mean": [3.0], "covariance": [[0.01]], "soil": "toyoura-fit-1"}))
     with pytest.raises(MoonrakerError, match="older version"):
         load_covariance(f)
+
+
+def test_covariance_file_errors_are_plain_messages(tmp_path, capsys):
+    from moonraker_mj.uq import load_covariance
+
+    f = tmp_path / "cov.json"
+    for doc, pattern in (({"mean": [1.0], "covariance": [[1.0]]}, "has no 'names' list"),
+                         ({"names": ["phi", "c"], "mean": [0.6, 100], "covariance": [[1, 2], [3]]},
+                          r"'covariance' must be a square N x N matrix of numbers, N = number of names \(2\)"),
+                         ({"names": ["phi"], "mean": "0.6", "covariance": [[1e-4]]}, "'mean' must be a list of 1"),
+                         ({"names": ["phi", "phi"], "mean": [0.6, 0.6], "covariance": [[1e-4, 0], [0, 1e-4]]},
+                          "'phi' appears 2 times in 'names'"),
+                         ({"names": ["phi", "phi"], "mean": [0.6], "covariance": [[1e-4]]},  # not "shapes"
+                          "'phi' appears 2 times in 'names'"),
+                         ([1, 2], "not a covariance file")):
+        f.write_text(json.dumps(doc))
+        with pytest.raises(MoonrakerError, match=pattern) as e:
+            load_covariance(f)
+        assert "Error" not in str(e.value), e.value  # no Python exception names
+    f.write_text('{"names": ["phi"')
+    with pytest.raises(MoonrakerError, match="invalid JSON at line 1"):
+        load_covariance(f)
+    assert main(["uncertainty", "--covariance", str(tmp_path / "nosuch.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("nosuch.json does not exist") and "Error" not in err and "Errno" not in err
+
+
+def test_a_too_wide_covariance_names_its_spread_not_its_mean():
+    from moonraker_mj.parameters import load_soil
+    from moonraker_mj.uq import sample_soils
+
+    soil = load_soil("toyoura")
+    for var in (10.0, 100.0):  # sd 3.2 rad and 10 rad against phi's range (0, 1.05] rad
+        with pytest.raises(MoonrakerError, match=r"the standard deviation of phi \([0-9.]+ rad\) is larger than its "
+                                                 r"whole valid range \[0, 1.0472\] rad") as e:
+            sample_soils(soil, covariance=(["phi"], np.array([0.663225]), np.array([[var]])), n=4)
+        assert "lies on its bound" not in str(e.value)
 
 
 def test_sensitivity_ranks_every_parameter(tmp_path):
