@@ -367,7 +367,8 @@ def cmd_sensitivity(args) -> int:
     if args.workers is not None:
         check_range("--workers", args.workers, 1, 1024)
     base = _calibrated(_base_config(args, slope_deg=args.slope, heading_deg=args.heading, speed=args.speed), args)
-    params = [p.strip() for p in args.params.split(",") if p.strip()] if args.params else list(SENSITIVITY_PARAMS)
+    params = ([p.strip() for p in args.params.split(",") if p.strip()] if args.params is not None
+              else list(SENSITIVITY_PARAMS))
     if not params:
         raise MoonrakerError(f"--params {args.params!r}: give at least one parameter name")
     check_output_dir(args.out, "--out")  # fail now, not after the runs

@@ -199,6 +199,9 @@ def sample_soils(soil: ParameterSet, dists=(), covariance=None, n=32, seed=0) ->
     from scipy.stats import norm, qmc, truncnorm
 
     names = [d.name for d in dists]
+    for nm in names:
+        if names.count(nm) > 1:
+            raise MoonrakerError(f"--vary: {nm} is given {names.count(nm)} times; give each parameter once")
     cov_names = list(covariance[0]) if covariance else []
     dup = set(names) & set(cov_names)
     if dup:
@@ -430,6 +433,12 @@ def sensitivity(base: RunConfig, *, params=SENSITIVITY_PARAMS, points=5, distanc
     soil = base.soil if isinstance(base.soil, ParameterSet) else load_soil(base.soil)
     if not 2 <= points <= 50:
         raise MoonrakerError(f"--points = {points} is outside the valid range [2, 50]")
+    params = list(params)
+    if not params:
+        raise MoonrakerError("--params: give at least one parameter name")
+    for p in params:
+        if params.count(p) > 1:
+            raise MoonrakerError(f"--params: {p} is given {params.count(p)} times; give each parameter once")
     sets, meta = [soil], []
     for p in params:
         if p not in _LIT_RANGE:

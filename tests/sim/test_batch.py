@@ -212,6 +212,20 @@ def test_a_too_wide_covariance_names_its_spread_not_its_mean():
         assert "lies on its bound" not in str(e.value)
 
 
+def test_duplicate_and_empty_parameter_lists_are_refused(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)  # the default --out folder would go here
+    for argv, pattern in ((["sensitivity", "--params", ""], "--params '': give at least one parameter name"),
+                          (["sensitivity", "--params", "phi,phi", "--points", "2"],
+                           "--params: phi is given 2 times; give each parameter once"),
+                          (["uncertainty", "--vary", "phi=36:40deg", "--vary", "phi=30:31deg", "--samples", "2"],
+                           "--vary: phi is given 2 times; give each parameter once")):
+        assert main([*argv, "--quiet"]) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and pattern in err[0], err
+    with pytest.raises(MoonrakerError, match="give at least one parameter name"):
+        sensitivity(RunConfig(), params=())
+
+
 def test_sensitivity_ranks_every_parameter(tmp_path):
     res = sensitivity(RunConfig(slope_deg=20), params=("a1", "phi", "c"), points=3, distance=0.5)
     assert set(res["ranking"]) == {"a1", "phi", "c"} and res["ranking"][0] == "phi"
