@@ -339,24 +339,29 @@ def cmd_uncertainty(args) -> int:
         res["plot"] = plot_envelope(res, args.plot)
     res.pop("_runs")
     if args.json:
-        print(json.dumps(_json_clean(res)))
+        print(json.dumps(_json_deep(res), allow_nan=False))
         return 0
-    s, d = res["side_slip_m"], res["drift_angle_deg"]
+    s, d, nom = res["side_slip_m"], res["drift_angle_deg"], res["nominal"]
     print(f"{res['samples']} samples of {', '.join(res['parameters'])} on soil {res['soil']}, slope "
           f"{res['slope_deg']:g} deg, {res['distance_m']:g} m:")
-    print(f"  side slip {s.get('mean', float('nan')):.3f} ± {s.get('std', float('nan')):.3f} m "
-          f"(5-95 %: {s.get('p05', float('nan')):.3f}-{s.get('p95', float('nan')):.3f}); nominal "
-          f"{res['nominal']['side_slip_m']:.3f} m; drift angle {d.get('mean', float('nan')):.2f} ± "
-          f"{d.get('std', float('nan')):.2f} deg")
+    over = f" over the {s['n']} of {res['samples']} samples that completed it" if res["failed_samples"] else ""
+    sd = f"{s['std']:.3f}" if s["std"] == 0 or s["std"] >= 5e-4 else f"{s['std']:.1e}"  # not a false 0.000
+    print(f"  side slip {s['mean']:.3f} ± {sd} m{over} "
+          f"(5-95 %: {s['p05']:.3f}-{s['p95']:.3f}); nominal "
+          + (f"{nom['side_slip_m']:.3f} m" if nom["side_slip_m"] is not None else f"run failed ({nom['status']})")
+          + f"; drift angle {d['mean']:.2f} ± {d['std']:.2f} deg")
     if "probability_exceed" in res:
         lo, hi = res["probability_exceed_95ci"]
         print(f"  P(side slip > {res['threshold_m']:g} m over {res['distance_m']:g} m) = "
-              f"{res['probability_exceed']:.3f} (95 % interval {lo:.3f}-{hi:.3f})")
+              f"{res['probability_exceed']:.3f} (95 % interval {lo:.3f}-{hi:.3f})"
+              + (f"; the {res['failed_samples']} failed runs count as exceeding" if res["failed_samples"] else ""))
     if res.get("redrawn_samples") or res.get("truncated_probability"):
         trunc = ", ".join(f"{k} {100 * v:.1f} %" for k, v in res.get("truncated_probability", {}).items())
         print(f"  sampling: {res.get('redrawn_samples', 0)} covariance draws redrawn into range"
               + (f"; normal mass cut by the valid ranges: {trunc}" if trunc else ""))
     print(f"  runs: {res['status_counts']}; wall {res['wall_s']:.1f} s" + (f"; wrote {res['plot']}" if "plot" in res else ""))
+    for w in res["warnings"]:
+        print(f"  warning: {w}", file=sys.stderr)
     return 0
 
 
@@ -377,16 +382,25 @@ def cmd_sensitivity(args) -> int:
                       progress=say)
     res["plots"] = plot_sensitivity(res, args.out)
     if args.json:
-        print(json.dumps(_json_clean(res)))
+        print(json.dumps(_json_deep(res), allow_nan=False))
         return 0
+    s0 = res["nominal_side_slip_m"]
     print(f"side slip over {res['distance_m']:g} m on {res['slope_deg']:g} deg (nominal "
-          f"{res['nominal_side_slip_m']:.3f} m), most influential first:")
+          + (f"{s0:.3f} m" if s0 is not None else f"run failed: {res['nominal_status']}")
+          + "), most influential first:")
     for p in res["ranking"]:
         d = res["parameters"][p]
-        el = (f"elasticity {d['elasticity']:+.2f}" if math.isfinite(d["elasticity"]) else
-              f"slope {d['slope_m_per_unit']:+.3g} m per {d.get('unit', 'unit')} (nominal 0: no elasticity)")
-        print(f"  {p:12s} span {d['span_m']:.3f} m over its range, {el}")
+        failed = f"; {d['failed']} of {len(d['status'])} runs failed" if d["failed"] else ""
+        if d["span_m"] is None:
+            print(f"  {p:12s} no span: {d['elasticity_reason']}{failed}")
+            continue
+        el = (f"elasticity {d['elasticity']:+.2f}" if d["elasticity"] is not None else
+              f"slope {d['slope_m_per_unit']:+.3g} m per {d.get('unit', 'unit')} "
+              f"(no elasticity: {d['elasticity_reason']})")
+        print(f"  {p:12s} span {d['span_m']:.3f} m over its range, {el}{failed}")
     print(f"  wrote {len(res['plots'])} PNG files and sensitivity.json to {args.out}")
+    for w in res["warnings"]:
+        print(f"  warning: {w}", file=sys.stderr)
     return 0
 
 

@@ -311,6 +311,34 @@ def _side_slip_at(res, distance):
     return float(-(np.interp(distance, prog, y) - y[0]))
 
 
+def _outcome(res, distance) -> tuple[float | None, str]:
+    """(side slip over ``distance`` [m], status) of a run; the side slip is None for a run that
+    failed (its status: slid_away, tipped_over, ...) or ended "ok" short of the distance
+    (status ``did_not_arrive``)."""
+    status = res.summary["status"]
+    s = _side_slip_at(res, distance)
+    if status != "ok":
+        return None, status
+    if not math.isfinite(s):
+        return None, "did_not_arrive"
+    return s, "ok"
+
+
+def _counts(statuses) -> dict:
+    statuses = list(statuses)
+    return {s: statuses.count(s) for s in sorted(set(statuses))}
+
+
+def _count_text(counts: dict) -> str:
+    return ", ".join(f"{s} {k}" for s, k in counts.items())
+
+
+def _model_label(base: RunConfig) -> str:
+    from .terramechanics.options import DEFAULT_PRESET
+
+    return "the model options given" if isinstance(base.model, dict) else (base.model or DEFAULT_PRESET)
+
+
 def _stats(v):
     v = np.asarray(v, float)
     v = v[np.isfinite(v)]
@@ -343,24 +371,44 @@ def uncertainty(base: RunConfig, *, dists=(), covariance=None, n=32, seed=0, dis
     sets, vals, names, info = sample_soils(soil, dists, covariance, n=n, seed=seed)
     results = _run_samples(sets, base, distance=distance, workers=workers, progress=progress)
     nominal = _run_samples([soil], base, distance=distance, workers=1, progress=None)[0]
-    side = np.array([_side_slip_at(r, distance) for r in results])
+    outcomes = [_outcome(r, distance) for r in results]
+    status = [st for _, st in outcomes]
+    s_nom, st_nom = _outcome(nominal, distance)
+    side = np.array([np.nan if s is None else s for s, _ in outcomes])
+    ok = np.isfinite(side)
+    n_failed = int(np.sum(~ok))
+    if not ok.any():
+        raise MoonrakerError(f"no sample completed the {distance:g} m traverse on the {base.slope_deg:g} deg slope "
+                             f"(runs: {_count_text(_counts(status))}; the nominal run: {st_nom}), so there is no "
+                             "side slip to report; try a gentler --slope, a shorter --distance or other ranges")
     drift = np.array([math.degrees(math.atan2(s, distance)) if np.isfinite(s) else np.nan for s in side])
-    status = [r.summary["status"] for r in results]
+    warnings = []
+    if n_failed:
+        warnings.append(f"{n_failed} of {n} runs failed ({_count_text(_counts(s for s in status if s != 'ok'))}): "
+                        f"the statistics are over the {n - n_failed} that completed the traverse")
+    if st_nom != "ok":
+        warnings.append(f"the nominal run failed ({st_nom}): no nominal side slip")
+    # a parameter that varied without changing the traverse at all: the model in use ignores it here
+    varied = [nm for j, nm in enumerate(names) if np.ptp(vals[ok, j]) > 0]
+    if ok.sum() >= 2 and np.ptp(side[ok]) == 0.0 and varied:
+        warnings.append(f"the side slip is exactly the same in the {int(ok.sum())} completed samples although "
+                        f"{', '.join(varied)} varied: the model in use ({_model_label(base)}) does not depend on "
+                        f"{'it' if len(varied) == 1 else 'them'} in these runs")
     out = {
         "samples": n, "seed": seed, "distance_m": distance, "slope_deg": base.slope_deg,
         "heading_deg": base.heading_deg, "speed_m_s": base.speed, "soil": soil.name, "parameters": names,
         "distribution": [dataclasses.asdict(d) for d in dists],
         "covariance": None if not covariance else {"names": list(covariance[0]), "mean": covariance[1].tolist(),
                                                     "covariance": covariance[2].tolist()},
-        "nominal": {"side_slip_m": _side_slip_at(nominal, distance), "status": nominal.summary["status"]},
+        "nominal": {"side_slip_m": s_nom, "status": st_nom},
         "side_slip_m": _stats(side), "drift_angle_deg": _stats(drift),
-        "status_counts": {s: status.count(s) for s in sorted(set(status))},
+        "status_counts": _counts(status), "failed_samples": n_failed,
         "truncated_probability": info["truncated"], "redrawn_samples": info["redrawn"],
         "sample_values": vals.tolist(), "sample_side_slip_m": [None if not np.isfinite(s) else float(s) for s in side],
+        "sample_status": status, "warnings": warnings,
     }
     if threshold is not None:
-        ok = np.isfinite(side)
-        k = int(np.sum(side[ok] > threshold)) + int(np.sum(~ok))  # a run that did not finish counts as exceeding
+        k = int(np.sum(side[ok] > threshold)) + n_failed  # a run that did not finish counts as exceeding
         lo, hi = wilson_interval(k, n)
         out["threshold_m"] = threshold
         out["probability_exceed"] = k / n
@@ -393,7 +441,9 @@ def plot_envelope(result: dict, path) -> str:
         ax.fill_between(xs, np.percentile(Y, 5, axis=0), np.percentile(Y, 95, axis=0), alpha=0.3,
                         label="5–95 % envelope")
     x, y = nominal.column("x_m"), nominal.column("y_m")
-    ax.plot(np.abs(x - x[0]), y - y[0], "k", lw=1.5, label="nominal parameters")
+    st = result["nominal"]["status"]
+    ax.plot(np.abs(x - x[0]), y - y[0], "k", lw=1.5,
+            label="nominal parameters" + ("" if st == "ok" else f" (run failed: {st})"))
     if result.get("threshold_m") is not None:
         ax.axhline(-result["threshold_m"], color="r", ls="--", lw=1,
                    label=f"side slip {result['threshold_m']} m: P = {result['probability_exceed']:.2f}")
@@ -452,33 +502,56 @@ def sensitivity(base: RunConfig, *, params=SENSITIVITY_PARAMS, points=5, distanc
             sets.append(V.soil_variant(soil, {p: float(x)}, name=f"{soil.name}~{p}={x:.6g}"))
             meta.append((p, float(x)))
     results = _run_samples(sets, base, distance=distance, workers=workers, progress=progress)
-    s0 = _side_slip_at(results[0], distance)
+    outcomes = [_outcome(r, distance) for r in results]
+    s0, st0 = outcomes[0]
+    if all(side is None for side, _ in outcomes):
+        raise MoonrakerError(f"no run completed the {distance:g} m traverse on the {base.slope_deg:g} deg slope "
+                             f"(runs: {_count_text(_counts(st for _, st in outcomes))}), so there is no side slip "
+                             "to report; try a gentler --slope or a shorter --distance")
     out = {"slope_deg": base.slope_deg, "distance_m": distance, "soil": soil.name, "nominal_side_slip_m": s0,
-           "parameters": {}}
-    for (p, x), r in zip(meta, results[1:]):
+           "nominal_status": st0, "parameters": {}, "warnings": []}
+    if st0 != "ok":
+        out["warnings"].append(f"the nominal run failed ({st0}): no nominal side slip, so no elasticities")
+    for (p, x), (side, st) in zip(meta, outcomes[1:]):
         d = out["parameters"].setdefault(p, {"nominal": float(getattr(soil.values, p)), "unit": V.unit_of(p),
                                               "values": [], "side_slip_m": [], "status": []})
         d["values"].append(x)
-        d["side_slip_m"].append(_side_slip_at(r, distance))
-        d["status"].append(r.summary["status"])
+        d["side_slip_m"].append(side)
+        d["status"].append(st)
     ranking = []
     for p, d in out["parameters"].items():
-        ss = np.asarray(d["side_slip_m"], float)
+        ss = np.array([np.nan if v is None else v for v in d["side_slip_m"]], float)
         xs = np.asarray(d["values"], float)
         ok = np.isfinite(ss)
-        span = float(np.nanmax(ss) - np.nanmin(ss)) if ok.any() else float("nan")
+        d["failed"] = int(np.sum(~ok))
+        if d["failed"]:
+            out["warnings"].append(f"{p}: {d['failed']} of {len(ss)} runs failed "
+                                   f"({_count_text(_counts(st for st in d['status'] if st != 'ok'))})")
         # elasticity at the nominal value: d ln(side slip) / d ln(p), from the two nearest points
         # (undefined at a nominal value of 0, as c = 0: then only the slope d(side slip)/dp is given)
-        el = slope = float("nan")
+        span = slope = el = None
         if ok.sum() >= 2 and len(np.unique(xs[ok])) >= 2:
+            span = float(np.max(ss[ok]) - np.min(ss[ok]))
             slope = float(np.interp(d["nominal"], xs[ok], np.gradient(ss[ok], xs[ok])))
-            if d["nominal"] != 0 and s0:
-                el = slope * d["nominal"] / s0
+            if st0 != "ok":
+                why = f"the nominal run failed ({st0})"
+            elif d["nominal"] == 0:
+                why = f"the nominal {p} is 0"
+            elif s0 == 0:
+                why = "the nominal side slip is 0"
+            else:
+                el, why = slope * d["nominal"] / s0, None
+        elif ok.sum() < 2:
+            why = f"fewer than 2 of its {len(ss)} runs completed the traverse"
+        else:
+            why = f"its range is the single value {xs[0]:g}"
         d["span_m"] = span
         d["slope_m_per_unit"] = slope
         d["elasticity"] = el
+        if why:
+            d["elasticity_reason"] = why
         ranking.append((p, span))
-    out["ranking"] = [p for p, _ in sorted(ranking, key=lambda t: -(t[1] if np.isfinite(t[1]) else -1))]
+    out["ranking"] = [p for p, _ in sorted(ranking, key=lambda t: -(t[1] if t[1] is not None else -1))]
     out["wall_s"] = time.perf_counter() - t0
     return out
 
@@ -498,12 +571,14 @@ def plot_sensitivity(result: dict, out_dir) -> list[str]:
         d = result["parameters"][p]
         scale, unit = _DISPLAY.get(p, (1.0, ""))
         fig, ax = plt.subplots(figsize=(4.8, 3.4))
-        ax.plot(np.asarray(d["values"]) * scale, d["side_slip_m"], "o-")
+        side = np.array([np.nan if v is None else v for v in d["side_slip_m"]], float)  # a failed run: a gap
+        ax.plot(np.asarray(d["values"]) * scale, side, "o-")
         ax.axvline(d["nominal"] * scale, color="0.5", ls=":", label="nominal")
         ax.set_xlabel(f"{p} [{unit}]" if unit else p)
         ax.set_ylabel(f"side slip over {result['distance_m']} m [m]")
-        ax.set_title(f"Sensitivity #{rank}: {p} (slope {result['slope_deg']} deg, span {d['span_m']:.3f} m)",
-                     fontsize=9)
+        span = "span n/a" if d["span_m"] is None else f"span {d['span_m']:.3f} m"
+        failed = f", {d['failed']} of {len(side)} runs failed" if d.get("failed") else ""
+        ax.set_title(f"Sensitivity #{rank}: {p} (slope {result['slope_deg']} deg, {span}{failed})", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
         files.append(_save_png(fig, out / f"sensitivity_{rank:02d}_{p}.png"))

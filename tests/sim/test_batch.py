@@ -104,6 +104,7 @@ def test_uncertainty_with_zero_spread_is_the_nominal_run():
     res = uncertainty(base, dists=[parse_vary("phi=38:38deg"), parse_vary("c=0~0Pa")], n=4, distance=0.5)
     assert res["side_slip_m"]["std"] == 0.0
     assert res["side_slip_m"]["mean"] == res["nominal"]["side_slip_m"]
+    assert res["warnings"] == [] and res["failed_samples"] == 0  # nothing varied: no "without effect" warning
     res = uncertainty(base, dists=[parse_vary("phi=34:42deg")], n=8, distance=0.5, threshold=0.16)
     side = np.array(res["sample_side_slip_m"])
     phi = np.array(res["sample_values"])[:, 0]
@@ -175,6 +176,14 @@ def test_covariance_files_are_checked(tmp_path):
         load_covariance(f)
 
 
+def _strict_json(text):
+    """json.loads that refuses NaN and Infinity (which are not JSON)."""
+    def refuse(c):
+        raise ValueError(f"{c} in JSON output")
+
+    return json.loads(text, parse_constant=refuse)
+
+
 def test_covariance_file_errors_are_plain_messages(tmp_path, capsys):
     from moonraker_mj.uq import load_covariance
 
@@ -224,6 +233,76 @@ def test_duplicate_and_empty_parameter_lists_are_refused(tmp_path, monkeypatch, 
         assert len(err) == 1 and pattern in err[0], err
     with pytest.raises(MoonrakerError, match="give at least one parameter name"):
         sensitivity(RunConfig(), params=())
+
+
+def test_failed_runs_are_counted_not_nan(tmp_path, capsys):
+    """Runs that slide away are counted with their status; the statistics are over the others;
+    JSON has null (never NaN); when every run fails it is an error."""
+    base = RunConfig(slope_deg=33)
+    res = uncertainty(base, dists=[parse_vary("phi=30:36deg")], n=4, distance=0.3, threshold=0.4)
+    st = res["sample_status"]
+    k = st.count("ok")
+    assert 0 < k < 4 and res["failed_samples"] == 4 - k and res["status_counts"]["slid_away"] == 4 - k
+    assert res["side_slip_m"]["n"] == k and np.isfinite(res["side_slip_m"]["mean"])
+    assert [s is None for s in res["sample_side_slip_m"]] == [x != "ok" for x in st]
+    assert any(f"{4 - k} of 4 runs failed (slid_away {4 - k})" in w for w in res["warnings"])
+    assert res["probability_exceed"] == 1.0  # every completed run exceeds 0.4 m, a failed one counts as exceeding
+    # the nominal phi (38 deg) slides away on 36 deg, phi 41-42 deg holds
+    assert main(["uncertainty", "--slope", "36", "--vary", "phi=41:42deg", "--samples", "2", "--distance", "0.3",
+                 "--quiet", "--json"]) == 0
+    d = _strict_json(capsys.readouterr().out)
+    assert d["nominal"] == {"side_slip_m": None, "status": "slid_away"} and d["side_slip_m"]["n"] == 2
+    assert any("nominal run failed (slid_away)" in w for w in d["warnings"])
+    for argv in (["uncertainty", "--vary", "phi=36:40deg", "--samples", "2", "--json"],
+                 ["sensitivity", "--params", "a1", "--points", "2", "--out", str(tmp_path / "s40")]):
+        assert main([*argv, "--slope", "40", "--distance", "0.3", "--quiet"]) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and len(err.strip().splitlines()) == 1, err
+        assert "completed the 0.3 m traverse" in err and "slid_away" in err and "nan" not in err.lower()
+
+
+def test_sensitivity_with_failed_runs_and_undefined_elasticities(tmp_path, capsys):
+    """On 36 deg the nominal set slides away: no elasticities (null, with the reason), no NaN
+    in the JSON printed or written."""
+    out = tmp_path / "s36"
+    assert main(["sensitivity", "--slope", "36", "--params", "phi", "--points", "3", "--distance", "0.3",
+                 "--out", str(out), "--quiet"]) == 0
+    text, err = capsys.readouterr()
+    assert "nan" not in text.lower() and "nominal run failed: slid_away" in text and "warning:" in err
+    d = _strict_json((out / "sensitivity.json").read_text())
+    assert d["nominal_side_slip_m"] is None and d["nominal_status"] == "slid_away"
+    phi = d["parameters"]["phi"]
+    assert phi["status"][-1] == "ok" and phi["failed"] == phi["status"].count("slid_away") > 0
+    assert phi["elasticity"] is None and phi["elasticity_reason"]
+    assert [s is None for s in phi["side_slip_m"]] == [s != "ok" for s in phi["status"]]
+
+
+def test_a_varied_parameter_without_effect_is_named(capsys):
+    """b0 clips kx(beta), ky(beta) at beta_clip; above the slip angles of the traverse it
+    changes nothing: the exactly zero spread is reported as a warning, not a silent ± 0.000."""
+    argv = ["uncertainty", "--vary", "beta_clip=0.8:1.0", "--samples", "2", "--distance", "0.3", "--quiet"]
+    assert main([*argv, "--json"]) == 0
+    d = _strict_json(capsys.readouterr().out)
+    assert d["side_slip_m"]["std"] == 0.0 and len(d["warnings"]) == 1
+    assert "beta_clip varied: the model in use (b0) does not depend on it" in d["warnings"][0]
+    assert main(argv) == 0
+    out, err = capsys.readouterr()
+    assert "± 0.000 m" in out and "warning:" in err and "beta_clip" in err
+
+
+def test_a_run_short_of_the_distance_is_a_failed_run():
+    from moonraker_mj.uq import _outcome
+
+    class Run:
+        def __init__(self, status, x):
+            self.summary, self._x = {"status": status}, np.asarray(x, float)
+
+        def column(self, name):
+            return self._x if name == "x_m" else -0.1 * self._x
+
+    assert _outcome(Run("ok", [0.0, 0.5]), 0.3) == (pytest.approx(0.03), "ok")
+    assert _outcome(Run("ok", [0.0, 0.2]), 0.3) == (None, "did_not_arrive")
+    assert _outcome(Run("tipped_over", [0.0, 0.5]), 0.3) == (None, "tipped_over")
 
 
 def test_sensitivity_ranks_every_parameter(tmp_path):
