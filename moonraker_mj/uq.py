@@ -582,5 +582,12 @@ def plot_sensitivity(result: dict, out_dir) -> list[str]:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
         files.append(_save_png(fig, out / f"sensitivity_{rank:02d}_{p}.png"))
-    write_json_atomic(out / "sensitivity.json", result)
+    write_json_atomic(out / "sensitivity.json", result)  # no NaN in it: a missing value is null
+    # the plots of an earlier run into this folder (other parameters or ranks) would mix in: remove
+    # them; only files named as this function names them
+    own = re.compile(rf"^sensitivity_\d{{2}}_(?:{'|'.join(map(re.escape, _LIT_RANGE))})\.png$")
+    keep = {Path(f).name for f in files}
+    for f in out.iterdir():
+        if own.match(f.name) and f.name not in keep and f.is_file() and not f.is_symlink():
+            f.unlink()
     return files

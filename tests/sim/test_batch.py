@@ -277,6 +277,25 @@ def test_sensitivity_with_failed_runs_and_undefined_elasticities(tmp_path, capsy
     assert [s is None for s in phi["side_slip_m"]] == [s != "ok" for s in phi["status"]]
 
 
+def test_sensitivity_c_has_no_elasticity_and_stale_plots_are_removed(tmp_path, capsys):
+    out = tmp_path / "sens"
+    out.mkdir()
+    stale = ["sensitivity_01_phi.png", "sensitivity_02_c.png", "sensitivity_03_a1.png"]  # an earlier run's
+    other = ["sensitivity_09_mine.png", "sensitivity_01_phi.png.bak", "notes.txt", "sensitivity_1_c.png"]
+    for f in stale + other:
+        (out / f).write_text("x")
+    assert main(["sensitivity", "--params", "a1,c", "--points", "2", "--distance", "0.3", "--out", str(out),
+                 "--quiet", "--json"]) == 0
+    d = _strict_json(capsys.readouterr().out)
+    assert _strict_json((out / "sensitivity.json").read_text())["parameters"]["c"]["elasticity"] is None
+    c = d["parameters"]["c"]
+    assert c["elasticity"] is None and c["elasticity_reason"] == "the nominal c is 0"
+    assert c["slope_m_per_unit"] < 0 and np.isfinite(d["parameters"]["a1"]["elasticity"])
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(["sensitivity.json", "sensitivity_01_c.png", "sensitivity_02_a1.png", *other])
+    assert (out / "sensitivity_01_c.png").stat().st_size > 5000  # the new plot, not the stale file
+
+
 def test_a_varied_parameter_without_effect_is_named(capsys):
     """b0 clips kx(beta), ky(beta) at beta_clip; above the slip angles of the traverse it
     changes nothing: the exactly zero spread is reported as a warning, not a silent ± 0.000."""
