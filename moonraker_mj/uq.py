@@ -113,19 +113,41 @@ def load_covariance(path, soil: str | None = None) -> tuple[list[str], np.ndarra
     """``{"names": [...], "mean": [...], "covariance": [[...]]}`` (SI), as ``moonraker diagnose``
     writes it (``covariance.json`` of a fitted set); names are soil parameters or scales. A file
     that names its set (``"soil"``) must be used with that set (``soil``): a scale is relative to it."""
+    where = f"--covariance {path}"
+    p = Path(path).expanduser()
+    if not p.exists():
+        raise MoonrakerError(f"{where} does not exist")
+    if p.is_dir():
+        raise MoonrakerError(f"{where} is a folder, not a covariance file")
     try:
-        d = json.loads(Path(path).read_text(encoding="utf-8"))
-        names, mean, cov = list(d["names"]), np.asarray(d["mean"], float), np.asarray(d["covariance"], float)
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise MoonrakerError(f"--covariance {path}: not a covariance file ({type(e).__name__}: {e})") from None
+        d = json.loads(p.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise MoonrakerError(f"{where}: cannot read it ({e.strerror or e})") from None
+    except UnicodeDecodeError:
+        raise MoonrakerError(f"{where}: not a covariance file (not UTF-8 text)") from None
+    except json.JSONDecodeError as e:
+        raise MoonrakerError(f"{where}: not a covariance file (invalid JSON at line {e.lineno}, column {e.colno}: "
+                             f"{e.msg})") from None
+    if not isinstance(d, dict):
+        raise MoonrakerError(f"{where}: not a covariance file (a JSON object with names, mean, covariance)")
+    names = d.get("names")
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise MoonrakerError(f"{where} has no 'names' list (the parameter names, as strings)")
+    for n in names:
+        if names.count(n) > 1:
+            raise MoonrakerError(f"{where}: {n!r} appears {names.count(n)} times in 'names'; name each parameter once")
+    mean, cov = _number_array(d.get("mean")), _number_array(d.get("covariance"))
+    if mean is None or mean.shape != (len(names),):
+        raise MoonrakerError(f"{where}: 'mean' must be a list of {len(names)} numbers, one per name")
+    if cov is None or cov.shape != (len(names), len(names)):
+        raise MoonrakerError(f"{where}: 'covariance' must be a square N x N matrix of numbers, "
+                             f"N = number of names ({len(names)})")
     if d.get("soil") and not d.get("relative_to_set") and any(n in V.SCALES for n in names):
         raise MoonrakerError(f"--covariance {path}: written by an older version, whose scales are not relative to "
                              f"the fitted set {d['soil']!r} (they would apply twice); run `moonraker diagnose` again")
     if soil is not None and d.get("soil") not in (None, soil):
         raise MoonrakerError(f"--covariance {path} is about the soil set {d['soil']!r}, not {soil!r}: use "
                              f"--soil {d['soil']}")
-    if cov.shape != (len(names), len(names)) or mean.shape != (len(names),):
-        raise MoonrakerError(f"--covariance {path}: shapes of names, mean and covariance do not match")
     if not (np.all(np.isfinite(cov)) and np.all(np.isfinite(mean))):
         raise MoonrakerError(f"--covariance {path}: mean and covariance must be finite")
     for n, m in zip(names, mean):
@@ -133,8 +155,6 @@ def load_covariance(path, soil: str | None = None) -> tuple[list[str], np.ndarra
             raise MoonrakerError(f"--covariance {path}: {n!r} is not a soil parameter or scale; known: "
                                  f"{', '.join(V.variable_names())}")
         V.check_value(n, m, f"--covariance {path}: the mean ")
-    if len(set(names)) != len(names):
-        raise MoonrakerError(f"--covariance {path}: a name is repeated")
     if not np.allclose(cov, cov.T, rtol=1e-8, atol=0.0):
         raise MoonrakerError(f"--covariance {path}: the covariance is not symmetric")
     ev = np.linalg.eigvalsh(cov)
@@ -142,6 +162,24 @@ def load_covariance(path, soil: str | None = None) -> tuple[list[str], np.ndarra
         raise MoonrakerError(f"--covariance {path}: the covariance is not positive semi-definite "
                              f"(smallest eigenvalue {ev.min():.3g})")
     return names, mean, cov
+
+
+def _number_array(x):
+    """``x`` as a float array if it is a (nested, rectangular) list of numbers, else None."""
+    if not isinstance(x, list) or any(isinstance(v, (bool, str)) for v in _flat(x)):
+        return None
+    try:
+        return np.asarray(x, float)
+    except (TypeError, ValueError):  # ragged, or not numbers
+        return None
+
+
+def _flat(x):
+    for v in x:
+        if isinstance(v, list):
+            yield from _flat(v)
+        else:
+            yield v
 
 
 def _covariance_factor(cov):
@@ -161,6 +199,9 @@ def sample_soils(soil: ParameterSet, dists=(), covariance=None, n=32, seed=0) ->
     from scipy.stats import norm, qmc, truncnorm
 
     names = [d.name for d in dists]
+    for nm in names:
+        if names.count(nm) > 1:
+            raise MoonrakerError(f"--vary: {nm} is given {names.count(nm)} times; give each parameter once")
     cov_names = list(covariance[0]) if covariance else []
     dup = set(names) & set(cov_names)
     if dup:
@@ -194,10 +235,18 @@ def sample_soils(soil: ParameterSet, dists=(), covariance=None, n=32, seed=0) ->
         sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
         for nm, m, sdi in zip(cov_names, mean, sd):
             lo, hi, _, _ = V.bounds(nm)
-            if sdi > 0 and min(m - lo, hi - m) < 0.1 * sdi:
-                raise MoonrakerError(f"--covariance: the mean of {nm} ({m:g}) lies on its bound [{lo:g}, {hi:g}]: a "
-                                     "normal about it cannot be sampled in range without bias; leave it out of the "
-                                     "covariance (or give it with --vary as a truncated normal)")
+            unit = V.unit_of(nm)
+            if sdi > hi - lo:  # then at most 38 % of the normal lies in the range, wherever the mean is
+                raise MoonrakerError(f"--covariance: the standard deviation of {nm} ({sdi:g} {unit}) is larger than "
+                                     f"its whole valid range [{lo:g}, {hi:g}] {unit}, so most draws would fall "
+                                     "outside it; give a smaller variance (or leave it out of the covariance)")
+            if sdi > 0 and min(m - lo, hi - m) < 0.1 * sdi:  # within a tenth of an sd of a bound
+                bound = lo if m - lo < hi - m else hi
+                raise MoonrakerError(f"--covariance: the mean of {nm} ({m:g} {unit}) lies on its bound {bound:g} of "
+                                     f"the valid range [{lo:g}, {hi:g}] {unit} (closer than a tenth of its standard "
+                                     f"deviation {sdi:g}): a normal about it cannot be sampled in range without "
+                                     "bias; leave it out of the covariance (or give it with --vary as a truncated "
+                                     "normal)")
         L = _covariance_factor(cov)
         block = mean + norm.ppf(u[:, len(names):]) @ L.T
         rng = np.random.default_rng(seed + 7919)
@@ -262,6 +311,34 @@ def _side_slip_at(res, distance):
     return float(-(np.interp(distance, prog, y) - y[0]))
 
 
+def _outcome(res, distance) -> tuple[float | None, str]:
+    """(side slip over ``distance`` [m], status) of a run; the side slip is None for a run that
+    failed (its status: slid_away, tipped_over, ...) or ended "ok" short of the distance
+    (status ``did_not_arrive``)."""
+    status = res.summary["status"]
+    s = _side_slip_at(res, distance)
+    if status != "ok":
+        return None, status
+    if not math.isfinite(s):
+        return None, "did_not_arrive"
+    return s, "ok"
+
+
+def _counts(statuses) -> dict:
+    statuses = list(statuses)
+    return {s: statuses.count(s) for s in sorted(set(statuses))}
+
+
+def _count_text(counts: dict) -> str:
+    return ", ".join(f"{s} {k}" for s, k in counts.items())
+
+
+def _model_label(base: RunConfig) -> str:
+    from .terramechanics.options import DEFAULT_PRESET
+
+    return "the model options given" if isinstance(base.model, dict) else (base.model or DEFAULT_PRESET)
+
+
 def _stats(v):
     v = np.asarray(v, float)
     v = v[np.isfinite(v)]
@@ -294,24 +371,44 @@ def uncertainty(base: RunConfig, *, dists=(), covariance=None, n=32, seed=0, dis
     sets, vals, names, info = sample_soils(soil, dists, covariance, n=n, seed=seed)
     results = _run_samples(sets, base, distance=distance, workers=workers, progress=progress)
     nominal = _run_samples([soil], base, distance=distance, workers=1, progress=None)[0]
-    side = np.array([_side_slip_at(r, distance) for r in results])
+    outcomes = [_outcome(r, distance) for r in results]
+    status = [st for _, st in outcomes]
+    s_nom, st_nom = _outcome(nominal, distance)
+    side = np.array([np.nan if s is None else s for s, _ in outcomes])
+    ok = np.isfinite(side)
+    n_failed = int(np.sum(~ok))
+    if not ok.any():
+        raise MoonrakerError(f"no sample completed the {distance:g} m traverse on the {base.slope_deg:g} deg slope "
+                             f"(runs: {_count_text(_counts(status))}; the nominal run: {st_nom}), so there is no "
+                             "side slip to report; try a gentler --slope, a shorter --distance or other ranges")
     drift = np.array([math.degrees(math.atan2(s, distance)) if np.isfinite(s) else np.nan for s in side])
-    status = [r.summary["status"] for r in results]
+    warnings = []
+    if n_failed:
+        warnings.append(f"{n_failed} of {n} runs failed ({_count_text(_counts(s for s in status if s != 'ok'))}): "
+                        f"the statistics are over the {n - n_failed} that completed the traverse")
+    if st_nom != "ok":
+        warnings.append(f"the nominal run failed ({st_nom}): no nominal side slip")
+    # a parameter that varied without changing the traverse at all: the model in use ignores it here
+    varied = [nm for j, nm in enumerate(names) if np.ptp(vals[ok, j]) > 0]
+    if ok.sum() >= 2 and np.ptp(side[ok]) == 0.0 and varied:
+        warnings.append(f"the side slip is exactly the same in the {int(ok.sum())} completed samples although "
+                        f"{', '.join(varied)} varied: the model in use ({_model_label(base)}) does not depend on "
+                        f"{'it' if len(varied) == 1 else 'them'} in these runs")
     out = {
         "samples": n, "seed": seed, "distance_m": distance, "slope_deg": base.slope_deg,
         "heading_deg": base.heading_deg, "speed_m_s": base.speed, "soil": soil.name, "parameters": names,
         "distribution": [dataclasses.asdict(d) for d in dists],
         "covariance": None if not covariance else {"names": list(covariance[0]), "mean": covariance[1].tolist(),
                                                     "covariance": covariance[2].tolist()},
-        "nominal": {"side_slip_m": _side_slip_at(nominal, distance), "status": nominal.summary["status"]},
+        "nominal": {"side_slip_m": s_nom, "status": st_nom},
         "side_slip_m": _stats(side), "drift_angle_deg": _stats(drift),
-        "status_counts": {s: status.count(s) for s in sorted(set(status))},
+        "status_counts": _counts(status), "failed_samples": n_failed,
         "truncated_probability": info["truncated"], "redrawn_samples": info["redrawn"],
         "sample_values": vals.tolist(), "sample_side_slip_m": [None if not np.isfinite(s) else float(s) for s in side],
+        "sample_status": status, "warnings": warnings,
     }
     if threshold is not None:
-        ok = np.isfinite(side)
-        k = int(np.sum(side[ok] > threshold)) + int(np.sum(~ok))  # a run that did not finish counts as exceeding
+        k = int(np.sum(side[ok] > threshold)) + n_failed  # a run that did not finish counts as exceeding
         lo, hi = wilson_interval(k, n)
         out["threshold_m"] = threshold
         out["probability_exceed"] = k / n
@@ -344,7 +441,9 @@ def plot_envelope(result: dict, path) -> str:
         ax.fill_between(xs, np.percentile(Y, 5, axis=0), np.percentile(Y, 95, axis=0), alpha=0.3,
                         label="5–95 % envelope")
     x, y = nominal.column("x_m"), nominal.column("y_m")
-    ax.plot(np.abs(x - x[0]), y - y[0], "k", lw=1.5, label="nominal parameters")
+    st = result["nominal"]["status"]
+    ax.plot(np.abs(x - x[0]), y - y[0], "k", lw=1.5,
+            label="nominal parameters" + ("" if st == "ok" else f" (run failed: {st})"))
     if result.get("threshold_m") is not None:
         ax.axhline(-result["threshold_m"], color="r", ls="--", lw=1,
                    label=f"side slip {result['threshold_m']} m: P = {result['probability_exceed']:.2f}")
@@ -384,6 +483,12 @@ def sensitivity(base: RunConfig, *, params=SENSITIVITY_PARAMS, points=5, distanc
     soil = base.soil if isinstance(base.soil, ParameterSet) else load_soil(base.soil)
     if not 2 <= points <= 50:
         raise MoonrakerError(f"--points = {points} is outside the valid range [2, 50]")
+    params = list(params)
+    if not params:
+        raise MoonrakerError("--params: give at least one parameter name")
+    for p in params:
+        if params.count(p) > 1:
+            raise MoonrakerError(f"--params: {p} is given {params.count(p)} times; give each parameter once")
     sets, meta = [soil], []
     for p in params:
         if p not in _LIT_RANGE:
@@ -397,33 +502,56 @@ def sensitivity(base: RunConfig, *, params=SENSITIVITY_PARAMS, points=5, distanc
             sets.append(V.soil_variant(soil, {p: float(x)}, name=f"{soil.name}~{p}={x:.6g}"))
             meta.append((p, float(x)))
     results = _run_samples(sets, base, distance=distance, workers=workers, progress=progress)
-    s0 = _side_slip_at(results[0], distance)
+    outcomes = [_outcome(r, distance) for r in results]
+    s0, st0 = outcomes[0]
+    if all(side is None for side, _ in outcomes):
+        raise MoonrakerError(f"no run completed the {distance:g} m traverse on the {base.slope_deg:g} deg slope "
+                             f"(runs: {_count_text(_counts(st for _, st in outcomes))}), so there is no side slip "
+                             "to report; try a gentler --slope or a shorter --distance")
     out = {"slope_deg": base.slope_deg, "distance_m": distance, "soil": soil.name, "nominal_side_slip_m": s0,
-           "parameters": {}}
-    for (p, x), r in zip(meta, results[1:]):
+           "nominal_status": st0, "parameters": {}, "warnings": []}
+    if st0 != "ok":
+        out["warnings"].append(f"the nominal run failed ({st0}): no nominal side slip, so no elasticities")
+    for (p, x), (side, st) in zip(meta, outcomes[1:]):
         d = out["parameters"].setdefault(p, {"nominal": float(getattr(soil.values, p)), "unit": V.unit_of(p),
                                               "values": [], "side_slip_m": [], "status": []})
         d["values"].append(x)
-        d["side_slip_m"].append(_side_slip_at(r, distance))
-        d["status"].append(r.summary["status"])
+        d["side_slip_m"].append(side)
+        d["status"].append(st)
     ranking = []
     for p, d in out["parameters"].items():
-        ss = np.asarray(d["side_slip_m"], float)
+        ss = np.array([np.nan if v is None else v for v in d["side_slip_m"]], float)
         xs = np.asarray(d["values"], float)
         ok = np.isfinite(ss)
-        span = float(np.nanmax(ss) - np.nanmin(ss)) if ok.any() else float("nan")
+        d["failed"] = int(np.sum(~ok))
+        if d["failed"]:
+            out["warnings"].append(f"{p}: {d['failed']} of {len(ss)} runs failed "
+                                   f"({_count_text(_counts(st for st in d['status'] if st != 'ok'))})")
         # elasticity at the nominal value: d ln(side slip) / d ln(p), from the two nearest points
         # (undefined at a nominal value of 0, as c = 0: then only the slope d(side slip)/dp is given)
-        el = slope = float("nan")
+        span = slope = el = None
         if ok.sum() >= 2 and len(np.unique(xs[ok])) >= 2:
+            span = float(np.max(ss[ok]) - np.min(ss[ok]))
             slope = float(np.interp(d["nominal"], xs[ok], np.gradient(ss[ok], xs[ok])))
-            if d["nominal"] != 0 and s0:
-                el = slope * d["nominal"] / s0
+            if st0 != "ok":
+                why = f"the nominal run failed ({st0})"
+            elif d["nominal"] == 0:
+                why = f"the nominal {p} is 0"
+            elif s0 == 0:
+                why = "the nominal side slip is 0"
+            else:
+                el, why = slope * d["nominal"] / s0, None
+        elif ok.sum() < 2:
+            why = f"fewer than 2 of its {len(ss)} runs completed the traverse"
+        else:
+            why = f"its range is the single value {xs[0]:g}"
         d["span_m"] = span
         d["slope_m_per_unit"] = slope
         d["elasticity"] = el
+        if why:
+            d["elasticity_reason"] = why
         ranking.append((p, span))
-    out["ranking"] = [p for p, _ in sorted(ranking, key=lambda t: -(t[1] if np.isfinite(t[1]) else -1))]
+    out["ranking"] = [p for p, _ in sorted(ranking, key=lambda t: -(t[1] if t[1] is not None else -1))]
     out["wall_s"] = time.perf_counter() - t0
     return out
 
@@ -443,14 +571,23 @@ def plot_sensitivity(result: dict, out_dir) -> list[str]:
         d = result["parameters"][p]
         scale, unit = _DISPLAY.get(p, (1.0, ""))
         fig, ax = plt.subplots(figsize=(4.8, 3.4))
-        ax.plot(np.asarray(d["values"]) * scale, d["side_slip_m"], "o-")
+        side = np.array([np.nan if v is None else v for v in d["side_slip_m"]], float)  # a failed run: a gap
+        ax.plot(np.asarray(d["values"]) * scale, side, "o-")
         ax.axvline(d["nominal"] * scale, color="0.5", ls=":", label="nominal")
         ax.set_xlabel(f"{p} [{unit}]" if unit else p)
         ax.set_ylabel(f"side slip over {result['distance_m']} m [m]")
-        ax.set_title(f"Sensitivity #{rank}: {p} (slope {result['slope_deg']} deg, span {d['span_m']:.3f} m)",
-                     fontsize=9)
+        span = "span n/a" if d["span_m"] is None else f"span {d['span_m']:.3f} m"
+        failed = f", {d['failed']} of {len(side)} runs failed" if d.get("failed") else ""
+        ax.set_title(f"Sensitivity #{rank}: {p} (slope {result['slope_deg']} deg, {span}{failed})", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
         files.append(_save_png(fig, out / f"sensitivity_{rank:02d}_{p}.png"))
-    write_json_atomic(out / "sensitivity.json", result)
+    write_json_atomic(out / "sensitivity.json", result)  # no NaN in it: a missing value is null
+    # the plots of an earlier run into this folder (other parameters or ranks) would mix in: remove
+    # them; only files named as this function names them
+    own = re.compile(rf"^sensitivity_\d{{2}}_(?:{'|'.join(map(re.escape, _LIT_RANGE))})\.png$")
+    keep = {Path(f).name for f in files}
+    for f in out.iterdir():
+        if own.match(f.name) and f.name not in keep and f.is_file() and not f.is_symlink():
+            f.unlink()
     return files
