@@ -308,7 +308,9 @@ def _side_slip_at(res, distance):
     prog = np.abs(x - x[0])
     if prog[-1] < distance - 1e-3:
         return float("nan")
-    return float(-(np.interp(distance, prog, y) - y[0]))
+    from .sim.run import down_slope
+
+    return float(-down_slope(res.config) * (np.interp(distance, prog, y) - y[0]))  # down-slope positive
 
 
 def _outcome(res, distance) -> tuple[float | None, str]:
