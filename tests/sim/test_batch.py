@@ -334,6 +334,7 @@ def test_a_run_short_of_the_distance_is_a_failed_run():
     class Run:
         def __init__(self, status, x):
             self.summary, self._x = {"status": status}, np.asarray(x, float)
+            self.config = RunConfig(slope_deg=10.0)
 
         def column(self, name):
             return self._x if name == "x_m" else -0.1 * self._x
