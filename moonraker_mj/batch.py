@@ -57,7 +57,7 @@ def tables_for(configs, progress=False) -> dict:
     return out
 
 
-def run_batch(configs, *, workers=None, progress=True, on_result=None, tables=None) -> list[RunResult]:
+def run_batch(configs, *, workers=None, progress=True, on_result=None, tables=None, label="batch") -> list[RunResult]:
     """Run every configuration; threads over independent simulations. Results in input order.
 
     ``tables``: None (found or built per distinct model), a dict from :func:`tables_for`, or a
@@ -75,7 +75,7 @@ def run_batch(configs, *, workers=None, progress=True, on_result=None, tables=No
     if len(per_run) != len(configs):
         raise MoonrakerError("run_batch: one table per configuration is needed")
     results = [None] * len(configs)
-    bar = Progress(len(configs), "batch", enabled=progress)
+    bar = Progress(len(configs), label, enabled=progress)
     if workers == 1 or len(configs) == 1:
         for i, cfg in enumerate(configs):
             results[i] = simulate(cfg, table=per_run[i])
@@ -265,7 +265,7 @@ def sweep(base: RunConfig, axes: dict, out_dir, *, workers=None, scheduler=None,
                 store(cid, res)
         else:
             run_batch([c for _, c in todo], workers=workers, progress=progress,
-                      on_result=lambda i, res: store(todo[i][0], res))
+                      on_result=lambda i, res: store(todo[i][0], res), label="sweep")
     except KeyboardInterrupt:
         interrupted = True
     _write_summary(out, in_grid_order())

@@ -430,7 +430,7 @@ def cmd_sensitivity(args) -> int:
               f"slope {d['slope_m_per_unit']:+.3g} m per {d.get('unit', 'unit')} "
               f"(no elasticity: {d['elasticity_reason']})")
         print(f"  {p:12s} span {d['span_m']:.3f} m over its range, {el}{failed}")
-    print(f"  wrote {len(res['plots'])} PNG files and sensitivity.json to {args.out}")
+    print(f"  wrote {len(res['plots'])} PNG file{'s' if len(res['plots']) != 1 else ''} and sensitivity.json to {args.out}")
     for w in res["warnings"]:
         print(f"  warning: {w}", file=sys.stderr)
     return 0
