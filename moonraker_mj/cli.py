@@ -505,12 +505,15 @@ def cmd_synth(args) -> int:
     if isinstance(mag, list) and len(mag) == 1:
         mag = mag[0]
     if args.kind == "one-wheel":
+        if args.wheel_rates:
+            raise MoonrakerError("--wheel-rates applies to traverse data (--kind traverse)")
         path = synth_one_wheel(args.out, effect=args.effect, magnitude=mag, soil=args.soil,
                                wheel=args.wheel or "pfm2-smooth", seed=args.seed, noise=args.noise)
     else:
         if args.wheel:
             raise MoonrakerError("--wheel applies to one-wheel data; a traverse uses the rover's wheels")
-        path = synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed)
+        path = synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed,
+                              wheel_rates=args.wheel_rates)
     print(json.dumps({"path": str(path), "kind": args.kind}) if args.json else f"wrote {path}")
     return 0
 
@@ -695,6 +698,8 @@ def build_parser() -> argparse.ArgumentParser:
     sy.add_argument("--soil", default="toyoura")
     sy.add_argument("--wheel", default=None)
     sy.add_argument("--seed", type=_seed, default=0)
+    sy.add_argument("--wheel-rates", action="store_true",
+                    help="traverses: also write the wheel rates as encoders log them (omega_<i>_rad_s)")
     sy.add_argument("--noise", type=float, default=0.02, help="force noise as a fraction of the load")
     sy.add_argument("--out", required=True, help="NAME (one-wheel: writes NAME.csv, NAME.toml) or a folder")
     sy.add_argument("--json", action="store_true")

@@ -132,13 +132,17 @@ def _write_csv(path, cols: dict):
 
 def synth_traverse(out_dir, *, effect=None, magnitude=0.0, soil="toyoura", rover="moonraker", seed=0,
                    position_noise=0.003, yaw_noise_deg=0.3, duration=30.0, hz=5.0,
-                   runs=((10.0, 0.0, 0.03), (20.0, 0.0, 0.03), (10.0, 10.0, 0.06), (20.0, 10.0, 0.06))) -> Path:
-    """Write a traverse dataset folder: four runs (slope, heading, speed) of ``duration`` s."""
+                   runs=((10.0, 0.0, 0.03), (20.0, 0.0, 0.03), (10.0, 10.0, 0.06), (20.0, 10.0, 0.06)),
+                   wheel_rates=False, rate_noise=0.005) -> Path:
+    """Write a traverse dataset folder: four runs (slope, heading, speed) of ``duration`` s; with
+    ``wheel_rates`` the truth's wheel rates too (``omega_<i>_rad_s``, noise ``rate_noise`` rad/s),
+    as a rover's encoders would log them."""
     from .sim import RunConfig, simulate
     from .sim.run import setup_overrides
 
     check_range("position_noise", position_noise, 0.0, 1.0, unit="m")
     check_range("yaw_noise_deg", yaw_noise_deg, 0.0, 30.0, unit="deg")
+    check_range("rate_noise", rate_noise, 0.0, 1.0, unit="rad/s")
     rng = np.random.default_rng(seed)
     soil_t, run = _truth(soil, effect, magnitude, kind="traverse")
     out = check_output_dir(out_dir, "--out")
@@ -155,6 +159,9 @@ def synth_traverse(out_dir, *, effect=None, magnitude=0.0, soil="toyoura", rover
                 "x_m": res.column("x_m") + rng.normal(0, position_noise, n),
                 "y_m": res.column("y_m") + rng.normal(0, position_noise, n),
                 "yaw_deg": np.degrees(np.unwrap(res.column("yaw_rad"))) + rng.normal(0, yaw_noise_deg, n)}
+        if wheel_rates:
+            for i in range(1, 5):
+                cols[f"omega_{i}_rad_s"] = res.wheel("omega_rad_s", i) + rng.normal(0, rate_noise, n)
         fname = f"run{k}.csv"
         _write_csv(out / fname, cols)
         lines += ["[[run]]", f'file = "{fname}"', f"slope_deg = {slope!r}", f"heading_deg = {heading!r}",

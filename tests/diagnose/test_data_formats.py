@@ -355,3 +355,21 @@ def test_measured_wheel_rates_are_replayed_by_the_diagnosis(tmp_path):
         side[label] = float(np.max(np.hypot(pred["x"] - r.x, pred["y"] - r.y)))
     assert "replayed in 1 of 1" in TraverseProblem(load_traverse(tmp_path / "measured" / "trav")).wheel_rates
     assert side["measured"] < 0.001 < 0.005 < side["commanded"], side  # 0.16 mm against 10 mm
+
+
+def test_logged_wheel_rates_explain_a_wheel_speed_bias(tmp_path):
+    """Wheels turning 15 % slower than commanded: without the logged rates the base model is far
+    off the trajectories; with them (synth --wheel-rates) it replays the real rates and is within
+    the noise, so nothing is left to blame on the soil or the setup."""
+    from moonraker_mj.diagnose import TraverseProblem
+    from moonraker_mj.synth import synth_traverse
+
+    runs = ((10.0, 0.0, 0.03), (20.0, 10.0, 0.06))
+    chi2 = {}
+    for logged in (False, True):
+        path = synth_traverse(tmp_path / f"t{logged}", effect="wheel_speed_bias", magnitude=0.85, seed=3,
+                              duration=10.0, runs=runs, wheel_rates=logged)
+        problem = TraverseProblem(load_traverse(path))
+        r = problem.residuals(problem.predict(problem.soil))
+        chi2[logged] = float(np.mean(r ** 2))
+    assert chi2[True] < 2.0 < 20.0 < chi2[False], chi2
