@@ -424,7 +424,7 @@ def load_traverse(path) -> TraverseDataset:
                 _fail(f, "jumps of more than 5 m between samples: units clearly off (mm?)",
                       row=int(lines[np.argmax(np.abs(np.diff(v)) > 5.0) + 1]), col=c)
         if speed is not None and t[-1] > t[0]:
-            moved = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
+            moved = _path_length(t, x, y)
             if moved > 10.0 * speed * (t[-1] - t[0]) + 0.05:
                 _fail(f, f"the positions travel {moved:.3g} m in {t[-1] - t[0]:g} s, over 10 times what "
                       f"speed_m_s = {speed:g} of the manifest allows: units clearly off (cm, mm?)", col="x_m")
@@ -437,6 +437,19 @@ def load_traverse(path) -> TraverseDataset:
     return TraverseDataset(name=path.name if path.is_dir() else path.parent.name, path=str(path),
                            rover=rover, soil=soil, model=model, runs=runs,
                            source=_meta_source(man, meta))
+
+
+def _path_length(t, x, y, step_s=1.0) -> float:
+    """Distance travelled along the positions sampled at least ``step_s`` apart: the sum over every
+    sample would add the position noise at each one (3 mm at 100 Hz is 0.4 m/s of apparent speed)."""
+    keep = [0]
+    for i in range(1, len(t)):
+        if t[i] - t[keep[-1]] >= step_s:
+            keep.append(i)
+    if keep[-1] != len(t) - 1:
+        keep.append(len(t) - 1)
+    k = np.asarray(keep)
+    return float(np.sum(np.hypot(np.diff(x[k]), np.diff(y[k]))))
 
 
 def _rover_slip_radius(rover_name) -> float:
@@ -491,7 +504,7 @@ def _wheel_rates(f, header, data, lines, t, x, y, r_e):
     if om is None:
         return None
     T = float(t[-1] - t[0])
-    ground = float(np.sum(np.hypot(np.diff(x), np.diff(y)))) / T
+    ground = _path_length(t, x, y) / T
     rim = float(np.mean(np.abs(om))) * r_e
     if ground > 3.0 * rim + 0.005:
         _fail(f, f"the rover travels {ground:.3g} m/s but wheels of radius {r_e:g} m (the [rover] set's) turning "

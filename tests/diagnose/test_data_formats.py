@@ -373,3 +373,14 @@ def test_logged_wheel_rates_explain_a_wheel_speed_bias(tmp_path):
         r = problem.residuals(problem.predict(problem.soil))
         chi2[logged] = float(np.mean(r ** 2))
     assert chi2[True] < 2.0 < 20.0 < chi2[False], chi2
+
+
+def test_position_noise_at_a_high_logging_rate_is_not_taken_for_speed(tmp_path):
+    """3 mm position noise logged at 100 Hz sums to metres of apparent path: the speed and wheel
+    checks use positions at least 1 s apart."""
+    rng = np.random.default_rng(1)
+    t = np.arange(0.0, 20.0, 0.01)
+    x, y = 0.03 * t + rng.normal(0, 0.003, t.size), rng.normal(0, 0.003, t.size)
+    rows = "".join(f"{a:.3f},{b:.5f},{c:.5f},0,0.33,0.33,0.33,0.33\n" for a, b, c in zip(t, x, y))
+    run = load_traverse(_traverse(tmp_path, OMEGA_HEAD + rows)).runs[0]
+    assert run.omega.shape == (t.size, 4)
