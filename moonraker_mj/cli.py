@@ -37,7 +37,8 @@ def _add_model_args(p, *, wheel_default="pfm2"):
     p.add_argument("--wheel", default=wheel_default,
                    help=f"wheel set name or .toml path (default: {wheel_default or 'the rover wheel, pfm2'})")
     p.add_argument("--model", default=None, type=_model_string,
-                   help="model preset and options, e.g. 'b0' or 'b0,shear=isotropic' (default: b0)")
+                   help="model preset and options, e.g. 'b0' or 'b0,shear=isotropic' (a preset, used as it is), or "
+                        "'nodes=40' (changes only that); default: the options the soil set was made for, over b0")
     p.add_argument("--gravity", type=float, default=None,
                    help="gravity [m/s²]: the rover's weight and the soil's γ = ρg (default 9.80665; 1.62 the Moon)")
 
@@ -57,10 +58,8 @@ def _calibrated(cfg, args):
 
 
 def _options(args):
-    """--model, or None: the options the soil set was made for (resolved by the model)."""
-    from .terramechanics.options import resolve_options
-
-    return resolve_options(args.model) if args.model is not None else None
+    """--model as given: the model layers it on the options the soil set was made for."""
+    return args.model
 
 
 def _gravity_kw(args):

@@ -27,6 +27,7 @@ import numpy as np
 from ._io import write_json_atomic
 from .errors import MoonrakerError, check_range
 from .sim import RunConfig, simulate
+from .sim.run import down_slope
 
 MANOEUVRES = ("placed", "spot", "skid")
 
@@ -81,7 +82,7 @@ def traverse(base: RunConfig, slope_deg, nose_up_deg, *, manoeuvre="placed", dis
     x, y = res.column("x_m"), res.column("y_m")
     prog = np.abs(x - x[0])
     y_end = float(np.interp(distance, prog, y)) if prog[-1] >= distance else float(y[-1])
-    side = -(y_end - y[0])  # down-slope positive
+    side = -down_slope(res.config) * (y_end - y[0])  # down-slope positive, on either sign of slope
     return side, res
 
 
@@ -113,15 +114,23 @@ def solve_attitude(slope_deg, base: RunConfig | None = None, *, manoeuvre="place
                 progress(f"slope {slope_deg:g} deg, {manoeuvre}: gamma {u:.3f} deg -> side slip {cache[u][0]:+.4f} m")
         return cache[u][0]
 
+    # the search runs in v = γ · sign(α): the nose turned up-slope, so that on either sign of slope
+    # the down-slope side slip F(v) starts positive and falls as v grows
+    sgn = down_slope(dataclasses.replace(base, slope_deg=slope_deg))
+
+    def F(v):
+        return f(sgn * v if v else 0.0)
+
     try:
         try:
-            f0 = f(0.0)
+            f0 = F(0.0)
         except NotTraversable as e0:
             # the γ = 0 run does not get across (on a steep slope it slides away): a nose-up
             # heading may; the first one that does starts the bracket
-            lo, f_lo = _first_traversable(f, slope_deg, str(e0))
+            lo, f_lo, over = _first_traversable(F, str(e0))
             try:
-                root = _bracket_and_solve(f, lo, f_lo, lo + math.copysign(5.0, f_lo), tol_deg, brentq)
+                root = sgn * (brentq(F, lo, over, xtol=tol_deg, rtol=1e-12, maxiter=60) if over is not None
+                              else _bracket_and_solve(F, lo, f_lo, lo + 5.0, tol_deg, brentq))
             except NotTraversable as e:
                 raise NotTraversable(f"{e0}; from the nose-up heading {lo:g} deg on: {e}") from None
         else:
@@ -129,8 +138,8 @@ def solve_attitude(slope_deg, base: RunConfig | None = None, *, manoeuvre="place
                 root = 0.0
             else:
                 drift = math.degrees(math.atan2(f0, distance))
-                u1 = guess_deg if guess_deg is not None else drift
-                root = _bracket_and_solve(f, 0.0, f0, u1, tol_deg, brentq)
+                v1 = sgn * guess_deg if guess_deg is not None else drift
+                root = sgn * _bracket_and_solve(F, 0.0, f0, v1, tol_deg, brentq)
     except NotTraversable as e:
         sol.status, sol.reason = "not_traversable", str(e)
         sol.iterations, sol.wall_s = len(cache), time.perf_counter() - t0
@@ -149,32 +158,32 @@ def solve_attitude(slope_deg, base: RunConfig | None = None, *, manoeuvre="place
     return sol
 
 
-def _first_traversable(f, slope_deg, why0, step_deg=5.0, max_deg=75.0):
-    """(γ, side slip) of the first nose-up heading, in ``step_deg`` steps, whose run gets across
-    with its side slip still down-slope (not yet over-compensated); between the last heading that
-    fails and an over-compensating one the gap is searched in 1° steps."""
-    sgn = 1.0 if slope_deg >= 0 else -1.0
+def _first_traversable(F, why0, step_deg=5.0, max_deg=75.0):
+    """(v, F(v), v_over) for the first nose-up angle v, in ``step_deg`` steps, whose run gets across
+    with its side slip F (down-slope positive) still down-slope; v_over is None, or a nose-up angle
+    known to over-compensate (the root lies between). Between the last angle that fails and an
+    over-compensating one the gap is searched in 1° steps."""
     failed = 0.0
     k = 1
     while k * step_deg <= max_deg + 1e-9:
-        u = sgn * k * step_deg
+        v = k * step_deg
         try:
-            fu = f(u)
+            fv = F(v)
         except NotTraversable:
-            failed, k = u, k + 1
+            failed, k = v, k + 1
             continue
-        if fu * sgn > 0.0:  # side slip down-slope: the root lies further nose-up
-            return u, fu
-        # over-compensated already: a heading in (failed, u) may get across short of the root
-        for v in np.arange(failed + sgn, u, sgn):
+        if fv > 0.0:  # still down-slope: the root lies further nose-up
+            return v, fv, None
+        # over-compensated already: a heading in (failed, v) may get across short of the root
+        for w in np.arange(failed + 1.0, v, 1.0):
             try:
-                fv = f(float(v))
+                fw = F(float(w))
             except NotTraversable:
                 continue
-            if fv * sgn > 0.0:
-                return float(v), fv
-        raise NotTraversable(f"{why0}; nose-up headings up to {abs(failed):g} deg do not get across and from "
-                             f"{abs(u):g} deg on they drift up-slope: no heading cancels the side slip")
+            if fw > 0.0:
+                return float(w), fw, v
+        raise NotTraversable(f"{why0}; nose-up headings up to {failed:g} deg do not get across and from "
+                             f"{v:g} deg on they drift up-slope: no heading cancels the side slip")
     raise NotTraversable(f"{why0}; no nose-up heading up to {max_deg:g} deg gets across either")
 
 
@@ -191,7 +200,7 @@ def _bracket_and_solve(f, lo, f_lo, u1, tol_deg, brentq):
         if n > 10 or abs(hi) > 75.0:
             raise NotTraversable(f"no heading up to {hi:.0f} deg cancels the side slip")
         slope = (f_hi - f_lo) / (hi - lo) if hi != lo else 0.0
-        secant = -f_hi / slope if slope * f_start < 0.0 else 5.0
+        secant = -f_hi / slope if slope * f_start * sgn < 0.0 else 5.0
         step = sgn * min(max(abs(1.2 * secant), 0.05), 20.0)
         lo, f_lo, hi = hi, f_hi, hi + step
         f_hi = f(hi)
@@ -267,9 +276,12 @@ class SlopeAttitudeCurve:
                                  f"{self.alpha_max_deg:g}] deg; the curve does not extrapolate")
         gap = (np.abs(a) < self.alpha_min_deg - 1e-9) & (a != 0.0)
         if np.any(gap):
+            solved = np.unique(np.abs(np.asarray(self.slopes_deg, float)))
+            why = ("the only slope solved" if np.count_nonzero(solved) == 1 else
+                   "further from 0 than the solved slopes are apart")
             raise MoonrakerError(f"slope = {a[gap].ravel()[0]:g} deg is below the smallest solved slope "
-                                 f"{self.alpha_min_deg:g} deg, further from 0 than the solved slopes are apart: "
-                                 "the curve is not backed there (solve smaller slopes with compensate)")
+                                 f"{self.alpha_min_deg:g} deg, {why}: the curve is not backed there (solve smaller "
+                                 "slopes with compensate)")
         out = _curve_basis(np.tan(np.radians(a)), len(self.coefficients)) @ np.asarray(self.coefficients, float)
         return float(out) if np.ndim(out) == 0 else out
 

@@ -849,8 +849,8 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
     S, B, L = (x.ravel() for x in np.meshgrid(s, beta, loads, indexing="ij"))
     preds = []
     for f in (a, b):
-        soil, _ = apply_causes(problem.soil, list(f.causes), f.values)
-        r = WheelSoilModel(soil, d.wheel, problem.options).at_load(S, B, L)
+        soil, run = apply_causes(problem.soil, list(f.causes), f.values)
+        r = problem._model(soil, run).at_load(S, B, L)
         preds.append({"Fx_N": r.Fx, "Fy_N": r.Fy, "sinkage_m": r.sinkage_m})
     best = None
     for k, sig in (("Fx_N", 0.02 * L), ("Fy_N", 0.02 * L), ("sinkage_m", np.full_like(L, 5e-4))):

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MoonrakerError, check_range
+from .terramechanics.kinematics import V_EPS
 from .parameters import load_rover, load_soil, parse_set
 
 ONE_WHEEL_OUTPUTS = ("Fx_N", "Fy_N", "sinkage_m", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")
@@ -400,7 +401,8 @@ def load_traverse(path) -> TraverseDataset:
         slope = check_range("slope_deg", rm["slope_deg"], -90.0, 90.0, unit="deg", where=where,
                             lo_open=True, hi_open=True)
         heading = check_range("heading_deg", rm["heading_deg"], -180.0, 180.0, unit="deg", where=where)
-        speed = check_range("speed_m_s", rm["speed_m_s"], 0.0, 1.0, unit="m/s", where=where, lo_open=True) \
+        # below 3 v_ε the simulator blends the wheel forces to rest (kinematics.standstill_factor)
+        speed = check_range("speed_m_s", rm["speed_m_s"], 3.0 * V_EPS, 1.0, unit="m/s", where=where) \
             if "speed_m_s" in rm else None
         rate = check_range("wheel_rate_rad_s", rm["wheel_rate_rad_s"], 0.0, 50.0, unit="rad/s", where=where,
                            lo_open=True) if "wheel_rate_rad_s" in rm else None

@@ -159,9 +159,10 @@ def synth_traverse(out_dir, *, effect=None, magnitude=0.0, soil="toyoura", rover
                 "x_m": res.column("x_m") + rng.normal(0, position_noise, n),
                 "y_m": res.column("y_m") + rng.normal(0, position_noise, n),
                 "yaw_deg": np.degrees(np.unwrap(res.column("yaw_rad"))) + rng.normal(0, yaw_noise_deg, n)}
-        if wheel_rates:
+        if wheel_rates:  # an encoder logs the rate relative to the chassis: the spin less the pitch rate
+            pitch = res.column("wy_rad_s")  # body-frame angular velocity about the axle direction
             for i in range(1, 5):
-                cols[f"omega_{i}_rad_s"] = res.wheel("omega_rad_s", i) + rng.normal(0, rate_noise, n)
+                cols[f"omega_{i}_rad_s"] = res.wheel("omega_rad_s", i) - pitch + rng.normal(0, rate_noise, n)
         fname = f"run{k}.csv"
         _write_csv(out / fname, cols)
         lines += ["[[run]]", f'file = "{fname}"', f"slope_deg = {slope!r}", f"heading_deg = {heading!r}",

@@ -336,9 +336,10 @@ def _count_text(counts: dict) -> str:
 
 
 def _model_label(base: RunConfig) -> str:
-    from .terramechanics.options import DEFAULT_PRESET
-
-    return "the model options given" if isinstance(base.model, dict) else (base.model or DEFAULT_PRESET)
+    """How the warnings name the model options in use."""
+    if base.model is None:
+        return f"the options soil {base.soil!r} was made for"
+    return "the model options given" if isinstance(base.model, dict) else str(base.model)
 
 
 def _stats(v):
@@ -426,31 +427,38 @@ def plot_envelope(result: dict, path) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .sim.run import down_slope
+
     runs = result["_runs"]
     nominal = runs[-1]
+    ds = down_slope(nominal.config)
+
+    def side(r):  # down-slope side slip along the run
+        return -ds * (r.column("y_m") - r.column("y_m")[0])
+
     fig, ax = plt.subplots(figsize=(6.0, 3.8))
     D = result["distance_m"]
     xs = np.linspace(0.0, D, 200)
     ys = []
     for r in runs[:-1]:
-        x, y = r.column("x_m"), r.column("y_m")
+        x = r.column("x_m")
         prog = np.abs(x - x[0])
         if prog[-1] >= D - 1e-3:
-            ys.append(np.interp(xs, prog, y - y[0]))
-            ax.plot(prog, y - y[0], color="0.7", lw=0.5)
+            ys.append(np.interp(xs, prog, side(r)))
+            ax.plot(prog, side(r), color="0.7", lw=0.5)
     if ys:
         Y = np.array(ys)
         ax.fill_between(xs, np.percentile(Y, 5, axis=0), np.percentile(Y, 95, axis=0), alpha=0.3,
                         label="5–95 % envelope")
-    x, y = nominal.column("x_m"), nominal.column("y_m")
+    x = nominal.column("x_m")
     st = result["nominal"]["status"]
-    ax.plot(np.abs(x - x[0]), y - y[0], "k", lw=1.5,
+    ax.plot(np.abs(x - x[0]), side(nominal), "k", lw=1.5,
             label="nominal parameters" + ("" if st == "ok" else f" (run failed: {st})"))
     if result.get("threshold_m") is not None:
-        ax.axhline(-result["threshold_m"], color="r", ls="--", lw=1,
+        ax.axhline(result["threshold_m"], color="r", ls="--", lw=1,
                    label=f"side slip {result['threshold_m']} m: P = {result['probability_exceed']:.2f}")
     ax.set_xlabel("progress along x_h [m]")
-    ax.set_ylabel("y_h (up-slope) [m]")
+    ax.set_ylabel("side slip, down-slope [m]")
     ax.set_title(f"Trajectory envelope, {result['samples']} samples, slope {result['slope_deg']} deg", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)

@@ -77,6 +77,10 @@ def test_a_set_is_used_with_the_options_it_was_made_for(capsys):
     o = json.loads(out)["options"]
     assert (o["pressure"], o["shear"], o["sinkage_limit"], o["side_wall"]) == ("bekker", "isotropic", "buried",
                                                                                "passive_segment")
+    rc, out, _ = run(capsys, "wheel", "--soil", "cmu-lab-sand", "--wheel", "cmu-k10-smooth", "--load", "20",
+                     "--model", "nodes=40", "--json")
+    o = json.loads(out)["options"]  # an option on its own changes only itself
+    assert rc == 0 and (o["pressure"], o["sinkage_limit"], o["nodes"]) == ("bekker", "buried", 40)
     rc, out, _ = run(capsys, "wheel", "--load", "17", "--json")
     assert json.loads(out)["options"]["pressure"] == "reece"  # toyoura: made for what b0 is
 

@@ -59,7 +59,7 @@ class RunConfig:
     soil: str = "toyoura"
     wheel: str | None = None           # None: the rover's wheel set
     rover: str = "moonraker"
-    model: str | dict | None = None    # model preset/options (default preset)
+    model: str | dict | None = None    # model preset/options (None: those the soil set was made for)
     direct: bool = False               # evaluate the wheel–soil model every step (no table)
     gravity: float = 9.80665           # [m/s²]
     dt: float = 1e-3                   # time step [s]
@@ -99,7 +99,7 @@ class RunConfig:
         check_range("heading_gain", self.heading_gain, 0.0, 100.0)
         check_range("--gravity", self.gravity, 0.1, 30.0, unit="m/s^2")
         check_range("v_eps", self.v_eps, 1e-5, 0.05, unit="m/s")
-        if self.speed < 3.0 * self.v_eps:
+        if self.speed < 3.0 * self.v_eps and self.wheel_rate is None and self.wheel_rate_profile is None:
             raise MoonrakerError(f"--speed = {self.speed:g} m/s is inside the standstill band (below 3 v_eps = "
                                  f"{3.0 * self.v_eps:g} m/s), where the wheel forces are blended to rest: the "
                                  f"run would not be physical; use --speed >= {3.0 * self.v_eps:g} m/s")

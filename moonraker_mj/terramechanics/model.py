@@ -23,7 +23,7 @@ from . import kernel as K
 from .bulldozing import hegedus_bulldozing_coefficients
 from .grousers import grouser_effective_radius, passive_earth_pressure_coefficient
 from .kinematics import V_EPS
-from .options import options_made_for, resolve_options
+from .options import options_made_for
 from .pressure_sinkage import bekker_pressure_modulus, pressure_sinkage, reece_pressure_modulus
 
 STANDARD_GRAVITY = 9.80665  # [m/s²] the soil parameters were measured on Earth
@@ -100,16 +100,18 @@ class WheelSoilModel:
     Parameters
     ----------
     soil, wheel : parameter-set names, paths or :class:`ParameterSet`
-    options : preset name (``"b0"``), dict of options, or None for the options the soil set was
-        made for (its ``[made_for]``) on top of the default preset
+    options : preset name (``"b0"``, used as it is), options to change (``"nodes=40"``, a dict) on
+        top of what the soil set was made for (its ``[made_for]``, over the default preset), or None
+        for just that
     gravity : local gravity [m/s²] for the weight density γ = ρg (default: standard, 9.80665)
     """
 
     def __init__(self, soil="toyoura", wheel="pfm2", options=None, *, gravity=STANDARD_GRAVITY):
         self.soil = _as_set("soil", soil)
         self.wheel = _as_set("wheel", wheel)
-        # without options: those the soil set was made for (the default preset where it says nothing)
-        self.options = resolve_options(options) if options is not None else options_made_for(self.soil.meta.made_for)
+        # the options the soil set was made for (the default preset where it says nothing), with
+        # ``options`` on top (a named preset starts from that preset instead)
+        self.options = options_made_for(self.soil.meta.made_for, options)
         if not (math.isfinite(gravity) and 0.1 <= gravity <= 30.0):
             raise MoonrakerError(f"gravity = {gravity!r} m/s² is outside the valid range [0.1, 30]")
         self.gravity = float(gravity)

@@ -129,14 +129,24 @@ def resolve_options(preset: str | dict | None = None, **overrides) -> dict:
     return opts
 
 
-def options_made_for(made_for: dict) -> dict:
-    """The options a parameter set was made for (its ``[made_for]`` table; other keys, such as
-    notes, ignored) on top of the default preset: what a set is used with unless told otherwise."""
-    return resolve_options({k: v for k, v in (made_for or {}).items() if k in OPTIONS or k in NUMERIC_OPTIONS})
+def options_made_for(made_for: dict, options: str | dict | None = None) -> dict:
+    """The options a parameter set is used with: those it was made for (its ``[made_for]`` table;
+    other keys, such as notes, ignored) on top of the default preset, with ``options`` on top. An
+    ``options`` that names a preset (``"b0"``, ``"bekker,nodes=40"``) starts from that preset
+    instead; one that only sets options (``"nodes=40"``, a dict) changes just those."""
+    base = {k: v for k, v in (made_for or {}).items() if k in OPTIONS or k in NUMERIC_OPTIONS}
+    if options is None:
+        return resolve_options(base)
+    if isinstance(options, dict):
+        return resolve_options({**base, **options})
+    if isinstance(options, str) and any(p.strip() and "=" not in p for p in options.split(",")):
+        return resolve_options(options)  # a preset: the set's options do not apply
+    return resolve_options({**base, **parse_option_string(options, resolve=False)})
 
 
-def parse_option_string(text: str) -> dict:
-    """``"b0"`` or ``"b0,shear=isotropic,nodes=40"`` → resolved options (CLI ``--model``)."""
+def parse_option_string(text: str, *, resolve: bool = True) -> dict:
+    """``"b0"`` or ``"b0,shear=isotropic,nodes=40"`` → resolved options (CLI ``--model``); with
+    ``resolve=False`` and no preset, only the options the string sets."""
     if not isinstance(text, str):
         raise MoonrakerError(f"model options must be a string, got {text!r}")
     parts = [p.strip() for p in text.split(",") if p.strip()]
@@ -155,6 +165,9 @@ def parse_option_string(text: str) -> dict:
             preset = p
         else:
             raise MoonrakerError(f"--model: two presets given ({preset!r}, {p!r})")
+    if not resolve and preset is None:
+        resolve_options(overrides)  # checked, not completed
+        return overrides
     return resolve_options({**PRESETS[_known(preset)], **overrides} if preset else overrides)
 
 

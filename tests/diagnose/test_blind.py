@@ -171,6 +171,17 @@ def test_a_wrong_wheel_radius_is_named_and_the_measured_wheel_written(tmp_path, 
     assert wheel.values.b == load_wheel("pfm2-smooth").values.b
     assert main(["diagnose", str(path), "--quiet", "--no-write"]) == 0
     assert "wheel_radius" in capsys.readouterr().out
+    # the measurement that would tell two radii apart sees them apart
+    from moonraker_mj.diagnose import Fit, OneWheelProblem, separating_measurement
+    from moonraker_mj.measured import load_dataset
+
+    problem = OneWheelProblem(load_dataset(path))
+
+    def fit_at(k):
+        return Fit(causes=(CATALOGUE["wheel_radius"],), values={"radius_scale": k}, stderr={"radius_scale": 0.01},
+                   chi2=0.0, n=1, k=1, bic=0.0, aic=0.0, at_bound=[])
+
+    assert separating_measurement(problem, fit_at(0.3), fit_at(0.35))["difference_sigma"] > 2.0
 
 
 def test_a_fitted_scale_has_its_covariance_about_the_fitted_set(tmp_path):

@@ -155,6 +155,7 @@ def test_cli_synth_and_diagnose(tmp_path, capsys):
     (lambda m: 'model = "b0"\n' + m, r"model must be a table"),
     (lambda m: 'rover = "x"\n' + m.replace('[rover]\nset = "moonraker"\n', ""), r"rover must be a table"),
     (lambda m: m.replace('set = "moonraker"', "set = 3"), r"\[rover\] set must be a string"),
+    (lambda m: m.replace("speed_m_s = 0.03", "speed_m_s = 0.005"), r"speed_m_s = 0.005 m/s is outside .*0.006"),
 ])
 def test_bad_traverse_manifests_are_named(tmp_path, edit, pattern):
     with pytest.raises(MoonrakerError, match=pattern):

@@ -322,7 +322,7 @@ def test_a_varied_parameter_without_effect_is_named(capsys):
     assert main([*argv, "--json"]) == 0
     d = _strict_json(capsys.readouterr().out)
     assert d["side_slip_m"]["std"] == 0.0 and len(d["warnings"]) == 1
-    assert "beta_clip varied: the model in use (b0) does not depend on it" in d["warnings"][0]
+    assert "beta_clip varied: the model in use (the options soil 'toyoura' was made for) does not depend on it" in d["warnings"][0]
     assert main(argv) == 0
     out, err = capsys.readouterr()
     assert "± 0.000 m" in out and "warning:" in err and "beta_clip" in err

@@ -108,6 +108,12 @@ def test_untraversable_slope_is_reported_not_solved():
     assert "nose-up heading" in sol.reason  # the nose-up headings were tried too
 
 
+def test_a_negative_slope_is_the_mirror_image():
+    pos, neg = (solve_attitude(a, BASE, distance=D, tol_deg=TOL) for a in (10, -10))
+    assert neg.gamma0_deg == pytest.approx(-pos.gamma0_deg, abs=1e-6) and neg.iterations == pos.iterations
+    assert [v for _, v in neg.history] == pytest.approx([v for _, v in pos.history])  # down-slope positive
+
+
 def test_a_slope_where_heading_zero_slides_away_is_solved_nose_up():
     """At 37° the γ = 0 run slides away; a nose-up heading gets across, and γ0 is found from it."""
     sol = solve_attitude(37, BASE, distance=D, tol_deg=TOL)
