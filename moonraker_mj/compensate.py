@@ -304,7 +304,10 @@ class SlopeAttitudeCurve:
                     gamma0_deg=[float(x) for x in d["gamma0_deg"]], tolerance_deg=float(d["tolerance_deg"]),
                     interpolant=bool(d.get("interpolant", False)), alpha_min_deg=float(d.get("alpha_min_deg", 0.0)))
         except (KeyError, TypeError, IndexError, ValueError) as e:
-            raise MoonrakerError(f"not a slope-attitude curve file ({type(e).__name__}: {e})") from None
+            what = (f"it has no {e.args[0]!r}" if isinstance(e, KeyError) else
+                    "alpha_range_deg must be a list of two numbers" if isinstance(e, IndexError) else
+                    "coefficients, slopes_deg and gamma0_deg must be lists of numbers, the others numbers")
+            raise MoonrakerError(f"not a slope-attitude curve file: {what}") from None
         if not c.coefficients or not all(math.isfinite(x) for x in [*c.coefficients, c.alpha_max_deg]) \
                 or not 0 < c.alpha_max_deg < 90:
             raise MoonrakerError("not a slope-attitude curve file: coefficients and range must be finite, "

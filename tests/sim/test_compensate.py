@@ -81,8 +81,12 @@ def test_curve_form_fits_between_the_solutions():
 
 def test_curve_files_are_checked(tmp_path):
     bad = tmp_path / "c.json"
+    from moonraker_mj.compensate import CURVE_FORM
+
+    form = json.dumps(CURVE_FORM)
     for text, pattern in (("[1, 2]", "JSON object"), ('{"form": "odd polynomial"}', "this version"),
-                          ("{not json", "cannot read")):
+                          ("{not json", "cannot read"), ('{"form": %s}' % form, "it has no 'coefficients'"),
+                          ('{"form": %s, "coefficients": ["a"]}' % form, "must be lists of numbers")):
         bad.write_text(text)
         with pytest.raises(MoonrakerError, match=pattern):
             SlopeAttitudeCurve.load(bad)
