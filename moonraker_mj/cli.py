@@ -453,6 +453,9 @@ def cmd_diagnose(args) -> int:
           f"noise {res['noise']}):")
     if "wheel_rates" in res:
         print(f"  wheel rates: {res['wheel_rates']}")
+        for m in res.get("measured_wheel_rates", []):
+            print(f"    {m['run']}: logged {m['measured_mean_rad_s']:.4g} rad/s = {m['measured_over_commanded']:.3f} x "
+                  f"the commanded {m['commanded_rad_s']:.4g} rad/s; left - right {100 * m['left_minus_right_over_mean']:+.1f} %")
     print(f"  baseline: error {b['error']:.4f}, chi2 per point {res['baseline_chi2_per_point']:.2f}")
     print(f"  verdict: {res['verdict']}")
     if res["fitted"]:

@@ -397,6 +397,25 @@ class TraverseProblem:
                 **setup_overrides(run)))
         return cfgs
 
+    def measured_rates(self) -> list:
+        """Per run with logged wheel rates: their mean against the commanded open-loop rate (a
+        wheel-speed bias measured directly) and the left − right difference (a steering imbalance)."""
+        from .measured import _rover_slip_radius
+        from .sim.run import open_loop_rate
+
+        r_e = _rover_slip_radius(self.data.rover)
+        out = []
+        for r, cfg in zip(self.data.runs, self.configs(self.soil)):
+            if r.omega is None:
+                continue
+            mean = float(np.mean(r.omega))
+            cmd = open_loop_rate(dataclasses.replace(cfg, wheel_rate_profile=None), r_e)
+            left, right = float(np.mean(r.omega[:, :2])), float(np.mean(r.omega[:, 2:]))
+            out.append({"run": Path(r.file).name, "commanded_rad_s": cmd, "measured_mean_rad_s": mean,
+                        "measured_over_commanded": mean / cmd,
+                        "left_minus_right_over_mean": (left - right) / mean if mean else 0.0})
+        return out
+
     def predict(self, soil, run=None):
         from .batch import run_batch
 
@@ -718,7 +737,11 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     for f in singles:
         soil, run = apply_causes(problem.soil, list(f.causes), f.values)
         f.error_after = problem.errors(problem.predict(soil, run))
-    significant = base.bic - best.bic >= DELTA_BIC_SIGNIFICANT
+    # a cause needs strong evidence (ΔBIC) and something to explain: where the base model is already
+    # within the noise, a BIC gain is the residuals' correlation taken for evidence (a traverse's
+    # errors are a random walk, not independent samples: a 1 % grouser scale "explained" replayed
+    # encoder noise with ΔBIC 36 at χ²/point 1.09)
+    significant = base.bic - best.bic >= DELTA_BIC_SIGNIFICANT and not within_noise(base.chi2, base.n)
     selected = [best] if significant else []
     if significant and not within_noise(best.chi2, best.n - best.k):
         current = best
@@ -800,6 +823,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     }
     if problem.kind == "traverse":
         result["wheel_rates"] = problem.wheel_rates
+        result["measured_wheel_rates"] = problem.measured_rates()
     if problem.kind == "one_wheel" and "sinkage_m" in problem.outputs:
         split = {"before": problem.sinkage_split(problem.soil, pred=base_pred)}
         if final is not None:
@@ -1063,7 +1087,10 @@ def write_report(problem, result, base_pred, after, report_dir) -> dict:
     md = [f"# Diagnosis of {result['dataset']}", "", f"**Verdict:** {result['verdict']} (cause: `{result['cause']}`)",
           "", f"Noise: {result['noise']}. Baseline error {result['baseline_error']['error']:.4f}, "
           f"χ² per point {result['baseline_chi2_per_point']:.2f}."
-          + (f" Wheel rates: {result['wheel_rates']}." if "wheel_rates" in result else ""), "",
+          + (f" Wheel rates: {result['wheel_rates']}." if "wheel_rates" in result else "")
+          + "".join(f" {m['run']}: logged rates {m['measured_over_commanded']:.3f} × the commanded, left − right "
+                    f"{100 * m['left_minus_right_over_mean']:+.1f} %." for m in result.get("measured_wheel_rates", [])),
+          "",
           "| candidate | ΔBIC | χ²/dof | error after | held-out error | parameters |", "|---|---|---|---|---|---|"]
     for c in result["candidates"]:
         ps = ", ".join(f"{k} = {v:.4g} ± {c['stderr'][k]:.2g} {c['units'][k]}" for k, v in c["params"].items())

@@ -315,6 +315,15 @@ def with_calibration(cfg: RunConfig, calibration: dict | None) -> RunConfig:
     return dataclasses.replace(cfg, **kw).validate()
 
 
+def open_loop_rate(cfg: RunConfig, r_e: float) -> float:
+    """The commanded open-loop wheel rate [rad/s]: ``wheel_rate``, or ω = v/(r_e (1 − s_ref) cos γ0)
+    (spec §5.2; cos γ0 floored at 0.5), γ0 the heading the traverse drives at."""
+    if cfg.wheel_rate is not None:
+        return cfg.wheel_rate
+    g0 = math.radians(cfg.turn_to_deg if cfg.turn != "none" else cfg.heading_deg)
+    return cfg.speed / (r_e * (1.0 - cfg.slip_ref) * max(abs(math.cos(g0)), 0.5))
+
+
 def control_vector(cfg: RunConfig, model: WheelSoilModel, scene) -> np.ndarray:
     cp = np.zeros(CP.N_CP)
     r_e = model.slip_radius
@@ -323,8 +332,7 @@ def control_vector(cfg: RunConfig, model: WheelSoilModel, scene) -> np.ndarray:
     cp[CP.CP_LAW] = LAW_CODES[cfg.wheel_rate_law]
     cp[CP.CP_VDES] = cfg.speed
     cp[CP.CP_SREF] = cfg.slip_ref
-    omega0 = cfg.wheel_rate if cfg.wheel_rate is not None else \
-        cfg.speed / (r_e * (1.0 - cfg.slip_ref) * max(abs(math.cos(g0)), 0.5))
+    omega0 = open_loop_rate(cfg, r_e)
     # with a measured profile the open-loop law follows it, CP_OMEGA0 being its factor
     cp[CP.CP_OMEGA0] = (1.0 if cfg.wheel_rate_profile is not None else omega0) * cfg.wheel_rate_scale
     cp[CP.CP_SLIP_TAU] = 0.25  # [s] slip filter of the feedback wheel-rate laws

@@ -374,6 +374,9 @@ def test_logged_wheel_rates_explain_a_wheel_speed_bias(tmp_path):
         r = problem.residuals(problem.predict(problem.soil))
         chi2[logged] = float(np.mean(r ** 2))
     assert chi2[True] < 2.0 < 20.0 < chi2[False], chi2
+    rates = problem.measured_rates()  # the bias itself, measured directly
+    assert [m["measured_over_commanded"] for m in rates] == pytest.approx([0.85, 0.85], abs=0.005)
+    assert all(abs(m["left_minus_right_over_mean"]) < 0.01 for m in rates)
 
 
 def test_position_noise_at_a_high_logging_rate_is_not_taken_for_speed(tmp_path):
