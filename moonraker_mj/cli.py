@@ -14,6 +14,7 @@ import re
 import sys
 
 from . import __version__
+from ._io import jsonable
 from .errors import MoonrakerError, check_range
 
 
@@ -150,8 +151,8 @@ def cmd_run(args) -> int:
                                      "wheel torques follow the speed law (eq 56)")
     cfg = RunConfig(
         slope_deg=args.slope, heading_deg=args.heading, speed=args.speed, duration=args.duration,
-        input=args.input, wheel_rate_law=args.wheel_rate_law or "open_loop",
-        slip_ref=args.slip_ref if args.slip_ref is not None else 0.2,
+        input=args.input, wheel_rate_law=args.wheel_rate_law or RunConfig.wheel_rate_law,
+        slip_ref=args.slip_ref if args.slip_ref is not None else RunConfig.slip_ref,
         heading_hold=args.heading_hold, initial_speed=args.initial_speed, soil=args.soil, wheel=args.wheel,
         model=args.model, direct=args.direct, gravity=args.gravity if args.gravity is not None else 9.80665,
         dt=args.dt, record_hz=args.record_hz, table_dir=args.table_dir,
@@ -176,7 +177,7 @@ def cmd_run(args) -> int:
         written["rrd"] = str(write_recording(res, args.rrd))
     s = res.summary
     if args.json:
-        print(json.dumps(_json_clean({**s, **written})))
+        print(json.dumps(jsonable({**s, **written})))
         return 0
     print(f"traverse: slope {s['slope_deg']:g} deg, heading {s['heading_deg']:g} deg, "
           f"{s['speed_m_s']:g} m/s for {s['duration_s']:g} s ({s['mode']} mode, {cfg.input} input) -> {s['status']}")
@@ -202,17 +203,6 @@ def _check_writable(path, suffixes, flag):
     from ._io import check_output_path
 
     check_output_path(path, suffixes, flag)
-
-
-def _json_clean(d):
-    import math as _m
-
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, float) and not _m.isfinite(v):
-            v = None
-        out[k] = v
-    return out
 
 
 def cmd_compensate(args) -> int:
@@ -370,7 +360,7 @@ def cmd_uncertainty(args) -> int:
         res["plot"] = plot_envelope(res, args.plot)
     res.pop("_runs")
     if args.json:
-        print(json.dumps(_json_deep(res), allow_nan=False))
+        print(json.dumps(jsonable(res), allow_nan=False))
         return 0
     s, d, nom = res["side_slip_m"], res["drift_angle_deg"], res["nominal"]
     print(f"{res['samples']} samples of {', '.join(res['parameters'])} on soil {res['soil']}, slope "
@@ -413,7 +403,7 @@ def cmd_sensitivity(args) -> int:
                       progress=say)
     res["plots"] = plot_sensitivity(res, args.out)
     if args.json:
-        print(json.dumps(_json_deep(res), allow_nan=False))
+        print(json.dumps(jsonable(res), allow_nan=False))
         return 0
     s0 = res["nominal_side_slip_m"]
     print(f"side slip over {res['distance_m']:g} m on {res['slope_deg']:g} deg (nominal "
@@ -446,7 +436,7 @@ def cmd_diagnose(args) -> int:
     res = diagnose(args.path, max_causes=args.max_causes or 3, write_set=not args.no_write, set_dir=args.sets_dir,
                    report_dir=args.report, progress=say, workers=args.workers)
     if args.json:
-        print(json.dumps(_json_deep(res)))
+        print(json.dumps(jsonable(res)))
         return 0
     b, g = res["baseline_error"], res["gain"]
     print(f"{res['dataset']} ({res['kind']}, {res['rows']} {'rows' if res['kind'] == 'one_wheel' else 'samples'}; "
@@ -480,22 +470,6 @@ def cmd_diagnose(args) -> int:
     if res.get("report"):
         print(f"  report: {res['report'].get('markdown')}")
     return 0
-
-
-def _json_deep(x):
-    import numpy as _np
-
-    if isinstance(x, dict):
-        return {str(k): _json_deep(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_deep(v) for v in x]
-    if isinstance(x, (_np.floating, float)):
-        return float(x) if math.isfinite(float(x)) else None
-    if isinstance(x, _np.integer):
-        return int(x)
-    if isinstance(x, _np.ndarray):
-        return _json_deep(x.tolist())
-    return x
 
 
 def cmd_synth(args) -> int:

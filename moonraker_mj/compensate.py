@@ -27,7 +27,7 @@ import numpy as np
 from ._io import write_json_atomic
 from .errors import MoonrakerError, check_range
 from .sim import RunConfig, simulate
-from .sim.run import down_slope
+from .sim.run import down_slope, side_slip_at
 
 MANOEUVRES = ("placed", "spot", "skid")
 
@@ -79,11 +79,7 @@ def traverse(base: RunConfig, slope_deg, nose_up_deg, *, manoeuvre="placed", dis
     if s["status"] != "ok" or abs(s["displacement_x_m"]) < distance - 1e-3:
         why = s["status"] if s["status"] != "ok" else f"did not reach {distance} m in {kw['duration']:.0f} s"
         raise NotTraversable(f"{why} at heading {target:.2f} deg")
-    x, y = res.column("x_m"), res.column("y_m")
-    prog = np.abs(x - x[0])
-    y_end = float(np.interp(distance, prog, y)) if prog[-1] >= distance else float(y[-1])
-    side = -down_slope(res.config) * (y_end - y[0])  # down-slope positive, on either sign of slope
-    return side, res
+    return side_slip_at(res, distance), res  # down-slope positive, on either sign of slope
 
 
 def solve_attitude(slope_deg, base: RunConfig | None = None, *, manoeuvre="placed", distance=2.0,
@@ -130,7 +126,7 @@ def solve_attitude(slope_deg, base: RunConfig | None = None, *, manoeuvre="place
             lo, f_lo, over = _first_traversable(F, str(e0))
             try:
                 root = sgn * (brentq(F, lo, over, xtol=tol_deg, rtol=1e-12, maxiter=60) if over is not None
-                              else _bracket_and_solve(F, lo, f_lo, lo + 5.0, tol_deg, brentq))
+                              else _bracket_and_solve(F, lo, f_lo, lo + 5.0, tol_deg))
             except NotTraversable as e:
                 raise NotTraversable(f"{e0}; from the nose-up heading {lo:g} deg on: {e}") from None
         else:
@@ -139,7 +135,7 @@ def solve_attitude(slope_deg, base: RunConfig | None = None, *, manoeuvre="place
             else:
                 drift = math.degrees(math.atan2(f0, distance))
                 v1 = sgn * guess_deg if guess_deg is not None else drift
-                root = sgn * _bracket_and_solve(F, 0.0, f0, v1, tol_deg, brentq)
+                root = sgn * _bracket_and_solve(F, 0.0, f0, v1, tol_deg)
     except NotTraversable as e:
         sol.status, sol.reason = "not_traversable", str(e)
         sol.iterations, sol.wall_s = len(cache), time.perf_counter() - t0
@@ -187,9 +183,11 @@ def _first_traversable(F, why0, step_deg=5.0, max_deg=75.0):
     raise NotTraversable(f"{why0}; no nose-up heading up to {max_deg:g} deg gets across either")
 
 
-def _bracket_and_solve(f, lo, f_lo, u1, tol_deg, brentq):
+def _bracket_and_solve(f, lo, f_lo, u1, tol_deg):
     """Step from (lo, f(lo)) toward ``u1`` and past the root (secant, 20 % beyond, at most 20° a
     step) until the side slip changes sign, then Brent's method on the bracket."""
+    from scipy.optimize import brentq
+
     f_start = f_lo
     hi = u1
     f_hi = f(hi)

@@ -409,7 +409,7 @@ class TraverseProblem:
             if r.omega is None:
                 continue
             mean = float(np.mean(r.omega))
-            cmd = open_loop_rate(dataclasses.replace(cfg, wheel_rate_profile=None), r_e)
+            cmd = open_loop_rate(cfg, r_e)
             left, right = float(np.mean(r.omega[:, :2])), float(np.mean(r.omega[:, 2:]))
             out.append({"run": Path(r.file).name, "commanded_rad_s": cmd, "measured_mean_rad_s": mean,
                         "measured_over_commanded": mean / cmd,

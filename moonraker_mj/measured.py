@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MoonrakerError, check_range
-from .terramechanics.kinematics import V_EPS
 from .parameters import load_rover, load_soil, parse_set
+from .terramechanics.kinematics import V_EPS
 
 ONE_WHEEL_OUTPUTS = ("Fx_N", "Fy_N", "sinkage_m", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")
 
@@ -456,11 +456,11 @@ def _path_length(t, x, y, step_s=1.0) -> float:
 
 def _rover_slip_radius(rover_name) -> float:
     """The slip radius of the rover set's wheels (rim radius, or the grouser effective radius)."""
-    from .parameters import load_rover, load_wheel
+    from .parameters import load_wheel
     from .terramechanics.grousers import grouser_effective_radius
 
     w = load_wheel(load_rover(rover_name).values.wheel_set).values
-    return float(grouser_effective_radius(w.r, w.grouser_height, w.grouser_count)) if w.grouser_count > 0 else w.r
+    return float(grouser_effective_radius(w.r, w.grouser_height, w.grouser_count))  # r when smooth
 
 
 def _omega_columns(f, header, data, lines):

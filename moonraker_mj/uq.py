@@ -32,7 +32,7 @@ from .forcetable.build import default_grid_for
 from .parameters import ParameterSet, load_rover, load_soil
 from .parameters.schema import UNIT_FACTORS
 from .sim import RunConfig
-from .sim.run import MAX_DURATION_S
+from .sim.run import MAX_DURATION_S, side_slip_at
 from .terramechanics import WheelSoilModel
 
 
@@ -199,9 +199,7 @@ def sample_soils(soil: ParameterSet, dists=(), covariance=None, n=32, seed=0) ->
     from scipy.stats import norm, qmc, truncnorm
 
     names = [d.name for d in dists]
-    for nm in names:
-        if names.count(nm) > 1:
-            raise MoonrakerError(f"--vary: {nm} is given {names.count(nm)} times; give each parameter once")
+    _each_once("--vary", names)
     cov_names = list(covariance[0]) if covariance else []
     dup = set(names) & set(cov_names)
     if dup:
@@ -303,14 +301,11 @@ def _run_samples(soil_sets, base: RunConfig, *, distance, workers, progress):
     return run_batch(configs, workers=workers, progress=False, on_result=done, tables=tables)
 
 
-def _side_slip_at(res, distance):
-    x, y = res.column("x_m"), res.column("y_m")
-    prog = np.abs(x - x[0])
-    if prog[-1] < distance - 1e-3:
-        return float("nan")
-    from .sim.run import down_slope
-
-    return float(-down_slope(res.config) * (np.interp(distance, prog, y) - y[0]))  # down-slope positive
+def _each_once(flag, names) -> None:
+    """A parameter named twice would be varied twice (two columns, a zero step): refused."""
+    for nm in names:
+        if names.count(nm) > 1:
+            raise MoonrakerError(f"{flag}: {nm} is given {names.count(nm)} times; give each parameter once")
 
 
 def _outcome(res, distance) -> tuple[float | None, str]:
@@ -318,7 +313,7 @@ def _outcome(res, distance) -> tuple[float | None, str]:
     failed (its status: slid_away, tipped_over, ...) or ended "ok" short of the distance
     (status ``did_not_arrive``)."""
     status = res.summary["status"]
-    s = _side_slip_at(res, distance)
+    s = side_slip_at(res, distance)
     if status != "ok":
         return None, status
     if not math.isfinite(s):
@@ -496,9 +491,7 @@ def sensitivity(base: RunConfig, *, params=SENSITIVITY_PARAMS, points=5, distanc
     params = list(params)
     if not params:
         raise MoonrakerError("--params: give at least one parameter name")
-    for p in params:
-        if params.count(p) > 1:
-            raise MoonrakerError(f"--params: {p} is given {params.count(p)} times; give each parameter once")
+    _each_once("--params", params)
     sets, meta = [soil], []
     for p in params:
         if p not in _LIT_RANGE:

@@ -98,7 +98,7 @@ def soil_variant(soil: ParameterSet, values: dict, name: str | None = None) -> P
     return dataclasses.replace(soil, meta=meta, values=values_new)
 
 
-def wheel_with_radius(wheel: ParameterSet, r: float, name: str | None = None) -> ParameterSet:
+def wheel_with_radius(wheel: ParameterSet, r: float) -> ParameterSet:
     """``wheel`` with its rim radius set to ``r`` [m] (width and grousers unchanged), checked
     against the radius's valid range; for a radius that a dataset's [wheel] may have wrong."""
     from .parameters.schema import WheelParameters
@@ -106,5 +106,4 @@ def wheel_with_radius(wheel: ParameterSet, r: float, name: str | None = None) ->
     spec = field_specs(WheelParameters)["r"]
     if not (math.isfinite(r) and spec.lo <= r <= spec.hi):
         raise MoonrakerError(f"wheel radius r = {r:g} m is outside its valid range [{spec.lo:g}, {spec.hi:g}] m")
-    meta = wheel.meta if name is None else dataclasses.replace(wheel.meta, name=name)
-    return dataclasses.replace(wheel, meta=meta, values=dataclasses.replace(wheel.values, r=float(r)))
+    return dataclasses.replace(wheel, values=dataclasses.replace(wheel.values, r=float(r)))

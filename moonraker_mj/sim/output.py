@@ -11,12 +11,11 @@ torque_i_Nm, power_i_W`` (forces and moments of the soil on the wheel, wheel fra
 from __future__ import annotations
 
 import io
-import math
 from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_path, write_json_atomic
+from .._io import atomic_path, jsonable, write_json_atomic
 from ..errors import MoonrakerError
 
 
@@ -58,20 +57,8 @@ def trajectory_table(res) -> dict:
     return out
 
 
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return None if not math.isfinite(float(x)) else float(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
-
-
 def run_metadata(res) -> dict:
-    return _jsonable({"summary": res.summary, **res.meta})
+    return jsonable({"summary": res.summary, **res.meta})
 
 
 def write_csv(res, path) -> Path:

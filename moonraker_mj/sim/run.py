@@ -441,6 +441,16 @@ def down_slope(cfg: RunConfig) -> float:
     return 1.0 if cfg.slope_deg + cfg.slope_offset_deg >= 0.0 else -1.0
 
 
+def side_slip_at(res: RunResult, distance: float) -> float:
+    """Down-slope side slip [m] of a run when it has progressed ``distance`` along x_h (linear
+    between samples); NaN for a run that did not get that far."""
+    x, y = res.column("x_m"), res.column("y_m")
+    prog = np.abs(x - x[0])
+    if prog[-1] < distance - 1e-3:
+        return float("nan")
+    return float(-down_slope(res.config) * (np.interp(distance, prog, y) - y[0]))
+
+
 def summarize(res: RunResult, *, status: str, steps: int, wall_s: float, st: np.ndarray, mass: float) -> dict:
     cfg = res.config
     t = res.column("time_s")

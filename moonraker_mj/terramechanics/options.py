@@ -135,24 +135,23 @@ def options_made_for(made_for: dict, options: str | dict | None = None) -> dict:
     ``options`` that names a preset (``"b0"``, ``"bekker,nodes=40"``) starts from that preset
     instead; one that only sets options (``"nodes=40"``, a dict) changes just those."""
     base = {k: v for k, v in (made_for or {}).items() if k in OPTIONS or k in NUMERIC_OPTIONS}
-    if options is None:
-        return resolve_options(base)
-    if isinstance(options, dict):
-        return resolve_options({**base, **options})
-    if isinstance(options, str) and any(p.strip() and "=" not in p for p in options.split(",")):
-        return resolve_options(options)  # a preset: the set's options do not apply
-    return resolve_options({**base, **parse_option_string(options, resolve=False)})
+    if isinstance(options, str):
+        preset, overrides = split_option_string(options)
+        if preset is not None:  # a preset: the set's options do not apply
+            return resolve_options({**PRESETS[_known(preset)], **overrides})
+        options = overrides
+    return resolve_options({**base, **(options or {})})
 
 
-def parse_option_string(text: str, *, resolve: bool = True) -> dict:
-    """``"b0"`` or ``"b0,shear=isotropic,nodes=40"`` → resolved options (CLI ``--model``); with
-    ``resolve=False`` and no preset, only the options the string sets."""
+def split_option_string(text: str) -> tuple[str | None, dict]:
+    """``"b0,shear=isotropic,nodes=40"`` → (preset or None, the options it sets)."""
     if not isinstance(text, str):
         raise MoonrakerError(f"model options must be a string, got {text!r}")
-    parts = [p.strip() for p in text.split(",") if p.strip()]
     preset = None
     overrides = {}
-    for p in parts:
+    for p in (p.strip() for p in text.split(",")):
+        if not p:
+            continue
         if "=" in p:
             k, v = (x.strip() for x in p.split("=", 1))
             if k in NUMERIC_OPTIONS:
@@ -165,9 +164,12 @@ def parse_option_string(text: str, *, resolve: bool = True) -> dict:
             preset = p
         else:
             raise MoonrakerError(f"--model: two presets given ({preset!r}, {p!r})")
-    if not resolve and preset is None:
-        resolve_options(overrides)  # checked, not completed
-        return overrides
+    return preset, overrides
+
+
+def parse_option_string(text: str) -> dict:
+    """``"b0"`` or ``"b0,shear=isotropic,nodes=40"`` → resolved options (CLI ``--model``)."""
+    preset, overrides = split_option_string(text)
     return resolve_options({**PRESETS[_known(preset)], **overrides} if preset else overrides)
 
 
