@@ -373,10 +373,10 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
         omega_init = cp[CP.CP_OMEGA0] * prof[0, 1:]  # the measured rates at the start
     if cfg.turn != "none":
         v0, omega_init = 0.0, 0.0  # a manoeuvre starts at rest
-    place_rover(scene, math.radians(cfg.heading_deg + cfg.heading_offset_deg), v0, omega_init)
     if cfg.mass_scale != 1.0 or rover.name != "moonraker":
         apply_rover_masses(m, scene, rover, cfg.mass_scale)
-        mujoco.mj_setConst(m, d)
+        mujoco.mj_setConst(m, d)  # before placing: it leaves d at qpos0 (heading 0, at rest)
+    place_rover(scene, math.radians(cfg.heading_deg + cfg.heading_offset_deg), v0, omega_init)
     if cfg.input == "torque":
         m.actuator_gainprm[scene.wheel_act, 0] = 0.0
         m.actuator_biasprm[scene.wheel_act, 1:3] = 0.0

@@ -209,3 +209,21 @@ def test_wheel_rate_laws(law):
 def test_bad_input(kw, pattern):
     with pytest.raises(MoonrakerError, match=pattern):
         simulate(RunConfig(**{"duration": 1.0, **kw}))
+
+
+@pytest.mark.parametrize("mass_scale", [0.8, 1.25])
+def test_a_rescaled_rover_starts_at_its_heading_and_speed(mass_scale):
+    """Rover masses other than the MJCF's are set before the rover is placed: MuJoCo's
+    mj_setConst leaves the data at qpos0, which had reset the heading to 0 and the rover to
+    rest (a fitted rover set simulated at heading 10° ran at 0°)."""
+    res = simulate(RunConfig(slope_deg=20, heading_deg=10, speed=0.06, duration=0.5, mass_scale=mass_scale,
+                             record_hz=50))
+    assert math.degrees(res.column("yaw_rad")[0]) == pytest.approx(10.0, abs=1e-6)
+    ref = simulate(RunConfig(slope_deg=20, heading_deg=10, speed=0.06, duration=0.5, record_hz=50))
+
+    def start_speed(r):  # over the first record interval
+        x, y, t = r.column("x_m"), r.column("y_m"), r.column("time_s")
+        return math.hypot(x[1] - x[0], y[1] - y[0]) / (t[1] - t[0])
+
+    assert start_speed(res) == pytest.approx(start_speed(ref), rel=0.05)  # moving from the start, not at rest
+    assert abs(res.column("y_m")[-1] - ref.column("y_m")[-1]) < 0.002  # a lighter/heavier rover, same start
