@@ -218,6 +218,27 @@ class OneWheelProblem:
             return m.at_velocity(vx, vy, om, W=W, h=h, v_eps=self.v_eps)[0]
         return m.at_load(d.slip, d.beta, W) if h is None else m.at_sinkage(d.slip, d.beta, h)
 
+    def _at_measured_sinkage(self, soil: ParameterSet, run=None):
+        """The model at the measured sinkage, with its pressure–sinkage modulus corrected row by
+        row so that the measured sinkage carries the measured load: at a given sinkage every
+        output is affine in a modulus factor f (σ ∝ f, τ = (c + σ tanφ)(1 − e^(−j/K)), the side
+        wall and bulldozing do not depend on it), so two evaluations give each row's f and
+        outputs exactly; f < 0 (the load carried even without the modulus) is floored at 0.
+        Returns (model, h, the uncorrected result, ``at_f(name)`` → the corrected output)."""
+        d = self.data
+        m = self._model(soil, run)
+        h = np.clip(d.outputs["sinkage_m"], 0.0, m.h_bound)
+        res = self._evaluate(m, h=h)
+        res2 = self._evaluate(WheelSoilModel(soil_variant(soil, {"k_scale": 2.0}), m.wheel, self.options), h=h)
+        dz = res2.Fz - res.Fz
+        f = np.maximum(1.0 + (d.load - res.Fz) / np.where(np.abs(dz) > 1e-12, dz, np.inf), 0.0)
+
+        def at_f(name):
+            a, b = getattr(res, name), getattr(res2, name)
+            return a + (f - 1.0) * (b - a)
+
+        return m, h, res, at_f
+
     def sinkage_split(self, soil: ParameterSet, run=None, pred=None) -> dict | None:
         """Which law the error lies in, where the sinkage is measured: the model evaluated at the
         measured sinkage instead of its own. The load the soil carries there over the measured
@@ -228,21 +249,9 @@ class OneWheelProblem:
         if "sinkage_m" not in self.outputs:
             return None
         d = self.data
-        m = self._model(soil, run)
-        h = np.clip(d.outputs["sinkage_m"], 0.0, m.h_bound)
-        W = d.load
-        res = self._evaluate(m, h=h)
-        ratio = res.Fz / W
-        # the forces the model gives with its pressure–sinkage modulus corrected row by row so
-        # that the measured sinkage carries the measured load: at a given sinkage every output is
-        # affine in a modulus factor f (σ ∝ f, τ = (c + σ tanφ)(1 − e^(−j/K)), the side wall and
-        # bulldozing do not depend on it), so two evaluations give each row's f and forces exactly;
-        # f < 0 (the load carried even without the modulus) is floored at 0
-        res2 = self._evaluate(WheelSoilModel(soil_variant(soil, {"k_scale": 2.0}), m.wheel, self.options), h=h)
-        dz = res2.Fz - res.Fz
-        f = np.maximum(1.0 + (W - res.Fz) / np.where(np.abs(dz) > 1e-12, dz, np.inf), 0.0)
-        fixed = {"Fx_N": res.Fx + (f - 1.0) * (res2.Fx - res.Fx), "Fy_N": res.Fy + (f - 1.0) * (res2.Fy - res.Fy),
-                 "sinkage_m": h}
+        m, h, res, at_f = self._at_measured_sinkage(soil, run)
+        ratio = res.Fz / d.load
+        fixed = {"Fx_N": at_f("Fx"), "Fy_N": at_f("Fy"), "sinkage_m": h}
         pred = self.predict(soil, run) if pred is None else pred
         label, keys = self.groups
         groups = []
@@ -283,6 +292,65 @@ class OneWheelProblem:
                 "force_rmse_over_load": own["force_rmse_over_load"],
                 "model_force_error_at_measured_sinkage": at_meas["model_error"], "model_force_error": own["model_error"],
                 "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] > m.h_bound)), "reading": reading}
+
+    def force_split(self, soil: ParameterSet, run=None) -> dict | None:
+        r"""Which force law, row by row, where the sinkage is measured: the factors on the model's
+        shear stresses (μ_f) and on its side-wall force (b_f) that reproduce the measured Fx and
+        Fy at the measured sinkage. None without measured sinkage or Fy.
+
+        At a given sinkage (the pressure–sinkage modulus rescaled per row to carry the measured
+        load, as in :meth:`sinkage_split`) the model's forces split into a normal-stress part, a
+        shear part (τ), the grousers and the side wall (F_b, from a second evaluation without it):
+
+        .. math:: F_x = F_{x\sigma} + F_{xg} + \mu_f F_{x\tau} + b_f F_{xb},\qquad
+                  F_y = \mu_f F_u + b_f F_{yb}
+
+        solved per row for (μ_f, b_f), with standard errors from the measured SDs. A factor is
+        None where the row does not determine it (no side wall at β = 0; a standard error above
+        0.25). The vertical part of the shear (τ sinθ) is held at μ_f = 1 in the load balance.
+        Also returned per row: the parts [N], and the lateral share of the rim's slip
+        q = |v_y| / √(v_y² + (rω)²) (1 for a locked wheel sliding, → 0 for a fast rim) where speeds
+        are known (deriv.)."""
+        if "sinkage_m" not in self.outputs or "Fy_N" not in self.outputs:
+            return None
+        d = self.data
+        m, h, res, at_f = self._at_measured_sinkage(soil, run)
+        W = d.load
+        bare = self._evaluate(WheelSoilModel(soil_variant(soil, {"bulldozing_scale": 0.0}), m.wheel, self.options), h=h)
+        Fxb, Fyb = res.Fx - bare.Fx, res.Fy - bare.Fy       # side wall (does not depend on the modulus)
+        fixed = at_f("Fx_sigma") + at_f("Fxg")
+        Fxt = at_f("Fx") - Fxb - fixed                      # the shear part of Fx
+        Fu = at_f("Fu")
+        sx = self.sigma["Fx_N"]
+        sy = self.sigma["Fy_N"]
+        rows = []
+        for i in range(len(d)):
+            A = np.array([[Fxt[i], Fxb[i]], [Fu[i], Fyb[i]]])
+            y = np.array([d.outputs["Fx_N"][i] - fixed[i], d.outputs["Fy_N"][i]])
+            wall = max(abs(Fxb[i]), abs(Fyb[i])) > 0.01 * W[i]
+            mu = b = se_mu = se_b = None
+            if wall and abs(np.linalg.det(A)) > 1e-9 * max(np.abs(A).max(), 1e-12) ** 2:
+                Ai = np.linalg.inv(A)
+                mu, b = (float(v) for v in Ai @ y)
+                cov = Ai @ np.diag([sx[i] ** 2, sy[i] ** 2]) @ Ai.T
+                se_mu, se_b = float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1]))
+            elif abs(Fxt[i]) > 0.01 * W[i]:
+                mu, se_mu = float(y[0] / Fxt[i]), float(sx[i] / abs(Fxt[i]))
+            if se_mu is not None and se_mu > 0.25:
+                mu = se_mu = None
+            if se_b is not None and se_b > 0.25:
+                b = se_b = None
+            row = {"slip": float(d.slip[i]), "slip_angle_deg": float(np.degrees(d.beta[i])),
+                   "shear_factor": mu, "shear_factor_se": se_mu, "side_wall_factor": b, "side_wall_factor_se": se_b,
+                   "bearing_ratio": float(res.Fz[i] / W[i]),
+                   "parts_N": {"Fx_normal_and_grousers": float(fixed[i]), "Fx_shear": float(Fxt[i]),
+                               "Fx_side_wall": float(Fxb[i]), "Fy_shear": float(Fu[i]), "Fy_side_wall": float(Fyb[i])}}
+            if d.speed is not None and d.rim_speed is not None:
+                vy = abs(d.speed[i] * math.sin(d.beta[i]))
+                row["rim_speed_m_s"], row["travel_speed_m_s"] = float(d.rim_speed[i]), float(d.speed[i])
+                row["lateral_slip_share"] = float(vy / math.hypot(vy, d.rim_speed[i])) if vy > 0 else 0.0
+            rows.append(row)
+        return {"rows": rows, "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] > m.h_bound))}
 
     def residuals(self, pred, mask=None):
         parts = []

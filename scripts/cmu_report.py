@@ -27,6 +27,7 @@ import numpy as np
 from moonraker_mj._io import check_output_dir, write_json_atomic, write_text_atomic
 from moonraker_mj.diagnose import OneWheelProblem, apply_causes, diagnose
 from moonraker_mj.measured import read_cmu_single_wheel
+from moonraker_mj.parameters import load_soil
 
 DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "cmu-3d-terramechanics"
 
@@ -99,6 +100,88 @@ def held_out_physical(problem_data, res, options=None):
     return err
 
 
+def force_split_summary(data, soil_path, out) -> dict:
+    """The force-law split at the measured sinkage (``OneWheelProblem.force_split``) with the
+    ≤ 75° extension, over every slip angle: per slip angle the shear factor of the rolling and
+    of the locked wheel, and the side-wall factor at a slow rim (rω ≤ V/2) and a fast one
+    (rω ≥ 4 V). Writes force_split.json and force_split.png."""
+    rows = OneWheelProblem(data).force_split(load_soil(soil_path))["rows"]
+    med = lambda v: float(np.median(v)) if v else None  # noqa: E731
+    groups = []
+    for ang in sorted({round(r["slip_angle_deg"]) for r in rows}):
+        g = [r for r in rows if round(r["slip_angle_deg"]) == ang]
+        rolling = [r for r in g if r["rim_speed_m_s"] > 0]
+        locked = [r["shear_factor"] for r in g if r["rim_speed_m_s"] == 0 and r["shear_factor"] is not None]
+        walls = [(r["rim_speed_m_s"] / r["travel_speed_m_s"], r["side_wall_factor"]) for r in rolling
+                 if r["side_wall_factor"] is not None]
+        groups.append({"slip_angle_deg": float(ang),
+                       "shear_factor_rolling": med([r["shear_factor"] for r in rolling if r["shear_factor"] is not None]),
+                       "shear_factor_locked": locked[0] if locked else None,
+                       "side_wall_factor_slow_rim": med([b for k, b in walls if k <= 0.5]),
+                       "side_wall_factor_fast_rim": med([b for k, b in walls if k >= 4.0])})
+    result = {"soil": str(soil_path), "groups": groups, "laws": _side_wall_laws(data, rows), "rows": rows}
+    write_json_atomic(out / "force_split.json", result)
+    _plot_force_split(rows, out / "force_split.png")
+    return result
+
+
+def _side_wall_laws(data, rows, max_beta=75.5) -> dict:
+    """Least squares over the rows up to ``max_beta`` at the measured sinkage: one shear factor
+    and a side-wall factor, constant or mobilised by the lateral share of the rim's slip,
+    b_f = b0 + g q; Fx/W and Fy/W RMSE of each."""
+    keep = [i for i, r in enumerate(rows) if r["slip_angle_deg"] <= max_beta]
+    W = data.load[keep]
+    P = [rows[i]["parts_N"] for i in keep]
+    q = np.array([rows[i]["lateral_slip_share"] for i in keep])
+    col = lambda k: np.array([p[k] for p in P])  # noqa: E731
+    y = np.concatenate([(data.outputs["Fx_N"][keep] - col("Fx_normal_and_grousers")) / W,
+                        data.outputs["Fy_N"][keep] / W])
+    out = {}
+    for name, cols in (("constant", [("Fx_shear", "Fy_shear", 1), ("Fx_side_wall", "Fy_side_wall", 1)]),
+                       ("b0 + g q", [("Fx_shear", "Fy_shear", 1), ("Fx_side_wall", "Fy_side_wall", 1),
+                                     ("Fx_side_wall", "Fy_side_wall", q)])):
+        A = np.column_stack([np.concatenate([col(a) * w / W, col(b) * w / W]) for a, b, w in cols])
+        coef = np.linalg.lstsq(A, y, rcond=None)[0]
+        r, n = A @ coef - y, len(keep)
+        out[name] = {"coefficients": coef.tolist(), "Fx_rmse_over_load": float(np.sqrt(np.mean(r[:n] ** 2))),
+                     "Fy_rmse_over_load": float(np.sqrt(np.mean(r[n:] ** 2)))}
+    return out
+
+
+def _plot_force_split(rows, path) -> None:
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from moonraker_mj._io import atomic_path
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    angles = sorted({round(r["slip_angle_deg"]) for r in rows})
+    for k, ang in enumerate(angles):
+        g = [r for r in rows if round(r["slip_angle_deg"]) == ang and r["rim_speed_m_s"] > 0]
+        for ax, key in zip(axes, ("side_wall_factor", "shear_factor")):
+            pts = [(r["lateral_slip_share"], r[key], r[key + "_se"]) for r in g if r[key] is not None]
+            if pts:
+                q, v, e = zip(*pts)
+                ax.errorbar(q, v, yerr=e, marker="o", ms=3, lw=1, capsize=2, color=f"C{k}", label=f"β = {ang}°")
+    for ax, what in zip(axes, ("side-wall factor b_f", "shear factor μ_f")):
+        ax.axhline(1.0, color="k", lw=0.8, ls=":")
+        ax.set_xlabel("lateral share of the rim's slip q = |v_y| / √(v_y² + (rω)²)")
+        ax.set_ylabel(what)
+        ax.grid(alpha=0.3)
+    axes[0].set_title("side wall needed at the measured sinkage (rolling rows)", fontsize=9)
+    axes[1].set_title("shear needed at the measured sinkage (rolling rows)", fontsize=9)
+    axes[1].legend(fontsize=7)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    with atomic_path(path, suffix=".png") as tmp:
+        tmp.write_bytes(buf.getvalue())
+
+
 def _pass_summary(res, held_out) -> dict:
     return {"verdict": res["verdict"], "causes": res["causes"], "fitted": res["fitted"],
             "baseline": res["baseline_error"], "held_out": held_out, "gain": res["gain"],
@@ -131,6 +214,8 @@ def main(argv=None) -> int:
         "slip_angle_le_75": _pass_summary(sub, ho_sub),
         "slip_angle_le_75_hegedus_strips": _pass_summary(alt, ho_alt),
         "by_slip_angle": full["by_slip_angle"],
+        "force_split": {k: v for k, v in force_split_summary(data, sub["extended_set"]["soil_path"], out).items()
+                        if k != "rows"},
     }
     write_json_atomic(out / "cmu_summary.json", summary)
     write_text_atomic(out / "report.md", _markdown(summary))
@@ -165,7 +250,24 @@ def _markdown(s) -> str:
         md.append(f"| {r['slip_angle_deg']:.0f}° | {r['measured_sinkage_mm']:.0f} mm | {r['Fx_over_W_before']:.3f} → "
                   f"{r['Fx_over_W_after']:.3f} | {r['Fy_over_W_before']:.3f} → {r['Fy_over_W_after']:.3f} | "
                   f"{r['sinkage_mm_before']:.1f} → {r['sinkage_mm_after']:.1f} mm |")
-    md += ["", "Plots: `all_slip_angles/*.png`, `slip_angle_le_75/*.png`; full results in the JSON files."]
+    fmt = lambda v: "–" if v is None else f"{v:.2f}"  # noqa: E731
+    md += ["", "## Which force law, at the measured sinkage", "",
+           "The factors on the shear stresses (μ_f) and on the side-wall force (b_f) of the ≤ 75° extension "
+           "that reproduce each measured Fx and Fy at the measured sinkage (`OneWheelProblem.force_split`; "
+           "– where the row does not determine it). Slow / fast rim: rim speed rω ≤ V/2 / ≥ 4 V (V the travel "
+           "speed). Plot: `force_split.png`.", "",
+           "| slip angle | μ_f rolling | μ_f locked | b_f slow rim | b_f fast rim |", "|---|---|---|---|---|"]
+    for g in s["force_split"]["groups"]:
+        md.append(f"| {g['slip_angle_deg']:.0f}° | {fmt(g['shear_factor_rolling'])} | {fmt(g['shear_factor_locked'])} | "
+                  f"{fmt(g['side_wall_factor_slow_rim'])} | {fmt(g['side_wall_factor_fast_rim'])} |")
+    c, sq = s["force_split"]["laws"]["constant"], s["force_split"]["laws"]["b0 + g q"]
+    md += ["", f"Fitted at the measured sinkage over the rows up to 75°: constant factors μ_f = "
+           f"{c['coefficients'][0]:.2f}, b_f = {c['coefficients'][1]:.2f} give Fx/W {c['Fx_rmse_over_load']:.3f}, "
+           f"Fy/W {c['Fy_rmse_over_load']:.3f}; a side wall mobilised by the lateral share of the rim's slip, "
+           f"b_f = b0 + g q (μ_f = {sq['coefficients'][0]:.2f}, b0 = {sq['coefficients'][1]:.2f}, "
+           f"g = {sq['coefficients'][2]:.2f}), {sq['Fx_rmse_over_load']:.3f} and {sq['Fy_rmse_over_load']:.3f}."]
+    md += ["", "Plots: `all_slip_angles/*.png`, `slip_angle_le_75/*.png`, `force_split.png`; full results in the "
+           "JSON files."]
     return "\n".join(md) + "\n"
 
 

@@ -47,3 +47,59 @@ def test_data_the_model_explains_blames_no_law(tmp_path):
     sp = _split(tmp_path, "none", 0.0)
     assert "carries the measured load" in sp["reading"][0]
     assert sp["reading"][1].startswith("force laws: the forces are within the noise")
+
+
+
+def _side_wall_data(tmp_path, scale, noise=0.005, seed=4):
+    """One-wheel data of the CMU wheel on cmu-lab-sand with the side wall × ``scale``, at slip
+    angles where it is large (synth's plan stops at 30°, where it is within the noise)."""
+    import numpy as np
+
+    from moonraker_mj.terramechanics import WheelSoilModel
+    from moonraker_mj.variants import soil_variant
+
+    p0 = OneWheelProblem(load_one_wheel(synth_one_wheel(tmp_path / "ref", effect="none", soil="cmu-lab-sand",
+                                                        wheel="cmu-k10-smooth", load=20.0)))
+    model = WheelSoilModel(soil_variant(p0.soil, {"bulldozing_scale": scale}), "cmu-k10-smooth", p0.options)
+    S, B = (x.ravel() for x in np.meshgrid([-0.5, -0.2, 0.1, 0.3, 0.5, 0.8], np.radians([0, 30, 45, 60, 75])))
+    W = np.full(S.size, 20.0)
+    res = model.at_load(S, B, W)
+    rng = np.random.default_rng(seed)
+    sd = noise * W
+    cols = {"slip_ratio": S, "slip_angle_deg": np.degrees(B), "load_N": W,
+            "Fx_N": res.Fx + rng.normal(0, sd), "Fy_N": res.Fy + rng.normal(0, sd),
+            "sinkage_m": res.sinkage_m + rng.normal(0, 2e-4, S.size), "Fx_N_sd": sd, "Fy_N_sd": sd,
+            "sinkage_m_sd": np.full(S.size, 2e-4)}
+    path = tmp_path / f"wall{scale:g}.csv"
+    path.write_text(",".join(cols) + "\n" + "\n".join(",".join(f"{cols[k][i]:.10g}" for k in cols)
+                                                        for i in range(S.size)) + "\n")
+    path.with_suffix(".toml").write_text((tmp_path / "ref.toml").read_text())
+    return load_one_wheel(path)
+
+
+def _median(rows, key):
+    vals = sorted(r[key] for r in rows if r[key] is not None)
+    return vals[len(vals) // 2], len(vals)
+
+
+@pytest.mark.parametrize("scale", [0.4, 3.0])
+def test_the_force_split_finds_a_side_wall_of_another_size(tmp_path, scale):
+    p = OneWheelProblem(_side_wall_data(tmp_path, scale))
+    rows = p.force_split(p.soil)["rows"]
+    b, n_b = _median(rows, "side_wall_factor")
+    mu, n_mu = _median(rows, "shear_factor")
+    assert n_b >= 10 and n_mu >= 20
+    assert b == pytest.approx(scale, rel=0.1)
+    assert mu == pytest.approx(1.0, abs=0.05)  # the shear law is right
+    assert all(r["side_wall_factor"] is None for r in rows if r["slip_angle_deg"] == 0.0)  # no wall at β = 0
+    for r in rows:  # a factor comes with its standard error, and only determined ones are given
+        for k in ("shear_factor", "side_wall_factor"):
+            assert (r[k] is None) == (r[k + "_se"] is None)
+            assert r[k + "_se"] is None or r[k + "_se"] <= 0.25
+
+
+def test_the_force_split_finds_weaker_shear(tmp_path):
+    data = load_one_wheel(synth_one_wheel(tmp_path / "phi", effect="friction_angle", magnitude=20.0, seed=3))
+    p = OneWheelProblem(data)  # the data's soil has φ = 20° instead of Toyoura's
+    mu, n_mu = _median(p.force_split(p.soil)["rows"], "shear_factor")
+    assert n_mu >= 40 and mu < 0.8  # the data needs less shear than the model gives
