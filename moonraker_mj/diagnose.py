@@ -254,11 +254,17 @@ class OneWheelProblem:
         fixed = {"Fx_N": at_f("Fx"), "Fy_N": at_f("Fy"), "sinkage_m": h}
         pred = self.predict(soil, run) if pred is None else pred
         label, keys = self.groups
+        fs = self.force_split(soil, run)
         groups = []
         for g in np.unique(keys):
             mk = keys == g
             e_own, e_fix = self.errors(pred, mk), self.errors(fixed, mk)
-            groups.append({"group": float(g), "n": int(mk.sum()),
+            factors = {}
+            for k in ("shear_factor", "side_wall_factor"):
+                vals = [] if fs is None else [r[k] for r, inside in zip(fs["rows"], mk) if inside and r[k] is not None]
+                factors[f"{k}_median"] = float(np.median(vals)) if vals else None
+                factors[f"{k}_rows"] = len(vals)
+            groups.append({"group": float(g), "n": int(mk.sum()), **factors,
                            "bearing_ratio_median": float(np.median(ratio[mk])),
                            "bearing_ratio_range": [float(ratio[mk].min()), float(ratio[mk].max())],
                            "Fx_rmse_over_load_at_measured_sinkage": e_fix["Fx_rmse_over_load"],
@@ -287,6 +293,8 @@ class OneWheelProblem:
             else:
                 reading.append(f"force laws: given the measured sinkage the model's force error is still {share:.0%} "
                                "of its own: it lies in the shear, side-wall or bulldozing laws, not only in the sinkage")
+        if fs is not None:
+            reading.append(_force_split_reading(groups, label))
         return {"held_out_by": label, "groups": groups,
                 "force_rmse_over_load_at_measured_sinkage": at_meas["force_rmse_over_load"],
                 "force_rmse_over_load": own["force_rmse_over_load"],
@@ -408,6 +416,22 @@ class OneWheelProblem:
                 rows.append(row)
             out[label] = rows
         return out
+
+
+def _force_split_reading(groups, label) -> str:
+    """One line on the shear and side-wall factors the rows need at the measured sinkage."""
+    parts = []
+    for k, what in (("shear_factor", "the shear"), ("side_wall_factor", "the side wall")):
+        got = [(g[f"{k}_median"], g["group"]) for g in groups if g[f"{k}_median"] is not None]
+        n = sum(g[f"{k}_rows"] for g in groups)
+        if got:
+            lo, hi = min(got), max(got)
+            parts.append(f"{what} × {lo[0]:.2f} ({label} {lo[1]:g}) to {hi[0]:.2f} ({label} {hi[1]:g}), "
+                         f"{n} rows")
+        else:
+            parts.append(f"{what}: no row determines it")
+    return ("force split: at the measured sinkage the measured forces need " + "; ".join(parts) +
+            " (medians by group; 1 where the law is right)")
 
 
 class TraverseProblem:
@@ -1174,15 +1198,20 @@ def write_report(problem, result, base_pred, after, report_dir) -> dict:
                "The model evaluated at the measured sinkage instead of its own: the bearing ratio (load the "
                "soil carries there / measured load) tests the pressure–sinkage law, the force errors there "
                "the shear, side-wall and bulldozing laws (with the modulus rescaled per row so that the measured "
-               "sinkage carries the measured load).", "",
+               "sinkage carries the measured load). The shear and side-wall factors are the medians of the "
+               "factors on the model's shear stresses and side-wall force that reproduce each row's measured "
+               "Fx and Fy there (– where no row of the group determines them).", "",
                f"| {split['before']['held_out_by']} | model | bearing ratio (median, range) | Fx/W error own → at "
-               "measured sinkage | Fy/W error own → at measured sinkage |", "|---|---|---|---|---|"]
+               "measured sinkage | Fy/W error own → at measured sinkage | shear factor | side-wall factor |",
+               "|---|---|---|---|---|---|---|"]
+        fmt = lambda v: "–" if v is None else f"{v:.2f}"  # noqa: E731
         for which, sp in split.items():
             for grp in sp["groups"]:
                 lo, hi = grp["bearing_ratio_range"]
                 md.append(f"| {grp['group']:g} | {which} | {grp['bearing_ratio_median']:.2f} ({lo:.2f}–{hi:.2f}) | "
                           f"{grp['Fx_rmse_over_load']:.3f} → {grp['Fx_rmse_over_load_at_measured_sinkage']:.3f} | "
-                          f"{grp['Fy_rmse_over_load']:.3f} → {grp['Fy_rmse_over_load_at_measured_sinkage']:.3f} |")
+                          f"{grp['Fy_rmse_over_load']:.3f} → {grp['Fy_rmse_over_load_at_measured_sinkage']:.3f} | "
+                          f"{fmt(grp.get('shear_factor_median'))} | {fmt(grp.get('side_wall_factor_median'))} |")
         for which, sp in split.items():
             md += [""] + [f"* {which}: {line}" for line in sp["reading"]]
             if sp["rows_beyond_sinkage_range"]:

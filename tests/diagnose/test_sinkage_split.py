@@ -103,3 +103,15 @@ def test_the_force_split_finds_weaker_shear(tmp_path):
     p = OneWheelProblem(data)  # the data's soil has φ = 20° instead of Toyoura's
     mu, n_mu = _median(p.force_split(p.soil)["rows"], "shear_factor")
     assert n_mu >= 40 and mu < 0.8  # the data needs less shear than the model gives
+
+
+def test_the_sinkage_split_reports_the_force_split(tmp_path):
+    p = OneWheelProblem(_side_wall_data(tmp_path, 3.0))
+    sp = p.sinkage_split(p.soil)
+    walls = {g["group"]: g["side_wall_factor_median"] for g in sp["groups"]}
+    assert walls[0.0] is None  # no side wall to scale at β = 0
+    assert all(v == pytest.approx(3.0, rel=0.1) for g, v in walls.items() if g >= 45)
+    assert all(g["shear_factor_median"] == pytest.approx(1.0, abs=0.05) for g in sp["groups"])
+    line = sp["reading"][-1]
+    assert line.startswith("force split: at the measured sinkage the measured forces need the shear × 0.9")
+    assert "the side wall × 2." in line or "the side wall × 3." in line
