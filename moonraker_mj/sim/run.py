@@ -375,7 +375,7 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
         v0, omega_init = 0.0, 0.0  # a manoeuvre starts at rest
     if cfg.mass_scale != 1.0 or rover.name != "moonraker":
         apply_rover_masses(m, scene, rover, cfg.mass_scale)
-        mujoco.mj_setConst(m, d)  # before placing: it leaves d at qpos0 (heading 0, at rest)
+        mujoco.mj_setConst(m, d)  # before placing: it resets d.qpos to qpos0 (heading 0)
     place_rover(scene, math.radians(cfg.heading_deg + cfg.heading_offset_deg), v0, omega_init)
     if cfg.input == "torque":
         m.actuator_gainprm[scene.wheel_act, 0] = 0.0

@@ -221,6 +221,27 @@ def test_a_fitted_options_set_records_the_options_of_the_fit(tmp_path):
 TRAVERSE_RUNS = ((10.0, 0.0, 0.03), (20.0, 0.0, 0.03), (20.0, 10.0, 0.06))  # (slope, heading, speed), 15 s each
 TRAVERSE_DRAWS = {"slope_offset": (1.5, 2.5), "rover_weight": (0.75, 0.85), "heading_offset": (2.5, 3.5),
                   "wheel_speed_bias": (0.85, 0.92)}
+# A lighter rover sinks less, as a stiffer soil does: up to 20° the two cannot be told apart (the
+# diagnosis says so, and names a 30° traverse as the measurement that separates them), so the
+# rover-weight plan has that run too
+EXTRA_RUNS = {"rover_weight": ((30.0, 0.0, 0.03),)}
+
+
+@pytest.mark.exhaustive
+def test_a_lighter_rover_and_a_stiffer_soil_are_reported_confounded_on_gentle_slopes(tmp_path, monkeypatch):
+    """Without the separating run the rover weight is one of the causes that explain the data
+    equally well, and the diagnosis names the measurement that tells them apart."""
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
+    path = synth_traverse(tmp_path / "trav", effect="rover_weight", magnitude=0.8, seed=3, duration=15.0,
+                          runs=TRAVERSE_RUNS)
+    res = diagnose(path)
+    named = {res["cause"]} | {c["name"] for c in res["confounded_with"]}
+    assert "rover_weight" in named
+    if res["cause"] != "rover_weight":
+        (c,) = [c for c in res["confounded_with"] if c["name"] == "rover_weight"]
+        assert c["separate_by"]["slope_deg"] > 20.0 and c["separate_by"]["difference_sigma"] > 3.0
+    cand = {c["name"]: c for c in res["candidates"]}
+    assert cand["rover_weight"]["params"]["mass_scale"] == pytest.approx(0.8, abs=0.01)  # fitted alone
 
 
 def _traverse_cases():
@@ -245,7 +266,7 @@ def test_hidden_effect_in_traverses(tmp_path, monkeypatch, effect, magnitude):
 
     monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
     path = synth_traverse(tmp_path / "trav", effect=effect, magnitude=magnitude, seed=3, duration=15.0,
-                          runs=TRAVERSE_RUNS)
+                          runs=TRAVERSE_RUNS + EXTRA_RUNS.get(effect, ()))
     assert effect not in "".join(f.read_text() for f in path.iterdir())
     res = diagnose(path)
     assert res["cause"] == effect, res["verdict"]

@@ -214,8 +214,8 @@ def test_bad_input(kw, pattern):
 @pytest.mark.parametrize("mass_scale", [0.8, 1.25])
 def test_a_rescaled_rover_starts_at_its_heading_and_speed(mass_scale):
     """Rover masses other than the MJCF's are set before the rover is placed: MuJoCo's
-    mj_setConst leaves the data at qpos0, which had reset the heading to 0 and the rover to
-    rest (a fitted rover set simulated at heading 10° ran at 0°)."""
+    mj_setConst resets the positions to qpos0, which had turned the heading back to 0 (a fitted
+    rover set simulated at heading 10° ran at 0°, its velocity still along 10°)."""
     res = simulate(RunConfig(slope_deg=20, heading_deg=10, speed=0.06, duration=0.5, mass_scale=mass_scale,
                              record_hz=50))
     assert math.degrees(res.column("yaw_rad")[0]) == pytest.approx(10.0, abs=1e-6)
@@ -225,5 +225,5 @@ def test_a_rescaled_rover_starts_at_its_heading_and_speed(mass_scale):
         x, y, t = r.column("x_m"), r.column("y_m"), r.column("time_s")
         return math.hypot(x[1] - x[0], y[1] - y[0]) / (t[1] - t[0])
 
-    assert start_speed(res) == pytest.approx(start_speed(ref), rel=0.05)  # moving from the start, not at rest
+    assert start_speed(res) == pytest.approx(start_speed(ref), rel=0.05)
     assert abs(res.column("y_m")[-1] - ref.column("y_m")[-1]) < 0.002  # a lighter/heavier rover, same start
