@@ -1,0 +1,172 @@
+"""Correlated residual noise of a time series: AR(1) and measurement noise plus AR(1) drift.
+
+A traverse's trajectory error is not a set of independent samples: a small error in a wheel rate
+(replayed encoder noise) or in the model integrates into position, so the residuals of one run
+and channel (x, y, yaw, in units of the stated measurement noise σ) are
+
+    r_t = e_t + a_t,   e_t ~ N(0, 1) white (the measurement noise, σ as stated),
+    a_t = ρ a_{t−1} + η_t,   η_t ~ N(0, q),   a_0 = 0,
+
+white measurement noise plus a drift that starts at zero (the simulation starts at the measured
+pose) and is a random walk for ρ → 1 (Harvey 1989, *Forecasting, structural time series models
+and the Kalman filter*, §2.3: the local-level model; ρ < 1 its stationary AR(1) variant; in Box
+& Jenkins's terms an ARMA(1, 1)). q = 0 is white noise. Its exact Gaussian likelihood comes
+from the Kalman filter's innovations v_t with variances F_t (the prediction-error decomposition,
+Harvey 1989 §3.4; Durbin & Koopman 2012 §7.2):
+
+    −2 ln L = Σ_t (v_t² / F_t + ln F_t) + n ln 2π,
+
+and the standardised innovations w_t = v_t / √F_t are the residuals *prewhitened* (generalised
+least squares): Σ w_t² = rᵀ Σ⁻¹ r, independent N(0, 1) under the model.
+
+The plain AR(1) tools (lag-1 autocorrelation, Prais–Winsten prewhitening, the effective sample
+size n(1 − ρ)/(1 + ρ)) are kept for reporting and for comparison: on white measurement noise plus
+a small random walk the lag-1 autocorrelation is small (0.05–0.3) while the correlation persists
+to long lags, so a plain AR(1) fitted at lag 1 undercorrects.
+
+Sample times are taken as evenly spaced (the AR(1) step is one sample).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import MoonrakerError
+
+RHO_MAX = 0.99
+# the grid of the drift model's maximum likelihood: ρ in [0, 0.99], q (per sample, in σ²) log-spaced
+RHO_GRID = np.array([0.0, 0.2, 0.4, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.93, 0.95, 0.96, 0.97, 0.98, 0.99])
+Q_GRID = np.concatenate([[0.0], np.logspace(-6, 2, 81)])
+
+
+def _series(r) -> np.ndarray:
+    r = np.asarray(r, float)
+    if r.ndim != 1 or r.size < 2:
+        raise MoonrakerError(f"a residual series needs at least 2 samples in one dimension, got shape {r.shape}")
+    if not np.all(np.isfinite(r)):
+        raise MoonrakerError("a residual series holds NaN or infinite values")
+    return r
+
+
+def lag1_autocorrelation(r) -> float:
+    """The lag-1 autocorrelation of a zero-mean residual series, bounded to [0, 0.99]:
+
+        ρ̂ = Σ_{t≥2} r_t r_{t−1} / Σ_t r_t²   (Box & Jenkins 1976, eq 2.1.12, about a known zero mean).
+
+    Residuals of a model are zero-mean under it, so the mean is not removed (a removed mean
+    would hide a constant offset, the very drift this measures). Negative values (sampling
+    scatter of white noise) are taken as 0; 0.99 caps a drift that is a random walk."""
+    r = _series(r)
+    ss = float(r @ r)
+    if ss == 0.0:
+        return 0.0
+    return float(min(max(float(r[1:] @ r[:-1]) / ss, 0.0), RHO_MAX))
+
+
+def check_rho(rho) -> float:
+    rho = float(rho)
+    if not 0.0 <= rho <= RHO_MAX:
+        raise MoonrakerError(f"autocorrelation ρ = {rho!r} is outside [0, {RHO_MAX}]")
+    return rho
+
+
+def prewhiten_ar1(r, rho) -> np.ndarray:
+    """Prais–Winsten prewhitening of an AR(1) series of unit marginal variance:
+
+        r'_1 = r_1,   r'_t = (r_t − ρ r_{t−1}) / √(1 − ρ²)   (t ≥ 2),
+
+    independent N(0, 1) if r is AR(1) with coefficient ρ (Prais & Winsten 1954; Cochrane &
+    Orcutt 1949 drop the first sample instead)."""
+    r = _series(r)
+    rho = check_rho(rho)
+    out = r.copy()
+    out[1:] = (r[1:] - rho * r[:-1]) / math.sqrt(1.0 - rho * rho)
+    return out
+
+
+def ar1_effective_n(n, rho) -> float:
+    """Effective number of independent samples of n AR(1) samples for a mean:
+    n_eff = n (1 − ρ) / (1 + ρ) (Bayley & Hammersley 1946; von Storch & Zwiers 1999, §6.6)."""
+    rho = check_rho(rho)
+    return float(n) * (1.0 - rho) / (1.0 + rho)
+
+
+def ar1_stderr_inflation(rho) -> float:
+    """Factor on an independent-sample standard error under AR(1) noise: √((1 + ρ)/(1 − ρ))."""
+    rho = check_rho(rho)
+    return math.sqrt((1.0 + rho) / (1.0 - rho))
+
+
+def drift_filter(r, rho, q):
+    """Kalman filter of the white-plus-drift model (module docstring) on the series r for one or
+    many (ρ, q) at once (arrays broadcast against each other). Returns the standardised
+    innovations w (shape (n,) + broadcast shape: the prewhitened residuals) and Σ ln F_t."""
+    r = _series(r)
+    rho, q = np.broadcast_arrays(np.asarray(rho, float), np.asarray(q, float))
+    if np.any((rho < 0) | (rho > RHO_MAX)) or np.any(q < 0):
+        raise MoonrakerError(f"drift model needs 0 ≤ ρ ≤ {RHO_MAX} and q ≥ 0")
+    a = np.zeros(rho.shape)          # filtered drift
+    P = np.zeros(rho.shape)          # its variance (a_0 = 0 exactly)
+    w = np.empty((r.size,) + rho.shape)
+    logdet = np.zeros(rho.shape)
+    for t, y in enumerate(r):
+        a_pred = rho * a
+        P_pred = rho * rho * P + q
+        F = P_pred + 1.0
+        v = y - a_pred
+        w[t] = v / np.sqrt(F)
+        logdet += np.log(F)
+        K = P_pred / F
+        a = a_pred + K * v
+        P = P_pred * (1.0 - K)
+    return w, logdet
+
+
+def drift_m2ll(r, rho, q):
+    """−2 ln L of the white-plus-drift model, without the constant n ln 2π: Σ w_t² + Σ ln F_t."""
+    w, logdet = drift_filter(r, rho, q)
+    return np.sum(w * w, axis=0) + logdet
+
+
+def fit_drift(r) -> dict:
+    """Maximum-likelihood (ρ, q) of the white-plus-drift model for one residual series, on the
+    grid RHO_GRID × Q_GRID (q from 10⁻⁶ to 100 σ² a sample in steps of 1.26×; q = 0 is white
+    noise, where ρ is undefined and reported as 0). q = 0 is on the grid, so the −2 ln L is
+    never above the white noise's Σ r². Returns rho, q, m2ll (−2 ln L less n ln 2π), chi2 (Σ w²
+    of the prewhitened residuals), m2ll_white (Σ r²), lag1 (the mean lag-1 correlation the fitted
+    model implies, comparable to a plain AR(1) coefficient) and lag1_sample
+    (:func:`lag1_autocorrelation` of r)."""
+    r = _series(r)
+    R, Q = np.meshgrid(RHO_GRID, Q_GRID, indexing="ij")
+    w, logdet = drift_filter(r, R, Q)
+    chi2 = np.sum(w * w, axis=0)
+    m2 = chi2 + logdet
+    i, j = np.unravel_index(int(np.argmin(m2)), m2.shape)
+    rho, q = float(R[i, j]), float(Q[i, j])
+    if q == 0.0:
+        rho = 0.0
+    return {"rho": rho, "q": q, "m2ll": float(m2[i, j]), "chi2": float(chi2[i, j]), "m2ll_white": float(r @ r),
+            "lag1": implied_lag1(r.size, rho, q), "lag1_sample": lag1_autocorrelation(r)}
+
+
+def drift_covariance(n, rho, q) -> np.ndarray:
+    """Covariance (in σ²) of n residuals under the white-plus-drift model: I + Cov(a), with
+    Var(a_t) = q Σ_{k<t} ρ^{2k} and Cov(a_s, a_t) = ρ^{|t−s|} Var(a_min(s,t)) (t from 1)."""
+    rho = check_rho(rho)
+    if q < 0:
+        raise MoonrakerError(f"drift variance q = {q!r} is negative")
+    t = np.arange(1, n + 1)
+    var = q * (1.0 - rho ** (2 * t)) / (1.0 - rho * rho)
+    lag = np.abs(np.subtract.outer(t, t))
+    return np.eye(n) + rho ** lag * var[np.minimum.outer(t, t) - 1]
+
+
+def implied_lag1(n, rho, q) -> float:
+    """Mean lag-1 correlation of the residuals under the white-plus-drift model."""
+    if q == 0.0 or n < 2:
+        return 0.0
+    C = drift_covariance(n, rho, q)
+    d = np.sqrt(np.diag(C))
+    return float(np.mean(np.diag(C, 1) / (d[1:] * d[:-1])))

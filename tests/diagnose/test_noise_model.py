@@ -1,0 +1,60 @@
+"""The traverse diagnosis's correlated-noise likelihood: AR(1) tools, the white-plus-drift model's
+Kalman prewhitening against the exact GLS, and a diagnosis (no simulation) that reports it and does
+not take a random walk for a cause."""
+
+import math
+
+import numpy as np
+import pytest
+
+from moonraker_mj import MoonrakerError
+from moonraker_mj.timeseries import (ar1_effective_n, ar1_stderr_inflation, drift_covariance, drift_filter, fit_drift,
+                                     lag1_autocorrelation, prewhiten_ar1)
+
+
+def test_ar1_estimator_on_white_noise_and_a_random_walk():
+    rng = np.random.default_rng(4)
+    n = 2000
+    white = rng.normal(size=n)
+    rho_w = lag1_autocorrelation(white)
+    assert rho_w < 0.05
+    assert ar1_effective_n(n, rho_w) > 0.9 * n and ar1_stderr_inflation(rho_w) < 1.06
+    walk = np.cumsum(rng.normal(size=n))
+    rho_rw = lag1_autocorrelation(walk)
+    assert 0.98 <= rho_rw <= 0.99  # bounded to 0.99
+    assert ar1_effective_n(n, rho_rw) < 0.011 * n and ar1_stderr_inflation(rho_rw) > 10
+    assert lag1_autocorrelation(-walk[1:] * (-1) ** np.arange(n - 1)) == 0.0  # anticorrelated: floored at 0
+
+
+def test_prais_winsten_whitens_an_ar1_series():
+    rng = np.random.default_rng(5)
+    n, rho = 4000, 0.8
+    r = np.empty(n)
+    r[0] = rng.normal()
+    for t in range(1, n):  # unit marginal variance
+        r[t] = rho * r[t - 1] + math.sqrt(1 - rho * rho) * rng.normal()
+    assert lag1_autocorrelation(r) == pytest.approx(rho, abs=0.03)
+    w = prewhiten_ar1(r, lag1_autocorrelation(r))
+    assert w[0] == r[0] and lag1_autocorrelation(w) < 0.04 and np.var(w) == pytest.approx(1.0, abs=0.06)
+    with pytest.raises(MoonrakerError, match=r"outside \[0, 0.99\]"):
+        prewhiten_ar1(r, 1.0)
+
+
+def test_kalman_prewhitening_is_the_exact_gls():
+    rng = np.random.default_rng(6)
+    r = rng.normal(size=60) + np.cumsum(0.3 * rng.normal(size=60))
+    for rho, q in ((0.0, 0.0), (0.0, 0.4), (0.7, 0.2), (0.99, 0.09)):
+        C = drift_covariance(r.size, rho, q)
+        w, logdet = drift_filter(r, rho, q)
+        assert w @ w == pytest.approx(r @ np.linalg.solve(C, r), rel=1e-10)
+        assert logdet == pytest.approx(np.linalg.slogdet(C)[1], rel=1e-10, abs=1e-12)
+
+
+def test_drift_model_tells_white_noise_from_a_random_walk():
+    rng = np.random.default_rng(7)
+    n = 150
+    white = fit_drift(rng.normal(size=n))
+    assert white["m2ll_white"] - white["m2ll"] < 6 and white["lag1"] < 0.1 and white["m2ll"] <= white["m2ll_white"]
+    walk = fit_drift(rng.normal(size=n) + np.cumsum(0.3 * rng.normal(size=n)))  # q = 0.09 a sample
+    assert walk["rho"] >= 0.9 and 0.02 < walk["q"] < 0.4 and walk["lag1"] > 0.5
+    assert walk["m2ll_white"] - walk["m2ll"] > 40  # 77: the drift is the likelier noise
