@@ -62,6 +62,8 @@ def within_noise(chi2, dof) -> bool:
 
 MAX_CAUSES = 3
 DEG = math.pi / 180.0
+FAR_OFF = 50.0                  # the residual (in σ) of a sample the simulation did not reach
+CHANNELS = ("x", "y", "yaw")    # a traverse's residual channels, in the order of its residuals
 
 
 @dataclass(frozen=True)
@@ -288,7 +290,7 @@ class OneWheelProblem:
         parts = []
         for k in self.outputs:
             r = (pred[k] - self.data.outputs[k]) / self.sigma[k]
-            r = np.where(pred["status"] == 2, 50.0, r)  # bogged: far off
+            r = np.where(pred["status"] == 2, FAR_OFF, r)  # bogged: far off
             parts.append(r if mask is None else r[mask])
         return np.concatenate(parts)
 
@@ -443,12 +445,84 @@ class TraverseProblem:
             if mask is not None and not np.any(mask[self.groups[1] == i]):
                 continue
             if p is None:
-                parts.append(np.full(3 * len(r.t), 50.0))
+                parts.append(np.full(3 * len(r.t), FAR_OFF))
                 continue
             res = np.concatenate([(p["x"] - r.x) / self.sig_pos, (p["y"] - r.y) / self.sig_pos,
                                   (p["yaw"] - np.unwrap(r.yaw)) / self.sig_yaw])
-            parts.append(np.where(np.isfinite(res), res, 50.0))
+            parts.append(np.where(np.isfinite(res), res, FAR_OFF))
         return np.concatenate(parts)
+
+    def blocks(self):
+        """The series of the full residual vector (:meth:`residuals` without a mask): per run
+        and channel (x, y, yaw) its run index, channel and slice."""
+        out, i = [], 0
+        for k, r in enumerate(self.data.runs):
+            n = len(r.t)
+            for ch in CHANNELS:
+                out.append((k, ch, slice(i, i + n)))
+                i += n
+        return out
+
+    def noise_fit(self, r) -> dict:
+        """The correlated-noise likelihood of the full residual vector ``r`` (in σ): per run and
+        channel, white measurement noise (σ as stated) plus an AR(1) drift a_t = ρ a_{t−1} + η_t,
+        Var η = q, a_0 = 0, with (ρ, q) by maximum likelihood (:func:`moonraker_mj.timeseries.fit_drift`;
+        ρ in [0, 0.99], q = 0 is the independent-sample model).
+
+        Why this model and why estimated per model: a trajectory's errors integrate (replayed
+        encoder noise, any small model error), so its residuals are white noise plus a random
+        walk. A plain AR(1) at lag 1 sees little of it: on replayed 0.005 rad/s encoder noise the
+        lag-1 autocorrelations are 0–0.3 while the correlation stays flat to lag 20, and a 1 %
+        grouser scale keeps ΔBIC 25–30 (36 as independent). ρ from the base model alone is not
+        robust either: where an effect is hidden, the base residuals are the effect (ρ = 0.95–0.99
+        in y for a 1.6° slope offset) and whitening with them leaves the true cause ΔBIC 33 instead
+        of 14 194. So each model (base and every candidate) gets its own noise parameters and the
+        comparison is the profile likelihood ratio (Harvey 1989, §3.4 and §5.1): −2 ln L =
+        Σ (w_t² + ln F_t) from the Kalman filter's innovations, the log-determinant included, so a
+        drift the noise can carry costs its ln F_t instead of its Σ r². The noise parameters are
+        2 per run and channel in every model, so their BIC penalty cancels. The causes are fitted
+        by ordinary least squares (consistent under correlated noise; only efficiency is lost)
+        and this likelihood is evaluated at that fit, a lower bound of its maximum: the
+        evidence for a cause is understated, never overstated.
+
+        A run whose simulation failed (residuals ``FAR_OFF``) is scored as independent samples,
+        so that no drift absorbs a failure. Returns m2ll (−2 ln L less n ln 2π), chi2 (Σ w² of
+        the prewhitened residuals) and per series its run, channel and :func:`fit_drift` result."""
+        from .timeseries import fit_drift
+
+        r = np.asarray(r, float)
+        series, m2, chi2 = [], 0.0, 0.0
+        for k, ch, sl in self.blocks():
+            e = r[sl]
+            if np.any(e == FAR_OFF) or e.size < 3:
+                f = {"rho": 0.0, "q": 0.0, "m2ll": float(e @ e), "chi2": float(e @ e), "m2ll_white": float(e @ e),
+                     "lag1": 0.0, "lag1_sample": 0.0}
+            else:
+                f = fit_drift(e)
+            series.append({"run": k, "channel": ch, **f})
+            m2 += f["m2ll"]
+            chi2 += f["chi2"]
+        return {"m2ll": m2, "chi2": chi2, "series": series}
+
+    def noise_covariance(self, noise) -> list:
+        """Per series of :meth:`blocks` its slice and residual covariance (σ²) under ``noise``
+        (a :meth:`noise_fit` result)."""
+        from .timeseries import drift_covariance
+
+        return [(sl, drift_covariance(sl.stop - sl.start, s["rho"], s["q"]))
+                for (_, _, sl), s in zip(self.blocks(), noise["series"])]
+
+    def residual_correlation(self, noise) -> dict:
+        """The noise of a :meth:`noise_fit` per channel, a list over runs each: ``lag1`` the
+        lag-1 correlation the fitted noise implies, ``lag1_sample`` the residuals' own lag-1
+        autocorrelation (bounded to [0, 0.99]), ``drift_rho`` and ``drift_q`` (σ² a sample) the
+        drift's AR(1) coefficient and innovation variance."""
+        out = {"runs": [Path(r.file).name for r in self.data.runs]}
+        for ch in CHANNELS:
+            ss = [s for s in noise["series"] if s["channel"] == ch]
+            out[ch] = {"lag1": [s["lag1"] for s in ss], "lag1_sample": [s["lag1_sample"] for s in ss],
+                       "drift_rho": [s["rho"] for s in ss], "drift_q": [s["q"] for s in ss]}
+        return out
 
     def errors(self, pred, mask=None):
         """The thesis's metric per run: |side slip sim − side slip test| / distance, and its mean."""
@@ -525,6 +599,10 @@ class Fit:
     cv_chi2: float | None = None
     cv_model_error: float | None = None
     error_after: dict = field(default_factory=dict)
+    # traverses: the correlated-noise likelihood (TraverseProblem.noise_fit) the bic, aic and
+    # stderr rest on, and the bic the samples taken as independent would give
+    noise: dict | None = field(default=None, repr=False)
+    bic_independent: float | None = None
 
     @property
     def names(self):
@@ -578,7 +656,17 @@ def _from_u(p: Param, u):
 
 
 def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
-    """Bounded least squares of the noise-normalised residuals over the causes' parameters."""
+    """Bounded least squares of the noise-normalised residuals over the causes' parameters.
+
+    BIC = −2 ln L + k ln n, AIC = −2 ln L + 2k (n residuals, k fitted parameters). For a one-wheel
+    problem −2 ln L = χ² (independent samples) and the standard errors are those of the
+    linearised least squares, cov = (JᵀJ)⁻¹ max(1, χ²/(n − k)). For a traverse fitted on all its
+    runs (no ``mask``), −2 ln L is the correlated-noise likelihood of
+    :meth:`TraverseProblem.noise_fit` at the least-squares fit, and the covariance is the
+    least-squares estimator's under that noise, the sandwich (JᵀJ)⁻¹ (Jᵀ C J) (JᵀJ)⁻¹ with C the
+    residuals' covariance (Greene, *Econometric Analysis*, §20.5: least squares under
+    autocorrelation), × max(1, χ²_w/(n − k)) with χ²_w that of the prewhitened residuals. The
+    χ² kept in the fit is always the independent-sample one (the test of the stated noise)."""
     from scipy.optimize import least_squares
 
     params = [p for c in causes for p in c.params]
@@ -603,9 +691,13 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
         soil, run = apply_causes(problem.soil, causes, values_of(z))
         return problem.residuals(problem.predict(soil, run), rows)
 
+    correlated = mask is None and hasattr(problem, "noise_fit")
     if not params:
         r = fun(z0)
-        return Fit((), {}, {}, float(r @ r), r.size, 0, float(r @ r), float(r @ r), [])
+        chi2 = float(r @ r)
+        noise = problem.noise_fit(r) if correlated else None
+        m2 = noise["m2ll"] if noise else chi2
+        return Fit((), {}, {}, chi2, r.size, 0, m2, m2, [], noise=noise, bic_independent=chi2)
     h = 2e-3 if problem.kind == "traverse" else 1e-5  # absolute step in z (a share of the range)
     cache = {}
 
@@ -632,8 +724,15 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
     chi2 = float(r @ r)
     n, k = r.size, len(params)
     J = sol.jac
+    noise = problem.noise_fit(r) if correlated else None
+    m2 = noise["m2ll"] if noise else chi2
     try:
-        cov_z = np.linalg.pinv(J.T @ J) * max(1.0, chi2 / max(n - k, 1))
+        A = np.linalg.pinv(J.T @ J)
+        if noise is None:
+            cov_z = A * max(1.0, chi2 / max(n - k, 1))
+        else:
+            B = sum(J[sl].T @ C @ J[sl] for sl, C in problem.noise_covariance(noise))
+            cov_z = A @ B @ A * max(1.0, noise["chi2"] / max(n - k, 1))
     except np.linalg.LinAlgError:  # pragma: no cover
         cov_z = np.full((k, k), np.nan)
     vals = values_of(sol.x)
@@ -644,7 +743,8 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
     sd = np.sqrt(np.maximum(np.diag(cov_z), 1e-300))
     corr = (cov_z / np.outer(sd, sd)).tolist() if k > 1 else []
     at_bound = [p.name for p, zi in zip(params, sol.x) if min(zi, 1 - zi) < 1e-6]
-    return Fit(tuple(causes), vals, se, chi2, n, k, chi2 + k * math.log(n), chi2 + 2 * k, at_bound, corr)
+    return Fit(tuple(causes), vals, se, chi2, n, k, m2 + k * math.log(n), m2 + 2 * k, at_bound, corr,
+               noise=noise, bic_independent=chi2 + k * math.log(n))
 
 
 def cross_validate(problem, causes, fit: Fit):
@@ -738,9 +838,11 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         soil, run = apply_causes(problem.soil, list(f.causes), f.values)
         f.error_after = problem.errors(problem.predict(soil, run))
     # a cause needs strong evidence (ΔBIC) and something to explain: where the base model is already
-    # within the noise, a BIC gain is the residuals' correlation taken for evidence (a traverse's
-    # errors are a random walk, not independent samples: a 1 % grouser scale "explained" replayed
-    # encoder noise with ΔBIC 36 at χ²/point 1.09)
+    # within the noise, a BIC gain is the residuals' correlation taken for evidence. A traverse's
+    # errors are a random walk, not independent samples: as independent, a 1 % grouser scale
+    # "explained" replayed encoder noise with ΔBIC 36 at χ²/point 1.09; with the correlated-noise
+    # likelihood (TraverseProblem.noise_fit) it has ΔBIC 3. The within-noise condition is kept as
+    # a second line of defence (and is what one-wheel data, independent rows, rely on).
     significant = base.bic - best.bic >= DELTA_BIC_SIGNIFICANT and not within_noise(base.chi2, base.n)
     selected = [best] if significant else []
     if significant and not within_noise(best.chi2, best.n - best.k):
@@ -822,6 +924,14 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         "extended_set": extended,
     }
     if problem.kind == "traverse":
+        result["noise_model"] = (
+            f"white measurement noise ({problem.noise_source}) plus an AR(1) drift per run and channel "
+            "(a random walk for ρ → 1), ρ in [0, 0.99] and its variance by maximum likelihood for each "
+            "model; ΔBIC from the profile likelihood, standard errors of the least squares under it")
+        verdict_model = final if final is not None else base
+        result["residual_correlation"] = {"of": " + ".join(verdict_model.names) or "base model",
+                                          **problem.residual_correlation(verdict_model.noise)}
+        result["baseline_residual_correlation"] = problem.residual_correlation(base.noise)
         result["wheel_rates"] = problem.wheel_rates
         result["measured_wheel_rates"] = problem.measured_rates()
     if problem.kind == "one_wheel" and "sinkage_m" in problem.outputs:
@@ -841,6 +951,8 @@ def _candidate(f: Fit, base: Fit) -> dict:
     stderr = {k: v["stderr"] for k, v in f.display().items()}
     return {"name": name, "params": params, "stderr": stderr, "units": {k: v["unit"] for k, v in f.display().items()},
             "score": f.bic, "delta_bic": base.bic - f.bic, "aic": f.aic, "chi2_per_dof": f.reduced_chi2,
+            "delta_bic_independent": (None if f.bic_independent is None or base.bic_independent is None
+                                      else base.bic_independent - f.bic_independent),
             "error_after": f.error_after.get("error"), "held_out_error": f.cv_error, "at_bound": f.at_bound,
             "correlation": f.correlation}
 
@@ -1087,6 +1199,7 @@ def write_report(problem, result, base_pred, after, report_dir) -> dict:
     md = [f"# Diagnosis of {result['dataset']}", "", f"**Verdict:** {result['verdict']} (cause: `{result['cause']}`)",
           "", f"Noise: {result['noise']}. Baseline error {result['baseline_error']['error']:.4f}, "
           f"χ² per point {result['baseline_chi2_per_point']:.2f}."
+          + (f" Noise model: {result['noise_model']}." if "noise_model" in result else "")
           + (f" Wheel rates: {result['wheel_rates']}." if "wheel_rates" in result else "")
           + "".join(f" {m['run']}: logged rates {m['measured_over_commanded']:.3f} × the commanded, left − right "
                     f"{100 * m['left_minus_right_over_mean']:+.1f} %." for m in result.get("measured_wheel_rates", [])),

@@ -58,3 +58,48 @@ def test_drift_model_tells_white_noise_from_a_random_walk():
     walk = fit_drift(rng.normal(size=n) + np.cumsum(0.3 * rng.normal(size=n)))  # q = 0.09 a sample
     assert walk["rho"] >= 0.9 and 0.02 < walk["q"] < 0.4 and walk["lag1"] > 0.5
     assert walk["m2ll_white"] - walk["m2ll"] > 40  # 77: the drift is the likelier noise
+
+
+def _dataset(tmp_path, rng, runs=2, n=150, hz=5.0, drift_step=0.3):
+    """Two straight runs at 3 cm/s, 3 mm and 0.3° white noise, and in y a random walk of
+    ``drift_step`` σ a sample (correlated noise, no effect)."""
+    d = tmp_path / "trav"
+    d.mkdir()
+    lines = ['[rover]\nset = "moonraker"\n[soil]\nset = "toyoura"\n']
+    for k in range(1, runs + 1):
+        t = np.arange(n) / hz
+        x = 0.03 * t + rng.normal(0, 0.003, n)
+        y = 0.003 * (rng.normal(size=n) + np.cumsum(np.r_[0.0, drift_step * rng.normal(size=n - 1)]))
+        yaw = rng.normal(0, 0.3, n)
+        (d / f"r{k}.csv").write_text("time_s,x_m,y_m,yaw_deg\n" + "".join(
+            f"{a:.3f},{b:.6f},{c:.6f},{e:.4f}\n" for a, b, c, e in zip(t, x, y, yaw)))
+        lines.append(f'[[run]]\nfile = "r{k}.csv"\nslope_deg = 10.0\nheading_deg = 0.0\nspeed_m_s = 0.03\n')
+    (d / "manifest.toml").write_text("\n".join(lines))
+    return d
+
+
+def test_a_random_walk_is_not_taken_for_a_cause_and_the_correlation_is_reported(tmp_path, monkeypatch):
+    """The simulation replaced by a straight line whose side drift grows with the grouser scale
+    (a ramp, (g − 1) × 2 mm/s): as independent samples a ramp fitted to the measured random walk
+    is strong evidence (ΔBIC ≥ 10); with the correlated-noise likelihood it is not, and the
+    diagnosis reports the drift in y and none in x."""
+    from moonraker_mj.diagnose import TraverseProblem, diagnose
+
+    def fake_predict(self, soil, run=None):
+        g = soil.values.grouser_scale
+        return [{"x": 0.03 * r.t, "y": (g - 1.0) * 0.002 * r.t, "yaw": np.zeros_like(r.t), "status": "ok"}
+                for r in self.data.runs]
+
+    monkeypatch.setattr(TraverseProblem, "predict", fake_predict)
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
+    res = diagnose(_dataset(tmp_path, np.random.default_rng(8)), write_set=False)
+    grouser = next(c for c in res["candidates"] if c["name"] == "grouser_effectiveness")
+    assert grouser["delta_bic_independent"] >= 10 > grouser["delta_bic"], grouser
+    assert res["cause"] != "grouser_effectiveness" and res["causes"] == []
+    assert "AR(1) drift" in res["noise_model"]
+    rc = res["residual_correlation"]
+    assert rc["of"] == "base model" and rc["runs"] == ["r1.csv", "r2.csv"]
+    assert set(rc) >= {"x", "y", "yaw"} and res["baseline_residual_correlation"]["y"] == rc["y"]
+    assert all(v > 0.5 for v in rc["y"]["lag1"]) and all(v >= 0.9 for v in rc["y"]["drift_rho"])
+    assert all(v < 0.15 for v in rc["x"]["lag1"] + rc["yaw"]["lag1"])
+    assert all(0.0 <= v <= 0.99 for ch in ("x", "y", "yaw") for v in rc[ch]["lag1_sample"] + rc[ch]["drift_rho"])
