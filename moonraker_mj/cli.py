@@ -448,6 +448,10 @@ def cmd_diagnose(args) -> int:
                   f"the commanded {m['commanded_rad_s']:.4g} rad/s; left - right {100 * m['left_minus_right_over_mean']:+.1f} %")
     print(f"  baseline: error {b['error']:.4f}, chi2 per point {res['baseline_chi2_per_point']:.2f}")
     print(f"  verdict: {res['verdict']}")
+    if "residual_correlation" in res:  # traverses: the correlated-noise likelihood's noise, per run
+        rc = res["residual_correlation"]
+        print(f"  residual lag-1 correlation ({rc['of']}; per run): "
+              + "; ".join(f"{ch} " + ", ".join(f"{v:.2f}" for v in rc[ch]["lag1"]) for ch in ("x", "y", "yaw")))
     if res["fitted"]:
         print("  fitted: " + ", ".join(f"{k} = {v['value']:.5g} ± {v['stderr']:.2g}"
                                        + ("" if v["unit"] == "1" else f" {v['unit']}") for k, v in res["fitted"].items()))

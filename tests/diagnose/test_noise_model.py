@@ -103,3 +103,17 @@ def test_a_random_walk_is_not_taken_for_a_cause_and_the_correlation_is_reported(
     assert all(v > 0.5 for v in rc["y"]["lag1"]) and all(v >= 0.9 for v in rc["y"]["drift_rho"])
     assert all(v < 0.15 for v in rc["x"]["lag1"] + rc["yaw"]["lag1"])
     assert all(0.0 <= v <= 0.99 for ch in ("x", "y", "yaw") for v in rc[ch]["lag1_sample"] + rc[ch]["drift_rho"])
+
+
+def test_the_cli_prints_the_residual_correlation(tmp_path, monkeypatch, capsys):
+    from moonraker_mj.cli import main
+    from moonraker_mj.diagnose import TraverseProblem
+
+    monkeypatch.setattr(TraverseProblem, "predict", lambda self, soil, run=None: [
+        {"x": 0.03 * r.t, "y": np.zeros_like(r.t), "yaw": np.zeros_like(r.t), "status": "ok"} for r in self.data.runs])
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
+    assert main(["diagnose", str(_dataset(tmp_path, np.random.default_rng(9))), "--no-write", "--quiet"]) == 0
+    line = next(s for s in capsys.readouterr().out.splitlines() if "residual lag-1 correlation" in s)
+    assert line.strip().startswith("residual lag-1 correlation (base model; per run): x ")
+    y = [float(v) for v in line.split("; y ")[1].split(";")[0].split(", ")]
+    assert len(y) == 2 and min(y) > 0.5, line
