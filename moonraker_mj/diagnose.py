@@ -6,8 +6,11 @@
    measurement noise (χ² per point).
 2. **Causes.** A catalogue of candidate causes, each a named model extension or parameter change
    with bounds (:data:`CATALOGUE`), is fitted to the data with bounded least squares on
-   noise-normalised residuals, and ranked by BIC (χ² + k ln n), with grouped cross-validation
-   (held-out slip angles, loads or runs) as the second opinion. Decision rules:
+   noise-normalised residuals, and ranked by BIC (−2 ln L + k ln n), with grouped cross-validation
+   (held-out slip angles, loads or runs) as the second opinion. −2 ln L is χ² for one-wheel rows
+   (independent); a traverse's samples are not (its errors integrate), so there it is the
+   likelihood of white measurement noise plus an AR(1) drift per run and channel, the noise
+   fitted for each model (:meth:`TraverseProblem.noise_fit`). Decision rules:
 
    * no candidate improves BIC by 10 or more (strong evidence, Kass & Raftery): ``none``;
    * the best explains the data to within noise (χ² within 3σ of its distribution): that cause; candidates within
@@ -477,13 +480,14 @@ class TraverseProblem:
         robust either: where an effect is hidden, the base residuals are the effect (ρ = 0.95–0.99
         in y for a 1.6° slope offset) and whitening with them leaves the true cause ΔBIC 33 instead
         of 14 194. So each model (base and every candidate) gets its own noise parameters and the
-        comparison is the profile likelihood ratio (Harvey 1989, §3.4 and §5.1): −2 ln L =
+        comparison is the profile likelihood ratio (Harvey 1989, ch. 3): −2 ln L =
         Σ (w_t² + ln F_t) from the Kalman filter's innovations, the log-determinant included, so a
         drift the noise can carry costs its ln F_t instead of its Σ r². The noise parameters are
         2 per run and channel in every model, so their BIC penalty cancels. The causes are fitted
         by ordinary least squares (consistent under correlated noise; only efficiency is lost)
         and this likelihood is evaluated at that fit, a lower bound of its maximum: the
-        evidence for a cause is understated, never overstated.
+        evidence for a cause is understated, never overstated. The price is power against drifts: the
+        hidden 1.6° slope offset has ΔBIC 104 (14 195 as independent), still far above 10.
 
         A run whose simulation failed (residuals ``FAR_OFF``) is scored as independent samples,
         so that no drift absorbs a failure. Returns m2ll (−2 ln L less n ln 2π), chi2 (Σ w² of
@@ -664,8 +668,8 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
     runs (no ``mask``), −2 ln L is the correlated-noise likelihood of
     :meth:`TraverseProblem.noise_fit` at the least-squares fit, and the covariance is the
     least-squares estimator's under that noise, the sandwich (JᵀJ)⁻¹ (Jᵀ C J) (JᵀJ)⁻¹ with C the
-    residuals' covariance (Greene, *Econometric Analysis*, §20.5: least squares under
-    autocorrelation), × max(1, χ²_w/(n − k)) with χ²_w that of the prewhitened residuals. The
+    residuals' covariance (Greene, *Econometric Analysis*, the chapter on serial
+    correlation: least squares under autocorrelation), × max(1, χ²_w/(n − k)) with χ²_w that of the prewhitened residuals. The
     χ² kept in the fit is always the independent-sample one (the test of the stated noise)."""
     from scipy.optimize import least_squares
 

@@ -9,10 +9,10 @@ and channel (x, y, yaw, in units of the stated measurement noise σ) are
 
 white measurement noise plus a drift that starts at zero (the simulation starts at the measured
 pose) and is a random walk for ρ → 1 (Harvey 1989, *Forecasting, structural time series models
-and the Kalman filter*, §2.3: the local-level model; ρ < 1 its stationary AR(1) variant; in Box
+and the Kalman filter*, ch. 2: the local-level model; ρ < 1 its stationary AR(1) variant; in Box
 & Jenkins's terms an ARMA(1, 1)). q = 0 is white noise. Its exact Gaussian likelihood comes
 from the Kalman filter's innovations v_t with variances F_t (the prediction-error decomposition,
-Harvey 1989 §3.4; Durbin & Koopman 2012 §7.2):
+Harvey 1989 ch. 3; Durbin & Koopman 2012 ch. 7):
 
     −2 ln L = Σ_t (v_t² / F_t + ln F_t) + n ln 2π,
 
@@ -53,7 +53,7 @@ def _series(r) -> np.ndarray:
 def lag1_autocorrelation(r) -> float:
     """The lag-1 autocorrelation of a zero-mean residual series, bounded to [0, 0.99]:
 
-        ρ̂ = Σ_{t≥2} r_t r_{t−1} / Σ_t r_t²   (Box & Jenkins 1976, eq 2.1.12, about a known zero mean).
+        ρ̂ = Σ_{t≥2} r_t r_{t−1} / Σ_t r_t²   (Box & Jenkins 1976, ch. 2, about a known zero mean).
 
     Residuals of a model are zero-mean under it, so the mean is not removed (a removed mean
     would hide a constant offset, the very drift this measures). Negative values (sampling
@@ -88,7 +88,8 @@ def prewhiten_ar1(r, rho) -> np.ndarray:
 
 def ar1_effective_n(n, rho) -> float:
     """Effective number of independent samples of n AR(1) samples for a mean:
-    n_eff = n (1 − ρ) / (1 + ρ) (Bayley & Hammersley 1946; von Storch & Zwiers 1999, §6.6)."""
+    n_eff = n (1 − ρ) / (1 + ρ) (Bayley & Hammersley 1946; von Storch & Zwiers 1999, the
+    equivalent sample size)."""
     rho = check_rho(rho)
     return float(n) * (1.0 - rho) / (1.0 + rho)
 
