@@ -1,0 +1,119 @@
+"""The traverse diagnosis's correlated-noise likelihood: AR(1) tools, the white-plus-drift model's
+Kalman prewhitening against the exact GLS, and a diagnosis (no simulation) that reports it and does
+not take a random walk for a cause."""
+
+import math
+
+import numpy as np
+import pytest
+
+from moonraker_mj import MoonrakerError
+from moonraker_mj.timeseries import (ar1_effective_n, ar1_stderr_inflation, drift_covariance, drift_filter, fit_drift,
+                                     lag1_autocorrelation, prewhiten_ar1)
+
+
+def test_ar1_estimator_on_white_noise_and_a_random_walk():
+    rng = np.random.default_rng(4)
+    n = 2000
+    white = rng.normal(size=n)
+    rho_w = lag1_autocorrelation(white)
+    assert rho_w < 0.05
+    assert ar1_effective_n(n, rho_w) > 0.9 * n and ar1_stderr_inflation(rho_w) < 1.06
+    walk = np.cumsum(rng.normal(size=n))
+    rho_rw = lag1_autocorrelation(walk)
+    assert 0.98 <= rho_rw <= 0.99  # bounded to 0.99
+    assert ar1_effective_n(n, rho_rw) < 0.011 * n and ar1_stderr_inflation(rho_rw) > 10
+    assert lag1_autocorrelation(-walk[1:] * (-1) ** np.arange(n - 1)) == 0.0  # anticorrelated: floored at 0
+
+
+def test_prais_winsten_whitens_an_ar1_series():
+    rng = np.random.default_rng(5)
+    n, rho = 4000, 0.8
+    r = np.empty(n)
+    r[0] = rng.normal()
+    for t in range(1, n):  # unit marginal variance
+        r[t] = rho * r[t - 1] + math.sqrt(1 - rho * rho) * rng.normal()
+    assert lag1_autocorrelation(r) == pytest.approx(rho, abs=0.03)
+    w = prewhiten_ar1(r, lag1_autocorrelation(r))
+    assert w[0] == r[0] and lag1_autocorrelation(w) < 0.04 and np.var(w) == pytest.approx(1.0, abs=0.06)
+    with pytest.raises(MoonrakerError, match=r"outside \[0, 0.99\]"):
+        prewhiten_ar1(r, 1.0)
+
+
+def test_kalman_prewhitening_is_the_exact_gls():
+    rng = np.random.default_rng(6)
+    r = rng.normal(size=60) + np.cumsum(0.3 * rng.normal(size=60))
+    for rho, q in ((0.0, 0.0), (0.0, 0.4), (0.7, 0.2), (0.99, 0.09)):
+        C = drift_covariance(r.size, rho, q)
+        w, logdet = drift_filter(r, rho, q)
+        assert w @ w == pytest.approx(r @ np.linalg.solve(C, r), rel=1e-10)
+        assert logdet == pytest.approx(np.linalg.slogdet(C)[1], rel=1e-10, abs=1e-12)
+
+
+def test_drift_model_tells_white_noise_from_a_random_walk():
+    rng = np.random.default_rng(7)
+    n = 150
+    white = fit_drift(rng.normal(size=n))
+    assert white["m2ll_white"] - white["m2ll"] < 6 and white["lag1"] < 0.1 and white["m2ll"] <= white["m2ll_white"]
+    walk = fit_drift(rng.normal(size=n) + np.cumsum(0.3 * rng.normal(size=n)))  # q = 0.09 a sample
+    assert walk["rho"] >= 0.9 and 0.02 < walk["q"] < 0.4 and walk["lag1"] > 0.5
+    assert walk["m2ll_white"] - walk["m2ll"] > 40  # 77: the drift is the likelier noise
+
+
+def _dataset(tmp_path, rng, runs=2, n=150, hz=5.0, drift_step=0.3):
+    """Two straight runs at 3 cm/s, 3 mm and 0.3° white noise, and in y a random walk of
+    ``drift_step`` σ a sample (correlated noise, no effect)."""
+    d = tmp_path / "trav"
+    d.mkdir()
+    lines = ['[rover]\nset = "moonraker"\n[soil]\nset = "toyoura"\n']
+    for k in range(1, runs + 1):
+        t = np.arange(n) / hz
+        x = 0.03 * t + rng.normal(0, 0.003, n)
+        y = 0.003 * (rng.normal(size=n) + np.cumsum(np.r_[0.0, drift_step * rng.normal(size=n - 1)]))
+        yaw = rng.normal(0, 0.3, n)
+        (d / f"r{k}.csv").write_text("time_s,x_m,y_m,yaw_deg\n" + "".join(
+            f"{a:.3f},{b:.6f},{c:.6f},{e:.4f}\n" for a, b, c, e in zip(t, x, y, yaw)))
+        lines.append(f'[[run]]\nfile = "r{k}.csv"\nslope_deg = 10.0\nheading_deg = 0.0\nspeed_m_s = 0.03\n')
+    (d / "manifest.toml").write_text("\n".join(lines))
+    return d
+
+
+def test_a_random_walk_is_not_taken_for_a_cause_and_the_correlation_is_reported(tmp_path, monkeypatch):
+    """The simulation replaced by a straight line whose side drift grows with the grouser scale
+    (a ramp, (g − 1) × 2 mm/s): as independent samples a ramp fitted to the measured random walk
+    is strong evidence (ΔBIC ≥ 10); with the correlated-noise likelihood it is not, and the
+    diagnosis reports the drift in y and none in x."""
+    from moonraker_mj.diagnose import TraverseProblem, diagnose
+
+    def fake_predict(self, soil, run=None):
+        g = soil.values.grouser_scale
+        return [{"x": 0.03 * r.t, "y": (g - 1.0) * 0.002 * r.t, "yaw": np.zeros_like(r.t), "status": "ok"}
+                for r in self.data.runs]
+
+    monkeypatch.setattr(TraverseProblem, "predict", fake_predict)
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
+    res = diagnose(_dataset(tmp_path, np.random.default_rng(8)), write_set=False)
+    grouser = next(c for c in res["candidates"] if c["name"] == "grouser_effectiveness")
+    assert grouser["delta_bic_independent"] >= 10 > grouser["delta_bic"], grouser
+    assert res["cause"] != "grouser_effectiveness" and res["causes"] == []
+    assert "AR(1) drift" in res["noise_model"]
+    rc = res["residual_correlation"]
+    assert rc["of"] == "base model" and rc["runs"] == ["r1.csv", "r2.csv"]
+    assert set(rc) >= {"x", "y", "yaw"} and res["baseline_residual_correlation"]["y"] == rc["y"]
+    assert all(v > 0.5 for v in rc["y"]["lag1"]) and all(v >= 0.9 for v in rc["y"]["drift_rho"])
+    assert all(v < 0.15 for v in rc["x"]["lag1"] + rc["yaw"]["lag1"])
+    assert all(0.0 <= v <= 0.99 for ch in ("x", "y", "yaw") for v in rc[ch]["lag1_sample"] + rc[ch]["drift_rho"])
+
+
+def test_the_cli_prints_the_residual_correlation(tmp_path, monkeypatch, capsys):
+    from moonraker_mj.cli import main
+    from moonraker_mj.diagnose import TraverseProblem
+
+    monkeypatch.setattr(TraverseProblem, "predict", lambda self, soil, run=None: [
+        {"x": 0.03 * r.t, "y": np.zeros_like(r.t), "yaw": np.zeros_like(r.t), "status": "ok"} for r in self.data.runs])
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
+    assert main(["diagnose", str(_dataset(tmp_path, np.random.default_rng(9))), "--no-write", "--quiet"]) == 0
+    line = next(s for s in capsys.readouterr().out.splitlines() if "residual lag-1 correlation" in s)
+    assert line.strip().startswith("residual lag-1 correlation (base model; per run): x ")
+    y = [float(v) for v in line.split("; y ")[1].split(";")[0].split(", ")]
+    assert len(y) == 2 and min(y) > 0.5, line
