@@ -9,8 +9,10 @@ between-trial noise, sinkage within 5 mm). A second pass keeps the slip angles u
 the wheel still rolls: at 90° it slides along its axle without rolling, buried 62–75 mm deep on
 its 58 mm radius, a regime (ploughing with the side wall of a buried disc) outside the catalogue.
 A third pass repeats the second with the Hegedus strip law for the side wall instead of the
-passive segment the set is made for: the evidence for that choice. Writes report.md, diagnosis
-JSON and plots; prints one JSON summary. The data: github.com/robomechanics/3d-terramechanics (MIT,
+passive segment the set is made for: the evidence for that choice. Last, the force split of the
+≤ 75° extension over every slip angle: the shear and side-wall factors each row needs at its
+measured sinkage (force_split.json, force_split.png). Writes report.md, diagnosis JSON and
+plots; prints one JSON summary. The data: github.com/robomechanics/3d-terramechanics (MIT,
 Catherine Pavlov and Aaron M. Johnson), never copied into this repository.
 """
 
@@ -214,8 +216,8 @@ def main(argv=None) -> int:
         "slip_angle_le_75": _pass_summary(sub, ho_sub),
         "slip_angle_le_75_hegedus_strips": _pass_summary(alt, ho_alt),
         "by_slip_angle": full["by_slip_angle"],
-        "force_split": {k: v for k, v in force_split_summary(data, sub["extended_set"]["soil_path"], out).items()
-                        if k != "rows"},
+        "force_split": {k: v for k, v in force_split_summary(data, (sub["extended_set"] or {}).get(
+            "soil_path", data.soil), out).items() if k != "rows"},
     }
     write_json_atomic(out / "cmu_summary.json", summary)
     write_text_atomic(out / "report.md", _markdown(summary))
