@@ -19,17 +19,16 @@ Harvey 1989 ch. 3; Durbin & Koopman 2012 ch. 7):
 and the standardised innovations w_t = v_t / √F_t are the residuals *prewhitened* (generalised
 least squares): Σ w_t² = rᵀ Σ⁻¹ r, independent N(0, 1) under the model.
 
-The plain AR(1) tools (lag-1 autocorrelation, Prais–Winsten prewhitening, the effective sample
-size n(1 − ρ)/(1 + ρ)) are kept for reporting and for comparison: on white measurement noise plus
-a small random walk the lag-1 autocorrelation is small (0.05–0.3) while the correlation persists
-to long lags, so a plain AR(1) fitted at lag 1 undercorrects.
+The plain lag-1 autocorrelation is reported beside it, not used for the likelihood: on white
+measurement noise plus a small random walk it is small (0.05–0.3) while the correlation persists
+to long lags, so an AR(1) fitted at lag 1 (Prais–Winsten prewhitening, the effective sample size
+n(1 − ρ)/(1 + ρ)) undercorrects.
 
 Sample times are taken as evenly spaced (the AR(1) step is one sample).
 """
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -70,34 +69,6 @@ def check_rho(rho) -> float:
     if not 0.0 <= rho <= RHO_MAX:
         raise MoonrakerError(f"autocorrelation ρ = {rho!r} is outside [0, {RHO_MAX}]")
     return rho
-
-
-def prewhiten_ar1(r, rho) -> np.ndarray:
-    """Prais–Winsten prewhitening of an AR(1) series of unit marginal variance:
-
-        r'_1 = r_1,   r'_t = (r_t − ρ r_{t−1}) / √(1 − ρ²)   (t ≥ 2),
-
-    independent N(0, 1) if r is AR(1) with coefficient ρ (Prais & Winsten 1954; Cochrane &
-    Orcutt 1949 drop the first sample instead)."""
-    r = _series(r)
-    rho = check_rho(rho)
-    out = r.copy()
-    out[1:] = (r[1:] - rho * r[:-1]) / math.sqrt(1.0 - rho * rho)
-    return out
-
-
-def ar1_effective_n(n, rho) -> float:
-    """Effective number of independent samples of n AR(1) samples for a mean:
-    n_eff = n (1 − ρ) / (1 + ρ) (Bayley & Hammersley 1946; von Storch & Zwiers 1999, the
-    equivalent sample size)."""
-    rho = check_rho(rho)
-    return float(n) * (1.0 - rho) / (1.0 + rho)
-
-
-def ar1_stderr_inflation(rho) -> float:
-    """Factor on an independent-sample standard error under AR(1) noise: √((1 + ρ)/(1 − ρ))."""
-    rho = check_rho(rho)
-    return math.sqrt((1.0 + rho) / (1.0 - rho))
 
 
 def drift_filter(r, rho, q):

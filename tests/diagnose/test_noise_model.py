@@ -1,4 +1,4 @@
-"""The traverse diagnosis's correlated-noise likelihood: AR(1) tools, the white-plus-drift model's
+"""The traverse diagnosis's correlated-noise likelihood: the lag-1 estimator, the white-plus-drift model's
 Kalman prewhitening against the exact GLS, and a diagnosis (no simulation) that reports it and does
 not take a random walk for a cause."""
 
@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from moonraker_mj import MoonrakerError
-from moonraker_mj.timeseries import (ar1_effective_n, ar1_stderr_inflation, drift_covariance, drift_filter, fit_drift,
-                                     lag1_autocorrelation, prewhiten_ar1)
+from moonraker_mj.timeseries import drift_covariance, drift_filter, fit_drift, lag1_autocorrelation
 
 
 def test_ar1_estimator_on_white_noise_and_a_random_walk():
@@ -18,15 +17,13 @@ def test_ar1_estimator_on_white_noise_and_a_random_walk():
     white = rng.normal(size=n)
     rho_w = lag1_autocorrelation(white)
     assert rho_w < 0.05
-    assert ar1_effective_n(n, rho_w) > 0.9 * n and ar1_stderr_inflation(rho_w) < 1.06
     walk = np.cumsum(rng.normal(size=n))
     rho_rw = lag1_autocorrelation(walk)
     assert 0.98 <= rho_rw <= 0.99  # bounded to 0.99
-    assert ar1_effective_n(n, rho_rw) < 0.011 * n and ar1_stderr_inflation(rho_rw) > 10
     assert lag1_autocorrelation(-walk[1:] * (-1) ** np.arange(n - 1)) == 0.0  # anticorrelated: floored at 0
 
 
-def test_prais_winsten_whitens_an_ar1_series():
+def test_lag1_estimator_on_an_ar1_series():
     rng = np.random.default_rng(5)
     n, rho = 4000, 0.8
     r = np.empty(n)
@@ -34,10 +31,8 @@ def test_prais_winsten_whitens_an_ar1_series():
     for t in range(1, n):  # unit marginal variance
         r[t] = rho * r[t - 1] + math.sqrt(1 - rho * rho) * rng.normal()
     assert lag1_autocorrelation(r) == pytest.approx(rho, abs=0.03)
-    w = prewhiten_ar1(r, lag1_autocorrelation(r))
-    assert w[0] == r[0] and lag1_autocorrelation(w) < 0.04 and np.var(w) == pytest.approx(1.0, abs=0.06)
-    with pytest.raises(MoonrakerError, match=r"outside \[0, 0.99\]"):
-        prewhiten_ar1(r, 1.0)
+    with pytest.raises(MoonrakerError, match="NaN"):
+        lag1_autocorrelation(np.array([0.0, np.nan, 1.0]))
 
 
 def test_kalman_prewhitening_is_the_exact_gls():
