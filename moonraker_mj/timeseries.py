@@ -29,7 +29,6 @@ Sample times are taken as evenly spaced (the AR(1) step is one sample).
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from .errors import MoonrakerError
