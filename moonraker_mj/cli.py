@@ -450,8 +450,9 @@ def cmd_diagnose(args) -> int:
     print(f"  verdict: {res['verdict']}")
     if "residual_correlation" in res:  # traverses: the correlated-noise likelihood's noise, per run
         rc = res["residual_correlation"]
-        print(f"  residual lag-1 correlation ({rc['of']}; per run): "
-              + "; ".join(f"{ch} " + ", ".join(f"{v:.2f}" for v in rc[ch]["lag1"]) for ch in ("x", "y", "yaw")))
+        print(f"  residual lag-1 correlation, fitted noise model / residuals ({rc['of']}; per run): "
+              + "; ".join(f"{ch} " + ", ".join(f"{a:.2f}/{b:.2f}" for a, b in zip(rc[ch]["lag1"], rc[ch]["lag1_sample"]))
+                          for ch in ("x", "y", "yaw")))
     if res["fitted"]:
         print("  fitted: " + ", ".join(f"{k} = {v['value']:.5g} ± {v['stderr']:.2g}"
                                        + ("" if v["unit"] == "1" else f" {v['unit']}") for k, v in res["fitted"].items()))

@@ -42,7 +42,7 @@ from .errors import MoonrakerError
 from .measured import OneWheelDataset, TraverseDataset, load_dataset
 from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
-from .terramechanics.kinematics import V_EPS
+from .terramechanics.kinematics import V_EPS, standstill_factor
 from .terramechanics.options import resolve_options
 from .variants import SCALES, soil_variant, wheel_with_radius
 
@@ -259,14 +259,14 @@ class OneWheelProblem:
         fixed = {"Fx_N": at_f("Fx"), "Fy_N": at_f("Fy"), "sinkage_m": h}
         pred = self.predict(soil, run) if pred is None else pred
         label, keys = self.groups
-        fs = self.force_split(soil, run)
+        fs = self.force_split(soil, run, at_measured=(m, h, res, at_f))
         groups = []
         for g in np.unique(keys):
             mk = keys == g
             e_own, e_fix = self.errors(pred, mk), self.errors(fixed, mk)
             factors = {}
             for k in ("shear_factor", "side_wall_factor"):
-                vals = [] if fs is None else [r[k] for r, inside in zip(fs["rows"], mk) if inside and r[k] is not None]
+                vals = [r[k] for r, inside in zip(fs["rows"], mk) if inside and r[k] is not None]
                 factors[f"{k}_median"] = float(np.median(vals)) if vals else None
                 factors[f"{k}_rows"] = len(vals)
             groups.append({"group": float(g), "n": int(mk.sum()), **factors,
@@ -298,7 +298,7 @@ class OneWheelProblem:
             else:
                 reading.append(f"force laws: given the measured sinkage the model's force error is still {share:.0%} "
                                "of its own: it lies in the shear, side-wall or bulldozing laws, not only in the sinkage")
-        if fs is not None:
+        if own["force_rmse_over_load"] > 1.5 * own["force_noise_over_load"]:  # something to attribute
             reading.append(_force_split_reading(groups, label))
         return {"held_out_by": label, "groups": groups,
                 "force_rmse_over_load_at_measured_sinkage": at_meas["force_rmse_over_load"],
@@ -306,10 +306,10 @@ class OneWheelProblem:
                 "model_force_error_at_measured_sinkage": at_meas["model_error"], "model_force_error": own["model_error"],
                 "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] > m.h_bound)), "reading": reading}
 
-    def force_split(self, soil: ParameterSet, run=None) -> dict | None:
+    def force_split(self, soil: ParameterSet, run=None, at_measured=None) -> dict | None:
         r"""Which force law, row by row, where the sinkage is measured: the factors on the model's
         shear stresses (μ_f) and on its side-wall force (b_f) that reproduce the measured Fx and
-        Fy at the measured sinkage. None without measured sinkage or Fy.
+        Fy at the measured sinkage. None without measured sinkage.
 
         At a given sinkage (the pressure–sinkage modulus rescaled per row to carry the measured
         load, as in :meth:`sinkage_split`) the model's forces split into a normal-stress part, a
@@ -318,16 +318,21 @@ class OneWheelProblem:
         .. math:: F_x = F_{x\sigma} + F_{xg} + \mu_f F_{x\tau} + b_f F_{xb},\qquad
                   F_y = \mu_f F_u + b_f F_{yb}
 
-        solved per row for (μ_f, b_f), with standard errors from the measured SDs. A factor is
-        None where the row does not determine it (no side wall at β = 0; a standard error above
-        0.25). The vertical part of the shear (τ sinθ) is held at μ_f = 1 in the load balance.
-        Also returned per row: the parts [N], and the lateral share of the rim's slip
-        q = |v_y| / √(v_y² + (rω)²) (1 for a locked wheel sliding, → 0 for a fast rim) where speeds
-        are known (deriv.)."""
-        if "sinkage_m" not in self.outputs or "Fy_N" not in self.outputs:
+        solved per row for (μ_f, b_f), with standard errors from the measured SDs. Where the side
+        wall is too small to be determined (under 1 % of the load, as at β = 0 with the default
+        bulldozing form) b_f is held at 1 and μ_f is the weighted least squares of both equations.
+        A factor is None where the row does not determine it (a standard error above 0.25), and
+        both are None in the standstill band of the velocity form (max(|v_x|, |rω|) < 3 v_ε, a
+        locked wheel sliding along its axle), where the model subtracts its free-rolling state
+        and the parts are a large cancellation. The vertical part of the shear (τ sinθ) is held
+        at μ_f = 1 in the load balance. Also returned per row: the parts [N], and where speeds
+        are known the lateral speed share q = |v_y| / √(v_y² + (rω)²) (1 for a locked wheel, → 0
+        for a fast rim) (deriv.). ``at_measured``: :meth:`_at_measured_sinkage`'s result, if
+        already computed."""
+        if "sinkage_m" not in self.outputs:
             return None
         d = self.data
-        m, h, res, at_f = self._at_measured_sinkage(soil, run)
+        m, h, res, at_f = at_measured or self._at_measured_sinkage(soil, run)
         W = d.load
         bare = self._evaluate(WheelSoilModel(soil_variant(soil, {"bulldozing_scale": 0.0}), m.wheel, self.options), h=h)
         Fxb, Fyb = res.Fx - bare.Fx, res.Fy - bare.Fy       # side wall (does not depend on the modulus)
@@ -336,32 +341,43 @@ class OneWheelProblem:
         Fu = at_f("Fu")
         sx = self.sigma["Fx_N"]
         sy = self.sigma["Fy_N"]
+        speeds = d.speed is not None and d.rim_speed is not None
+        if speeds:
+            vx = d.speed * np.cos(d.beta)
+            moving = standstill_factor(vx, m.slip_radius * d.rim_speed / m.wheel.values.r, self.v_eps) >= 1.0
+        else:
+            moving = np.ones(len(d), bool)
         rows = []
         for i in range(len(d)):
             A = np.array([[Fxt[i], Fxb[i]], [Fu[i], Fyb[i]]])
             y = np.array([d.outputs["Fx_N"][i] - fixed[i], d.outputs["Fy_N"][i]])
             wall = max(abs(Fxb[i]), abs(Fyb[i])) > 0.01 * W[i]
             mu = b = se_mu = se_b = None
-            if wall and abs(np.linalg.det(A)) > 1e-9 * max(np.abs(A).max(), 1e-12) ** 2:
+            if not moving[i]:
+                pass
+            elif wall and abs(np.linalg.det(A)) > 1e-9 * max(np.abs(A).max(), 1e-12) ** 2:
                 Ai = np.linalg.inv(A)
                 mu, b = (float(v) for v in Ai @ y)
                 cov = Ai @ np.diag([sx[i] ** 2, sy[i] ** 2]) @ Ai.T
                 se_mu, se_b = float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1]))
-            elif abs(Fxt[i]) > 0.01 * W[i]:
-                mu, se_mu = float(y[0] / Fxt[i]), float(sx[i] / abs(Fxt[i]))
+            else:  # the side wall held at 1: μ_f from both equations, weighted by the noise
+                a = np.array([Fxt[i] / sx[i], Fu[i] / sy[i]])
+                rhs = np.array([(y[0] - Fxb[i]) / sx[i], (y[1] - Fyb[i]) / sy[i]])
+                if max(abs(Fxt[i]), abs(Fu[i])) > 0.01 * W[i]:
+                    mu, se_mu = float(a @ rhs / (a @ a)), float(1.0 / math.sqrt(a @ a))
             if se_mu is not None and se_mu > 0.25:
                 mu = se_mu = None
             if se_b is not None and se_b > 0.25:
                 b = se_b = None
             row = {"slip": float(d.slip[i]), "slip_angle_deg": float(np.degrees(d.beta[i])),
                    "shear_factor": mu, "shear_factor_se": se_mu, "side_wall_factor": b, "side_wall_factor_se": se_b,
-                   "bearing_ratio": float(res.Fz[i] / W[i]),
+                   "standstill": not bool(moving[i]), "bearing_ratio": float(res.Fz[i] / W[i]),
                    "parts_N": {"Fx_normal_and_grousers": float(fixed[i]), "Fx_shear": float(Fxt[i]),
                                "Fx_side_wall": float(Fxb[i]), "Fy_shear": float(Fu[i]), "Fy_side_wall": float(Fyb[i])}}
-            if d.speed is not None and d.rim_speed is not None:
+            if speeds:
                 vy = abs(d.speed[i] * math.sin(d.beta[i]))
                 row["rim_speed_m_s"], row["travel_speed_m_s"] = float(d.rim_speed[i]), float(d.speed[i])
-                row["lateral_slip_share"] = float(vy / math.hypot(vy, d.rim_speed[i])) if vy > 0 else 0.0
+                row["lateral_speed_share"] = float(vy / math.hypot(vy, d.rim_speed[i])) if vy > 0 else 0.0
             rows.append(row)
         return {"rows": rows, "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] > m.h_bound))}
 
@@ -429,7 +445,9 @@ def _force_split_reading(groups, label) -> str:
     for k, what in (("shear_factor", "the shear"), ("side_wall_factor", "the side wall")):
         got = [(g[f"{k}_median"], g["group"]) for g in groups if g[f"{k}_median"] is not None]
         n = sum(g[f"{k}_rows"] for g in groups)
-        if got:
+        if len(got) == 1:
+            parts.append(f"{what} × {got[0][0]:.2f} ({label} {got[0][1]:g}), {n} rows")
+        elif got:
             lo, hi = min(got), max(got)
             parts.append(f"{what} × {lo[0]:.2f} ({label} {lo[1]:g}) to {hi[0]:.2f} ({label} {hi[1]:g}), "
                          f"{n} rows")
@@ -600,13 +618,12 @@ class TraverseProblem:
             chi2 += f["chi2"]
         return {"m2ll": m2, "chi2": chi2, "series": series}
 
-    def noise_covariance(self, noise) -> list:
-        """Per series of :meth:`blocks` its slice and residual covariance (σ²) under ``noise``
-        (a :meth:`noise_fit` result)."""
-        from .timeseries import drift_covariance
+    def noise_quadratic_form(self, J, noise) -> np.ndarray:
+        """Jᵀ C J over the series of :meth:`blocks`, C each series' residual covariance (σ²) under
+        ``noise`` (a :meth:`noise_fit` result): the middle of the least squares' sandwich."""
+        from .timeseries import drift_quadratic_form
 
-        return [(sl, drift_covariance(sl.stop - sl.start, s["rho"], s["q"]))
-                for (_, _, sl), s in zip(self.blocks(), noise["series"])]
+        return sum(drift_quadratic_form(J[sl], s["rho"], s["q"]) for (_, _, sl), s in zip(self.blocks(), noise["series"]))
 
     def residual_correlation(self, noise) -> dict:
         """The noise of a :meth:`noise_fit` per channel, a list over runs each: ``lag1`` the
@@ -827,7 +844,7 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
         if noise is None:
             cov_z = A * max(1.0, chi2 / max(n - k, 1))
         else:
-            B = sum(J[sl].T @ C @ J[sl] for sl, C in problem.noise_covariance(noise))
+            B = problem.noise_quadratic_form(J, noise)
             cov_z = A @ B @ A * max(1.0, noise["chi2"] / max(n - k, 1))
     except np.linalg.LinAlgError:  # pragma: no cover
         cov_z = np.full((k, k), np.nan)
@@ -1047,10 +1064,10 @@ def _candidate(f: Fit, base: Fit) -> dict:
     stderr = {k: v["stderr"] for k, v in f.display().items()}
     return {"name": name, "params": params, "stderr": stderr, "units": {k: v["unit"] for k, v in f.display().items()},
             "score": f.bic, "delta_bic": base.bic - f.bic, "aic": f.aic, "chi2_per_dof": f.reduced_chi2,
-            "delta_bic_independent": (None if f.bic_independent is None or base.bic_independent is None
-                                      else base.bic_independent - f.bic_independent),
             "error_after": f.error_after.get("error"), "held_out_error": f.cv_error, "at_bound": f.at_bound,
-            "correlation": f.correlation}
+            "correlation": f.correlation,
+            **({} if f.noise is None or base.noise is None else  # traverses: the evidence as independent samples
+               {"delta_bic_independent": base.bic_independent - f.bic_independent})}
 
 
 def separating_measurement(problem, a: Fit, b: Fit) -> dict:

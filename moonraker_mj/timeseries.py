@@ -10,7 +10,9 @@ and channel (x, y, yaw, in units of the stated measurement noise σ) are
 white measurement noise plus a drift that starts at zero (the simulation starts at the measured
 pose) and is a random walk for ρ → 1 (Harvey 1989, *Forecasting, structural time series models
 and the Kalman filter*, ch. 2: the local-level model; ρ < 1 its stationary AR(1) variant; in Box
-& Jenkins's terms an ARMA(1, 1)). q = 0 is white noise. Its exact Gaussian likelihood comes
+& Jenkins's terms an ARMA(1, 1)). q = 0 is white noise; ρ = 0 with q > 0 is extra white noise (the model
+also allows the stated σ to be too small, which the diagnosis's within-noise test, on the
+stated σ, still reports). Its exact Gaussian likelihood comes
 from the Kalman filter's innovations v_t with variances F_t (the prediction-error decomposition,
 Harvey 1989 ch. 3; Durbin & Koopman 2012 ch. 7):
 
@@ -70,35 +72,33 @@ def check_rho(rho) -> float:
     return rho
 
 
-def drift_filter(r, rho, q):
+def drift_filter(r, rho, q, *, innovations=True):
     """Kalman filter of the white-plus-drift model (module docstring) on the series r for one or
     many (ρ, q) at once (arrays broadcast against each other). Returns the standardised
-    innovations w (shape (n,) + broadcast shape: the prewhitened residuals) and Σ ln F_t."""
+    innovations w (shape (n,) + broadcast shape: the prewhitened residuals) and Σ ln F_t; with
+    ``innovations=False`` Σ w_t² instead of w (memory O(grid), not O(n × grid))."""
     r = _series(r)
     rho, q = np.broadcast_arrays(np.asarray(rho, float), np.asarray(q, float))
     if np.any((rho < 0) | (rho > RHO_MAX)) or np.any(q < 0):
         raise MoonrakerError(f"drift model needs 0 ≤ ρ ≤ {RHO_MAX} and q ≥ 0")
     a = np.zeros(rho.shape)          # filtered drift
     P = np.zeros(rho.shape)          # its variance (a_0 = 0 exactly)
-    w = np.empty((r.size,) + rho.shape)
+    w = np.empty((r.size,) + rho.shape) if innovations else None
+    chi2 = np.zeros(rho.shape)
     logdet = np.zeros(rho.shape)
     for t, y in enumerate(r):
         a_pred = rho * a
         P_pred = rho * rho * P + q
         F = P_pred + 1.0
         v = y - a_pred
-        w[t] = v / np.sqrt(F)
+        if innovations:
+            w[t] = v / np.sqrt(F)
+        chi2 += v * v / F
         logdet += np.log(F)
         K = P_pred / F
         a = a_pred + K * v
         P = P_pred * (1.0 - K)
-    return w, logdet
-
-
-def drift_m2ll(r, rho, q):
-    """−2 ln L of the white-plus-drift model, without the constant n ln 2π: Σ w_t² + Σ ln F_t."""
-    w, logdet = drift_filter(r, rho, q)
-    return np.sum(w * w, axis=0) + logdet
+    return (w if innovations else chi2), logdet
 
 
 def fit_drift(r) -> dict:
@@ -111,8 +111,7 @@ def fit_drift(r) -> dict:
     (:func:`lag1_autocorrelation` of r)."""
     r = _series(r)
     R, Q = np.meshgrid(RHO_GRID, Q_GRID, indexing="ij")
-    w, logdet = drift_filter(r, R, Q)
-    chi2 = np.sum(w * w, axis=0)
+    chi2, logdet = drift_filter(r, R, Q, innovations=False)
     m2 = chi2 + logdet
     i, j = np.unravel_index(int(np.argmin(m2)), m2.shape)
     rho, q = float(R[i, j]), float(Q[i, j])
@@ -122,22 +121,46 @@ def fit_drift(r) -> dict:
             "lag1": implied_lag1(r.size, rho, q), "lag1_sample": lag1_autocorrelation(r)}
 
 
+def _drift_variance(n, rho, q) -> np.ndarray:
+    """Var(a_t) = q Σ_{k<t} ρ^{2k} = q (1 − ρ^{2t}) / (1 − ρ²), t = 1 … n (ρ ≤ 0.99)."""
+    t = np.arange(1, n + 1)
+    return q * (1.0 - rho ** (2 * t)) / (1.0 - rho * rho)
+
+
 def drift_covariance(n, rho, q) -> np.ndarray:
     """Covariance (in σ²) of n residuals under the white-plus-drift model: I + Cov(a), with
-    Var(a_t) = q Σ_{k<t} ρ^{2k} and Cov(a_s, a_t) = ρ^{|t−s|} Var(a_min(s,t)) (t from 1)."""
+    Var(a_t) as in :func:`_drift_variance` and Cov(a_s, a_t) = ρ^{|t−s|} Var(a_min(s,t)). Dense
+    n × n: for checks; the diagnosis uses :func:`drift_quadratic_form`."""
     rho = check_rho(rho)
     if q < 0:
         raise MoonrakerError(f"drift variance q = {q!r} is negative")
     t = np.arange(1, n + 1)
-    var = q * (1.0 - rho ** (2 * t)) / (1.0 - rho * rho)
+    var = _drift_variance(n, rho, q)
     lag = np.abs(np.subtract.outer(t, t))
     return np.eye(n) + rho ** lag * var[np.minimum.outer(t, t) - 1]
 
 
+def drift_quadratic_form(J, rho, q) -> np.ndarray:
+    """Jᵀ C J for the residual covariance C of :func:`drift_covariance`, in O(n k): the drift is
+    a = L η with L_tk = ρ^{t−k} (k ≤ t) and Var η = q, so C = I + q L Lᵀ and
+    Jᵀ C J = JᵀJ + q UᵀU with U = LᵀJ, U_k = J_k + ρ U_{k+1} (a backward recursion)."""
+    J = np.asarray(J, float)
+    rho = check_rho(rho)
+    out = J.T @ J
+    if q > 0.0:
+        U = np.empty_like(J)
+        acc = np.zeros(J.shape[1:])
+        for k in range(J.shape[0] - 1, -1, -1):
+            acc = J[k] + rho * acc
+            U[k] = acc
+        out = out + q * (U.T @ U)
+    return out
+
+
 def implied_lag1(n, rho, q) -> float:
-    """Mean lag-1 correlation of the residuals under the white-plus-drift model."""
+    """Mean lag-1 correlation of the residuals under the white-plus-drift model, in O(n):
+    C_{t,t} = 1 + Var(a_t), C_{t,t+1} = ρ Var(a_t)."""
     if q == 0.0 or n < 2:
         return 0.0
-    C = drift_covariance(n, rho, q)
-    d = np.sqrt(np.diag(C))
-    return float(np.mean(np.diag(C, 1) / (d[1:] * d[:-1])))
+    var = _drift_variance(n, rho, q)
+    return float(np.mean(rho * var[:-1] / np.sqrt((1.0 + var[:-1]) * (1.0 + var[1:]))))

@@ -113,15 +113,16 @@ def force_split_summary(data, soil_path, out) -> dict:
     for ang in sorted({round(r["slip_angle_deg"]) for r in rows}):
         g = [r for r in rows if round(r["slip_angle_deg"]) == ang]
         rolling = [r for r in g if r["rim_speed_m_s"] > 0]
-        locked = [r["shear_factor"] for r in g if r["rim_speed_m_s"] == 0 and r["shear_factor"] is not None]
+        locked = [r["shear_factor"] for r in g if r["rim_speed_m_s"] == 0 and r["shear_factor"] is not None]  # one row
         walls = [(r["rim_speed_m_s"] / r["travel_speed_m_s"], r["side_wall_factor"]) for r in rolling
                  if r["side_wall_factor"] is not None]
         groups.append({"slip_angle_deg": float(ang),
                        "shear_factor_rolling": med([r["shear_factor"] for r in rolling if r["shear_factor"] is not None]),
-                       "shear_factor_locked": locked[0] if locked else None,
+                       "shear_factor_locked": med(locked),
                        "side_wall_factor_slow_rim": med([b for k, b in walls if k <= 0.5]),
                        "side_wall_factor_fast_rim": med([b for k, b in walls if k >= 4.0])})
-    result = {"soil": str(soil_path), "groups": groups, "laws": _side_wall_laws(data, rows), "rows": rows}
+    result = {"soil": str(soil_path), "groups": groups, "laws": _side_wall_laws(data, rows), "rows": rows,
+              "extension": str(soil_path) != str(data.soil)}
     write_json_atomic(out / "force_split.json", result)
     _plot_force_split(rows, out / "force_split.png")
     return result
@@ -129,12 +130,13 @@ def force_split_summary(data, soil_path, out) -> dict:
 
 def _side_wall_laws(data, rows, max_beta=75.5) -> dict:
     """Least squares over the rows up to ``max_beta`` at the measured sinkage: one shear factor
-    and a side-wall factor, constant or mobilised by the lateral share of the rim's slip,
-    b_f = b0 + g q; Fx/W and Fy/W RMSE of each."""
-    keep = [i for i, r in enumerate(rows) if r["slip_angle_deg"] <= max_beta]
+    and a side-wall factor, constant or mobilised by the lateral speed share
+    q = |v_y| / √(v_y² + (rω)²), b_f = b0 + g q; Fx/W and Fy/W RMSE of each (standstill rows left
+    out)."""
+    keep = [i for i, r in enumerate(rows) if r["slip_angle_deg"] <= max_beta and not r["standstill"]]
     W = data.load[keep]
     P = [rows[i]["parts_N"] for i in keep]
-    q = np.array([rows[i]["lateral_slip_share"] for i in keep])
+    q = np.array([rows[i]["lateral_speed_share"] for i in keep])
     col = lambda k: np.array([p[k] for p in P])  # noqa: E731
     y = np.concatenate([(data.outputs["Fx_N"][keep] - col("Fx_normal_and_grousers")) / W,
                         data.outputs["Fy_N"][keep] / W])
@@ -165,13 +167,13 @@ def _plot_force_split(rows, path) -> None:
     for k, ang in enumerate(angles):
         g = [r for r in rows if round(r["slip_angle_deg"]) == ang and r["rim_speed_m_s"] > 0]
         for ax, key in zip(axes, ("side_wall_factor", "shear_factor")):
-            pts = [(r["lateral_slip_share"], r[key], r[key + "_se"]) for r in g if r[key] is not None]
+            pts = [(r["lateral_speed_share"], r[key], r[key + "_se"]) for r in g if r[key] is not None]
             if pts:
                 q, v, e = zip(*pts)
                 ax.errorbar(q, v, yerr=e, marker="o", ms=3, lw=1, capsize=2, color=f"C{k}", label=f"β = {ang}°")
     for ax, what in zip(axes, ("side-wall factor b_f", "shear factor μ_f")):
         ax.axhline(1.0, color="k", lw=0.8, ls=":")
-        ax.set_xlabel("lateral share of the rim's slip q = |v_y| / √(v_y² + (rω)²)")
+        ax.set_xlabel("lateral speed share q = |v_y| / √(v_y² + (rω)²)")
         ax.set_ylabel(what)
         ax.grid(alpha=0.3)
     axes[0].set_title("side wall needed at the measured sinkage (rolling rows)", fontsize=9)
@@ -253,8 +255,9 @@ def _markdown(s) -> str:
                   f"{r['Fx_over_W_after']:.3f} | {r['Fy_over_W_before']:.3f} → {r['Fy_over_W_after']:.3f} | "
                   f"{r['sinkage_mm_before']:.1f} → {r['sinkage_mm_after']:.1f} mm |")
     fmt = lambda v: "–" if v is None else f"{v:.2f}"  # noqa: E731
+    of = "the ≤ 75° extension" if s["force_split"]["extension"] else "the base model (no extension was written)"
     md += ["", "## Which force law, at the measured sinkage", "",
-           "The factors on the shear stresses (μ_f) and on the side-wall force (b_f) of the ≤ 75° extension "
+           f"The factors on the shear stresses (μ_f) and on the side-wall force (b_f) of {of} "
            "that reproduce each measured Fx and Fy at the measured sinkage (`OneWheelProblem.force_split`; "
            "– where the row does not determine it). Slow / fast rim: rim speed rω ≤ V/2 / ≥ 4 V (V the travel "
            "speed). Plot: `force_split.png`.", "",
@@ -265,7 +268,7 @@ def _markdown(s) -> str:
     c, sq = s["force_split"]["laws"]["constant"], s["force_split"]["laws"]["b0 + g q"]
     md += ["", f"Fitted at the measured sinkage over the rows up to 75°: constant factors μ_f = "
            f"{c['coefficients'][0]:.2f}, b_f = {c['coefficients'][1]:.2f} give Fx/W {c['Fx_rmse_over_load']:.3f}, "
-           f"Fy/W {c['Fy_rmse_over_load']:.3f}; a side wall mobilised by the lateral share of the rim's slip, "
+           f"Fy/W {c['Fy_rmse_over_load']:.3f}; a side wall mobilised by the lateral speed share, "
            f"b_f = b0 + g q (μ_f = {sq['coefficients'][0]:.2f}, b0 = {sq['coefficients'][1]:.2f}, "
            f"g = {sq['coefficients'][2]:.2f}), {sq['Fx_rmse_over_load']:.3f} and {sq['Fy_rmse_over_load']:.3f}."]
     md += ["", "Plots: `all_slip_angles/*.png`, `slip_angle_le_75/*.png`, `force_split.png`; full results in the "

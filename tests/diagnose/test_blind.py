@@ -236,7 +236,7 @@ def test_a_lighter_rover_and_a_stiffer_soil_are_reported_confounded_on_gentle_sl
                           runs=TRAVERSE_RUNS)
     res = diagnose(path)
     named = {res["cause"]} | {c["name"] for c in res["confounded_with"]}
-    assert "rover_weight" in named
+    assert "rover_weight" in named and named & {"sinkage_exponent", "pressure_sinkage_modulus"}
     if res["cause"] != "rover_weight":
         (c,) = [c for c in res["confounded_with"] if c["name"] == "rover_weight"]
         assert c["separate_by"]["slope_deg"] > 20.0 and c["separate_by"]["difference_sigma"] > 3.0

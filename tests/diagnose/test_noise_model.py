@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from moonraker_mj import MoonrakerError
-from moonraker_mj.timeseries import drift_covariance, drift_filter, fit_drift, lag1_autocorrelation
+from moonraker_mj.timeseries import (drift_covariance, drift_filter, drift_quadratic_form, fit_drift, implied_lag1,
+                                     lag1_autocorrelation)
 
 
 def test_ar1_estimator_on_white_noise_and_a_random_walk():
@@ -43,6 +44,20 @@ def test_kalman_prewhitening_is_the_exact_gls():
         w, logdet = drift_filter(r, rho, q)
         assert w @ w == pytest.approx(r @ np.linalg.solve(C, r), rel=1e-10)
         assert logdet == pytest.approx(np.linalg.slogdet(C)[1], rel=1e-10, abs=1e-12)
+
+
+def test_the_o_n_forms_match_the_dense_covariance():
+    rng = np.random.default_rng(8)
+    J = rng.normal(size=(80, 3))
+    r = rng.normal(size=80)
+    for rho, q in ((0.0, 0.0), (0.0, 0.5), (0.6, 0.3), (0.99, 0.05)):
+        C = drift_covariance(80, rho, q)
+        assert drift_quadratic_form(J, rho, q) == pytest.approx(J.T @ C @ J, rel=1e-10, abs=1e-12)
+        d = np.sqrt(np.diag(C))
+        assert implied_lag1(80, rho, q) == pytest.approx(float(np.mean(np.diag(C, 1) / (d[1:] * d[:-1]))), abs=1e-12)
+        w, logdet = drift_filter(r, rho, q)
+        chi2, logdet2 = drift_filter(r, rho, q, innovations=False)
+        assert chi2 == pytest.approx(w @ w, rel=1e-12) and logdet2 == logdet
 
 
 def test_drift_model_tells_white_noise_from_a_random_walk():
@@ -109,6 +124,6 @@ def test_the_cli_prints_the_residual_correlation(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
     assert main(["diagnose", str(_dataset(tmp_path, np.random.default_rng(9))), "--no-write", "--quiet"]) == 0
     line = next(s for s in capsys.readouterr().out.splitlines() if "residual lag-1 correlation" in s)
-    assert line.strip().startswith("residual lag-1 correlation (base model; per run): x ")
-    y = [float(v) for v in line.split("; y ")[1].split(";")[0].split(", ")]
-    assert len(y) == 2 and min(y) > 0.5, line
+    assert line.strip().startswith("residual lag-1 correlation, fitted noise model / residuals (base model; per run): x ")
+    y = [[float(x) for x in v.split("/")] for v in line.split("; y ")[1].split(";")[0].split(", ")]
+    assert len(y) == 2 and min(min(pair) for pair in y) > 0.5, line  # the model's and the residuals' own

@@ -50,7 +50,7 @@ def test_data_the_model_explains_blames_no_law(tmp_path):
 
 
 
-def _side_wall_data(tmp_path, scale, noise=0.005, seed=4):
+def _side_wall_data(tmp_path, scale, noise=0.005, seed=4, options=None):
     """One-wheel data of the CMU wheel on cmu-lab-sand with the side wall × ``scale``, at slip
     angles where it is large (synth's plan stops at 30°, where it is within the noise)."""
     import numpy as np
@@ -60,7 +60,8 @@ def _side_wall_data(tmp_path, scale, noise=0.005, seed=4):
 
     p0 = OneWheelProblem(load_one_wheel(synth_one_wheel(tmp_path / "ref", effect="none", soil="cmu-lab-sand",
                                                         wheel="cmu-k10-smooth", load=20.0)))
-    model = WheelSoilModel(soil_variant(p0.soil, {"bulldozing_scale": scale}), "cmu-k10-smooth", p0.options)
+    model = WheelSoilModel(soil_variant(p0.soil, {"bulldozing_scale": scale}), "cmu-k10-smooth",
+                           {**p0.options, **(options or {})})
     S, B = (x.ravel() for x in np.meshgrid([-0.5, -0.2, 0.1, 0.3, 0.5, 0.8], np.radians([0, 30, 45, 60, 75])))
     W = np.full(S.size, 20.0)
     res = model.at_load(S, B, W)
@@ -115,3 +116,16 @@ def test_the_sinkage_split_reports_the_force_split(tmp_path):
     line = sp["reading"][-1]
     assert line.startswith("force split: at the measured sinkage the measured forces need the shear × 0.9")
     assert "the side wall × 2." in line or "the side wall × 3." in line
+
+
+def test_the_force_split_holds_an_undetermined_side_wall_at_one(tmp_path):
+    """The thesis's bulldozing form drags at β = 0 (F_xb = −F_s) with no lateral part: the wall's
+    factor is not determined there, and the shear factor is found with the wall held at 1."""
+    opts = {"bulldozing": "thesis_eq26"}
+    p = OneWheelProblem(_side_wall_data(tmp_path, 1.0, options=opts), {**OneWheelProblem(
+        _side_wall_data(tmp_path, 1.0)).options, **opts})
+    rows = [r for r in p.force_split(p.soil)["rows"] if r["slip_angle_deg"] == 0.0]
+    assert all(r["parts_N"]["Fx_side_wall"] < -0.05 * 20.0 for r in rows)  # a real drag to account for
+    assert all(r["side_wall_factor"] is None for r in rows)
+    mus = [r["shear_factor"] for r in rows if r["shear_factor"] is not None]
+    assert len(mus) >= 4 and all(m == pytest.approx(1.0, abs=0.1) for m in mus)
