@@ -860,8 +860,9 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
                noise=noise, bic_independent=chi2 + k * math.log(n))
 
 
-def cross_validate(problem, causes, fit: Fit):
-    """Held-out error: fit on all groups but one, predict the left-out group."""
+def cross_validate(problem, causes, fit: Fit, predictions=False):
+    """Held-out error: fit on all groups but one, predict the left-out group. With
+    ``predictions`` (one-wheel data) also the held-out predictions assembled row by row."""
     label, g = problem.groups
     levels = np.unique(g)
     chi2 = 0.0
@@ -875,8 +876,9 @@ def cross_validate(problem, causes, fit: Fit):
         r = problem.residuals(pred, test)
         chi2 += float(r @ r)
         held.append((test, pred))
-    # held-out predictions assembled row by row
     err = _held_out_error(problem, held)
+    if predictions:
+        return err, chi2, _assembled(held)
     return err, chi2
 
 
@@ -886,14 +888,19 @@ def _cross_validate_fit(problem, f: Fit) -> None:
     f.cv_error, f.cv_chi2, f.cv_model_error = err["error"], chi2, err["model_error"]
 
 
+def _assembled(held) -> dict:
+    """One-wheel held-out predictions, row by row from the fold that held each row out."""
+    assembled = {}
+    for test, pred in held:
+        for k, v in pred.items():
+            arr = assembled.setdefault(k, np.zeros_like(v, dtype=float))
+            arr[test] = v[test]
+    return assembled
+
+
 def _held_out_error(problem, held):
     if problem.kind == "one_wheel":
-        assembled = {}
-        for test, pred in held:
-            for k, v in pred.items():
-                arr = assembled.setdefault(k, np.zeros_like(v, dtype=float))
-                arr[test] = v[test]
-        return problem.errors(assembled)
+        return problem.errors(_assembled(held))
     per = []
     for test, pred in held:
         per.extend(problem.errors(pred, test)["side_slip_error_over_distance"])

@@ -90,15 +90,28 @@ def _display(name):
 
 
 def held_out_physical(problem_data, res, options=None):
-    """Slip-angle-out held-out errors of the selected causes, per output (refit per fold)."""
+    """Slip-angle-out held-out errors of the selected causes, per output (refit per fold), and
+    per slip angle the held-out Fx/W, Fy/W and the predicted against the measured mean sinkage."""
     from moonraker_mj.diagnose import CATALOGUE, cross_validate, fit_causes
 
     problem = OneWheelProblem(problem_data, options)
     causes = [CATALOGUE[n] for n in res["causes"]]
     if not causes:
-        return problem.errors(problem.predict(problem.soil))
-    fit = fit_causes(problem, causes, max_nfev=120)
-    err, _ = cross_validate(problem, causes, fit)
+        pred = problem.predict(problem.soil)
+        err = problem.errors(pred)
+    else:
+        fit = fit_causes(problem, causes, max_nfev=120)
+        err, _, pred = cross_validate(problem, causes, fit, predictions=True)
+    b = np.round(np.degrees(problem.data.beta))
+    err["by_slip_angle"] = []
+    for ang in np.unique(b):
+        m = b == ang
+        e = problem.errors(pred, m)
+        err["by_slip_angle"].append({
+            "slip_angle_deg": float(ang), "Fx_rmse_over_load": e["Fx_rmse_over_load"],
+            "Fy_rmse_over_load": e["Fy_rmse_over_load"],
+            "sinkage_mm_predicted": float(1e3 * np.mean(pred["sinkage_m"][m])),
+            "sinkage_mm_measured": float(1e3 * np.mean(problem.data.outputs["sinkage_m"][m]))})
     return err
 
 
@@ -254,6 +267,11 @@ def _markdown(s) -> str:
         md.append(f"| {r['slip_angle_deg']:.0f}° | {r['measured_sinkage_mm']:.0f} mm | {r['Fx_over_W_before']:.3f} → "
                   f"{r['Fx_over_W_after']:.3f} | {r['Fy_over_W_before']:.3f} → {r['Fy_over_W_after']:.3f} | "
                   f"{r['sinkage_mm_before']:.1f} → {r['sinkage_mm_after']:.1f} mm |")
+    md += ["", "Held out (each slip angle predicted from the others), ≤ 75° extension:", "",
+           "| slip angle | Fx/W | Fy/W | mean sinkage predicted / measured |", "|---|---|---|---|"]
+    for r in s["slip_angle_le_75"]["held_out"]["by_slip_angle"]:
+        md.append(f"| {r['slip_angle_deg']:.0f}° | {r['Fx_rmse_over_load']:.3f} | {r['Fy_rmse_over_load']:.3f} | "
+                  f"{r['sinkage_mm_predicted']:.1f} / {r['sinkage_mm_measured']:.1f} mm |")
     fmt = lambda v: "–" if v is None else f"{v:.2f}"  # noqa: E731
     of = "the ≤ 75° extension" if s["force_split"]["extension"] else "the base model (no extension was written)"
     md += ["", "## Which force law, at the measured sinkage", "",
