@@ -39,7 +39,7 @@ import numpy as np
 
 from ._io import canonical_hash, check_output_dir, write_json_atomic, write_text_atomic
 from .errors import MoonrakerError
-from .measured import OneWheelDataset, TraverseDataset, load_dataset
+from .measured import OneWheelDataset, TraverseDataset, load_dataset, rate_profile
 from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
 from .terramechanics.kinematics import V_EPS, standstill_factor
@@ -298,8 +298,7 @@ class OneWheelProblem:
             else:
                 reading.append(f"force laws: given the measured sinkage the model's force error is still {share:.0%} "
                                "of its own: it lies in the shear, side-wall or bulldozing laws, not only in the sinkage")
-        if own["force_rmse_over_load"] > 1.5 * own["force_noise_over_load"]:  # something to attribute
-            reading.append(_force_split_reading(groups, label))
+            reading.append(_force_split_reading(groups, label))  # something to attribute
         return {"held_out_by": label, "groups": groups,
                 "force_rmse_over_load_at_measured_sinkage": at_meas["force_rmse_over_load"],
                 "force_rmse_over_load": own["force_rmse_over_load"],
@@ -504,7 +503,7 @@ class TraverseProblem:
         for r in self.data.runs:
             T = float(r.t[-1]) + 0.05
             # measured wheel rates, where the run has them, are replayed instead of the commanded rate
-            prof = None if r.omega is None else tuple(map(tuple, np.column_stack([r.t, r.omega]).tolist()))
+            prof = None if r.omega is None else rate_profile(r.t, r.omega)
             cfgs.append(RunConfig(
                 slope_deg=r.slope_deg, heading_deg=r.heading_deg,
                 speed=r.speed if r.speed is not None else 0.03, wheel_rate=r.wheel_rate, duration=T,

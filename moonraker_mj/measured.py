@@ -529,7 +529,12 @@ def read_wheel_rates(path) -> tuple:
     om = _omega_columns(f, header, data, lines)
     if om is None:
         _fail(f, f"missing columns {', '.join(OMEGA_COLUMNS)} (the measured wheel rates)")
-    return tuple(map(tuple, np.column_stack([t, om]).tolist()))
+    return rate_profile(t, om)
+
+
+def rate_profile(t, omega) -> tuple:
+    """Rows (t, ω1, ω2, ω3, ω4) of ``RunConfig.wheel_rate_profile`` from times and rates (n, 4)."""
+    return tuple(map(tuple, np.column_stack([t, omega]).tolist()))
 
 
 def load_dataset(path):
