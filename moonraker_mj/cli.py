@@ -461,6 +461,8 @@ def cmd_diagnose(args) -> int:
         print(f"  not separable from {c['name']} (dBIC {c['delta_bic']:.1f}); separate them by measuring "
               f"{sep.get('measure')} at " + ", ".join(f"{k} = {v:g}" for k, v in sep.items()
                                                        if k not in ('measure', 'difference_sigma')))
+    for line in res.get("where", []):
+        print(f"  where: {line}")
     print(f"  gain: error {g['error_before']:.4f} -> {g['error_after']:.4f}; held out by {g['held_out_by']}: "
           f"{g['held_out_error_before']:.4f} -> {g['held_out_error_after']:.4f}")
     for which, split in (res.get("sinkage_split") or {}).items():

@@ -418,24 +418,117 @@ class OneWheelProblem:
         return True
 
     def bins(self, pred):
-        """Mean and RMS of the normalised residuals by slip, slip angle and load bins."""
+        """Where the residuals sit: by slip, slip angle, load and wheel state (locked, braked,
+        driven). Per bin and output the mean and RMS of the residual in σ and in physical units
+        (forces over the load, sinkage in m, moments in N m); rows the model bogs are counted,
+        not averaged."""
         d = self.data
+        ab = np.degrees(np.abs(d.beta))
+        levels = np.unique(np.round(ab, 1))
+        binnings = [("slip", d.slip, [(lo, hi, None) for lo, hi in
+                                      zip([-1.01, -0.5, -0.1, 0.1, 0.5], [-0.5, -0.1, 0.1, 0.5, 1.01])])]
+        if len(levels) <= 10:  # a designed factor: one bin per slip angle
+            binnings.append(("slip_angle_deg", np.round(ab, 1), [(v, v, f"{v:g}") for v in levels]))
+        else:
+            binnings.append(("slip_angle_deg", ab, [(lo, hi, None) for lo, hi in
+                                                    zip([0.0, 10.0, 25.0, 50.0], [10.0, 25.0, 50.0, 90.01])]))
+        if np.ptp(d.load) > 1e-6 * np.median(d.load):
+            q = np.quantile(d.load, [0, 1 / 3, 2 / 3, 1.0])
+            binnings.append(("load_N", d.load, [(q[0], q[1], None), (q[1], q[2], None), (q[2], q[3] * (1 + 1e-9), None)]))
+        if d.rim_speed is not None and d.speed is not None:
+            locked = d.rim_speed <= 1e-3 * np.maximum(d.speed, 1e-12)
+        else:
+            locked = d.slip <= -0.999
+        state = np.where(locked, 0, np.where(d.slip < 0, 1, 2))
+        binnings.append(("wheel_state", state, [(0, 0, "locked"), (1, 1, "braked"), (2, 2, "driven")]))
+        ok = pred["status"] != 2
         out = {}
-        for label, x, edges in (("slip", d.slip, [-1.01, -0.5, -0.1, 0.1, 0.5, 1.01]),
-                                ("slip_angle_deg", np.degrees(d.beta), [-0.1, 10, 25, 50, 91]),
-                                ("load_N", d.load, np.quantile(d.load, [0, 0.34, 0.67, 1.0]) + [-1e-9, 0, 0, 1e-9])):
+        for label, x, edges in binnings:
             rows = []
-            for lo, hi in zip(edges[:-1], edges[1:]):
-                m = (x >= lo) & (x < hi)
+            for lo, hi, name in edges:
+                m = (x == lo) if lo == hi else (x >= lo) & (x < hi)
                 if not m.any():
                     continue
-                row = {"range": [float(lo), float(hi)], "n": int(m.sum())}
+                row = {"range": [float(lo), float(hi)], "n": int(m.sum()), "bogged": int(np.sum(m & ~ok))}
+                if name is not None:
+                    row["label"] = name
+                m = m & ok
                 for k in self.outputs:
-                    r = (pred[k][m] - d.outputs[k][m]) / self.sigma[k][m]
-                    row[k] = {"mean_sigma": float(r.mean()), "rms_sigma": float(np.sqrt(np.mean(r * r)))}
+                    if not m.any():
+                        row[k] = None
+                        continue
+                    e = pred[k][m] - d.outputs[k][m]
+                    r = e / self.sigma[k][m]
+                    scale, unit = (d.load[m], "load") if k.endswith("_N") else (1.0, k.rsplit("_", 1)[1])
+                    row[k] = {"mean_sigma": float(r.mean()), "rms_sigma": float(np.sqrt(np.mean(r * r))),
+                              "mean": float(np.mean(e / scale)), "rms": float(np.sqrt(np.mean((e / scale) ** 2))),
+                              "unit": unit}
                 rows.append(row)
             out[label] = rows
         return out
+
+
+def _bin_name(label, row) -> str:
+    what = label.replace("_deg", "").replace("_N", "").replace("_", " ")
+    if "label" in row:
+        return f"{what} {row['label']}" + ("°" if label == "slip_angle_deg" else "")
+    lo, hi = (float(np.clip(v, -1.0, 1.0)) if label == "slip" else v for v in row["range"])
+    return f"{what} {lo:.3g} to {hi:.3g}" + (" N" if label == "load_N" else "°" if label == "slip_angle_deg" else "")
+
+
+def _fmt_residual(v) -> str:
+    if v is None:
+        return "–"
+    if v["unit"] == "load":
+        return f"{v['rms']:.3f} W ({v['rms_sigma']:.1f}σ)"
+    if v["unit"] == "m":
+        return f"{1e3 * v['rms']:.1f} mm ({v['rms_sigma']:.1f}σ)"
+    return f"{v['rms']:.3g} {v['unit']} ({v['rms_sigma']:.1f}σ)"
+
+
+def residual_reading(before, after=None) -> list[str]:
+    """One line per output: the bin where the residual is largest (RMS in σ) before the
+    extension, its size there before → after, and where it is largest after when that moves."""
+    if "by_run_and_time" in before:  # a traverse
+        lines = []
+        for k, u in (("x", "m"), ("y", "m"), ("yaw", "deg")):
+            rows = [r for r in before["by_run_and_time"] if r.get(f"{k}_rms") is not None]
+            if not rows:
+                continue
+            w = max(rows, key=lambda r: r[f"{k}_rms"])
+            line = f"{k}: largest in {w['run']} (slope {w['slope_deg']:g}°): RMS {w[f'{k}_rms']:.3g} {u}"
+            if after:
+                a = next((r for r in after["by_run_and_time"] if r["run"] == w["run"]), None)
+                if a is not None and a.get(f"{k}_rms") is not None:
+                    line += f" → {a[f'{k}_rms']:.3g} {u} after"
+            lines.append(line)
+        return lines
+    outputs = []
+    for rows in before.values():
+        for r in rows:
+            outputs += [k for k, v in r.items() if isinstance(v, dict) and k not in outputs]
+
+    def worst(bins, k):
+        cand = [(r[k]["rms_sigma"], label, r) for label, rows in bins.items() for r in rows
+                if r.get(k) is not None and r["n"] - r["bogged"] >= 2]
+        return max(cand, key=lambda c: c[0]) if cand else None
+
+    lines = []
+    for k in outputs:
+        w = worst(before, k)
+        if w is None:
+            continue
+        _, label, row = w
+        line = f"{k}: largest at {_bin_name(label, row)}, RMS {_fmt_residual(row[k])}"
+        if after:
+            a = next((r for r in after.get(label, []) if r["range"] == row["range"]), None)
+            if a is not None and a.get(k) is not None:
+                line += f" → {_fmt_residual(a[k])} after"
+            wa = worst(after, k)
+            if wa is not None and (wa[1], wa[2]["range"]) != (label, row["range"]):
+                line += f"; after, largest at {_bin_name(wa[1], wa[2])}, {_fmt_residual(wa[2][k])}"
+        lines.append(line)
+    return lines
 
 
 def _force_split_reading(groups, label) -> str:
@@ -661,13 +754,20 @@ class TraverseProblem:
         return "traverse" in cause.applies
 
     def bins(self, pred):
+        """Where the residuals sit: per run (slope, heading) the RMS of x, y [m] and yaw [deg],
+        and the mean y residual in σ over each third of the run (a drift grows with time)."""
         out = []
         for r, p in zip(self.data.runs, pred):
-            if p is None:
+            row = {"run": Path(r.file).name, "slope_deg": r.slope_deg, "heading_deg": r.heading_deg}
+            if p is None or not np.all(np.isfinite(p["y"])):
+                out.append({**row, "status": "failed", "x_rms": None, "y_rms": None, "yaw_rms": None})
                 continue
             e = (p["y"] - r.y) / self.sig_pos
             thirds = np.array_split(np.arange(len(r.t)), 3)
-            out.append({"run": Path(r.file).name, "slope_deg": r.slope_deg, "heading_deg": r.heading_deg,
+            dyaw = np.degrees(p["yaw"] - np.unwrap(r.yaw))
+            out.append({**row, "x_rms": float(np.sqrt(np.mean((p["x"] - r.x) ** 2))),
+                        "y_rms": float(np.sqrt(np.mean((p["y"] - r.y) ** 2))),
+                        "yaw_rms": float(np.sqrt(np.mean(dyaw ** 2))),
                         "y_residual_sigma_by_time_third": [float(np.mean(e[k])) for k in thirds]})
         return {"by_run_and_time": out}
 
@@ -1011,6 +1111,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     else:
         cause = final.causes[0].name
         verdict = f"{' + '.join(final.names)} explains the data to within noise (χ²/dof = {final.reduced_chi2:.2f})"
+    bins_before = problem.bins(base_pred)
+    bins_after = problem.bins(final_pred) if final_pred is not None else None
     confounded = []
     if significant and cause not in ("none",):
         for f in singles[1:]:
@@ -1025,7 +1127,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         "dataset": data.name, "kind": problem.kind, "rows": problem.n_rows, "noise": problem.noise_source,
         "soil": problem.soil.name, "options": problem.options,
         "baseline_error": base_err, "baseline_chi2_per_point": base.chi2 / max(base.n, 1),
-        "baseline_bic": base.bic, "residuals_by_bin": problem.bins(base_pred),
+        "baseline_bic": base.bic, "residuals_by_bin": bins_before,
+        "residuals_by_bin_after": bins_after, "where": residual_reading(bins_before, bins_after),
         "cause": cause, "verdict": verdict,
         "causes": list(final.names) if final is not None else [],
         "fitted": final.display() if final is not None else {},
@@ -1251,6 +1354,37 @@ def _si_unit(kind, key):
     return field_specs(SCHEMAS[kind])[key].unit
 
 
+def _where_markdown(result) -> list[str]:
+    """The report's section on where the residuals sit, before and after the extension."""
+    before, after = result["residuals_by_bin"], result.get("residuals_by_bin_after")
+    md = ["## Where the model is wrong", ""] + [f"* {line}" for line in result.get("where", [])] + [""]
+    if result["kind"] == "traverse":
+        md += ["| run | slope | heading | x RMS | y RMS | yaw RMS | mean y residual by third of the run |",
+               "|---|---|---|---|---|---|---|"]
+        for which, bins in (("before", before), ("after", after)):
+            for r in (bins or {}).get("by_run_and_time", []):
+                if r.get("y_rms") is None:
+                    md.append(f"| {r['run']} ({which}) | {r['slope_deg']:g}° | {r['heading_deg']:g}° | failed | | | |")
+                    continue
+                thirds = ", ".join(f"{v:+.1f}σ" for v in r["y_residual_sigma_by_time_third"])
+                md.append(f"| {r['run']} ({which}) | {r['slope_deg']:g}° | {r['heading_deg']:g}° | "
+                          f"{1e3 * r['x_rms']:.1f} mm | {1e3 * r['y_rms']:.1f} mm | {r['yaw_rms']:.2f}° | {thirds} |")
+        return md + [""]
+    outputs = [k for k in ("Fx_N", "Fy_N", "sinkage_m", "Mx_Nm", "My_Nm", "Mz_Nm")
+               if any(k in r for rows in before.values() for r in rows)]
+    md += ["RMS residual per bin (forces over the load W), before → after the extension; in brackets "
+           "in units of the measurement noise σ.", "",
+           "| bin | rows | " + " | ".join(outputs) + " |", "|---|---|" + "---|" * len(outputs)]
+    for label, rows in before.items():
+        rows_after = {tuple(r["range"]): r for r in (after or {}).get(label, [])}
+        for r in rows:
+            a = rows_after.get(tuple(r["range"]))
+            cells = [_fmt_residual(r[k]) + (f" → {_fmt_residual(a[k])}" if a is not None else "") for k in outputs]
+            n = f"{r['n']}" + (f" ({r['bogged']} bogged)" if r["bogged"] else "")
+            md.append(f"| {_bin_name(label, r)} | {n} | " + " | ".join(cells) + " |")
+    return md + [""]
+
+
 def write_report(problem, result, base_pred, after, report_dir) -> dict:
     """Plots of measured against simulated (before, and ``after`` the extension: its prediction or
     None) and the result as JSON and Markdown."""
@@ -1332,6 +1466,7 @@ def write_report(problem, result, base_pred, after, report_dir) -> dict:
     g = result["gain"]
     md += ["", f"Gain: error {g['error_before']:.4f} → {g['error_after']:.4f}; held out ({g['held_out_by']}) "
            f"{g['held_out_error_before']:.4f} → {g['held_out_error_after']:.4f}.", ""]
+    md += _where_markdown(result)
     split = result.get("sinkage_split")
     if split:
         md += ["## Sinkage law or force laws?", "",

@@ -112,6 +112,15 @@ def held_out_physical(problem_data, res, options=None):
             "Fy_rmse_over_load": e["Fy_rmse_over_load"],
             "sinkage_mm_predicted": float(1e3 * np.mean(pred["sinkage_m"][m])),
             "sinkage_mm_measured": float(1e3 * np.mean(problem.data.outputs["sinkage_m"][m]))})
+    # the locked wheel (a sled: its rim does not turn) against the wheel whose rim turns
+    d = problem.data
+    locked = d.rim_speed <= 1e-3 * d.speed
+    err["by_wheel_state"] = []
+    for state, m in (("locked", locked), ("rim turning", ~locked)):
+        e = problem.errors(pred, m)
+        err["by_wheel_state"].append({"state": state, "n": int(m.sum()), "Fx_rmse_over_load": e["Fx_rmse_over_load"],
+                                      "Fy_rmse_over_load": e["Fy_rmse_over_load"],
+                                      "sinkage_rmse_m": e["sinkage_rmse_m"]})
     return err
 
 
@@ -272,6 +281,9 @@ def _markdown(s) -> str:
     for r in s["slip_angle_le_75"]["held_out"]["by_slip_angle"]:
         md.append(f"| {r['slip_angle_deg']:.0f}° | {r['Fx_rmse_over_load']:.3f} | {r['Fy_rmse_over_load']:.3f} | "
                   f"{r['sinkage_mm_predicted']:.1f} / {r['sinkage_mm_measured']:.1f} mm |")
+    md += ["", "Held out by wheel state (≤ 75° extension): " + "; ".join(
+        f"{r['state']} ({r['n']} rows) Fx/W {r['Fx_rmse_over_load']:.3f}, Fy/W {r['Fy_rmse_over_load']:.3f}, "
+        f"sinkage {1e3 * r['sinkage_rmse_m']:.1f} mm" for r in s["slip_angle_le_75"]["held_out"]["by_wheel_state"]) + "."]
     fmt = lambda v: "–" if v is None else f"{v:.2f}"  # noqa: E731
     of = "the ≤ 75° extension" if s["force_split"]["extension"] else "the base model (no extension was written)"
     md += ["", "## Which force law, at the measured sinkage", "",

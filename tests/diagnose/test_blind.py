@@ -268,8 +268,13 @@ def test_hidden_effect_in_traverses(tmp_path, monkeypatch, effect, magnitude):
     path = synth_traverse(tmp_path / "trav", effect=effect, magnitude=magnitude, seed=3, duration=15.0,
                           runs=TRAVERSE_RUNS + EXTRA_RUNS.get(effect, ()))
     assert effect not in "".join(f.read_text() for f in path.iterdir())
-    res = diagnose(path)
+    res = diagnose(path, report_dir=tmp_path / "report")
     assert res["cause"] == effect, res["verdict"]
+    # where: per run the side (y) residual before and after; the extension removes it in every run
+    for b, a in zip(res["residuals_by_bin"]["by_run_and_time"], res["residuals_by_bin_after"]["by_run_and_time"]):
+        assert a["y_rms"] < 0.5 * b["y_rms"], (b, a)
+    assert any(line.startswith("y: largest in run") and "after" in line for line in res["where"])
+    assert "## Where the model is wrong" in (tmp_path / "report" / "report.md").read_text()
     (pname, got), = res["fitted"].items()
     truth = magnitude
     assert abs(got["value"] - truth) <= max(3 * got["stderr"], 0.25 * abs(truth - base_value(pname, load_soil("toyoura")) *
