@@ -100,8 +100,9 @@ CATALOGUE = {c.name: c for c in (
     Cause("sinkage_exponent", "pressure–sinkage exponent n", (Param("n", "1", 0.3, 2.6),), "soil"),
     Cause("slip_sinkage", "slip-dependent sinkage: exponent n + n1 s_t, s_t the total slip (Ding et al. 2011)",
           (Param("n1", "1", -1.5, 3.0),), "soil"),
-    Cause("slip_angle_sinkage", "slip-angle sinkage: exponent n + n_β (1 − cos β), a wheel sliding sideways sinks "
-          "deeper (empirical, CMU data)", (Param("n_beta", "1", -1.0, 3.0),), "soil"),
+    Cause("slip_angle_sinkage", "slip-angle sinkage: exponent n + n_β (1 − cos β), or n_β (1 − w)(1 − cos β)² "
+          "under slip_angle_sinkage = rolling_sliding: a wheel travelling at a slip angle sinks deeper "
+          "(empirical, CMU data)", (Param("n_beta", "1", -1.0, 3.0),), "soil"),
     Cause("shear_modulus", "shear deformation moduli kx, ky (or K), as a factor",
           (Param("kshear_scale", "1", 0.02, 50.0, log=True),), "soil"),
     Cause("rear_ratio", "rear/front sinkage ratio κ", (Param("kappa", "1", 0.02, 2.0),), "soil"),
@@ -115,6 +116,9 @@ CATALOGUE = {c.name: c for c in (
     Cause("wheel_radius", "wheel radius different from the dataset's [wheel] radius_m (the grouser tips' radius "
           "given for the rim's, a tyre's diameter for its radius), as a factor; the kinematics (slip, speeds) stay as measured",
           (Param("radius_scale", "1", 0.25, 4.0, log=True),), "wheel", ("one_wheel",)),
+    Cause("sliding_sinkage", "sliding sinkage: exponent n + n_βs w sin|β|, w = 1 − rω/|v| the share of the travel "
+          "the rim does not roll: a braked or locked wheel sliding sideways sinks deeper (empirical, CMU data)",
+          (Param("n_beta_s", "1", -1.0, 3.0),), "soil"),
     Cause("rover_weight", "rover mass (all masses and inertias), as a factor",
           (Param("mass_scale", "1", 0.5, 1.6),), "rover", ("traverse",)),
     Cause("slope_offset", "slope different from the recorded one",
@@ -132,7 +136,7 @@ CATALOGUE = {c.name: c for c in (
 def base_value(pname, soil: ParameterSet, run_defaults=None):
     """The 'no change' value of a cause parameter for this soil (and run)."""
     v = soil.values
-    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "kappa": v.kappa, "a0": v.a0,
+    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "n_beta_s": v.n_beta_s, "kappa": v.kappa, "a0": v.a0,
               "a1": v.a1, "bulldozing_scale": v.bulldozing_scale, "grouser_scale": v.grouser_scale,
               "k_speed": v.k_speed}
     if pname in direct:

@@ -106,7 +106,10 @@ class SoilParameters:
     X_c: float = _f("Xc", "rad", "soil destructive angle (default 45° − φ/2)", 0.0, 90 * DEG, required=False, lo_open=True, equation="eq 25")
     # submodels that extend the thesis's model (defaults: off / as modelled)
     n1: float = _f("n1", "1", "slip-sinkage: exponent n + n1 s_t, s_t the total slip (Ding et al. 2011; default 0)", -3.0, 3.0, required=False)
-    n_beta: float = _f("n_β", "1", "slip-angle sinkage: exponent + n_β (1 − cos β) (empirical, CMU data; default 0)", -3.0, 3.0, required=False)
+    n_beta: float = _f("n_β", "1", "slip-angle sinkage: exponent + n_β (1 − cos β), or n_β (1 − w)(1 − cos β)² under "
+                       "slip_angle_sinkage = rolling_sliding (empirical, CMU data; default 0)", -3.0, 3.0, required=False)
+    n_beta_s: float = _f("n_βs", "1", "sliding sinkage: exponent + n_βs w sin|β|, w the sliding share 1 − rω/|v| "
+                         "(empirical, CMU data; default 0)", -3.0, 3.0, required=False)
     bulldozing_scale: float = _f("", "1", "scale of the side-wall bulldozing force (default 1)", 0.0, 50.0, required=False)
     grouser_scale: float = _f("", "1", "grouser effectiveness, scale of the grouser forces (default 1)", 0.0, 10.0, required=False)
     k_speed: float = _f("k_v", "1", "lateral rate sensitivity: Fy × (1 + k_v ln(v/v_ref)) (default 0)", -1.0, 1.0, required=False)
@@ -122,7 +125,7 @@ class SoilParameters:
             object.__setattr__(self, "beta_clip", 90 * DEG)
         if self.X_c is None:
             object.__setattr__(self, "X_c", math.pi / 4 - self.phi / 2)
-        for k, default in (("n1", 0.0), ("n_beta", 0.0), ("bulldozing_scale", 1.0), ("grouser_scale", 1.0),
+        for k, default in (("n1", 0.0), ("n_beta", 0.0), ("n_beta_s", 0.0), ("bulldozing_scale", 1.0), ("grouser_scale", 1.0),
                            ("k_speed", 0.0), ("v_ref", 0.03)):
             if getattr(self, k) is None:
                 object.__setattr__(self, k, default)

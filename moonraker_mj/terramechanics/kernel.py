@@ -36,6 +36,8 @@ entry_angle_buried = _jit(_ps.entry_angle_buried)
 exit_angle_buried = _jit(_ps.exit_angle_buried)
 max_stress_angle = _jit(_ps.max_stress_angle)
 lateral_travel_share = _jit(_ps.lateral_travel_share)
+rolling_travel_share = _jit(_ps.rolling_travel_share)
+sliding_travel_share = _jit(_ps.sliding_travel_share)
 wong_reece_front_depth = _jit(_ps.wong_reece_front_depth)
 wong_reece_rear_depth = _jit(_ps.wong_reece_rear_depth)
 mohr_coulomb_shear_strength = _jit(_sh.mohr_coulomb_shear_strength)
@@ -59,6 +61,7 @@ standstill_factor = _jit(_km.standstill_factor)
 over_spin_weight = _jit(_km.over_spin_weight)
 lateral_rate_factor = _jit(_km.lateral_rate_factor)
 total_slip = _jit(_km.total_slip)
+sliding_share = _jit(_km.sliding_share)
 
 # option codes (strings of options.OPTIONS -> ints for the compiled code)
 CODES = {
@@ -70,6 +73,7 @@ CODES = {
     "grousers": {"none": 0, "full_revolution": 1, "thesis_window": 2},
     "grouser_lever": {"exact": 0, "two_thirds": 1},
     "sinkage_limit": {"rim": 0, "buried": 1},
+    "slip_angle_sinkage": {"one_minus_cos": 0, "rolling_sliding": 1},
 }
 
 # output layout of one evaluation
@@ -103,7 +107,8 @@ class KernelParams(NamedTuple):
     k: float          # pressure modulus, p = k h^n [Pa/m^n]
     k_num: float      # Reece: c k'c + γ b k'φ [Pa], so that k = k_num / b^n (0 for Bekker)
     n1: float         # slip-sinkage: n_eff = n + n1 s_t (Ding et al. 2011; 0: off)
-    n_beta: float     # slip-angle sinkage: n_eff += n_beta (1 − cos β) (0: off)
+    n_beta: float     # slip-angle sinkage: n_eff += n_beta (1 − cos β), or (1 − w)(1 − cos β)² (0: off)
+    n_beta_s: float   # sliding sinkage: n_eff += n_beta_s w sin|β|, w the sliding share (0: off)
     fs_scale: float   # side-wall bulldozing scale (1: as modelled)
     g_scale: float    # grouser effectiveness (1: as modelled)
     k_speed: float    # lateral rate sensitivity k_v (0: rate independent)
@@ -135,6 +140,7 @@ class KernelParams(NamedTuple):
     grousers: int
     lever: int
     buried: int       # sinkage_limit: 0 rim (h < 0.999 r), 1 buried (h < 1.5 r)
+    sas: int          # slip_angle_sinkage: 0 one_minus_cos, 1 rolling_sliding
     h_max: float      # largest sinkage solved for [m]
     gl_x: np.ndarray  # Gauss–Legendre nodes on [-1, 1]
     gl_w: np.ndarray  # and weights
@@ -151,14 +157,27 @@ def _stress(P, k, n, th, thf, thr, thm):
 
 
 @nb.njit(cache=True)
-def _pressure_law(P, s_t, ab):
+def _pressure_law(P, mu, muy, ab):
     """(k, n) of the pressure–sinkage law: with the slip-sinkage submodel n = n0 + n1 s_t
-    (Ding et al. 2011, with the total slip s_t of :func:`kinematics.total_slip`) and the
-    slip-angle sinkage n_β (1 − cos β) (:func:`pressure_sinkage.lateral_travel_share`), and for
-    Reece k = (c k'c + γ b k'φ)/b^n."""
-    if P.n1 == 0.0 and P.n_beta == 0.0:
+    (Ding et al. 2011, with the total slip s_t of :func:`kinematics.total_slip`), the slip-angle
+    sinkage n_β (1 − cos β) (:func:`pressure_sinkage.lateral_travel_share`) or, under the option
+    slip_angle_sinkage = rolling_sliding, n_β (1 − w)(1 − cos β)²
+    (:func:`pressure_sinkage.rolling_travel_share`), the sliding sinkage n_βs w sin|β|
+    (:func:`pressure_sinkage.sliding_travel_share`), w the sliding share, and for Reece
+    k = (c k'c + γ b k'φ)/b^n."""
+    if P.n1 == 0.0 and P.n_beta == 0.0 and P.n_beta_s == 0.0:
         return P.k, P.n
-    n = max(P.n + P.n1 * s_t + P.n_beta * lateral_travel_share(ab), 0.05)
+    n = P.n
+    if P.n1 != 0.0:
+        n += P.n1 * total_slip(mu, muy, P.r_e)
+    if P.n_beta != 0.0 and P.sas == 0:
+        n += P.n_beta * lateral_travel_share(ab)
+    if P.n_beta_s != 0.0 or (P.n_beta != 0.0 and P.sas == 1):
+        w = sliding_share(mu, muy, P.r_e)
+        if P.sas == 1:
+            n += P.n_beta * rolling_travel_share(ab, w)
+        n += P.n_beta_s * sliding_travel_share(ab, w)
+    n = max(n, 0.05)
     if P.k_num > 0.0:
         return P.k_num / P.b ** n, n
     return P.k, n
@@ -206,7 +225,7 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
         out[I_STATUS] = NO_CONTACT
         return
     # step 4: shear moduli, stresses on Gauss–Legendre nodes split at θm
-    kp, npw = _pressure_law(P, total_slip(mu, muy, P.r_e) if P.n1 != 0.0 else 0.0, ab)
+    kp, npw = _pressure_law(P, mu, muy, ab)
     if P.shear == 0:
         kx = ishigami_shear_modulus(ab, P.kx0, P.kx1, P.kx2, P.beta_clip)
         ky = ishigami_shear_modulus(ab, P.ky0, P.ky1, P.ky2, P.beta_clip)

@@ -45,6 +45,19 @@ def total_slip(mu, mu_y, r_e):
     return np.minimum(num / np.maximum(np.sqrt(mu * mu + mu_y * mu_y), r_e), 1.0)
 
 
+def sliding_share(mu, mu_y, r_e):
+    r"""Sliding share: the part of the travel speed the rim does not cover by rolling,
+
+    .. math:: w = \max\left(0,\ 1 - \frac{r\omega}{|v|}\right)
+              = \max\left(0,\ 1 - \frac{r_e}{\sqrt{\mu^2 + \mu_y^2}}\right) \in [0, 1]
+
+    in the kinematic lengths μ = vx/ω, μ_y = vy/ω. w = 1 for a locked wheel (a sled), w = 0 once
+    the rim turns at least at the travel speed; at β = 0 it is −s of eq 10 for a braked wheel and
+    0 for a driven one. Used by the sliding and rolling slip-angle sinkage submodels (deriv.).
+    """
+    return np.maximum(1.0 - r_e / np.maximum(np.sqrt(mu * mu + mu_y * mu_y), 1e-300), 0.0)
+
+
 def over_spin_weight(v_x, r_omega):
     r"""Position in the *over-spinning* quadrant, where the rim turns forward (rω > 0) while the
     centre moves backward (vx < 0): :math:`q = |v_x| / (|v_x| + |r\omega|)` ∈ [0, 1].

@@ -50,6 +50,10 @@ OPTIONS: dict[str, dict[str, str]] = {
         "exact": "axle moment with the exact lever r + z over the grouser height",
         "two_thirds": "lever r + 2h_g/3 (thesis eq 36, triangular pressure)",
     },
+    "slip_angle_sinkage": {
+        "one_minus_cos": "exponent + n_β (1 − cos β), every wheel state alike",
+        "rolling_sliding": "exponent + n_β (1 − w)(1 − cos β)², fading as the wheel slides (w = 1 − rω/|v|)",
+    },
 }
 
 # numeric options: name -> (default, lo, hi, description)
@@ -69,6 +73,7 @@ PRESETS: dict[str, dict] = {
         "grousers": "full_revolution",
         "grouser_lever": "exact",
         "sinkage_limit": "rim",
+        "slip_angle_sinkage": "one_minus_cos",
         "nodes": 20,
     },
     # The thesis's own modelling choices, with its errors corrected (signs, ρ → γ, Fy in eq 29).
@@ -82,6 +87,7 @@ PRESETS: dict[str, dict] = {
         "grousers": "thesis_window",
         "grouser_lever": "two_thirds",
         "sinkage_limit": "rim",
+        "slip_angle_sinkage": "one_minus_cos",
         "nodes": 20,
     },
     # Ishigami's 2012 Terradyn variant: isotropic shear and κ(s).
@@ -95,6 +101,7 @@ PRESETS: dict[str, dict] = {
         "grousers": "full_revolution",
         "grouser_lever": "exact",
         "sinkage_limit": "rim",
+        "slip_angle_sinkage": "one_minus_cos",
         "nodes": 20,
     },
 }

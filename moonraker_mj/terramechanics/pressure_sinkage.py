@@ -110,6 +110,29 @@ def lateral_travel_share(beta):
     return 1.0 - np.cos(beta)
 
 
+def rolling_travel_share(beta, w):
+    r"""Slip-angle sinkage of the wheel whose rim turns, :math:`(1 - w)(1 - \cos\beta)^2` ∈ [0, 1],
+    w the sliding share (:func:`kinematics.sliding_share`): the term of the exponent under the
+    option ``slip_angle_sinkage = rolling_sliding``, :math:`n_{eff} = n + n_1 s_t + n_\beta
+    (1 - w)(1 - \cos\beta)^2 + n_{\beta s} w \sin|\beta|` (deriv.).
+
+    Empirical, from the CMU smooth-wheel data (Pavlov & Johnson): at the measured sinkage the soil
+    under a wheel whose rim turns at least at the travel speed is too stiff by a factor that grows
+    slowly up to β = 45° and fast beyond (1.2 at 45°, 2.6 at 75°), while a locked wheel's grows as
+    sin β (1.4 at 15°, 1.8 at 75°); 1 − cos β, one law for both, fits neither (README, real data).
+    """
+    return (1.0 - w) * (1.0 - np.cos(beta)) ** 2
+
+
+def sliding_travel_share(beta, w):
+    r"""Slip-angle sinkage of the sliding wheel, :math:`w \sin|\beta|` ∈ [0, 1], w the sliding
+    share (:func:`kinematics.sliding_share`; 1 for a locked wheel): the exponent gains
+    :math:`n_{\beta s} w \sin|\beta|` (sliding-sinkage submodel; empirical, CMU data, see
+    :func:`rolling_travel_share`). Zero at β = 0, where the slip sinkage n1 s_t covers the braked
+    wheel."""
+    return w * np.abs(np.sin(beta))
+
+
 def wong_reece_front_depth(theta, theta_f, r):
     r"""Equivalent depth in front of the max-stress angle, θm ≤ θ ≤ θf:
     :math:`h(\theta) = r(\cos\theta - \cos\theta_f)` [m] (thesis eq 12, first branch),

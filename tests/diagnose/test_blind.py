@@ -31,6 +31,7 @@ DRAWS = {
     "grouser_effectiveness": [(0.35, 0.6)],
     "speed_dependence": [(0.3, 0.45)],
     "wheel_radius": [(0.55, 0.65), (1.7, 2.0)],
+    "sliding_sinkage": [(2.4, 3.0)],  # w sin β ≤ 0.57 × 0.5 in the synthetic plan (braked rows, β ≤ 30°)
 }
 ONE_WHEEL = [c for c in CATALOGUE.values() if "one_wheel" in c.applies]
 
@@ -270,9 +271,12 @@ def test_hidden_effect_in_traverses(tmp_path, monkeypatch, effect, magnitude):
     assert effect not in "".join(f.read_text() for f in path.iterdir())
     res = diagnose(path, report_dir=tmp_path / "report")
     assert res["cause"] == effect, res["verdict"]
-    # where: per run the side (y) residual before and after; the extension removes it in every run
-    for b, a in zip(res["residuals_by_bin"]["by_run_and_time"], res["residuals_by_bin_after"]["by_run_and_time"]):
-        assert a["y_rms"] < 0.5 * b["y_rms"], (b, a)
+    # where: per run the side (y) residual before and after; the extension at least halves it in
+    # the run where it was largest and makes none worse (a run may hold little of the effect)
+    pairs = list(zip(res["residuals_by_bin"]["by_run_and_time"], res["residuals_by_bin_after"]["by_run_and_time"]))
+    b, a = max(pairs, key=lambda p: p[0]["y_rms"])
+    assert a["y_rms"] < 0.5 * b["y_rms"], (b, a)
+    assert all(a["y_rms"] < b["y_rms"] + 1e-3 for b, a in pairs), pairs
     assert any(line.startswith("y: largest in run") and "after" in line for line in res["where"])
     assert "## Where the model is wrong" in (tmp_path / "report" / "report.md").read_text()
     (pname, got), = res["fitted"].items()

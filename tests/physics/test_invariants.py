@@ -224,6 +224,27 @@ def test_slip_angle_sinkage_deepens_with_slip_angle_only():
     assert np.allclose(m1.at_load(0.3, -b, W_NOMINAL).sinkage_m, h1)      # even in β
 
 
+def test_rolling_sliding_slip_angle_sinkage_separates_the_locked_wheel():
+    """Under slip_angle_sinkage = rolling_sliding, n_β deepens a wheel whose rim turns at least at
+    the travel speed and leaves a locked one alone; n_βs does the opposite; both vanish at β = 0."""
+    from moonraker_mj.variants import soil_variant
+
+    base = load_soil("toyoura")
+    opts = "b0,slip_angle_sinkage=rolling_sliding"
+    m0 = WheelSoilModel(base, "pfm2-smooth", opts)
+    rolling = WheelSoilModel(soil_variant(base, {"n_beta": 1.0}), "pfm2-smooth", opts)
+    sliding = WheelSoilModel(soil_variant(base, {"n_beta_s": 1.0}), "pfm2-smooth", opts)
+    b = np.radians([0.0, 30.0, 60.0])
+    for s, deeper, same in ((0.5, rolling, sliding), (-1.0, sliding, rolling)):  # driven (w = 0 here), locked (w = 1)
+        h0 = m0.at_load(s, b, W_NOMINAL).sinkage_m
+        hd, hs = deeper.at_load(s, b, W_NOMINAL).sinkage_m, same.at_load(s, b, W_NOMINAL).sinkage_m
+        assert hd[0] == pytest.approx(h0[0], rel=1e-12) and np.all(np.diff(hd / h0) > 0), (s, h0, hd)
+        assert np.allclose(hs, h0, rtol=1e-12), (s, h0, hs)
+    # the default option keeps n_β (1 − cos β) for every wheel state, the locked one included
+    old = WheelSoilModel(soil_variant(base, {"n_beta": 1.0}), "pfm2-smooth")
+    assert np.all(old.at_load(-1.0, b[1:], W_NOMINAL).sinkage_m > m0.at_load(-1.0, b[1:], W_NOMINAL).sinkage_m)
+
+
 def test_buried_side_wall_force_grows_with_sinkage():
     """Both side-wall laws stay positive and rising when the wheel sinks past its axle."""
     h = np.linspace(0.3, 1.5, 25) * 0.058

@@ -193,6 +193,28 @@ def test_lateral_travel_share():
     assert np.allclose(ps.lateral_travel_share(-b), ps.lateral_travel_share(b))
 
 
+def test_sliding_share():
+    r_e = 0.1
+    # (μ, μ_y) = (vx, vy)/ω: locked (ω → 0, μ capped), braked, free rolling, driven, at β = 0 and 60°
+    mu, muy = km.kinematic_lengths(np.array([-1.0, -0.5, 0.0, 0.5]), 0.0, r_e)
+    assert np.allclose(km.sliding_share(mu, muy, r_e), [1.0, 0.5, 0.0, 0.0])  # −s of eq 10 when braked
+    b = math.radians(60.0)
+    mu, muy = km.kinematic_lengths(np.array([-1.0, 0.0]), b, r_e)
+    # rolling freely at 60° the rim covers vx = |v| cos β: the other half of the travel slides
+    assert np.allclose(km.sliding_share(mu, muy, r_e), [1.0, 0.5])
+    assert km.sliding_share(0.5 * r_e, -0.1, r_e) == km.sliding_share(0.5 * r_e, 0.1, r_e)
+    assert 0.0 <= km.sliding_share(1e30 * r_e, 1e30 * r_e, r_e) <= 1.0
+
+
+def test_rolling_and_sliding_travel_shares():
+    b = np.radians([0.0, 60.0, 90.0])
+    assert np.allclose(ps.rolling_travel_share(b, 0.0), [0.0, 0.25, 1.0])
+    assert np.allclose(ps.rolling_travel_share(b, 1.0), 0.0)            # a sliding wheel: no rolling term
+    assert np.allclose(ps.sliding_travel_share(b, 1.0), [0.0, math.sin(b[1]), 1.0])
+    assert np.allclose(ps.sliding_travel_share(b, 0.0), 0.0)
+    assert np.allclose(ps.sliding_travel_share(-b, 0.5), ps.sliding_travel_share(b, 0.5))
+
+
 def test_passive_side_wall_force_closed_form():
     r, c, gamma, N = 0.058, 800.0, 13000.0, 3.0
     # half and full disc: areas πr²/2, πr²; first moments 2r³/3 (about the diameter) and r·πr²
