@@ -117,7 +117,8 @@ CATALOGUE = {c.name: c for c in (
           "given for the rim's, a tyre's diameter for its radius), as a factor; the kinematics (slip, speeds) stay as measured",
           (Param("radius_scale", "1", 0.25, 4.0, log=True),), "wheel", ("one_wheel",)),
     Cause("sliding_sinkage", "sliding sinkage: exponent n + n_βs w sin|β|, w = 1 − rω/|v| the share of the travel "
-          "the rim does not roll: a braked or locked wheel sliding sideways sinks deeper (empirical, CMU data)",
+          "the rim does not roll: a wheel whose rim turns slower than it travels (braked, locked, or rolling at a "
+          "large slip angle) sinks deeper at a slip angle (empirical, CMU data)",
           (Param("n_beta_s", "1", -1.0, 3.0),), "soil"),
     Cause("rover_weight", "rover mass (all masses and inertias), as a factor",
           (Param("mass_scale", "1", 0.5, 1.6),), "rover", ("traverse",)),
@@ -422,10 +423,11 @@ class OneWheelProblem:
         return True
 
     def bins(self, pred):
-        """Where the residuals sit: by slip, slip angle, load and wheel state (locked, braked,
+        """Where the residuals sit: by slip, |slip angle|, load and wheel state (locked, braked,
         driven). Per bin and output the mean and RMS of the residual in σ and in physical units
-        (forces over the load, sinkage in m, moments in N m); rows the model bogs are counted,
-        not averaged."""
+        (forces over the load, sinkage in m, moments in N m); the means of the outputs that change
+        sign with β (Fy, Mx, Mz) are taken as for β ≥ 0. Rows the model bogs (or leaves
+        non-finite) are counted, not averaged."""
         d = self.data
         ab = np.degrees(np.abs(d.beta))
         levels = np.unique(np.round(ab, 1))
@@ -436,16 +438,23 @@ class OneWheelProblem:
         else:
             binnings.append(("slip_angle_deg", ab, [(lo, hi, None) for lo, hi in
                                                     zip([0.0, 10.0, 25.0, 50.0], [10.0, 25.0, 50.0, 90.01])]))
-        if np.ptp(d.load) > 1e-6 * np.median(d.load):
-            q = np.quantile(d.load, [0, 1 / 3, 2 / 3, 1.0])
-            binnings.append(("load_N", d.load, [(q[0], q[1], None), (q[1], q[2], None), (q[2], q[3] * (1 + 1e-9), None)]))
+        loads = np.unique(np.round(d.load, 6))
+        if 1 < len(loads) <= 5:  # a designed factor: one bin per load
+            binnings.append(("load_N", np.round(d.load, 6), [(v, v, f"{v:.4g} N") for v in loads]))
+        elif len(loads) > 5:  # measured per row: terciles, half-open, the last closed
+            e = np.unique(np.quantile(d.load, [0, 1 / 3, 2 / 3, 1.0]))
+            e[-1] *= 1 + 1e-9
+            binnings.append(("load_N", d.load, [(lo, hi, None) for lo, hi in zip(e[:-1], e[1:])]))
         if d.rim_speed is not None and d.speed is not None:
-            locked = d.rim_speed <= 1e-3 * np.maximum(d.speed, 1e-12)
+            locked = np.abs(d.rim_speed) <= 1e-3 * np.maximum(d.speed, 1e-12)
         else:
             locked = d.slip <= -0.999
         state = np.where(locked, 0, np.where(d.slip < 0, 1, 2))
         binnings.append(("wheel_state", state, [(0, 0, "locked"), (1, 1, "braked"), (2, 2, "driven")]))
-        ok = pred["status"] != 2
+        sign = np.where(d.beta < 0, -1.0, 1.0)  # odd outputs (Fy, Mx, Mz) change sign with β
+        odd = {"Fy_N", "Mx_Nm", "Mz_Nm"}
+        finite = np.all([np.isfinite(pred[k]) for k in self.outputs], axis=0)
+        ok = (pred["status"] != 2) & finite
         out = {}
         for label, x, edges in binnings:
             rows = []
@@ -453,7 +462,7 @@ class OneWheelProblem:
                 m = (x == lo) if lo == hi else (x >= lo) & (x < hi)
                 if not m.any():
                     continue
-                row = {"range": [float(lo), float(hi)], "n": int(m.sum()), "bogged": int(np.sum(m & ~ok))}
+                row = {"range": [float(lo), float(hi)], "n": int(m.sum()), "bogged": int(np.sum(m & ~ok))}  # or not finite
                 if name is not None:
                     row["label"] = name
                 m = m & ok
@@ -461,7 +470,7 @@ class OneWheelProblem:
                     if not m.any():
                         row[k] = None
                         continue
-                    e = pred[k][m] - d.outputs[k][m]
+                    e = (pred[k][m] - d.outputs[k][m]) * (sign[m] if k in odd else 1.0)
                     r = e / self.sigma[k][m]
                     scale, unit = (d.load[m], "load") if k.endswith("_N") else (1.0, k.rsplit("_", 1)[1])
                     row[k] = {"mean_sigma": float(r.mean()), "rms_sigma": float(np.sqrt(np.mean(r * r))),

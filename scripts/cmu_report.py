@@ -9,7 +9,9 @@ between-trial noise, sinkage within 5 mm). A second pass keeps the slip angles u
 the wheel still rolls: at 90° it slides along its axle without rolling, buried 62–75 mm deep on
 its 58 mm radius, a regime (ploughing with the side wall of a buried disc) outside the catalogue.
 A third pass repeats the second with the Hegedus strip law for the side wall instead of the
-passive segment the set is made for: the evidence for that choice. Last, the force split of the
+passive segment the set is made for: the evidence for that choice. Two more repeat the first two
+with the slip-angle sinkage term of earlier versions (`slip_angle_sinkage = one_minus_cos`, one
+law for every wheel state) instead of `rolling_sliding`: the evidence for that. Last, the force split of the
 ≤ 75° extension over every slip angle: the shear and side-wall factors each row needs at its
 measured sinkage (force_split.json, force_split.png). Writes report.md, diagnosis JSON and
 plots; prints one JSON summary. The data: github.com/robomechanics/3d-terramechanics (MIT,
@@ -114,7 +116,7 @@ def held_out_physical(problem_data, res, options=None):
             "sinkage_mm_measured": float(1e3 * np.mean(problem.data.outputs["sinkage_m"][m]))})
     # the locked wheel (a sled: its rim does not turn) against the wheel whose rim turns
     d = problem.data
-    locked = d.rim_speed <= 1e-3 * d.speed
+    locked = np.abs(d.rim_speed) <= 1e-3 * d.speed
     err["by_wheel_state"] = []
     for state, m in (("locked", locked), ("rim turning", ~locked)):
         e = problem.errors(pred, m)
@@ -230,6 +232,12 @@ def main(argv=None) -> int:
     alt = run_pass(_subset(data, keep), out, "slip_angle_le_75_hegedus_strips", args.max_causes, strips)
     ho_full, ho_sub = held_out_physical(data, full), held_out_physical(_subset(data, keep), sub)
     ho_alt = held_out_physical(_subset(data, keep), alt, strips)
+    # the slip-angle term of earlier versions, one law for every wheel state, for comparison
+    old_law = {**OneWheelProblem(data).options, "slip_angle_sinkage": "one_minus_cos"}
+    full_old = run_pass(data, out, "all_slip_angles_one_minus_cos", args.max_causes, old_law)
+    sub_old = run_pass(_subset(data, keep), out, "slip_angle_le_75_one_minus_cos", args.max_causes, old_law)
+    ho_full_old = held_out_physical(data, full_old, old_law)
+    ho_sub_old = held_out_physical(_subset(data, keep), sub_old, old_law)
     # the between-trial noise as the data README states it: the median SD of Fx and Fy over the load
     noise = float(np.median(np.concatenate([data.sd["Fx_N"] / data.load, data.sd["Fy_N"] / data.load])))
     summary = {
@@ -239,6 +247,8 @@ def main(argv=None) -> int:
         "all": _pass_summary(full, ho_full),
         "slip_angle_le_75": _pass_summary(sub, ho_sub),
         "slip_angle_le_75_hegedus_strips": _pass_summary(alt, ho_alt),
+        "all_one_minus_cos": _pass_summary(full_old, ho_full_old),
+        "slip_angle_le_75_one_minus_cos": _pass_summary(sub_old, ho_sub_old),
         "by_slip_angle": full["by_slip_angle"],
         "force_split": {k: v for k, v in force_split_summary(data, (sub["extended_set"] or {}).get(
             "soil_path", data.soil), out).items() if k != "rows"},
@@ -267,7 +277,9 @@ def _markdown(s) -> str:
           f"(target: held-out RMSE ≤ {t:.3f} W for Fx and Fy, sinkage ≤ 5 mm). Held out: one slip angle at a time.",
           "", "| data | base model Fx/W / Fy/W / sinkage | held out after the extension | causes |", "|---|---|---|---|",
           line("all slip angles", s["all"]), line("slip angles ≤ 75°", s["slip_angle_le_75"]),
-          line("≤ 75°, Hegedus side-wall strips", s["slip_angle_le_75_hegedus_strips"]), "",
+          line("≤ 75°, Hegedus side-wall strips", s["slip_angle_le_75_hegedus_strips"]),
+          line("all, slip-angle term one_minus_cos", s["all_one_minus_cos"]),
+          line("≤ 75°, slip-angle term one_minus_cos", s["slip_angle_le_75_one_minus_cos"]), "",
           f"Verdict (all): {s['all']['verdict']}.", "",
           f"Verdict (≤ 75°): {s['slip_angle_le_75']['verdict']}.", "",
           "| slip angle | measured sinkage | Fx/W before → after | Fy/W before → after | sinkage before → after |",
@@ -281,9 +293,10 @@ def _markdown(s) -> str:
     for r in s["slip_angle_le_75"]["held_out"]["by_slip_angle"]:
         md.append(f"| {r['slip_angle_deg']:.0f}° | {r['Fx_rmse_over_load']:.3f} | {r['Fy_rmse_over_load']:.3f} | "
                   f"{r['sinkage_mm_predicted']:.1f} / {r['sinkage_mm_measured']:.1f} mm |")
-    md += ["", "Held out by wheel state (≤ 75° extension): " + "; ".join(
-        f"{r['state']} ({r['n']} rows) Fx/W {r['Fx_rmse_over_load']:.3f}, Fy/W {r['Fy_rmse_over_load']:.3f}, "
-        f"sinkage {1e3 * r['sinkage_rmse_m']:.1f} mm" for r in s["slip_angle_le_75"]["held_out"]["by_wheel_state"]) + "."]
+    for key, what in (("slip_angle_le_75", "≤ 75° extension"), ("slip_angle_le_75_one_minus_cos", "with one_minus_cos")):
+        md += ["", f"Held out by wheel state ({what}): " + "; ".join(
+            f"{r['state']} ({r['n']} rows) Fx/W {r['Fx_rmse_over_load']:.3f}, Fy/W {r['Fy_rmse_over_load']:.3f}, "
+            f"sinkage {1e3 * r['sinkage_rmse_m']:.1f} mm" for r in s[key]["held_out"]["by_wheel_state"]) + "."]
     fmt = lambda v: "–" if v is None else f"{v:.2f}"  # noqa: E731
     of = "the ≤ 75° extension" if s["force_split"]["extension"] else "the base model (no extension was written)"
     md += ["", "## Which force law, at the measured sinkage", "",

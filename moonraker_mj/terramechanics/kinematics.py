@@ -53,7 +53,13 @@ def sliding_share(mu, mu_y, r_e):
 
     in the kinematic lengths μ = vx/ω, μ_y = vy/ω. w = 1 for a locked wheel (a sled), w = 0 once
     the rim turns at least at the travel speed; at β = 0 it is −s of eq 10 for a braked wheel and
-    0 for a driven one. Used by the sliding and rolling slip-angle sinkage submodels (deriv.).
+    0 for a driven one, and a wheel rolling freely at β has w = 1 − cos β. Used by the sliding and
+    rolling slip-angle sinkage submodels (deriv.).
+
+    It is computed from the same kinematic lengths as the shear, so that the tables (s, β) and the
+    velocity form agree. Where eq 10 is regularised (|vx| < v_ε, β → 90°) a locked wheel and a
+    free one both have s = 0 and w = 1 − cos β_reg (0.96 sliding sideways at 50 mm/s with the
+    simulator's v_ε = 2 mm/s, 0.999 in a one-wheel diagnosis).
     """
     return np.maximum(1.0 - r_e / np.maximum(np.sqrt(mu * mu + mu_y * mu_y), 1e-300), 0.0)
 

@@ -53,6 +53,17 @@ def test_every_one_wheel_cause_is_drawn():
     assert {c.name for c in ONE_WHEEL} == set(DRAWS)
 
 
+def test_every_cause_has_a_default_magnitude_that_changes_something():
+    """`moonraker synth --effect NAME` without --magnitude must hide an effect, not the base model."""
+    from moonraker_mj.synth import default_magnitude
+
+    soil = load_soil("toyoura")
+    for cause in CATALOGUE.values():
+        mags = np.atleast_1d(default_magnitude(cause.name))
+        base = [base_value(p.name, soil) * p.display for p in cause.params]
+        assert len(mags) == len(base) and not np.allclose(mags, base), (cause.name, mags, base)
+
+
 @pytest.mark.parametrize("effect, magnitude", _cases())
 def test_hidden_effect_found_measured_and_fixed(tmp_path, effect, magnitude):
     wheel = "pfm2" if effect == "grouser_effectiveness" else "pfm2-smooth"
@@ -274,6 +285,7 @@ def test_hidden_effect_in_traverses(tmp_path, monkeypatch, effect, magnitude):
     # where: per run the side (y) residual before and after; the extension at least halves it in
     # the run where it was largest and makes none worse (a run may hold little of the effect)
     pairs = list(zip(res["residuals_by_bin"]["by_run_and_time"], res["residuals_by_bin_after"]["by_run_and_time"]))
+    assert all(b["y_rms"] is not None and a["y_rms"] is not None for b, a in pairs), pairs  # no run failed
     b, a = max(pairs, key=lambda p: p[0]["y_rms"])
     assert a["y_rms"] < 0.5 * b["y_rms"], (b, a)
     assert all(a["y_rms"] < b["y_rms"] + 1e-3 for b, a in pairs), pairs

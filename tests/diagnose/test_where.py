@@ -69,3 +69,38 @@ def test_the_diagnosis_reports_where_before_and_after(tmp_path):
     assert any(line.startswith(f"Fy_N: largest at slip angle {top:g}°") for line in res["where"])
     md = (tmp_path / "rep" / "report.md").read_text()
     assert "## Where the model is wrong" in md and f"| slip angle {top:g}° |" in md
+
+
+def test_every_row_sits_in_one_bin_of_each_binning(problem):
+    import dataclasses
+
+    pred = problem.predict(problem.soil)
+    d = problem.data
+    jitter = 1.0 + 0.01 * np.random.default_rng(1).random(len(d))  # loads measured per row
+    for keep, scale in ((d.load > 0, 1.0), (d.load < 1.2 * np.median(d.load), 1.0), (d.load > 0, jitter)):
+        sub = dataclasses.replace(d, slip=d.slip[keep], beta=d.beta[keep], load=(d.load * scale)[keep],
+                                  outputs={k: v[keep] for k, v in d.outputs.items()},
+                                  sd={k: v[keep] for k, v in d.sd.items()},
+                                  speed=None if d.speed is None else d.speed[keep],
+                                  rim_speed=None if d.rim_speed is None else d.rim_speed[keep],
+                                  groups={k: v[keep] for k, v in d.groups.items()})
+        p = OneWheelProblem(sub)
+        bins = p.bins({k: v[keep] for k, v in pred.items()})
+        for label, rows in bins.items():
+            assert sum(r["n"] for r in rows) == keep.sum(), (label, [(r["range"], r["n"]) for r in rows])
+
+
+def test_a_side_force_error_keeps_its_sign_on_both_sides(problem):
+    """Fy changes sign with β: a side force too weak by 30 % on mirrored rows is one mean, not zero."""
+    import dataclasses
+
+    d = problem.data
+    pred = problem.predict(problem.soil)
+    flip = np.arange(len(d)) % 2 == 1
+    sign = np.where(flip, -1.0, 1.0)
+    mirrored = dataclasses.replace(d, beta=d.beta * sign, outputs={**d.outputs, "Fy_N": d.outputs["Fy_N"] * sign})
+    p = OneWheelProblem(mirrored)
+    weak = {**pred, "Fy_N": 0.7 * pred["Fy_N"] * sign}
+    for r in p.bins(weak)["slip_angle_deg"]:
+        if r["range"][0] >= 15.0:
+            assert r["Fy_N"]["mean"] == pytest.approx(r["Fy_N"]["rms"], rel=0.35), r  # one sign: mean ≈ RMS
