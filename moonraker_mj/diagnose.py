@@ -504,16 +504,17 @@ def residual_reading(before, after=None) -> list[str]:
     extension, its size there before → after, and where it is largest after when that moves."""
     if "by_run_and_time" in before:  # a traverse
         lines = []
-        for k, u in (("x", "m"), ("y", "m"), ("yaw", "deg")):
+        for k, u, f in (("x", " mm", 1e3), ("y", " mm", 1e3), ("yaw", "°", 1.0)):
             rows = [r for r in before["by_run_and_time"] if r.get(f"{k}_rms") is not None]
             if not rows:
                 continue
             w = max(rows, key=lambda r: r[f"{k}_rms"])
-            line = f"{k}: largest in {w['run']} (slope {w['slope_deg']:g}°): RMS {w[f'{k}_rms']:.3g} {u}"
+            line = (f"{k}: largest in {w['run']} (slope {w['slope_deg']:g}°, heading {w['heading_deg']:g}°): "
+                    f"RMS {f * w[f'{k}_rms']:.3g}{u}")
             if after:
                 a = next((r for r in after["by_run_and_time"] if r["run"] == w["run"]), None)
                 if a is not None and a.get(f"{k}_rms") is not None:
-                    line += f" → {a[f'{k}_rms']:.3g} {u} after"
+                    line += f" → {f * a[f'{k}_rms']:.3g}{u} after"
             lines.append(line)
         return lines
     outputs = []

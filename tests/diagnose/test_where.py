@@ -104,3 +104,14 @@ def test_a_side_force_error_keeps_its_sign_on_both_sides(problem):
     for r in p.bins(weak)["slip_angle_deg"]:
         if r["range"][0] >= 15.0:
             assert r["Fy_N"]["mean"] == pytest.approx(r["Fy_N"]["rms"], rel=0.35), r  # one sign: mean ≈ RMS
+
+
+def test_the_traverse_reading_names_the_worst_run_and_skips_failed_ones():
+    row = {"run": "r1.csv", "slope_deg": 20.0, "heading_deg": 10.0, "x_rms": 0.0097, "y_rms": 0.068, "yaw_rms": 3.01}
+    failed = {"run": "r2.csv", "slope_deg": 10.0, "heading_deg": 0.0, "status": "failed",
+              "x_rms": None, "y_rms": None, "yaw_rms": None}
+    after = {"by_run_and_time": [{**row, "x_rms": 0.0029, "y_rms": 0.0031, "yaw_rms": 0.29}, failed]}
+    lines = residual_reading({"by_run_and_time": [row, failed]}, after)
+    assert lines == ["x: largest in r1.csv (slope 20°, heading 10°): RMS 9.7 mm → 2.9 mm after",
+                     "y: largest in r1.csv (slope 20°, heading 10°): RMS 68 mm → 3.1 mm after",
+                     "yaw: largest in r1.csv (slope 20°, heading 10°): RMS 3.01° → 0.29° after"]
