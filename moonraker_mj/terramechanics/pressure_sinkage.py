@@ -117,9 +117,9 @@ def rolling_travel_share(beta, w):
     (1 - w)(1 - \cos\beta)^2 + n_{\beta s} w \sin|\beta|` (deriv.).
 
     Empirical, from the CMU smooth-wheel data (Pavlov & Johnson): at the measured sinkage the soil
-    under a wheel whose rim turns at least at the travel speed is too stiff by a factor that grows
-    slowly up to β = 45° and fast beyond (1.2 at 45°, 2.6 at 75°), while a locked wheel's grows as
-    sin β (1.4 at 15°, 1.8 at 75°); 1 − cos β, one law for both, fits neither (README, real data).
+    under a driven wheel (s > 0) is too stiff by a factor that grows slowly up to β = 45° and fast
+    beyond (1.0–1.4 at 45°, 2.5–3.6 at 75°), while a locked wheel's grows as sin β (1.4 at 15°, 1.8
+    at 75°); 1 − cos β, one law for both, fits neither (README, real data).
     """
     return (1.0 - w) * (1.0 - np.cos(beta)) ** 2
 
