@@ -42,7 +42,7 @@ from .errors import MoonrakerError
 from .measured import OneWheelDataset, TraverseDataset, load_dataset, rate_profile
 from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
-from .terramechanics.kinematics import V_EPS, standstill_factor
+from .terramechanics.kinematics import V_EPS, kinematic_lengths, sliding_share, standstill_factor
 from .terramechanics.options import resolve_options
 from .variants import SCALES, soil_variant, wheel_with_radius
 
@@ -423,8 +423,9 @@ class OneWheelProblem:
         return True
 
     def bins(self, pred):
-        """Where the residuals sit: by slip, |slip angle|, load and wheel state (locked, braked,
-        driven). Per bin and output the mean and RMS of the residual in σ and in physical units
+        """Where the residuals sit: by slip, |slip angle|, load, wheel state (locked, braked,
+        driven) and sliding share w = 1 − rω/|v| (:func:`terramechanics.kinematics.sliding_share`;
+        from the measured speeds, else from s and β). Per bin and output the mean and RMS of the residual in σ and in physical units
         (forces over the load, sinkage in m, moments in N m); the means of the outputs that change
         sign with β (Fy, Mx, Mz) are taken as for β ≥ 0. Rows the model bogs (or leaves
         non-finite) are counted, not averaged."""
@@ -451,6 +452,11 @@ class OneWheelProblem:
             locked = d.slip <= -0.999
         state = np.where(locked, 0, np.where(d.slip < 0, 1, 2))
         binnings.append(("wheel_state", state, [(0, 0, "locked"), (1, 1, "braked"), (2, 2, "driven")]))
+        if d.rim_speed is not None and d.speed is not None:  # the sliding share w = 1 − rω/|v|
+            w = np.maximum(1.0 - np.abs(d.rim_speed) / np.maximum(d.speed, 1e-12), 0.0)
+        else:  # from eq 10's slip and β, as the model's slip form has it
+            w = sliding_share(*kinematic_lengths(d.slip, np.abs(d.beta), 1.0), 1.0)
+        binnings.append(("sliding_share", w, [(0.0, 0.05, None), (0.05, 0.5, None), (0.5, 1.0 + 1e-9, None)]))
         sign = np.where(d.beta < 0, -1.0, 1.0)  # odd outputs (Fy, Mx, Mz) change sign with β
         odd = {"Fy_N", "Mx_Nm", "Mz_Nm"}
         finite = np.all([np.isfinite(pred[k]) for k in self.outputs], axis=0)
@@ -485,7 +491,7 @@ def _bin_name(label, row) -> str:
     what = label.replace("_deg", "").replace("_N", "").replace("_", " ")
     if "label" in row:
         return f"{what} {row['label']}" + ("°" if label == "slip_angle_deg" else "")
-    lo, hi = (float(np.clip(v, -1.0, 1.0)) if label == "slip" else v for v in row["range"])
+    lo, hi = (float(np.clip(v, -1.0, 1.0)) if label in ("slip", "sliding_share") else v for v in row["range"])
     return f"{what} {lo:.3g} to {hi:.3g}" + (" N" if label == "load_N" else "°" if label == "slip_angle_deg" else "")
 
 

@@ -28,7 +28,7 @@ def test_a_residual_placed_at_one_slip_angle_is_found_there_in_load_units(proble
     assert 0 < at30.sum() < len(d)
     moved = {**pred, "Fy_N": pred["Fy_N"] + np.where(at30, 0.3 * d.load, 0.0)}
     bins = problem.bins(moved)
-    assert {"slip", "slip_angle_deg", "load_N", "wheel_state"} <= set(bins)
+    assert {"slip", "slip_angle_deg", "load_N", "wheel_state", "sliding_share"} <= set(bins)
     row = _bin(bins, "slip_angle_deg", 30.0)
     assert row["n"] == at30.sum() and row["Fy_N"]["unit"] == "load"
     assert row["Fy_N"]["rms"] == pytest.approx(0.3, abs=0.03)  # the placed 0.3 W over the 2 % noise
