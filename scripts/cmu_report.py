@@ -213,7 +213,7 @@ def _plot_force_split(rows, path) -> None:
 def _pass_summary(res, held_out) -> dict:
     return {"verdict": res["verdict"], "causes": res["causes"], "fitted": res["fitted"],
             "baseline": res["baseline_error"], "held_out": held_out, "gain": res["gain"],
-            "extended_set": res["extended_set"]}
+            "extended_set": res["extended_set"], "where": res["where"]}
 
 
 def main(argv=None) -> int:
@@ -297,6 +297,10 @@ def _markdown(s) -> str:
         md += ["", f"Held out by wheel state ({what}): " + "; ".join(
             f"{r['state']} ({r['n']} rows) Fx/W {r['Fx_rmse_over_load']:.3f}, Fy/W {r['Fy_rmse_over_load']:.3f}, "
             f"sinkage {1e3 * r['sinkage_rmse_m']:.1f} mm" for r in s[key]["held_out"]["by_wheel_state"]) + "."]
+    md += ["", "Where the residual is largest, before → after each extension (in-sample; the bins in each pass's "
+           "`report.md`):", ""]
+    for key, what in (("all", "all slip angles"), ("slip_angle_le_75", "≤ 75°")):
+        md += [f"* {what}: {line}" for line in s[key]["where"]]
     fmt = lambda v: "–" if v is None else f"{v:.2f}"  # noqa: E731
     of = "the ≤ 75° extension" if s["force_split"]["extension"] else "the base model (no extension was written)"
     md += ["", "## Which force law, at the measured sinkage", "",
