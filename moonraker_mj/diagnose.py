@@ -425,10 +425,10 @@ class OneWheelProblem:
     def bins(self, pred):
         """Where the residuals sit: by slip, |slip angle|, load, wheel state (locked, braked,
         driven) and sliding share w = 1 − rω/|v| (:func:`terramechanics.kinematics.sliding_share`;
-        from the measured speeds, else from s and β). Per bin and output the mean and RMS of the residual in σ and in physical units
-        (forces over the load, sinkage in m, moments in N m); the means of the outputs that change
-        sign with β (Fy, Mx, Mz) are taken as for β ≥ 0. Rows the model bogs (or leaves
-        non-finite) are counted, not averaged."""
+        from the measured speeds, else from s and β). Per bin and output the mean and RMS of the
+        residual in σ and in physical units (forces over the load, sinkage in m, moments in N m);
+        the means of the outputs that change sign with β (Fy, Mx, Mz) are taken as for β ≥ 0.
+        Rows the model bogs (or leaves non-finite) are counted, not averaged."""
         d = self.data
         ab = np.degrees(np.abs(d.beta))
         levels = np.unique(np.round(ab, 1))
@@ -446,14 +446,10 @@ class OneWheelProblem:
             e = np.unique(np.quantile(d.load, [0, 1 / 3, 2 / 3, 1.0]))
             e[-1] *= 1 + 1e-9
             binnings.append(("load_N", d.load, [(lo, hi, None) for lo, hi in zip(e[:-1], e[1:])]))
-        if d.rim_speed is not None and d.speed is not None:
-            locked = np.abs(d.rim_speed) <= 1e-3 * np.maximum(d.speed, 1e-12)
-        else:
-            locked = d.slip <= -0.999
-        state = np.where(locked, 0, np.where(d.slip < 0, 1, 2))
+        state = np.where(locked_wheel(d), 0, np.where(d.slip < 0, 1, 2))
         binnings.append(("wheel_state", state, [(0, 0, "locked"), (1, 1, "braked"), (2, 2, "driven")]))
         if d.rim_speed is not None and d.speed is not None:  # the sliding share w = 1 − rω/|v|
-            w = np.maximum(1.0 - np.abs(d.rim_speed) / np.maximum(d.speed, 1e-12), 0.0)
+            w = sliding_share(d.speed, 0.0, np.abs(d.rim_speed))
         else:  # from eq 10's slip and β, as the model's slip form has it
             w = sliding_share(*kinematic_lengths(d.slip, np.abs(d.beta), 1.0), 1.0)
         binnings.append(("sliding_share", w, [(0.0, 0.05, None), (0.05, 0.5, None), (0.5, 1.0 + 1e-9, None)]))
@@ -468,7 +464,7 @@ class OneWheelProblem:
                 m = (x == lo) if lo == hi else (x >= lo) & (x < hi)
                 if not m.any():
                     continue
-                row = {"range": [float(lo), float(hi)], "n": int(m.sum()), "bogged": int(np.sum(m & ~ok))}  # or not finite
+                row = {"range": [float(lo), float(hi)], "n": int(m.sum()), "bogged": int(np.sum(m & ~ok))}
                 if name is not None:
                     row["label"] = name
                 m = m & ok
@@ -485,6 +481,23 @@ class OneWheelProblem:
                 rows.append(row)
             out[label] = rows
         return out
+
+
+def locked_wheel(d: OneWheelDataset) -> np.ndarray:
+    """Rows of a locked wheel: a rim speed under 10⁻³ of the travel speed where both are
+    measured, else eq 10's s = −1."""
+    if d.rim_speed is not None and d.speed is not None:
+        return np.abs(d.rim_speed) <= 1e-3 * np.maximum(d.speed, 1e-12)
+    return d.slip <= -0.999
+
+
+def _bin_outputs(bins) -> list[str]:
+    """The outputs of :meth:`OneWheelProblem.bins`' rows, in their order."""
+    outputs = []
+    for rows in bins.values():
+        for r in rows:
+            outputs += [k for k, v in r.items() if isinstance(v, dict) and k not in outputs]
+    return outputs
 
 
 def _bin_name(label, row) -> str:
@@ -523,18 +536,13 @@ def residual_reading(before, after=None) -> list[str]:
                     line += f" → {f * a[f'{k}_rms']:.3g}{u} after"
             lines.append(line)
         return lines
-    outputs = []
-    for rows in before.values():
-        for r in rows:
-            outputs += [k for k, v in r.items() if isinstance(v, dict) and k not in outputs]
-
     def worst(bins, k):
         cand = [(r[k]["rms_sigma"], label, r) for label, rows in bins.items() for r in rows
                 if r.get(k) is not None and r["n"] - r["bogged"] >= 2]
         return max(cand, key=lambda c: c[0]) if cand else None
 
     lines = []
-    for k in outputs:
+    for k in _bin_outputs(before):
         w = worst(before, k)
         if w is None:
             continue
@@ -1390,8 +1398,7 @@ def _where_markdown(result) -> list[str]:
                 md.append(f"| {r['run']} ({which}) | {r['slope_deg']:g}° | {r['heading_deg']:g}° | "
                           f"{1e3 * r['x_rms']:.1f} mm | {1e3 * r['y_rms']:.1f} mm | {r['yaw_rms']:.2f}° | {thirds} |")
         return md + [""]
-    outputs = [k for k in ("Fx_N", "Fy_N", "sinkage_m", "Mx_Nm", "My_Nm", "Mz_Nm")
-               if any(k in r for rows in before.values() for r in rows)]
+    outputs = _bin_outputs(before)
     md += ["RMS residual per bin (forces over the load W), before → after the extension; in brackets "
            "in units of the measurement noise σ.", "",
            "| bin | rows | " + " | ".join(outputs) + " |", "|---|---|" + "---|" * len(outputs)]

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from moonraker_mj._io import check_output_dir, write_json_atomic, write_text_atomic
-from moonraker_mj.diagnose import OneWheelProblem, apply_causes, diagnose
+from moonraker_mj.diagnose import OneWheelProblem, apply_causes, diagnose, locked_wheel
 from moonraker_mj.measured import read_cmu_single_wheel
 from moonraker_mj.parameters import load_soil
 
@@ -115,8 +115,7 @@ def held_out_physical(problem_data, res, options=None):
             "sinkage_mm_predicted": float(1e3 * np.mean(pred["sinkage_m"][m])),
             "sinkage_mm_measured": float(1e3 * np.mean(problem.data.outputs["sinkage_m"][m]))})
     # the locked wheel (a sled: its rim does not turn) against the wheel whose rim turns
-    d = problem.data
-    locked = np.abs(d.rim_speed) <= 1e-3 * d.speed
+    locked = locked_wheel(problem.data)
     err["by_wheel_state"] = []
     for state, m in (("locked", locked), ("rim turning", ~locked)):
         e = problem.errors(pred, m)
@@ -177,14 +176,12 @@ def _side_wall_laws(data, rows, max_beta=75.5) -> dict:
 
 
 def _plot_force_split(rows, path) -> None:
-    import io
-
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from moonraker_mj._io import atomic_path
+    from moonraker_mj.uq import _save_png
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     angles = sorted({round(r["slip_angle_deg"]) for r in rows})
@@ -203,11 +200,7 @@ def _plot_force_split(rows, path) -> None:
     axes[0].set_title("side wall needed at the measured sinkage (rolling rows)", fontsize=9)
     axes[1].set_title("shear needed at the measured sinkage (rolling rows)", fontsize=9)
     axes[1].legend(fontsize=7)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    with atomic_path(path, suffix=".png") as tmp:
-        tmp.write_bytes(buf.getvalue())
+    _save_png(fig, path)
 
 
 def _pass_summary(res, held_out) -> dict:
