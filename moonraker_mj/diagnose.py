@@ -120,6 +120,9 @@ CATALOGUE = {c.name: c for c in (
           "the rim does not roll: a wheel whose rim turns slower than it travels (braked, locked, or rolling at a "
           "large slip angle) sinks deeper at a slip angle (empirical, CMU data)",
           (Param("n_beta_s", "1", -1.0, 3.0),), "soil"),
+    Cause("skid_sinkage", "skid sinkage: exponent n + n_w w, w = 1 − rω/|v| the sliding share: a braked or locked "
+          "wheel sinks deeper than a driven one at the same |slip| (a separate skid coefficient, as in Pavlov & "
+          "Johnson's model; empirical, CMU data)", (Param("n_w", "1", -1.0, 3.0),), "soil"),
     Cause("rover_weight", "rover mass (all masses and inertias), as a factor",
           (Param("mass_scale", "1", 0.5, 1.6),), "rover", ("traverse",)),
     Cause("slope_offset", "slope different from the recorded one",
@@ -137,7 +140,7 @@ CATALOGUE = {c.name: c for c in (
 def base_value(pname, soil: ParameterSet, run_defaults=None):
     """The 'no change' value of a cause parameter for this soil (and run)."""
     v = soil.values
-    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "n_beta_s": v.n_beta_s, "kappa": v.kappa, "a0": v.a0,
+    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "n_beta_s": v.n_beta_s, "n_w": v.n_w, "kappa": v.kappa, "a0": v.a0,
               "a1": v.a1, "bulldozing_scale": v.bulldozing_scale, "grouser_scale": v.grouser_scale,
               "k_speed": v.k_speed}
     if pname in direct:

@@ -110,6 +110,9 @@ class SoilParameters:
                        "slip_angle_sinkage = rolling_sliding (empirical, CMU data; default 0)", -3.0, 3.0, required=False)
     n_beta_s: float = _f("n_βs", "1", "sliding sinkage: exponent + n_βs w sin|β|, w the sliding share 1 − rω/|v| "
                          "(empirical, CMU data; default 0)", -3.0, 3.0, required=False)
+    n_w: float = _f("n_w", "1", "skid sinkage: exponent + n_w w, w the sliding share 1 − rω/|v|: a braked or locked "
+                    "wheel sinks deeper than a driven one at the same |s| (empirical, CMU data; default 0)",
+                    -3.0, 3.0, required=False)
     bulldozing_scale: float = _f("", "1", "scale of the side-wall bulldozing force (default 1)", 0.0, 50.0, required=False)
     grouser_scale: float = _f("", "1", "grouser effectiveness, scale of the grouser forces (default 1)", 0.0, 10.0, required=False)
     k_speed: float = _f("k_v", "1", "lateral rate sensitivity: Fy × (1 + k_v ln(v/v_ref)) (default 0)", -1.0, 1.0, required=False)
@@ -125,7 +128,7 @@ class SoilParameters:
             object.__setattr__(self, "beta_clip", 90 * DEG)
         if self.X_c is None:
             object.__setattr__(self, "X_c", math.pi / 4 - self.phi / 2)
-        for k, default in (("n1", 0.0), ("n_beta", 0.0), ("n_beta_s", 0.0), ("bulldozing_scale", 1.0), ("grouser_scale", 1.0),
+        for k, default in (("n1", 0.0), ("n_beta", 0.0), ("n_beta_s", 0.0), ("n_w", 0.0), ("bulldozing_scale", 1.0), ("grouser_scale", 1.0),
                            ("k_speed", 0.0), ("v_ref", 0.03)):
             if getattr(self, k) is None:
                 object.__setattr__(self, k, default)

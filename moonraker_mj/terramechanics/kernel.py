@@ -38,6 +38,7 @@ max_stress_angle = _jit(_ps.max_stress_angle)
 lateral_travel_share = _jit(_ps.lateral_travel_share)
 rolling_travel_share = _jit(_ps.rolling_travel_share)
 sliding_travel_share = _jit(_ps.sliding_travel_share)
+skid_share = _jit(_ps.skid_share)
 wong_reece_front_depth = _jit(_ps.wong_reece_front_depth)
 wong_reece_rear_depth = _jit(_ps.wong_reece_rear_depth)
 mohr_coulomb_shear_strength = _jit(_sh.mohr_coulomb_shear_strength)
@@ -109,6 +110,7 @@ class KernelParams(NamedTuple):
     n1: float         # slip-sinkage: n_eff = n + n1 s_t (Ding et al. 2011; 0: off)
     n_beta: float     # slip-angle sinkage: n_eff += n_beta (1 − cos β), or (1 − w)(1 − cos β)² (0: off)
     n_beta_s: float   # sliding sinkage: n_eff += n_beta_s w sin|β|, w the sliding share (0: off)
+    n_w: float        # skid sinkage: n_eff += n_w w (0: off)
     fs_scale: float   # side-wall bulldozing scale (1: as modelled)
     g_scale: float    # grouser effectiveness (1: as modelled)
     k_speed: float    # lateral rate sensitivity k_v (0: rate independent)
@@ -163,20 +165,21 @@ def _pressure_law(P, mu, muy, ab):
     sinkage n_β (1 − cos β) (:func:`pressure_sinkage.lateral_travel_share`) or, under the option
     slip_angle_sinkage = rolling_sliding, n_β (1 − w)(1 − cos β)²
     (:func:`pressure_sinkage.rolling_travel_share`), the sliding sinkage n_βs w sin|β|
-    (:func:`pressure_sinkage.sliding_travel_share`), w the sliding share, and for Reece
+    (:func:`pressure_sinkage.sliding_travel_share`), the skid sinkage n_w w
+    (:func:`pressure_sinkage.skid_share`), w the sliding share, and for Reece
     k = (c k'c + γ b k'φ)/b^n."""
-    if P.n1 == 0.0 and P.n_beta == 0.0 and P.n_beta_s == 0.0:
+    if P.n1 == 0.0 and P.n_beta == 0.0 and P.n_beta_s == 0.0 and P.n_w == 0.0:
         return P.k, P.n
     n = P.n
     if P.n1 != 0.0:
         n += P.n1 * total_slip(mu, muy, P.r_e)
     if P.n_beta != 0.0 and P.sas == 0:
         n += P.n_beta * lateral_travel_share(ab)
-    if P.n_beta_s != 0.0 or (P.n_beta != 0.0 and P.sas == 1):
+    if P.n_beta_s != 0.0 or P.n_w != 0.0 or (P.n_beta != 0.0 and P.sas == 1):
         w = sliding_share(mu, muy, P.r_e)
         if P.sas == 1:
             n += P.n_beta * rolling_travel_share(ab, w)
-        n += P.n_beta_s * sliding_travel_share(ab, w)
+        n += P.n_beta_s * sliding_travel_share(ab, w) + P.n_w * skid_share(w)
     n = max(n, 0.05)
     if P.k_num > 0.0:
         return P.k_num / P.b ** n, n

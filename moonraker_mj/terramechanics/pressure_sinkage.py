@@ -128,9 +128,23 @@ def sliding_travel_share(beta, w):
     r"""Slip-angle sinkage of the sliding wheel, :math:`w \sin|\beta|` ∈ [0, 1], w the sliding
     share (:func:`kinematics.sliding_share`; 1 for a locked wheel): the exponent gains
     :math:`n_{\beta s} w \sin|\beta|` (sliding-sinkage submodel; empirical, CMU data, see
-    :func:`rolling_travel_share`). Zero at β = 0, where the slip sinkage n1 s_t covers the braked
-    wheel."""
+    :func:`rolling_travel_share`). Zero at β = 0, where the slip sinkage n1 s_t and the skid
+    sinkage n_w w (:func:`skid_share`) cover the braked wheel."""
     return w * np.abs(np.sin(beta))
+
+
+def skid_share(w):
+    r"""Skid sinkage, :math:`w` ∈ [0, 1], the sliding share (:func:`kinematics.sliding_share`):
+    the exponent gains :math:`n_w w` (skid-sinkage submodel, deriv.), so that at β = 0 it is
+    :math:`n + (n_1 + n_w)|s|` for a braked wheel (w = −s) and :math:`n + n_1 s` for a driven one
+    (w = 0): a separate skid coefficient, as in Pavlov & Johnson's model for skid (the CMU
+    authors' repository, github.com/robomechanics/3d-terramechanics).
+
+    Empirical, from the CMU smooth-wheel data: at β = 0 a locked wheel sinks 50 mm, a driven one at
+    slip 0.9 only 26 mm (n1 |s| alone gives them the same exponent), and the locked wheel's
+    sinkage hardly depends on β (50–53 mm from 0° to 75°), which the sliding term w sin|β| alone
+    cannot give (README, real data)."""
+    return w
 
 
 def wong_reece_front_depth(theta, theta_f, r):

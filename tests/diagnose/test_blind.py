@@ -32,6 +32,7 @@ DRAWS = {
     "speed_dependence": [(0.3, 0.45)],
     "wheel_radius": [(0.55, 0.65), (1.7, 2.0)],
     "sliding_sinkage": [(2.4, 3.0)],  # w sin β ≤ 0.57 × 0.5 in the synthetic plan (braked rows, β ≤ 30°)
+    "skid_sinkage": [(1.1, 1.6)],  # w ≤ 0.5 (the braked rows); below ~1 the held-out error cannot halve over the noise
 }
 ONE_WHEEL = [c for c in CATALOGUE.values() if "one_wheel" in c.applies]
 

@@ -245,6 +245,30 @@ def test_rolling_sliding_slip_angle_sinkage_separates_the_locked_wheel():
     assert np.all(old.at_load(-1.0, b[1:], W_NOMINAL).sinkage_m > m0.at_load(-1.0, b[1:], W_NOMINAL).sinkage_m)
 
 
+def test_skid_sinkage_deepens_the_braked_wheel_only():
+    """n_w w deepens a wheel whose rim turns slower than it travels, more the slower it turns,
+    whatever its slip angle, and leaves a driven one (w = 0) alone: at β = 0 the exponent is
+    n + (n1 + n_w)|s| when braked, n + n1 s when driven."""
+    from moonraker_mj.variants import soil_variant
+
+    base = soil_variant(load_soil("toyoura"), {"n1": 0.3})
+    m0 = WheelSoilModel(base, "pfm2-smooth")
+    m1 = WheelSoilModel(soil_variant(base, {"n_w": 0.5}), "pfm2-smooth")
+    b = np.radians([0.0, 30.0, 60.0])
+    for s in (0.0, 0.3, 0.8):  # driven or free rolling at β = 0: w = 0
+        assert float(m1.at_load(s, 0.0, W_NOMINAL).sinkage_m) == pytest.approx(
+            float(m0.at_load(s, 0.0, W_NOMINAL).sinkage_m), rel=1e-12)
+    ratios = []
+    for s in (-0.2, -0.5, -1.0):  # braked to locked: w = −s at β = 0, w = 1 locked at any β
+        h0, h1 = m0.at_load(s, b, W_NOMINAL).sinkage_m, m1.at_load(s, b, W_NOMINAL).sinkage_m
+        assert np.all(h1 > h0), (s, h0, h1)
+        ratios.append(float(h1[0] / h0[0]))
+    assert np.all(np.diff(ratios) > 0), ratios
+    # the term is a parameter, not an option: the fitted soil file carries it
+    with pytest.raises(Exception, match="n_w"):
+        soil_variant(base, {"n_w": 9.0})
+
+
 def test_buried_side_wall_force_grows_with_sinkage():
     """Both side-wall laws stay positive and rising when the wheel sinks past its axle."""
     h = np.linspace(0.3, 1.5, 25) * 0.058
