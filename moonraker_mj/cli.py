@@ -433,8 +433,10 @@ def cmd_diagnose(args) -> int:
         check_range("--max-causes", args.max_causes, 1, 6)
     if args.workers is not None:
         check_range("--workers", args.workers, 1, 1024)
+    if args.beam is not None:
+        check_range("--beam", args.beam, 1, 8)
     res = diagnose(args.path, max_causes=args.max_causes or 3, write_set=not args.no_write, set_dir=args.sets_dir,
-                   report_dir=args.report, progress=say, workers=args.workers)
+                   report_dir=args.report, progress=say, workers=args.workers, beam=args.beam or 1)
     if args.json:
         print(json.dumps(jsonable(res)))
         return 0
@@ -667,6 +669,9 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("path", help="one-wheel dataset (NAME.csv + NAME.toml), traverse folder, or the CMU data")
     dg.add_argument("--report", default=None, help="folder for plots and report.md")
     dg.add_argument("--max-causes", type=int, default=None, help="largest number of combined causes (default 3)")
+    dg.add_argument("--beam", type=int, default=None,
+                    help="cause sets of each size kept in the forward search (default 1: greedy; a wider "
+                         "search reaches lower BIC, and also explains more with combinations of causes)")
     dg.add_argument("--no-write", action="store_true", help="do not write the fitted parameter set")
     dg.add_argument("--sets-dir", default=None, help="where fitted sets go (default ~/.moonraker_mj)")
     dg.add_argument("--workers", type=int, default=None)

@@ -1039,10 +1039,13 @@ def _held_out_error(problem, held):
 
 # --- the procedure ----------------------------------------------------------------------------
 def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_dir=None, report_dir=None,
-             progress=None, workers=None) -> dict:
-    """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result."""
+             progress=None, workers=None, beam=1) -> dict:
+    """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result.
+    ``beam``: cause sets of each size the forward search keeps (1: greedy; :func:`_forward_search`)."""
     t0 = time.perf_counter()
     say = progress or (lambda m: None)
+    if isinstance(beam, bool) or not isinstance(beam, (int, np.integer)) or not 1 <= beam <= 8:
+        raise MoonrakerError(f"beam = {beam!r}: the cause sets kept per size must be a whole number in [1, 8]")
     if isinstance(data, (str, Path)):
         data = load_dataset(data)
     problem = OneWheelProblem(data, options) if isinstance(data, OneWheelDataset) else \
@@ -1095,33 +1098,9 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     # a second line of defence (and is what one-wheel data, independent rows, rely on).
     significant = base.bic - best.bic >= DELTA_BIC_SIGNIFICANT and not within_noise(base.chi2, base.n)
     selected = [best] if significant else []
+    final = best if significant else None
     if significant and not within_noise(best.chi2, best.n - best.k):
-        current = best
-        while len(current.causes) < max_causes:
-            trials = []
-            for c in causes:
-                if c in current.causes:
-                    continue
-                f = fit_causes(problem, list(current.causes) + [c], start=current.values)
-                trials.append(f)
-            # the significant additions in BIC order; the first that also lowers the held-out
-            # error is taken (the best in-sample one may not generalise: try up to three)
-            nxt = None
-            for f in sorted(trials, key=lambda f: f.bic)[:3]:
-                if current.bic - f.bic < DELTA_BIC_SIGNIFICANT:
-                    break
-                _cross_validate_fit(problem, f)
-                if current.cv_error is None or f.cv_error < current.cv_error:
-                    nxt = f
-                    break
-            if nxt is None:
-                break
-            say(f"  + {nxt.causes[-1].name}: ΔBIC {current.bic - nxt.bic:+.1f}, χ²/dof {nxt.reduced_chi2:.2f}")
-            current = nxt
-            selected.append(nxt)
-        final = current
-    else:
-        final = best if significant else None
+        final, selected = _forward_search(problem, causes, singles, base, max_causes, beam, say)
     final_pred = None
     if final is not None:
         soil_f, run_f = apply_causes(problem.soil, list(final.causes), final.values)
@@ -1196,6 +1175,53 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     if report_dir:
         result["report"] = write_report(problem, result, base_pred, final_pred, report_dir)
     return result
+
+
+def _forward_search(problem, causes, singles, base, max_causes, beam, say):
+    """Forward selection with a beam: the ``beam`` best cause sets of each size are extended by
+    every other cause (each extension fitted from its parent's values, so a set reached from two
+    parents is fitted from two starts and the lower χ² is kept). An extension is accepted when
+    its ΔBIC over its parent is significant and it lowers the parent's held-out error (of the
+    three best extensions of each parent by BIC, the first that does). With ``beam`` = 1 this is
+    plain greedy forward selection, which follows one path and can end in a worse optimum than a
+    path that took another cause first. Returns (final fit, selection path)."""
+    def key(f):
+        return frozenset(f.names)
+
+    frontier = [f for f in singles[:beam] if base.bic - f.bic >= DELTA_BIC_SIGNIFICANT]
+    parents = {id(f): None for f in frontier}
+    accepted = list(frontier)
+    size = 1
+    while size < max_causes and frontier:
+        children = {}
+        for cur in frontier:
+            trials = {}
+            for c in causes:
+                if c in cur.causes:
+                    continue
+                f = fit_causes(problem, list(cur.causes) + [c], start=cur.values)
+                trials[key(f)] = f
+            for f in sorted(trials.values(), key=lambda f: f.bic)[:3]:
+                if cur.bic - f.bic < DELTA_BIC_SIGNIFICANT:
+                    break
+                old = children.get(key(f))
+                if old is not None and old.chi2 <= f.chi2:
+                    break  # the same set from another parent, already as good
+                _cross_validate_fit(problem, f)
+                if cur.cv_error is None or f.cv_error < cur.cv_error:
+                    children[key(f)] = f
+                    parents[id(f)] = cur
+                    break
+        frontier = sorted(children.values(), key=lambda f: f.bic)[:beam]
+        for f in frontier:
+            say(f"  + {' + '.join(f.names)}: ΔBIC {parents[id(f)].bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
+        accepted += frontier
+        size += 1
+    final = min(accepted, key=lambda f: f.bic)
+    path = [final]
+    while parents.get(id(path[-1])) is not None:
+        path.append(parents[id(path[-1])])
+    return final, path[::-1]
 
 
 def _candidate(f: Fit, base: Fit) -> dict:

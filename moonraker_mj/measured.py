@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import math
 import tomllib
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -51,6 +52,20 @@ class OneWheelDataset:
 
     def __len__(self):
         return self.slip.size
+
+    def subset(self, keep, name=None) -> "OneWheelDataset":
+        """The rows where the boolean mask ``keep`` is true (every per-row array cut alike)."""
+        keep = np.asarray(keep, bool)
+        if keep.shape != self.slip.shape:
+            raise MoonrakerError(f"{self.name}: a row mask of shape {keep.shape} for {len(self)} rows")
+
+        def cut(a):
+            return None if a is None else a[keep]
+
+        return dataclasses.replace(self, name=name or self.name, slip=self.slip[keep], beta=self.beta[keep],
+                                   load=self.load[keep], outputs={k: v[keep] for k, v in self.outputs.items()},
+                                   sd={k: v[keep] for k, v in self.sd.items()}, speed=cut(self.speed),
+                                   rim_speed=cut(self.rim_speed), groups={k: v[keep] for k, v in self.groups.items()})
 
 
 @dataclass

@@ -4,8 +4,8 @@ traverse dataset of four runs of 30 s (synthetic, with a hidden slope offset).
     python scripts/bench_diagnose.py [--data ../shared/data/cmu-3d-terramechanics] [--out F.json]
 
 The one-wheel case is the CMU per-trial file (189 rows) when present, else a synthetic dataset.
-Prints one JSON object: one_wheel_rows, one_wheel_diagnose_s, traverse_runs, traverse_diagnose_s,
-and the causes found.
+Prints one JSON object: one_wheel_rows, one_wheel_diagnose_s (greedy), one_wheel_beam3_diagnose_s
+(`beam=3`), traverse_runs, traverse_diagnose_s, and the causes found.
 """
 
 from __future__ import annotations
@@ -43,6 +43,9 @@ def main(argv=None) -> int:
         r = diagnose(data, write_set=False, progress=say)
         out.update(one_wheel_rows=r["rows"], one_wheel_diagnose_s=time.perf_counter() - t0,
                    one_wheel_cause=r["cause"], one_wheel_causes=r["causes"])
+        t0 = time.perf_counter()  # the wider search (--beam 3), at the CLI's default of three causes
+        r = diagnose(data, write_set=False, progress=say, beam=3)
+        out.update(one_wheel_beam3_diagnose_s=time.perf_counter() - t0, one_wheel_beam3_causes=r["causes"])
         if not args.skip_traverse:
             path = synth_traverse(Path(d) / "trav", effect="slope_offset", magnitude=2.0, seed=1)
             t0 = time.perf_counter()

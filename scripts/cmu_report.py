@@ -1,11 +1,13 @@
 """Real data: the CMU smooth-wheel slip-ratio × slip-angle data through `moonraker diagnose`.
 
     python scripts/cmu_report.py [--data ../shared/data/cmu-3d-terramechanics] [--out out/cmu_report]
+                                 [--max-causes 6] [--beam 3]
 
 What the base model (the authors' soil values, `cmu-lab-sand`) gets wrong, which causes the
 catalogue finds, the fitted extension, and the gain with slip-angle-out cross-validation,
 against the targets of the issue (held-out RMSE of Fx/W and Fy/W within three times the
-between-trial noise, sinkage within 5 mm). A second pass keeps the slip angles up to 75°, where
+between-trial noise, sinkage within 5 mm). The search keeps the three best cause sets of each
+size (`--beam 3`; `moonraker diagnose` is greedy unless given `--beam`). A second pass keeps the slip angles up to 75°, where
 the wheel still rolls: at 90° it slides along its axle without rolling, buried 62–75 mm deep on
 its 58 mm radius, a regime (ploughing with the side wall of a buried disc) outside the catalogue.
 A third pass repeats the second with the Hegedus strip law for the side wall instead of the
@@ -13,7 +15,8 @@ passive segment the set is made for: the evidence for that choice. Two more repe
 with the slip-angle sinkage term of earlier versions (`slip_angle_sinkage = one_minus_cos`, one
 law for every wheel state) instead of `rolling_sliding`: the evidence for that. Last, the force split of the
 ≤ 75° extension over every slip angle: the shear and side-wall factors each row needs at its
-measured sinkage (force_split.json, force_split.png). Writes report.md, diagnosis JSON and
+measured sinkage (force_split.json, force_split.png), and the model family's floor: each slip angle
+fitted alone with every soil cause free, the best these laws can do in sample. Writes report.md, diagnosis JSON and
 plots; prints one JSON summary. The data: github.com/robomechanics/3d-terramechanics (MIT,
 Catherine Pavlov and Aaron M. Johnson), never copied into this repository.
 """
@@ -37,14 +40,7 @@ DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "cmu-3d
 
 
 def _subset(d, keep):
-    sub = dataclasses.replace(d, slip=d.slip[keep], beta=d.beta[keep], load=d.load[keep],
-                              outputs={k: v[keep] for k, v in d.outputs.items()},
-                              sd={k: v[keep] for k, v in d.sd.items()},
-                              speed=None if d.speed is None else d.speed[keep],
-                              rim_speed=None if d.rim_speed is None else d.rim_speed[keep],
-                              groups={k: v[keep] for k, v in d.groups.items()})
-    sub.name = d.name + "_beta_le_75"
-    return sub
+    return d.subset(keep, name=d.name + "_beta_le_75")
 
 
 def by_slip_angle(problem, result):
@@ -66,10 +62,10 @@ def by_slip_angle(problem, result):
     return rows
 
 
-def run_pass(data, out, label, max_causes, options=None):
+def run_pass(data, out, label, max_causes, options=None, beam=3):
     from moonraker_mj.diagnose import CATALOGUE
 
-    res = diagnose(data, options=options, max_causes=max_causes, write_set=True, set_dir=out / "sets",
+    res = diagnose(data, options=options, max_causes=max_causes, write_set=True, set_dir=out / "sets", beam=beam,
                    report_dir=out / label, progress=lambda m: print(m, file=sys.stderr, flush=True))
     problem = OneWheelProblem(data, options)
     res["_final_causes"] = [CATALOGUE[n] for n in res["causes"]]
@@ -203,6 +199,54 @@ def _plot_force_split(rows, path) -> None:
     _save_png(fig, path)
 
 
+# every soil cause of the catalogue that can act on this smooth wheel at one travel speed
+FLOOR_CAUSES = ("cohesion", "friction_angle", "pressure_sinkage_modulus", "sinkage_exponent", "slip_sinkage",
+                "slip_angle_sinkage", "sliding_sinkage", "skid_sinkage", "shear_modulus", "rear_ratio",
+                "max_stress_angle", "side_force_scale")
+
+
+def model_family_floor(data, starts, progress=None) -> dict:
+    """The floor of the model family: each slip angle's rows fitted alone with every soil cause
+    of :data:`FLOOR_CAUSES` free at once (13 parameters for 9 conditions × 3 outputs), from each
+    soil set in ``starts`` (the fitted extensions, with the options they were made for), keeping
+    the lower χ². A held-out prediction by these laws, with one parameter set for every slip
+    angle, cannot be expected to do better than this in-sample fit per slip angle (up to local
+    optima of the fit): it says whether a target is within the model's reach at all."""
+    from moonraker_mj.diagnose import CATALOGUE, fit_causes
+
+    causes = [CATALOGUE[n] for n in FLOOR_CAUSES]
+    b = np.round(np.degrees(data.beta))
+    pred = {k: np.full(len(data), np.nan) for k in ("Fx_N", "Fy_N", "sinkage_m")}
+    groups = []
+    for ang in np.unique(b):
+        m = b == ang
+        best = None
+        for soil in starts:
+            p = OneWheelProblem(dataclasses.replace(data.subset(m), soil=str(soil)))
+            f = fit_causes(p, causes, max_nfev=200)
+            if best is None or f.chi2 < best[1].chi2:
+                best = (p, f, soil)
+        p, f, soil = best
+        pr = p.predict(*apply_causes(p.soil, causes, f.values))
+        for k in pred:
+            pred[k][m] = pr[k]
+        e = p.errors(pr)
+        groups.append({"slip_angle_deg": float(ang), "n": int(m.sum()), "Fx_rmse_over_load": e["Fx_rmse_over_load"],
+                       "Fy_rmse_over_load": e["Fy_rmse_over_load"], "sinkage_rmse_m": e["sinkage_rmse_m"],
+                       "chi2_per_dof": f.reduced_chi2, "from": Path(str(soil)).stem, "at_bound": f.at_bound})
+        if progress:
+            progress(f"  floor at {ang:.0f}°: Fx/W {e['Fx_rmse_over_load']:.3f}, Fy/W {e['Fy_rmse_over_load']:.3f}")
+    W = data.load
+
+    def pooled(m):
+        err = lambda k, scale: float(np.sqrt(np.mean(((pred[k] - data.outputs[k]) / scale)[m] ** 2)))  # noqa: E731
+        return {"Fx_rmse_over_load": err("Fx_N", W), "Fy_rmse_over_load": err("Fy_N", W),
+                "sinkage_rmse_m": err("sinkage_m", 1.0)}
+
+    return {"causes": list(FLOOR_CAUSES), "groups": groups, "all": pooled(np.ones(len(data), bool)),
+            "slip_angle_le_75": pooled(b <= 75.5)}
+
+
 def _pass_summary(res, held_out) -> dict:
     return {"verdict": res["verdict"], "causes": res["causes"], "fitted": res["fitted"],
             "baseline": res["baseline_error"], "held_out": held_out, "gain": res["gain"],
@@ -214,23 +258,28 @@ def main(argv=None) -> int:
     ap.add_argument("--data", default=str(DEFAULT_DATA))
     ap.add_argument("--out", default="out/cmu_report")
     ap.add_argument("--max-causes", type=int, default=6)
+    ap.add_argument("--beam", type=int, default=3,
+                    help="cause sets of each size the forward search keeps (default 3; 1 is the CLI's greedy search)")
     args = ap.parse_args(argv)
     out = check_output_dir(args.out, "--out")
     data = read_cmu_single_wheel(args.data)
-    full = run_pass(data, out, "all_slip_angles", args.max_causes)
+    full = run_pass(data, out, "all_slip_angles", args.max_causes, beam=args.beam)
     keep = np.degrees(data.beta) <= 75.5
-    sub = run_pass(_subset(data, keep), out, "slip_angle_le_75", args.max_causes)
+    sub = run_pass(_subset(data, keep), out, "slip_angle_le_75", args.max_causes, beam=args.beam)
     # the side-wall law the set is made for (passive_segment) against the strip law
     strips = {**OneWheelProblem(data).options, "side_wall": "hegedus_strips"}
-    alt = run_pass(_subset(data, keep), out, "slip_angle_le_75_hegedus_strips", args.max_causes, strips)
+    alt = run_pass(_subset(data, keep), out, "slip_angle_le_75_hegedus_strips", args.max_causes, strips, beam=args.beam)
     ho_full, ho_sub = held_out_physical(data, full), held_out_physical(_subset(data, keep), sub)
     ho_alt = held_out_physical(_subset(data, keep), alt, strips)
     # the slip-angle term of earlier versions, one law for every wheel state, for comparison
     old_law = {**OneWheelProblem(data).options, "slip_angle_sinkage": "one_minus_cos"}
-    full_old = run_pass(data, out, "all_slip_angles_one_minus_cos", args.max_causes, old_law)
-    sub_old = run_pass(_subset(data, keep), out, "slip_angle_le_75_one_minus_cos", args.max_causes, old_law)
+    full_old = run_pass(data, out, "all_slip_angles_one_minus_cos", args.max_causes, old_law, beam=args.beam)
+    sub_old = run_pass(_subset(data, keep), out, "slip_angle_le_75_one_minus_cos", args.max_causes, old_law, beam=args.beam)
     ho_full_old = held_out_physical(data, full_old, old_law)
     ho_sub_old = held_out_physical(_subset(data, keep), sub_old, old_law)
+    say = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
+    starts = [r["extended_set"]["soil_path"] for r in (sub, full) if r["extended_set"]] or [data.soil]
+    floor = model_family_floor(data, starts, say)
     # the between-trial noise as the data README states it: the median SD of Fx and Fy over the load
     noise = float(np.median(np.concatenate([data.sd["Fx_N"] / data.load, data.sd["Fy_N"] / data.load])))
     summary = {
@@ -243,6 +292,7 @@ def main(argv=None) -> int:
         "all_one_minus_cos": _pass_summary(full_old, ho_full_old),
         "slip_angle_le_75_one_minus_cos": _pass_summary(sub_old, ho_sub_old),
         "by_slip_angle": full["by_slip_angle"],
+        "model_family_floor": floor,
         "force_split": {k: v for k, v in force_split_summary(data, (sub["extended_set"] or {}).get(
             "soil_path", data.soil), out).items() if k != "rows"},
     }
@@ -311,6 +361,19 @@ def _markdown(s) -> str:
            f"Fy/W {c['Fy_rmse_over_load']:.3f}; a side wall mobilised by the lateral speed share, "
            f"b_f = b0 + g q (μ_f = {sq['coefficients'][0]:.2f}, b0 = {sq['coefficients'][1]:.2f}, "
            f"g = {sq['coefficients'][2]:.2f}), {sq['Fx_rmse_over_load']:.3f} and {sq['Fy_rmse_over_load']:.3f}."]
+    fl = s["model_family_floor"]
+    md += ["", "## The model family's floor", "",
+           "Each slip angle fitted alone, every soil cause of the catalogue free at once ("
+           + ", ".join(fl["causes"]) + "), from the fitted extensions: the best these laws can do per slip angle, "
+           "in sample. A held-out prediction with one parameter set for every slip angle cannot be expected below it.",
+           "", "| slip angle | Fx/W | Fy/W | sinkage | χ²/dof |", "|---|---|---|---|---|"]
+    for g in fl["groups"]:
+        md.append(f"| {g['slip_angle_deg']:.0f}° | {g['Fx_rmse_over_load']:.3f} | {g['Fy_rmse_over_load']:.3f} | "
+                  f"{1e3 * g['sinkage_rmse_m']:.1f} mm | {g['chi2_per_dof']:.1f} |")
+    for key, what in (("slip_angle_le_75", "up to 75°"), ("all", "all slip angles")):
+        e = fl[key]
+        md.append(f"\nPooled {what}: Fx/W {e['Fx_rmse_over_load']:.3f}, Fy/W {e['Fy_rmse_over_load']:.3f} "
+                  f"(target {t:.3f}), sinkage {1e3 * e['sinkage_rmse_m']:.1f} mm.")
     md += ["", "Plots: `all_slip_angles/*.png`, `slip_angle_le_75/*.png`, `force_split.png`; full results in the "
            "JSON files."]
     return "\n".join(md) + "\n"
