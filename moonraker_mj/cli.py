@@ -671,7 +671,7 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--max-causes", type=int, default=None, help="largest number of combined causes (default 3)")
     dg.add_argument("--beam", type=int, default=None,
                     help="cause sets of each size kept in the forward search (default 1: greedy; a wider "
-                         "search reaches lower BIC, and also explains more with combinations of causes)")
+                         "search can reach a lower BIC, and also explains more with combinations of causes)")
     dg.add_argument("--no-write", action="store_true", help="do not write the fitted parameter set")
     dg.add_argument("--sets-dir", default=None, help="where fitted sets go (default ~/.moonraker_mj)")
     dg.add_argument("--workers", type=int, default=None)

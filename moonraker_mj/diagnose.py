@@ -16,8 +16,9 @@
    * the best explains the data to within noise (χ² within 3σ of its distribution): that cause; candidates within
      ΔBIC < 6 of it are reported as ``confounded_with``, with the measurement that would
      separate them (where their fitted predictions differ most, in σ);
-   * otherwise causes are added greedily while each improves BIC by 10 and the held-out error;
-     if even that leaves χ² beyond noise, the verdict is ``unexplained`` (outside the catalogue).
+   * otherwise causes are added while each improves BIC by 10 and the held-out error (greedily, or
+     keeping the ``beam`` best cause sets of each size: :func:`_forward_search`); if even that leaves
+     χ² beyond noise, the verdict is ``unexplained`` (outside the catalogue).
 3. **Extension.** The selected causes with their fitted values become a new parameter set
    (kind ``fitted``, with provenance) in the user folder, usable by name.
 4. **Gain.** Error before and after, on the fitting data and held out (cross-validation): RMSE of
@@ -1081,11 +1082,13 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         singles.append(f)
         say(f"  [{i}/{len(causes)}] {c.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
     singles.sort(key=lambda f: f.bic)
-    if screen:
-        lead = [fit_causes(problem, list(f.causes), start=f.values, max_nfev=40) for f in singles[:3]]
-        singles = sorted(lead + singles[3:], key=lambda f: f.bic)
+    if screen:  # the leading screened fits (every single a path may start from) refitted to convergence
+        n_lead = max(3, beam)
+        lead = [fit_causes(problem, list(f.causes), start=f.values, max_nfev=40) for f in singles[:n_lead]]
+        singles = sorted(lead + singles[n_lead:], key=lambda f: f.bic)
     best = singles[0]
-    for f in singles[: 2 if screen else 4]:  # cross-validate the leading candidates
+    # cross-validate the leading candidates, every single a path of the search may start from included
+    for f in singles[: max(beam, 2 if screen else 4)]:
         _cross_validate_fit(problem, f)
     for f in singles:
         soil, run = apply_causes(problem.soil, list(f.causes), f.values)
@@ -1119,16 +1122,17 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         cause, verdict = "unexplained", (f"the residual stays at χ²/dof = {final.reduced_chi2:.1f} whatever the "
                                          "cause: its origin is outside the catalogue")
     else:
-        cause = final.causes[0].name
+        cause = final.causes[0].name  # the root of the final set's selection path
         verdict = f"{' + '.join(final.names)} explains the data to within noise (χ²/dof = {final.reduced_chi2:.2f})"
     bins_before = problem.bins(base_pred)
     bins_after = problem.bins(final_pred) if final_pred is not None else None
     confounded = []
     if significant and cause not in ("none",):
-        for f in singles[1:]:
-            if f.bic - best.bic < DELTA_BIC_CONFOUNDED:
-                confounded.append({"name": f.causes[0].name, "delta_bic": f.bic - best.bic,
-                                   "separate_by": separating_measurement(problem, best, f)})
+        root = selected[0]  # the single the final set's path starts from: `best` for the greedy search
+        for f in singles:
+            if f is not root and abs(f.bic - root.bic) < DELTA_BIC_CONFOUNDED:
+                confounded.append({"name": f.causes[0].name, "delta_bic": f.bic - root.bic,
+                                   "separate_by": separating_measurement(problem, root, f)})
     extended = None
     improves = final is not None and final.cv_error is not None and final.cv_error < base_cv_err["error"]
     if improves and write_set:  # an extension that does not help on held-out data is not written
@@ -1139,7 +1143,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         "baseline_error": base_err, "baseline_chi2_per_point": base.chi2 / max(base.n, 1),
         "baseline_bic": base.bic, "residuals_by_bin": bins_before,
         "residuals_by_bin_after": bins_after, "where": residual_reading(bins_before, bins_after),
-        "cause": cause, "verdict": verdict,
+        "cause": cause, "verdict": verdict, "search": {"beam": int(beam), "max_causes": int(max_causes)},
         "causes": list(final.names) if final is not None else [],
         "fitted": final.display() if final is not None else {},
         "candidates": [_candidate(f, base) for f in singles],
@@ -1179,49 +1183,117 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
 
 def _forward_search(problem, causes, singles, base, max_causes, beam, say):
     """Forward selection with a beam: the ``beam`` best cause sets of each size are extended by
-    every other cause (each extension fitted from its parent's values, so a set reached from two
-    parents is fitted from two starts and the lower χ² is kept). An extension is accepted when
-    its ΔBIC over its parent is significant and it lowers the parent's held-out error (of the
-    three best extensions of each parent by BIC, the first that does). With ``beam`` = 1 this is
-    plain greedy forward selection, which follows one path and can end in a worse optimum than a
-    path that took another cause first. Returns (final fit, selection path)."""
+    every other cause, each extension fitted from its parent's values. An extension is accepted
+    when its ΔBIC over its parent is significant and it lowers the parent's held-out error; each
+    parent contributes one new set, the first of its three best new extensions by BIC that passes
+    (a set another parent already gave is not counted; when this parent's start fits it to a lower
+    χ², that fit replaces the other). With ``beam`` = 1 this is plain greedy forward selection, which
+    follows one path and can end in a worse optimum than a path that took another cause first.
+    The singles in ``singles[:beam]`` must be cross-validated. Returns (final fit, selection path:
+    the final set's ancestors from its root single), or (None, []) when no single is significant."""
     def key(f):
         return frozenset(f.names)
 
     frontier = [f for f in singles[:beam] if base.bic - f.bic >= DELTA_BIC_SIGNIFICANT]
-    parents = {id(f): None for f in frontier}
+    parent = {key(f): None for f in frontier}  # set → the fit it was extended from
     accepted = list(frontier)
     size = 1
     while size < max_causes and frontier:
         children = {}
         for cur in frontier:
-            trials = {}
-            for c in causes:
-                if c in cur.causes:
-                    continue
-                f = fit_causes(problem, list(cur.causes) + [c], start=cur.values)
-                trials[key(f)] = f
-            for f in sorted(trials.values(), key=lambda f: f.bic)[:3]:
-                if cur.bic - f.bic < DELTA_BIC_SIGNIFICANT:
+            trials = [fit_causes(problem, list(cur.causes) + [c], start=cur.values)
+                      for c in causes if c not in cur.causes]
+            tried = 0
+            for f in sorted(trials, key=lambda f: f.bic):
+                if cur.bic - f.bic < DELTA_BIC_SIGNIFICANT or tried == 3:
                     break
                 old = children.get(key(f))
-                if old is not None and old.chi2 <= f.chi2:
-                    break  # the same set from another parent, already as good
+                if old is not None:  # the same set from another parent: keep the better fit, try the next
+                    if f.chi2 < old.chi2 * (1.0 - 1e-6):
+                        _cross_validate_fit(problem, f)
+                        children[key(f)] = f
+                        parent[key(f)] = cur
+                    continue
+                tried += 1
                 _cross_validate_fit(problem, f)
                 if cur.cv_error is None or f.cv_error < cur.cv_error:
                     children[key(f)] = f
-                    parents[id(f)] = cur
+                    parent[key(f)] = cur
                     break
         frontier = sorted(children.values(), key=lambda f: f.bic)[:beam]
         for f in frontier:
-            say(f"  + {' + '.join(f.names)}: ΔBIC {parents[id(f)].bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
+            say(f"  + {' + '.join(f.names)}: ΔBIC {parent[key(f)].bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
         accepted += frontier
         size += 1
+    if not accepted:
+        return None, []
     final = min(accepted, key=lambda f: f.bic)
     path = [final]
-    while parents.get(id(path[-1])) is not None:
-        path.append(parents[id(path[-1])])
+    while parent[key(path[-1])] is not None:
+        path.append(parent[key(path[-1])])
     return final, path[::-1]
+
+
+def model_family_floor(data, starts=(), options=None, progress=None) -> dict:
+    """The floor of the model family on one-wheel data: each held-out group (slip angle, load, …)
+    fitted alone with every soil cause of the catalogue that applies free at once, from the data's
+    soil set and each set in ``starts`` (names or files, e.g. fitted extensions), keeping the
+    lowest finite χ². It is the best the laws can do per group in sample (up to local optima of
+    the fit); a prediction with one parameter set for every group, held out, cannot be expected
+    to do better, so it says whether an error target is within the model's reach at all. A start
+    that fails or leaves rows bogged is dropped; a group no start can fit is reported ``failed``.
+    Returns the causes, per group the errors (Fx/W, Fy/W, sinkage), χ²/dof and the start used,
+    and the errors pooled over the groups that were fitted."""
+    data = load_dataset(data) if isinstance(data, (str, Path)) else data
+    if not isinstance(data, OneWheelDataset):
+        raise MoonrakerError(f"{data.name}: the model family's floor is for one-wheel data")
+    say = progress or (lambda m: None)
+    for soil in starts:  # a start that is not a set is the user's mistake, not a failed fit
+        load_soil(soil)
+    label, g = OneWheelProblem(data, options).groups
+    pred = {k: np.full(len(data), np.nan) for k in ("Fx_N", "Fy_N", "sinkage_m")}
+    groups, names = [], None
+    for lev in np.unique(g):
+        m = g == lev
+        best = None
+        for soil in (data.soil, *starts):
+            p = OneWheelProblem(dataclasses.replace(data.subset(m), soil=str(soil)), options)
+            causes = [c for c in CATALOGUE.values() if c.target == "soil" and p.applicable(c)]
+            names = [c.name for c in causes]
+            try:
+                f = fit_causes(p, causes, max_nfev=200)
+                pr = p.predict(*apply_causes(p.soil, causes, f.values))
+            except (MoonrakerError, ValueError, FloatingPointError) as exc:
+                say(f"  floor, {label} {lev:g}: start {Path(str(soil)).stem} failed ({exc})")
+                continue
+            usable = math.isfinite(f.chi2) and not np.any(pr["status"] == 2)
+            if usable and (best is None or f.chi2 < best[1].chi2):
+                best = (p, f, soil, pr)
+        if best is None:
+            groups.append({"group": float(lev), "n": int(m.sum()), "failed": True})
+            say(f"  floor, {label} {lev:g}: no start could be fitted")
+            continue
+        p, f, soil, pr = best
+        for k in pred:
+            pred[k][m] = pr[k]
+        e = p.errors(pr)
+        groups.append({"group": float(lev), "n": int(m.sum()), "failed": False,
+                       "Fx_rmse_over_load": e["Fx_rmse_over_load"], "Fy_rmse_over_load": e["Fy_rmse_over_load"],
+                       "sinkage_rmse_m": e.get("sinkage_rmse_m"), "chi2_per_dof": f.reduced_chi2,
+                       "start": Path(str(soil)).stem, "at_bound": f.at_bound})
+        say(f"  floor, {label} {lev:g}: Fx/W {e['Fx_rmse_over_load']:.3f}, Fy/W {e['Fy_rmse_over_load']:.3f}")
+    return {"held_out_by": label, "causes": names, "groups": groups,
+            "pooled": floor_pooled(data, pred, options=options), "predictions": pred}
+
+
+def floor_pooled(data, pred, mask=None, options=None):
+    """Fx/W, Fy/W and sinkage RMSE of :func:`model_family_floor`'s ``predictions`` over the rows
+    in ``mask`` (default all) that were fitted; None when there are none."""
+    m = np.isfinite(pred["Fx_N"]) & (np.ones(len(data), bool) if mask is None else np.asarray(mask, bool))
+    if not m.any():
+        return None
+    e = OneWheelProblem(data.subset(m), options).errors({k: v[m] for k, v in pred.items()})
+    return {k: e[k] for k in ("Fx_rmse_over_load", "Fy_rmse_over_load", "sinkage_rmse_m") if k in e}
 
 
 def _candidate(f: Fit, base: Fit) -> dict:

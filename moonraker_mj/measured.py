@@ -55,9 +55,10 @@ class OneWheelDataset:
 
     def subset(self, keep, name=None) -> "OneWheelDataset":
         """The rows where the boolean mask ``keep`` is true (every per-row array cut alike)."""
-        keep = np.asarray(keep, bool)
-        if keep.shape != self.slip.shape:
-            raise MoonrakerError(f"{self.name}: a row mask of shape {keep.shape} for {len(self)} rows")
+        keep = np.asarray(keep)
+        if keep.dtype != bool or keep.shape != self.slip.shape:
+            raise MoonrakerError(f"{self.name}: subset needs a boolean row mask of {len(self)} rows, "
+                                 f"got {keep.dtype} of shape {keep.shape}")
 
         def cut(a):
             return None if a is None else a[keep]

@@ -24,7 +24,6 @@ Catherine Pavlov and Aaron M. Johnson), never copied into this repository.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -33,6 +32,7 @@ import numpy as np
 
 from moonraker_mj._io import check_output_dir, write_json_atomic, write_text_atomic
 from moonraker_mj.diagnose import OneWheelProblem, apply_causes, diagnose, locked_wheel
+from moonraker_mj.errors import MoonrakerError, check_range
 from moonraker_mj.measured import read_cmu_single_wheel
 from moonraker_mj.parameters import load_soil
 
@@ -199,52 +199,16 @@ def _plot_force_split(rows, path) -> None:
     _save_png(fig, path)
 
 
-# every soil cause of the catalogue that can act on this smooth wheel at one travel speed
-FLOOR_CAUSES = ("cohesion", "friction_angle", "pressure_sinkage_modulus", "sinkage_exponent", "slip_sinkage",
-                "slip_angle_sinkage", "sliding_sinkage", "skid_sinkage", "shear_modulus", "rear_ratio",
-                "max_stress_angle", "side_force_scale")
+def floor_summary(data, starts, progress=None) -> dict:
+    """The model family's floor (:func:`moonraker_mj.diagnose.model_family_floor`) by slip
+    angle, pooled up to 75° and over every slip angle."""
+    from moonraker_mj.diagnose import floor_pooled, model_family_floor
 
-
-def model_family_floor(data, starts, progress=None) -> dict:
-    """The floor of the model family: each slip angle's rows fitted alone with every soil cause
-    of :data:`FLOOR_CAUSES` free at once (13 parameters for 9 conditions × 3 outputs), from each
-    soil set in ``starts`` (the fitted extensions, with the options they were made for), keeping
-    the lower χ². A held-out prediction by these laws, with one parameter set for every slip
-    angle, cannot be expected to do better than this in-sample fit per slip angle (up to local
-    optima of the fit): it says whether a target is within the model's reach at all."""
-    from moonraker_mj.diagnose import CATALOGUE, fit_causes
-
-    causes = [CATALOGUE[n] for n in FLOOR_CAUSES]
-    b = np.round(np.degrees(data.beta))
-    pred = {k: np.full(len(data), np.nan) for k in ("Fx_N", "Fy_N", "sinkage_m")}
-    groups = []
-    for ang in np.unique(b):
-        m = b == ang
-        best = None
-        for soil in starts:
-            p = OneWheelProblem(dataclasses.replace(data.subset(m), soil=str(soil)))
-            f = fit_causes(p, causes, max_nfev=200)
-            if best is None or f.chi2 < best[1].chi2:
-                best = (p, f, soil)
-        p, f, soil = best
-        pr = p.predict(*apply_causes(p.soil, causes, f.values))
-        for k in pred:
-            pred[k][m] = pr[k]
-        e = p.errors(pr)
-        groups.append({"slip_angle_deg": float(ang), "n": int(m.sum()), "Fx_rmse_over_load": e["Fx_rmse_over_load"],
-                       "Fy_rmse_over_load": e["Fy_rmse_over_load"], "sinkage_rmse_m": e["sinkage_rmse_m"],
-                       "chi2_per_dof": f.reduced_chi2, "from": Path(str(soil)).stem, "at_bound": f.at_bound})
-        if progress:
-            progress(f"  floor at {ang:.0f}°: Fx/W {e['Fx_rmse_over_load']:.3f}, Fy/W {e['Fy_rmse_over_load']:.3f}")
-    W = data.load
-
-    def pooled(m):
-        err = lambda k, scale: float(np.sqrt(np.mean(((pred[k] - data.outputs[k]) / scale)[m] ** 2)))  # noqa: E731
-        return {"Fx_rmse_over_load": err("Fx_N", W), "Fy_rmse_over_load": err("Fy_N", W),
-                "sinkage_rmse_m": err("sinkage_m", 1.0)}
-
-    return {"causes": list(FLOOR_CAUSES), "groups": groups, "all": pooled(np.ones(len(data), bool)),
-            "slip_angle_le_75": pooled(b <= 75.5)}
+    fl = model_family_floor(data, starts, progress=progress)
+    pred = fl.pop("predictions")
+    fl["slip_angle_le_75"] = floor_pooled(data, pred, np.degrees(data.beta) <= 75.5)
+    fl["all"] = fl.pop("pooled")
+    return fl
 
 
 def _pass_summary(res, held_out) -> dict:
@@ -261,8 +225,14 @@ def main(argv=None) -> int:
     ap.add_argument("--beam", type=int, default=3,
                     help="cause sets of each size the forward search keeps (default 3; 1 is the CLI's greedy search)")
     args = ap.parse_args(argv)
-    out = check_output_dir(args.out, "--out")
-    data = read_cmu_single_wheel(args.data)
+    try:
+        check_range("--max-causes", args.max_causes, 1, 6)
+        check_range("--beam", args.beam, 1, 8)
+        out = check_output_dir(args.out, "--out")
+        data = read_cmu_single_wheel(args.data)
+    except MoonrakerError as exc:
+        print(f"cmu_report: error: {exc}", file=sys.stderr)
+        return 2
     full = run_pass(data, out, "all_slip_angles", args.max_causes, beam=args.beam)
     keep = np.degrees(data.beta) <= 75.5
     sub = run_pass(_subset(data, keep), out, "slip_angle_le_75", args.max_causes, beam=args.beam)
@@ -278,12 +248,13 @@ def main(argv=None) -> int:
     ho_full_old = held_out_physical(data, full_old, old_law)
     ho_sub_old = held_out_physical(_subset(data, keep), sub_old, old_law)
     say = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
-    starts = [r["extended_set"]["soil_path"] for r in (sub, full) if r["extended_set"]] or [data.soil]
-    floor = model_family_floor(data, starts, say)
+    starts = [r["extended_set"]["soil_path"] for r in (sub, full) if r["extended_set"]]
+    floor = floor_summary(data, starts, say)
     # the between-trial noise as the data README states it: the median SD of Fx and Fy over the load
     noise = float(np.median(np.concatenate([data.sd["Fx_N"] / data.load, data.sd["Fy_N"] / data.load])))
     summary = {
-        "rows": full["rows"], "noise_force_over_load": noise, "target_force_over_load": 3 * noise,
+        "rows": full["rows"], "search": {"beam": args.beam, "max_causes": args.max_causes},
+        "noise_force_over_load": noise, "target_force_over_load": 3 * noise,
         "noise_rms_force_over_load": full["noise_force_over_load"],
         "target_sinkage_m": 0.005,
         "all": _pass_summary(full, ho_full),
@@ -364,14 +335,18 @@ def _markdown(s) -> str:
     fl = s["model_family_floor"]
     md += ["", "## The model family's floor", "",
            "Each slip angle fitted alone, every soil cause of the catalogue free at once ("
-           + ", ".join(fl["causes"]) + "), from the fitted extensions: the best these laws can do per slip angle, "
-           "in sample. A held-out prediction with one parameter set for every slip angle cannot be expected below it.",
+           + ", ".join(fl["causes"]) + "), from the literature set and the fitted extensions (the lowest χ²): "
+           "the best these laws can do per slip angle, in sample, up to local optima of the fit. A held-out "
+           "prediction with one parameter set for every slip angle cannot be expected below it.",
            "", "| slip angle | Fx/W | Fy/W | sinkage | χ²/dof |", "|---|---|---|---|---|"]
     for g in fl["groups"]:
-        md.append(f"| {g['slip_angle_deg']:.0f}° | {g['Fx_rmse_over_load']:.3f} | {g['Fy_rmse_over_load']:.3f} | "
+        md.append(f"| {g['group']:.0f}° | no start could be fitted | | | |" if g["failed"] else
+                  f"| {g['group']:.0f}° | {g['Fx_rmse_over_load']:.3f} | {g['Fy_rmse_over_load']:.3f} | "
                   f"{1e3 * g['sinkage_rmse_m']:.1f} mm | {g['chi2_per_dof']:.1f} |")
     for key, what in (("slip_angle_le_75", "up to 75°"), ("all", "all slip angles")):
         e = fl[key]
+        if e is None:
+            continue
         md.append(f"\nPooled {what}: Fx/W {e['Fx_rmse_over_load']:.3f}, Fy/W {e['Fy_rmse_over_load']:.3f} "
                   f"(target {t:.3f}), sinkage {1e3 * e['sinkage_rmse_m']:.1f} mm.")
     md += ["", "Plots: `all_slip_angles/*.png`, `slip_angle_le_75/*.png`, `force_split.png`; full results in the "

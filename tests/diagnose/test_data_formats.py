@@ -388,3 +388,27 @@ def test_position_noise_at_a_high_logging_rate_is_not_taken_for_speed(tmp_path):
     rows = "".join(f"{a:.3f},{b:.5f},{c:.5f},0,0.33,0.33,0.33,0.33\n" for a, b, c in zip(t, x, y))
     run = load_traverse(_traverse(tmp_path, OMEGA_HEAD + rows)).runs[0]
     assert run.omega.shape == (t.size, 4)
+
+
+def test_subset_cuts_every_row_field_alike(tmp_path):
+    import dataclasses
+
+    from moonraker_mj.synth import synth_one_wheel
+
+    d = load_one_wheel(synth_one_wheel(tmp_path / "d", effect="none", seed=2))
+    d.groups = {"trial": np.arange(len(d))}
+    keep = np.degrees(np.abs(d.beta)) > 10
+    sub = d.subset(keep, name="wide")
+    assert sub.name == "wide" and len(sub) == keep.sum() < len(d)
+    for f in dataclasses.fields(d):
+        a, b = getattr(d, f.name), getattr(sub, f.name)
+        if isinstance(a, np.ndarray):
+            assert np.array_equal(b, a[keep]), f.name
+        elif isinstance(a, dict):
+            assert set(b) == set(a) and all(np.array_equal(b[k], a[k][keep]) for k in a), f.name
+        elif f.name != "name":
+            assert b is a, f.name
+    assert d.speed is not None and np.array_equal(sub.groups["trial"], np.flatnonzero(keep))
+    for bad in (np.arange(len(d)) % 2, keep[:-1]):
+        with pytest.raises(MoonrakerError, match="boolean row mask"):
+            d.subset(bad)

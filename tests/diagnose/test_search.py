@@ -1,10 +1,10 @@
 """The forward search over cause sets: a beam of cause sets per size finds the pair that a greedy
-search, committed to the best single cause, cannot reach."""
+search, committed to the best single cause, cannot reach; sets reached twice are kept once."""
 
 import numpy as np
 import pytest
 
-from moonraker_mj.diagnose import CATALOGUE, _forward_search, diagnose, fit_causes
+from moonraker_mj.diagnose import CATALOGUE, _cross_validate_fit, _forward_search, diagnose, fit_causes
 from moonraker_mj.errors import MoonrakerError
 from moonraker_mj.parameters import load_soil
 
@@ -12,28 +12,24 @@ from ..conftest import shared_data_or_skip
 
 
 class LinearProblem:
-    """A stand-in problem whose outputs are linear in three soil parameters: cohesion moves them
-    along g1 + g2 + 0.3 g4, the friction angle along g1, the exponent along g2. The truth is
-    g1 + g2 (friction angle and exponent together), so cohesion alone fits best (it has most of
-    both), and every set holding cohesion keeps part of 0.3 g4."""
+    """A stand-in problem whose one output is linear in soil parameters: ``directions`` maps a
+    soil field to (step, direction), the output moving by ``direction`` per ``step`` of the field
+    from the toyoura value; the truth is ``target`` plus a fixed "noise" of σ = 1e-3."""
 
     kind = "one_wheel"
 
-    def __init__(self):
+    def __init__(self, directions, target):
         self.soil = load_soil("toyoura")
         self.data = None
+        self.directions = directions
+        self.base = {k: getattr(self.soil.values, k) for k in directions}
         x = np.linspace(0.0, 1.0, 60, endpoint=False)
-        self.g1, self.g2, g4 = np.sin(2 * np.pi * x), np.cos(2 * np.pi * x), np.sin(6 * np.pi * x)
-        self.g3 = self.g1 + self.g2 + 0.3 * g4
-        v = self.soil.values
-        self.base = (v.c, v.phi, v.n)
-        self.target = self.g1 + self.g2 + 1e-3 * np.cos(10 * np.pi * x)  # the "noise", σ = 1e-3
-        self.groups = ("block", np.repeat(np.arange(4), 15))
+        self.target = target + 1e-3 * np.cos(10 * np.pi * x)
+        self.groups = ("fold", np.arange(60) % 4)  # interleaved: each fold sees the whole period
 
     def predict(self, soil, run=None):
-        v = soil.values
-        c0, phi0, n0 = self.base
-        return {"y": (v.c - c0) / 1000.0 * self.g3 + (v.phi - phi0) * 10.0 * self.g1 + (v.n - n0) / 0.3 * self.g2}
+        return {"y": sum((getattr(soil.values, k) - self.base[k]) / step * g
+                         for k, (step, g) in self.directions.items())}
 
     def residuals(self, pred, rows=None):
         r = (pred["y"] - self.target) / 1e-3
@@ -44,35 +40,67 @@ class LinearProblem:
         return {"error": e, "model_error": e}
 
 
-@pytest.fixture(scope="module")
-def linear():
-    p = LinearProblem()
-    causes = [CATALOGUE[n] for n in ("cohesion", "friction_angle", "sinkage_exponent")]
-    base = fit_causes(p, [])
-    singles = sorted((fit_causes(p, [c], max_nfev=60) for c in causes), key=lambda f: f.bic)
-    return p, causes, singles, base
+X = np.linspace(0.0, 1.0, 60, endpoint=False)
+G1, G2, G3, G4 = (np.sin(2 * np.pi * X), np.cos(2 * np.pi * X), np.sin(4 * np.pi * X), np.sin(6 * np.pi * X))
+CAUSES = [CATALOGUE[n] for n in ("cohesion", "friction_angle", "sinkage_exponent")]
 
 
-def test_a_beam_finds_the_pair_the_greedy_search_cannot_reach(linear):
-    p, causes, singles, base = linear
+def _singles(p):
+    """The single-cause fits, in BIC order and cross-validated, as ``diagnose`` hands them on."""
+    singles = sorted((fit_causes(p, [c], max_nfev=60) for c in CAUSES), key=lambda f: f.bic)
+    for f in singles:
+        _cross_validate_fit(p, f)
+    return fit_causes(p, []), singles
+
+
+def test_a_beam_finds_the_pair_the_greedy_search_cannot_reach():
+    """Cohesion moves the output along G1 + G2 + 0.3 G4, the friction angle along G1, the exponent
+    along G2; the truth is G1 + G2. Cohesion alone fits best (it has most of both), every set
+    holding it keeps part of 0.3 G4, and the greedy search, committed to it, stops there."""
+    p = LinearProblem({"c": (1000.0, G1 + G2 + 0.3 * G4), "phi": (0.1, G1), "n": (0.3, G2)}, G1 + G2)
+    base, singles = _singles(p)
     assert singles[0].names == ("cohesion",)  # the best single cause is not part of the truth
-    greedy, g_path = _forward_search(p, causes, singles, base, 2, 1, lambda m: None)
-    beam, b_path = _forward_search(p, causes, singles, base, 2, 3, lambda m: None)
-    assert "cohesion" in greedy.names and [f.names[-1] for f in g_path][0] == "cohesion"
+    greedy, g_path = _forward_search(p, CAUSES, singles, base, 2, 1, lambda m: None)
+    beam, b_path = _forward_search(p, CAUSES, singles, base, 2, 3, lambda m: None)
+    assert "cohesion" in greedy.names and "cohesion" not in beam.names
     assert set(beam.names) == {"friction_angle", "sinkage_exponent"}
     assert beam.bic < greedy.bic - 100
-    assert beam.values["phi"] == pytest.approx(p.base[1] + 0.1, abs=1e-3)
-    assert beam.values["n"] == pytest.approx(p.base[2] + 0.3, abs=3e-3)
+    assert beam.values["phi"] == pytest.approx(p.base["phi"] + 0.1, abs=1e-3)
+    assert beam.values["n"] == pytest.approx(p.base["n"] + 0.3, abs=3e-3)
     assert len(b_path) == 2 and b_path[-1] is beam and set(b_path[0].names) < set(beam.names)
 
 
-def test_beam_is_checked(tmp_path):
+def test_two_parents_reaching_the_same_set_keep_the_beam_full():
+    """The two best singles share their best pair; the second then gives its next extension, so
+    the beam of two keeps two sets of two causes, and each set appears once."""
+    p = LinearProblem({"phi": (0.1, G1), "n": (0.3, G2), "c": (1000.0, G3)}, G1 + 0.9 * G2 + 0.5 * G3)
+    base, singles = _singles(p)
+    assert [f.names for f in singles[:2]] == [("friction_angle",), ("sinkage_exponent",)]
+    said = []
+    final, path = _forward_search(p, CAUSES, singles, base, 2, 2, said.append)
+    pairs = [frozenset(m.split(":")[0].strip(" +").split(" + ")) for m in said]
+    assert len(pairs) == 2 and len(set(pairs)) == 2, said
+    assert frozenset(final.names) == {"friction_angle", "sinkage_exponent"}
+    # the greedy search (beam 1) on the same problem: the same best pair, one set per size
+    said1 = []
+    g, _ = _forward_search(p, CAUSES, singles, base, 2, 1, said1.append)
+    assert len(said1) == 1 and frozenset(g.names) == frozenset(final.names)
+
+
+def test_no_significant_single_gives_no_set():
+    p = LinearProblem({"phi": (0.1, G1), "n": (0.3, G2), "c": (1000.0, G3)}, np.zeros_like(X))
+    base, singles = _singles(p)
+    assert _forward_search(p, CAUSES, singles, base, 3, 2, lambda m: None) == (None, [])
+
+
+def test_beam_is_checked_before_anything_is_read(tmp_path):
+    for bad in (0, 9, 2.5, True, "3"):
+        with pytest.raises(MoonrakerError, match=r"beam = .*\[1, 8\]"):
+            diagnose(tmp_path / "not-there", write_set=False, beam=bad)
     from moonraker_mj.synth import synth_one_wheel
 
-    path = synth_one_wheel(tmp_path / "d", effect="none", seed=3)
-    for bad in (0, 9, 2.5, True):
-        with pytest.raises(MoonrakerError, match="beam"):
-            diagnose(path, write_set=False, beam=bad)
+    res = diagnose(synth_one_wheel(tmp_path / "d", effect="none", seed=3), write_set=False, beam=np.int64(2))
+    assert res["cause"] == "none"
 
 
 def test_on_the_cmu_data_the_beam_reaches_a_lower_bic_than_the_greedy_path():
@@ -86,3 +114,26 @@ def test_on_the_cmu_data_the_beam_reaches_a_lower_bic_than_the_greedy_path():
     b = diagnose(d, max_causes=2, write_set=False, beam=3)
     assert g["causes"][0] == "slip_sinkage" and b["causes"] != g["causes"]
     assert b["selection_path"][-1]["score"] < g["selection_path"][-1]["score"] - 500
+
+
+def test_the_model_family_floor_of_data_the_model_made_is_the_noise(tmp_path):
+    """Synthetic data from the model with a hidden cohesion of 800 Pa and 2 % force noise: each
+    slip angle fitted alone with every soil cause free comes down to the noise; a start that is
+    not a soil set is refused up front."""
+    from moonraker_mj.diagnose import floor_pooled, model_family_floor
+    from moonraker_mj.measured import load_one_wheel
+    from moonraker_mj.synth import synth_one_wheel
+
+    d = load_one_wheel(synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=4))
+    with pytest.raises(MoonrakerError, match="no-such-soil-set"):
+        model_family_floor(d, starts=["no-such-soil-set"])
+    fl = model_family_floor(d)
+    assert fl["held_out_by"] == "slip angle" and len(fl["groups"]) == 4
+    assert "cohesion" in fl["causes"] and "wheel_radius" not in fl["causes"]
+    for g in fl["groups"]:
+        assert not g["failed"] and g["start"] == "toyoura", g
+        assert g["Fx_rmse_over_load"] < 0.03 and g["Fy_rmse_over_load"] < 0.03, g
+    pooled = fl["pooled"]
+    assert pooled["Fx_rmse_over_load"] < 0.03 and pooled["sinkage_rmse_m"] < 1.5e-3
+    half = np.abs(np.degrees(d.beta)) < 10
+    assert floor_pooled(d, fl["predictions"], half)["Fx_rmse_over_load"] <= 0.03

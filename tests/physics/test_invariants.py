@@ -265,7 +265,7 @@ def test_skid_sinkage_deepens_the_braked_wheel_only():
         ratios.append(float(h1[0] / h0[0]))
     assert np.all(np.diff(ratios) > 0), ratios
     # the term is a parameter, not an option: the fitted soil file carries it
-    with pytest.raises(Exception, match="n_w"):
+    with pytest.raises(MoonrakerError, match="n_w"):
         soil_variant(base, {"n_w": 9.0})
 
 
