@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pytest
 
+from moonraker_mj.errors import MoonrakerError
 from moonraker_mj.parameters import load_soil, parse_set
 from moonraker_mj.terramechanics import OPTIONS, WheelSoilModel
 
