@@ -18,9 +18,9 @@ Bad data is rejected with a message naming the file, row and column.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import tomllib
-import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
