@@ -436,7 +436,8 @@ def cmd_diagnose(args) -> int:
     if args.beam is not None:
         check_range("--beam", args.beam, 1, 8)
     res = diagnose(args.path, max_causes=args.max_causes or 3, write_set=not args.no_write, set_dir=args.sets_dir,
-                   report_dir=args.report, progress=say, workers=args.workers, beam=args.beam or 1)
+                   report_dir=args.report, progress=say, workers=args.workers, beam=args.beam or 1,
+                   floor=args.floor)
     if args.json:
         print(json.dumps(jsonable(res)))
         return 0
@@ -465,6 +466,13 @@ def cmd_diagnose(args) -> int:
                                                        if k not in ('measure', 'difference_sigma')))
     for line in res.get("where", []):
         print(f"  where: {line}")
+    fl = res.get("model_family_floor")
+    if fl:
+        per = ", ".join("{}: failed".format(f"{g['group']:g}") if g["failed"] else
+                        f"{g['group']:g}: {g['Fx_rmse_over_load']:.3f}/{g['Fy_rmse_over_load']:.3f}" for g in fl["groups"])
+        pooled = fl["pooled"]
+        print(f"  floor (each {fl['held_out_by']} fitted alone, every soil cause free; Fx/W / Fy/W): {per}"
+              + (f"; pooled {pooled['Fx_rmse_over_load']:.3f}/{pooled['Fy_rmse_over_load']:.3f}" if pooled else ""))
     print(f"  gain: error {g['error_before']:.4f} -> {g['error_after']:.4f}; held out by {g['held_out_by']}: "
           f"{g['held_out_error_before']:.4f} -> {g['held_out_error_after']:.4f}")
     for which, split in (res.get("sinkage_split") or {}).items():
@@ -672,6 +680,9 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--beam", type=int, default=None,
                     help="cause sets of each size kept in the forward search (default 1: greedy; a wider "
                          "search can reach a lower BIC, and also explains more with combinations of causes)")
+    dg.add_argument("--floor", action="store_true",
+                    help="also the model family's floor (one-wheel data): each held-out group fitted alone with "
+                         "every soil cause free, the best the laws can do; says whether an error target is in reach")
     dg.add_argument("--no-write", action="store_true", help="do not write the fitted parameter set")
     dg.add_argument("--sets-dir", default=None, help="where fitted sets go (default ~/.moonraker_mj)")
     dg.add_argument("--workers", type=int, default=None)

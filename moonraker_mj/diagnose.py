@@ -1040,15 +1040,19 @@ def _held_out_error(problem, held):
 
 # --- the procedure ----------------------------------------------------------------------------
 def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_dir=None, report_dir=None,
-             progress=None, workers=None, beam=1) -> dict:
+             progress=None, workers=None, beam=1, floor=False) -> dict:
     """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result.
-    ``beam``: cause sets of each size the forward search keeps (1: greedy; :func:`_forward_search`)."""
+    ``beam``: cause sets of each size the forward search keeps (1: greedy; :func:`_forward_search`).
+    ``floor``: also the model family's floor (:func:`model_family_floor`, one-wheel data), from the
+    data's soil set and the extension when one was written."""
     t0 = time.perf_counter()
     say = progress or (lambda m: None)
     if isinstance(beam, bool) or not isinstance(beam, (int, np.integer)) or not 1 <= beam <= 8:
         raise MoonrakerError(f"beam = {beam!r}: the cause sets kept per size must be a whole number in [1, 8]")
     if isinstance(data, (str, Path)):
         data = load_dataset(data)
+    if floor and not isinstance(data, OneWheelDataset):
+        raise MoonrakerError(f"{data.name}: the model family's floor (--floor) is for one-wheel data, not traverses")
     problem = OneWheelProblem(data, options) if isinstance(data, OneWheelDataset) else \
         TraverseProblem(data, options, workers=workers)
     label, groups = problem.groups
@@ -1175,6 +1179,12 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         if final is not None:
             split["after"] = problem.sinkage_split(soil_f, run_f, pred=final_pred)
         result["sinkage_split"] = split
+    if floor:
+        say("model family's floor: each group fitted alone, every soil cause free")
+        starts = [extended["soil_path"]] if extended and extended.get("soil_path") else []
+        fl = model_family_floor(data, starts, options=options, progress=say)
+        fl.pop("predictions")
+        result["model_family_floor"] = fl
     result["wall_s"] = time.perf_counter() - t0
     if report_dir:
         result["report"] = write_report(problem, result, base_pred, final_pred, report_dir)
@@ -1620,6 +1630,21 @@ def write_report(problem, result, base_pred, after, report_dir) -> dict:
             if sp["rows_beyond_sinkage_range"]:
                 md.append(f"* {which}: {sp['rows_beyond_sinkage_range']} rows sank deeper than the model's range "
                           "(evaluated at its limit)")
+        md.append("")
+    fl = result.get("model_family_floor")
+    if fl:
+        md += ["## The model family's floor", "",
+               f"Each {fl['held_out_by']} group fitted alone with every soil cause free at once ("
+               + ", ".join(fl["causes"]) + "): the best these laws can do per group in sample (up to local "
+               "optima of the fit). A held-out prediction with one parameter set cannot be expected below it.", "",
+               f"| {fl['held_out_by']} | Fx/W | Fy/W | sinkage | χ²/dof |", "|---|---|---|---|---|"]
+        for grp in fl["groups"]:
+            sk = grp.get("sinkage_rmse_m")
+            md.append(f"| {grp['group']:g} | no start could be fitted | | | |" if grp["failed"] else
+                      f"| {grp['group']:g} | {grp['Fx_rmse_over_load']:.3f} | {grp['Fy_rmse_over_load']:.3f} | "
+                      f"{'–' if sk is None else f'{1e3 * sk:.1f} mm'} | {grp['chi2_per_dof']:.1f} |")
+        if fl["pooled"]:
+            md += ["", "Pooled: Fx/W {Fx_rmse_over_load:.3f}, Fy/W {Fy_rmse_over_load:.3f}.".format(**fl["pooled"])]
         md.append("")
     md += [f"![{k}]({Path(v).name})" for k, v in files.items()]
     write_text_atomic(out / "report.md", "\n".join(md) + "\n")

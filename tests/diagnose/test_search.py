@@ -137,3 +137,25 @@ def test_the_model_family_floor_of_data_the_model_made_is_the_noise(tmp_path):
     assert pooled["Fx_rmse_over_load"] < 0.03 and pooled["sinkage_rmse_m"] < 1.5e-3
     half = np.abs(np.degrees(d.beta)) < 10
     assert floor_pooled(d, fl["predictions"], half)["Fx_rmse_over_load"] <= 0.03
+
+
+def test_diagnose_with_the_floor_reports_it(tmp_path, capsys):
+    """`moonraker diagnose --floor`: the floor per slip angle in the JSON, the report and the
+    printed summary; refused for a traverse."""
+    import json
+
+    from moonraker_mj.cli import main
+    from moonraker_mj.synth import synth_one_wheel, synth_traverse
+
+    path = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=4)
+    assert main(["diagnose", str(path), "--floor", "--no-write", "--json", "--quiet"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    fl = res["model_family_floor"]
+    assert fl["held_out_by"] == "slip angle" and len(fl["groups"]) == 4 and "predictions" not in fl
+    assert fl["pooled"]["Fx_rmse_over_load"] < 0.03
+    assert main(["diagnose", str(path), "--floor", "--no-write", "--quiet", "--report", str(tmp_path / "rep")]) == 0
+    assert "floor (each slip angle fitted alone" in capsys.readouterr().out
+    assert "## The model family's floor" in (tmp_path / "rep" / "report.md").read_text()
+    trav = synth_traverse(tmp_path / "t", effect="none", seed=1, runs=((10.0, 0.0, 0.03),), duration=2.0)
+    assert main(["diagnose", str(trav), "--floor", "--no-write", "--quiet"]) == 2
+    assert "for one-wheel data" in capsys.readouterr().err
