@@ -1049,6 +1049,11 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     say = progress or (lambda m: None)
     if isinstance(beam, bool) or not isinstance(beam, (int, np.integer)) or not 1 <= beam <= 8:
         raise MoonrakerError(f"beam = {beam!r}: the cause sets kept per size must be a whole number in [1, 8]")
+    if isinstance(max_causes, bool) or not isinstance(max_causes, (int, np.integer)) or not 1 <= max_causes <= 19:
+        raise MoonrakerError(f"max_causes = {max_causes!r}: the largest number of combined causes must be a whole "
+                             "number in [1, 19]")
+    if not isinstance(floor, bool):
+        raise MoonrakerError(f"floor = {floor!r}: must be true or false")
     if isinstance(data, (str, Path)):
         data = load_dataset(data)
     if floor and not isinstance(data, OneWheelDataset):
@@ -1126,7 +1131,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         cause, verdict = "unexplained", (f"the residual stays at χ²/dof = {final.reduced_chi2:.1f} whatever the "
                                          "cause: its origin is outside the catalogue")
     else:
-        cause = final.causes[0].name  # the root of the final set's selection path
+        cause = selected[0].causes[0].name  # the root of the final set's selection path
         verdict = f"{' + '.join(final.names)} explains the data to within noise (χ²/dof = {final.reduced_chi2:.2f})"
     bins_before = problem.bins(base_pred)
     bins_after = problem.bins(final_pred) if final_pred is not None else None
@@ -1181,7 +1186,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         result["sinkage_split"] = split
     if floor:
         say("model family's floor: each group fitted alone, every soil cause free")
-        starts = [extended["soil_path"]] if extended and extended.get("soil_path") else []
+        starts = [soil_f] if final is not None else []  # the extension, written or not
         fl = model_family_floor(data, starts, options=options, progress=say)
         fl.pop("predictions")
         result["model_family_floor"] = fl
@@ -1196,9 +1201,10 @@ def _forward_search(problem, causes, singles, base, max_causes, beam, say):
     every other cause, each extension fitted from its parent's values. An extension is accepted
     when its ΔBIC over its parent is significant and it lowers the parent's held-out error; each
     parent contributes one new set, the first of its three best new extensions by BIC that passes
-    (a set another parent already gave is not counted; when this parent's start fits it to a lower
-    χ², that fit replaces the other). With ``beam`` = 1 this is plain greedy forward selection, which
-    follows one path and can end in a worse optimum than a path that took another cause first.
+    (a set another parent already gave is not counted). A set reached from two parents is fitted
+    from both starts and kept with the lower χ², tested against each parent as its own. With
+    ``beam`` = 1 this is plain greedy forward selection, which follows one path and can end in a
+    worse optimum than a path that took another cause first.
     The singles in ``singles[:beam]`` must be cross-validated. Returns (final fit, selection path:
     the final set's ancestors from its root single), or (None, []) when no single is significant."""
     def key(f):
@@ -1209,26 +1215,34 @@ def _forward_search(problem, causes, singles, base, max_causes, beam, say):
     accepted = list(frontier)
     size = 1
     while size < max_causes and frontier:
-        children = {}
+        # every extension of every parent, each set kept once with its lowest-χ² fit (a set reached
+        # from two parents is fitted from two starts)
+        fits, own = {}, []
         for cur in frontier:
-            trials = [fit_causes(problem, list(cur.causes) + [c], start=cur.values)
-                      for c in causes if c not in cur.causes]
+            keys = []
+            for c in causes:
+                if c in cur.causes:
+                    continue
+                f = fit_causes(problem, list(cur.causes) + [c], start=cur.values)
+                keys.append(key(f))
+                if key(f) not in fits or f.chi2 < fits[key(f)].chi2 * (1.0 - 1e-6):
+                    fits[key(f)] = f
+            own.append(keys)
+        children = {}
+        for cur, keys in zip(frontier, own):
             tried = 0
-            for f in sorted(trials, key=lambda f: f.bic):
+            for k in sorted(keys, key=lambda k: fits[k].bic):
+                f = fits[k]
                 if cur.bic - f.bic < DELTA_BIC_SIGNIFICANT or tried == 3:
                     break
-                old = children.get(key(f))
-                if old is not None:  # the same set from another parent: keep the better fit, try the next
-                    if f.chi2 < old.chi2 * (1.0 - 1e-6):
-                        _cross_validate_fit(problem, f)
-                        children[key(f)] = f
-                        parent[key(f)] = cur
-                    continue
+                if k in children:
+                    continue  # another parent's set already: this parent tries its next
                 tried += 1
-                _cross_validate_fit(problem, f)
+                if f.cv_error is None:
+                    _cross_validate_fit(problem, f)
                 if cur.cv_error is None or f.cv_error < cur.cv_error:
-                    children[key(f)] = f
-                    parent[key(f)] = cur
+                    children[k] = f
+                    parent[k] = cur
                     break
         frontier = sorted(children.values(), key=lambda f: f.bic)[:beam]
         for f in frontier:
@@ -1247,41 +1261,46 @@ def _forward_search(problem, causes, singles, base, max_causes, beam, say):
 def model_family_floor(data, starts=(), options=None, progress=None) -> dict:
     """The floor of the model family on one-wheel data: each held-out group (slip angle, load, …)
     fitted alone with every soil cause of the catalogue that applies free at once, from the data's
-    soil set and each set in ``starts`` (names or files, e.g. fitted extensions), keeping the
-    lowest finite χ². It is the best the laws can do per group in sample (up to local optima of
-    the fit); a prediction with one parameter set for every group, held out, cannot be expected
-    to do better, so it says whether an error target is within the model's reach at all. A start
-    that fails or leaves rows bogged is dropped; a group no start can fit is reported ``failed``.
-    Returns the causes, per group the errors (Fx/W, Fy/W, sinkage), χ²/dof and the start used,
-    and the errors pooled over the groups that were fitted."""
+    soil set and each set in ``starts`` (names, files or loaded sets, e.g. a fitted extension),
+    keeping the lowest finite χ². It is the best the laws can do per group in sample (up to local
+    optima of the fit); a prediction with one parameter set for every group, held out, cannot be
+    expected to do better, so it says whether an error target is within the model's reach at all.
+    A start that fails or leaves rows bogged is dropped. A group no start can fit, or with no more
+    residuals than free parameters (its fit would be exact, whatever the laws), is reported
+    ``failed`` with the reason and left out of the pooled errors. Returns ``held_out_by``, the
+    ``causes`` (those that apply in any group), per group the errors (Fx/W, Fy/W, sinkage), χ²/dof
+    and the start used, ``pooled`` over the groups fitted (with ``n_rows`` and ``groups_failed``),
+    and the row ``predictions`` (NaN in failed groups) for :func:`floor_pooled`."""
     data = load_dataset(data) if isinstance(data, (str, Path)) else data
     if not isinstance(data, OneWheelDataset):
         raise MoonrakerError(f"{data.name}: the model family's floor is for one-wheel data")
     say = progress or (lambda m: None)
-    for soil in starts:  # a start that is not a set is the user's mistake, not a failed fit
-        load_soil(soil)
+    starts = [s if isinstance(s, ParameterSet) else load_soil(s) for s in starts]  # a bad name: the user's
     label, g = OneWheelProblem(data, options).groups
     pred = {k: np.full(len(data), np.nan) for k in ("Fx_N", "Fy_N", "sinkage_m")}
-    groups, names = [], None
+    groups, applied = [], set()
     for lev in np.unique(g):
         m = g == lev
-        best = None
-        for soil in (data.soil, *starts):
-            p = OneWheelProblem(dataclasses.replace(data.subset(m), soil=str(soil)), options)
-            causes = [c for c in CATALOGUE.values() if c.target == "soil" and p.applicable(c)]
-            names = [c.name for c in causes]
+        best, why = None, "no start could be fitted"
+        for soil in (load_soil(data.soil), *starts):
             try:
+                p = OneWheelProblem(data.subset(m), options)
+                p.soil = soil
+                causes = [c for c in CATALOGUE.values() if c.target == "soil" and p.applicable(c)]
+                applied.update(c.name for c in causes)
                 f = fit_causes(p, causes, max_nfev=200)
                 pr = p.predict(*apply_causes(p.soil, causes, f.values))
             except (MoonrakerError, ValueError, FloatingPointError) as exc:
-                say(f"  floor, {label} {lev:g}: start {Path(str(soil)).stem} failed ({exc})")
+                say(f"  floor, {label} {lev:g}: start {soil.name} failed ({exc})")
                 continue
-            usable = math.isfinite(f.chi2) and not np.any(pr["status"] == 2)
-            if usable and (best is None or f.chi2 < best[1].chi2):
+            if f.n <= f.k:
+                best, why = None, (f"{f.n} residuals for {f.k} free parameters: any laws would fit them exactly")
+                break
+            if math.isfinite(f.chi2) and not np.any(pr["status"] == 2) and (best is None or f.chi2 < best[1].chi2):
                 best = (p, f, soil, pr)
         if best is None:
-            groups.append({"group": float(lev), "n": int(m.sum()), "failed": True})
-            say(f"  floor, {label} {lev:g}: no start could be fitted")
+            groups.append({"group": float(lev), "n": int(m.sum()), "failed": True, "reason": why})
+            say(f"  floor, {label} {lev:g}: not fitted ({why})")
             continue
         p, f, soil, pr = best
         for k in pred:
@@ -1290,20 +1309,25 @@ def model_family_floor(data, starts=(), options=None, progress=None) -> dict:
         groups.append({"group": float(lev), "n": int(m.sum()), "failed": False,
                        "Fx_rmse_over_load": e["Fx_rmse_over_load"], "Fy_rmse_over_load": e["Fy_rmse_over_load"],
                        "sinkage_rmse_m": e.get("sinkage_rmse_m"), "chi2_per_dof": f.reduced_chi2,
-                       "start": Path(str(soil)).stem, "at_bound": f.at_bound})
+                       "start": soil.name, "at_bound": f.at_bound})
         say(f"  floor, {label} {lev:g}: Fx/W {e['Fx_rmse_over_load']:.3f}, Fy/W {e['Fy_rmse_over_load']:.3f}")
-    return {"held_out_by": label, "causes": names, "groups": groups,
+    return {"held_out_by": label, "causes": [c for c in CATALOGUE if c in applied], "groups": groups,
             "pooled": floor_pooled(data, pred, options=options), "predictions": pred}
 
 
 def floor_pooled(data, pred, mask=None, options=None):
     """Fx/W, Fy/W and sinkage RMSE of :func:`model_family_floor`'s ``predictions`` over the rows
-    in ``mask`` (default all) that were fitted; None when there are none."""
-    m = np.isfinite(pred["Fx_N"]) & (np.ones(len(data), bool) if mask is None else np.asarray(mask, bool))
+    in the boolean ``mask`` (default all) that were fitted, with ``n_rows`` (those rows) and
+    ``rows_not_fitted`` (the rows of the mask in failed groups); None when no row was fitted."""
+    keep = np.ones(len(data), bool) if mask is None else np.asarray(mask)
+    if keep.dtype != bool or keep.shape != (len(data),) or any(len(v) != len(data) for v in pred.values()):
+        raise MoonrakerError(f"{data.name}: floor_pooled needs a boolean mask and predictions of {len(data)} rows")
+    m = keep & np.isfinite(pred["Fx_N"])
     if not m.any():
         return None
     e = OneWheelProblem(data.subset(m), options).errors({k: v[m] for k, v in pred.items()})
-    return {k: e[k] for k in ("Fx_rmse_over_load", "Fy_rmse_over_load", "sinkage_rmse_m") if k in e}
+    out = {k: e[k] for k in ("Fx_rmse_over_load", "Fy_rmse_over_load", "sinkage_rmse_m") if k in e}
+    return {**out, "n_rows": int(m.sum()), "rows_not_fitted": int((keep & ~m).sum())}
 
 
 def _candidate(f: Fit, base: Fit) -> dict:
@@ -1640,11 +1664,14 @@ def write_report(problem, result, base_pred, after, report_dir) -> dict:
                f"| {fl['held_out_by']} | Fx/W | Fy/W | sinkage | χ²/dof |", "|---|---|---|---|---|"]
         for grp in fl["groups"]:
             sk = grp.get("sinkage_rmse_m")
-            md.append(f"| {grp['group']:g} | no start could be fitted | | | |" if grp["failed"] else
+            md.append(f"| {grp['group']:g} | not fitted: {grp['reason']} | | | |" if grp["failed"] else
                       f"| {grp['group']:g} | {grp['Fx_rmse_over_load']:.3f} | {grp['Fy_rmse_over_load']:.3f} | "
                       f"{'–' if sk is None else f'{1e3 * sk:.1f} mm'} | {grp['chi2_per_dof']:.1f} |")
-        if fl["pooled"]:
-            md += ["", "Pooled: Fx/W {Fx_rmse_over_load:.3f}, Fy/W {Fy_rmse_over_load:.3f}.".format(**fl["pooled"])]
+        pl = fl["pooled"]
+        if pl:
+            sk = f", sinkage {1e3 * pl['sinkage_rmse_m']:.1f} mm" if pl.get("sinkage_rmse_m") is not None else ""
+            md += ["", f"Pooled over the {pl['n_rows']} rows fitted ({pl['rows_not_fitted']} not): Fx/W "
+                       f"{pl['Fx_rmse_over_load']:.3f}, Fy/W {pl['Fy_rmse_over_load']:.3f}{sk}."]
         md.append("")
     md += [f"![{k}]({Path(v).name})" for k, v in files.items()]
     write_text_atomic(out / "report.md", "\n".join(md) + "\n")

@@ -340,7 +340,7 @@ def _markdown(s) -> str:
            "prediction with one parameter set for every slip angle cannot be expected below it.",
            "", "| slip angle | Fx/W | Fy/W | sinkage | χ²/dof |", "|---|---|---|---|---|"]
     for g in fl["groups"]:
-        md.append(f"| {g['group']:.0f}° | no start could be fitted | | | |" if g["failed"] else
+        md.append(f"| {g['group']:.0f}° | not fitted: {g['reason']} | | | |" if g["failed"] else
                   f"| {g['group']:.0f}° | {g['Fx_rmse_over_load']:.3f} | {g['Fy_rmse_over_load']:.3f} | "
                   f"{1e3 * g['sinkage_rmse_m']:.1f} mm | {g['chi2_per_dof']:.1f} |")
     for key, what in (("slip_angle_le_75", "up to 75°"), ("all", "all slip angles")):

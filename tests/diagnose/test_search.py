@@ -87,6 +87,32 @@ def test_two_parents_reaching_the_same_set_keep_the_beam_full():
     assert len(said1) == 1 and frozenset(g.names) == frozenset(final.names)
 
 
+def test_a_better_fit_of_a_shared_set_must_still_pass_the_held_out_check(monkeypatch):
+    """The second parent's start fits the shared pair to a lower χ² (forced here), but that fit
+    does worse held out than either parent: it replaces the first fit of the set, is tested
+    against each parent as its own, and neither takes it; both go on to their next extension."""
+    import dataclasses
+
+    import moonraker_mj.diagnose as D
+
+    p = LinearProblem({"phi": (0.1, G1), "n": (0.3, G2), "c": (1000.0, G3)}, G1 + 0.9 * G2 + 0.5 * G3)
+    base, singles = _singles(p)
+    real = D.fit_causes
+
+    def rigged(problem, causes, **kw):
+        f = real(problem, causes, **kw)
+        if [c.name for c in causes] == ["sinkage_exponent", "friction_angle"]:  # the second parent's start
+            return dataclasses.replace(f, chi2=0.99 * f.chi2, bic=f.bic - 0.01 * f.chi2, cv_error=1e9)
+        return f
+
+    monkeypatch.setattr(D, "fit_causes", rigged)
+    said = []
+    final, path = _forward_search(p, CAUSES, singles, base, 2, 2, said.append)
+    pairs = {frozenset(m.split(":")[0].strip(" +").split(" + ")) for m in said}
+    assert pairs == {frozenset({"friction_angle", "cohesion"}), frozenset({"sinkage_exponent", "cohesion"})}, said
+    assert final.cv_error < 1e8 and all(f.cv_error < 1e8 for f in path)
+
+
 def test_no_significant_single_gives_no_set():
     p = LinearProblem({"phi": (0.1, G1), "n": (0.3, G2), "c": (1000.0, G3)}, np.zeros_like(X))
     base, singles = _singles(p)
@@ -118,44 +144,53 @@ def test_on_the_cmu_data_the_beam_reaches_a_lower_bic_than_the_greedy_path():
 
 def test_the_model_family_floor_of_data_the_model_made_is_the_noise(tmp_path):
     """Synthetic data from the model with a hidden cohesion of 800 Pa and 2 % force noise: each
-    slip angle fitted alone with every soil cause free comes down to the noise; a start that is
-    not a soil set is refused up front."""
+    slip angle fitted alone with every soil cause free comes down to the noise. A slip angle with
+    two rows (6 residuals for 14 parameters) is not fitted but reported, and left out of the pooled
+    errors; a start that is not a soil set is refused up front."""
     from moonraker_mj.diagnose import floor_pooled, model_family_floor
     from moonraker_mj.measured import load_one_wheel
     from moonraker_mj.synth import synth_one_wheel
 
     d = load_one_wheel(synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=4))
+    at30 = np.isclose(np.degrees(np.abs(d.beta)), 30.0)
+    keep = ~at30 | (np.cumsum(at30) <= 2)
+    d = d.subset(keep)
     with pytest.raises(MoonrakerError, match="no-such-soil-set"):
         model_family_floor(d, starts=["no-such-soil-set"])
     fl = model_family_floor(d)
     assert fl["held_out_by"] == "slip angle" and len(fl["groups"]) == 4
     assert "cohesion" in fl["causes"] and "wheel_radius" not in fl["causes"]
-    for g in fl["groups"]:
+    *fitted, few = fl["groups"]
+    assert few["group"] == 30.0 and few["failed"] and "free parameters" in few["reason"], few
+    for g in fitted:
         assert not g["failed"] and g["start"] == "toyoura", g
         assert g["Fx_rmse_over_load"] < 0.03 and g["Fy_rmse_over_load"] < 0.03, g
     pooled = fl["pooled"]
+    assert pooled["n_rows"] == len(d) - 2 and pooled["rows_not_fitted"] == 2
     assert pooled["Fx_rmse_over_load"] < 0.03 and pooled["sinkage_rmse_m"] < 1.5e-3
-    half = np.abs(np.degrees(d.beta)) < 10
-    assert floor_pooled(d, fl["predictions"], half)["Fx_rmse_over_load"] <= 0.03
+    low = np.abs(np.degrees(d.beta)) < 10
+    assert floor_pooled(d, fl["predictions"], low)["n_rows"] == low.sum()
+    with pytest.raises(MoonrakerError, match="boolean mask"):
+        floor_pooled(d, fl["predictions"], low.astype(int))
 
 
 def test_diagnose_with_the_floor_reports_it(tmp_path, capsys):
-    """`moonraker diagnose --floor`: the floor per slip angle in the JSON, the report and the
-    printed summary; refused for a traverse."""
+    """`moonraker diagnose --floor`: the floor per slip angle in the result JSON, the report and
+    the printed summary (one run); refused for a traverse."""
     import json
 
     from moonraker_mj.cli import main
     from moonraker_mj.synth import synth_one_wheel, synth_traverse
 
     path = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=4)
-    assert main(["diagnose", str(path), "--floor", "--no-write", "--json", "--quiet"]) == 0
-    res = json.loads(capsys.readouterr().out)
+    rep = tmp_path / "rep"
+    assert main(["diagnose", str(path), "--floor", "--no-write", "--quiet", "--report", str(rep)]) == 0
+    assert "floor (each slip angle fitted alone" in capsys.readouterr().out
+    assert "## The model family's floor" in (rep / "report.md").read_text()
+    res = json.loads(next(rep.glob("*.json")).read_text())
     fl = res["model_family_floor"]
     assert fl["held_out_by"] == "slip angle" and len(fl["groups"]) == 4 and "predictions" not in fl
-    assert fl["pooled"]["Fx_rmse_over_load"] < 0.03
-    assert main(["diagnose", str(path), "--floor", "--no-write", "--quiet", "--report", str(tmp_path / "rep")]) == 0
-    assert "floor (each slip angle fitted alone" in capsys.readouterr().out
-    assert "## The model family's floor" in (tmp_path / "rep" / "report.md").read_text()
+    assert fl["pooled"]["Fx_rmse_over_load"] < 0.03 and res["search"] == {"beam": 1, "max_causes": 3}
     trav = synth_traverse(tmp_path / "t", effect="none", seed=1, runs=((10.0, 0.0, 0.03),), duration=2.0)
     assert main(["diagnose", str(trav), "--floor", "--no-write", "--quiet"]) == 2
     assert "for one-wheel data" in capsys.readouterr().err
