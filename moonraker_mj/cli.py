@@ -468,8 +468,9 @@ def cmd_diagnose(args) -> int:
         print(f"  where: {line}")
     fl = res.get("model_family_floor")
     if fl:
-        per = ", ".join("{}: not fitted".format(f"{g['group']:g}") if g["failed"] else
-                        f"{g['group']:g}: {g['Fx_rmse_over_load']:.3f}/{g['Fy_rmse_over_load']:.3f}" for g in fl["groups"])
+        per = ", ".join(f"{g['group']:g}: " + ("not fitted" if g["failed"] else
+                                                 f"{g['Fx_rmse_over_load']:.3f}/{g['Fy_rmse_over_load']:.3f}")
+                        for g in fl["groups"])
         pooled = fl["pooled"]
         print(f"  floor (each {fl['held_out_by']} fitted alone, every soil cause free; Fx/W / Fy/W): {per}"
               + (f"; pooled {pooled['Fx_rmse_over_load']:.3f}/{pooled['Fy_rmse_over_load']:.3f}" if pooled else ""))

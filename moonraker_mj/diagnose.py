@@ -1044,7 +1044,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result.
     ``beam``: cause sets of each size the forward search keeps (1: greedy; :func:`_forward_search`).
     ``floor``: also the model family's floor (:func:`model_family_floor`, one-wheel data), from the
-    data's soil set and the extension when one was written."""
+    data's soil set and the extension, written or not."""
     t0 = time.perf_counter()
     say = progress or (lambda m: None)
     if isinstance(beam, bool) or not isinstance(beam, (int, np.integer)) or not 1 <= beam <= 8:
@@ -1269,42 +1269,45 @@ def model_family_floor(data, starts=(), options=None, progress=None) -> dict:
     residuals than free parameters (its fit would be exact, whatever the laws), is reported
     ``failed`` with the reason and left out of the pooled errors. Returns ``held_out_by``, the
     ``causes`` (those that apply in any group), per group the errors (Fx/W, Fy/W, sinkage), χ²/dof
-    and the start used, ``pooled`` over the groups fitted (with ``n_rows`` and ``groups_failed``),
+    and the start used, ``pooled`` over the groups fitted (with ``n_rows`` and ``rows_not_fitted``),
     and the row ``predictions`` (NaN in failed groups) for :func:`floor_pooled`."""
     data = load_dataset(data) if isinstance(data, (str, Path)) else data
     if not isinstance(data, OneWheelDataset):
         raise MoonrakerError(f"{data.name}: the model family's floor is for one-wheel data")
     say = progress or (lambda m: None)
-    starts = [s if isinstance(s, ParameterSet) else load_soil(s) for s in starts]  # a bad name: the user's
+    soils = [load_soil(data.soil)] + [s if isinstance(s, ParameterSet) else load_soil(s)  # a bad name: the user's
+                                      for s in starts]
     label, g = OneWheelProblem(data, options).groups
     pred = {k: np.full(len(data), np.nan) for k in ("Fx_N", "Fy_N", "sinkage_m")}
     groups, applied = [], set()
     for lev in np.unique(g):
         m = g == lev
+        p = OneWheelProblem(data.subset(m), options)
+        causes = [c for c in CATALOGUE.values() if c.target == "soil" and p.applicable(c)]
+        applied.update(c.name for c in causes)
+        n_res, k = p.residuals(p.predict(p.soil)).size, sum(len(c.params) for c in causes)
         best, why = None, "no start could be fitted"
-        for soil in (load_soil(data.soil), *starts):
+        if n_res <= k:
+            why, soils_here = f"{n_res} residuals for {k} free parameters: any laws would fit them exactly", []
+        else:
+            soils_here = soils
+        for soil in soils_here:
+            p.soil = soil
             try:
-                p = OneWheelProblem(data.subset(m), options)
-                p.soil = soil
-                causes = [c for c in CATALOGUE.values() if c.target == "soil" and p.applicable(c)]
-                applied.update(c.name for c in causes)
                 f = fit_causes(p, causes, max_nfev=200)
-                pr = p.predict(*apply_causes(p.soil, causes, f.values))
+                pr = p.predict(*apply_causes(soil, causes, f.values))
             except (MoonrakerError, ValueError, FloatingPointError) as exc:
                 say(f"  floor, {label} {lev:g}: start {soil.name} failed ({exc})")
                 continue
-            if f.n <= f.k:
-                best, why = None, (f"{f.n} residuals for {f.k} free parameters: any laws would fit them exactly")
-                break
             if math.isfinite(f.chi2) and not np.any(pr["status"] == 2) and (best is None or f.chi2 < best[1].chi2):
-                best = (p, f, soil, pr)
+                best = (soil, f, pr)
         if best is None:
             groups.append({"group": float(lev), "n": int(m.sum()), "failed": True, "reason": why})
             say(f"  floor, {label} {lev:g}: not fitted ({why})")
             continue
-        p, f, soil, pr = best
-        for k in pred:
-            pred[k][m] = pr[k]
+        soil, f, pr = best
+        for out in pred:
+            pred[out][m] = pr[out]
         e = p.errors(pr)
         groups.append({"group": float(lev), "n": int(m.sum()), "failed": False,
                        "Fx_rmse_over_load": e["Fx_rmse_over_load"], "Fy_rmse_over_load": e["Fy_rmse_over_load"],
@@ -1313,6 +1316,18 @@ def model_family_floor(data, starts=(), options=None, progress=None) -> dict:
         say(f"  floor, {label} {lev:g}: Fx/W {e['Fx_rmse_over_load']:.3f}, Fy/W {e['Fy_rmse_over_load']:.3f}")
     return {"held_out_by": label, "causes": [c for c in CATALOGUE if c in applied], "groups": groups,
             "pooled": floor_pooled(data, pred, options=options), "predictions": pred}
+
+
+def floor_table_markdown(fl, unit="") -> list[str]:
+    """The per-group table of :func:`model_family_floor`'s result, Markdown lines (``unit`` after
+    each group's value, e.g. "°" for slip angles)."""
+    md = [f"| {fl['held_out_by']} | Fx/W | Fy/W | sinkage | χ²/dof |", "|---|---|---|---|---|"]
+    for grp in fl["groups"]:
+        sk = grp.get("sinkage_rmse_m")
+        md.append(f"| {grp['group']:g}{unit} | not fitted: {grp['reason']} | | | |" if grp["failed"] else
+                  f"| {grp['group']:g}{unit} | {grp['Fx_rmse_over_load']:.3f} | {grp['Fy_rmse_over_load']:.3f} | "
+                  f"{'–' if sk is None else f'{1e3 * sk:.1f} mm'} | {grp['chi2_per_dof']:.1f} |")
+    return md
 
 
 def floor_pooled(data, pred, mask=None, options=None):
@@ -1660,13 +1675,8 @@ def write_report(problem, result, base_pred, after, report_dir) -> dict:
         md += ["## The model family's floor", "",
                f"Each {fl['held_out_by']} group fitted alone with every soil cause free at once ("
                + ", ".join(fl["causes"]) + "): the best these laws can do per group in sample (up to local "
-               "optima of the fit). A held-out prediction with one parameter set cannot be expected below it.", "",
-               f"| {fl['held_out_by']} | Fx/W | Fy/W | sinkage | χ²/dof |", "|---|---|---|---|---|"]
-        for grp in fl["groups"]:
-            sk = grp.get("sinkage_rmse_m")
-            md.append(f"| {grp['group']:g} | not fitted: {grp['reason']} | | | |" if grp["failed"] else
-                      f"| {grp['group']:g} | {grp['Fx_rmse_over_load']:.3f} | {grp['Fy_rmse_over_load']:.3f} | "
-                      f"{'–' if sk is None else f'{1e3 * sk:.1f} mm'} | {grp['chi2_per_dof']:.1f} |")
+               "optima of the fit). A held-out prediction with one parameter set cannot be expected below it.", ""]
+        md += floor_table_markdown(fl)
         pl = fl["pooled"]
         if pl:
             sk = f", sinkage {1e3 * pl['sinkage_rmse_m']:.1f} mm" if pl.get("sinkage_rmse_m") is not None else ""

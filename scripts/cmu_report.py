@@ -31,12 +31,16 @@ from pathlib import Path
 import numpy as np
 
 from moonraker_mj._io import check_output_dir, write_json_atomic, write_text_atomic
-from moonraker_mj.diagnose import OneWheelProblem, apply_causes, diagnose, locked_wheel
+from moonraker_mj.diagnose import OneWheelProblem, apply_causes, diagnose, floor_table_markdown, locked_wheel
 from moonraker_mj.errors import MoonrakerError, check_range
 from moonraker_mj.measured import read_cmu_single_wheel
 from moonraker_mj.parameters import load_soil
 
 DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "cmu-3d-terramechanics"
+
+
+def _say(m):
+    print(m, file=sys.stderr, flush=True)
 
 
 def _subset(d, keep):
@@ -66,7 +70,7 @@ def run_pass(data, out, label, max_causes, options=None, beam=3):
     from moonraker_mj.diagnose import CATALOGUE
 
     res = diagnose(data, options=options, max_causes=max_causes, write_set=True, set_dir=out / "sets", beam=beam,
-                   report_dir=out / label, progress=lambda m: print(m, file=sys.stderr, flush=True))
+                   report_dir=out / label, progress=_say)
     problem = OneWheelProblem(data, options)
     res["_final_causes"] = [CATALOGUE[n] for n in res["causes"]]
     res["_final_values"] = {k: v["value"] / _display(k) for k, v in res["fitted"].items()}
@@ -234,22 +238,21 @@ def main(argv=None) -> int:
         print(f"cmu_report: error: {exc}", file=sys.stderr)
         return 2
     full = run_pass(data, out, "all_slip_angles", args.max_causes, beam=args.beam)
-    keep = np.degrees(data.beta) <= 75.5
-    sub = run_pass(_subset(data, keep), out, "slip_angle_le_75", args.max_causes, beam=args.beam)
+    le75 = _subset(data, np.degrees(data.beta) <= 75.5)
+    sub = run_pass(le75, out, "slip_angle_le_75", args.max_causes, beam=args.beam)
     # the side-wall law the set is made for (passive_segment) against the strip law
     strips = {**OneWheelProblem(data).options, "side_wall": "hegedus_strips"}
-    alt = run_pass(_subset(data, keep), out, "slip_angle_le_75_hegedus_strips", args.max_causes, strips, beam=args.beam)
-    ho_full, ho_sub = held_out_physical(data, full), held_out_physical(_subset(data, keep), sub)
-    ho_alt = held_out_physical(_subset(data, keep), alt, strips)
+    alt = run_pass(le75, out, "slip_angle_le_75_hegedus_strips", args.max_causes, strips, beam=args.beam)
+    ho_full, ho_sub = held_out_physical(data, full), held_out_physical(le75, sub)
+    ho_alt = held_out_physical(le75, alt, strips)
     # the slip-angle term of earlier versions, one law for every wheel state, for comparison
     old_law = {**OneWheelProblem(data).options, "slip_angle_sinkage": "one_minus_cos"}
     full_old = run_pass(data, out, "all_slip_angles_one_minus_cos", args.max_causes, old_law, beam=args.beam)
-    sub_old = run_pass(_subset(data, keep), out, "slip_angle_le_75_one_minus_cos", args.max_causes, old_law, beam=args.beam)
+    sub_old = run_pass(le75, out, "slip_angle_le_75_one_minus_cos", args.max_causes, old_law, beam=args.beam)
     ho_full_old = held_out_physical(data, full_old, old_law)
-    ho_sub_old = held_out_physical(_subset(data, keep), sub_old, old_law)
-    say = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
+    ho_sub_old = held_out_physical(le75, sub_old, old_law)
     starts = [r["extended_set"]["soil_path"] for r in (sub, full) if r["extended_set"]]
-    floor = floor_summary(data, starts, say)
+    floor = floor_summary(data, starts, _say)
     # the between-trial noise as the data README states it: the median SD of Fx and Fy over the load
     noise = float(np.median(np.concatenate([data.sd["Fx_N"] / data.load, data.sd["Fy_N"] / data.load])))
     summary = {
@@ -337,12 +340,8 @@ def _markdown(s) -> str:
            "Each slip angle fitted alone, every soil cause of the catalogue free at once ("
            + ", ".join(fl["causes"]) + "), from the literature set and the fitted extensions (the lowest χ²): "
            "the best these laws can do per slip angle, in sample, up to local optima of the fit. A held-out "
-           "prediction with one parameter set for every slip angle cannot be expected below it.",
-           "", "| slip angle | Fx/W | Fy/W | sinkage | χ²/dof |", "|---|---|---|---|---|"]
-    for g in fl["groups"]:
-        md.append(f"| {g['group']:.0f}° | not fitted: {g['reason']} | | | |" if g["failed"] else
-                  f"| {g['group']:.0f}° | {g['Fx_rmse_over_load']:.3f} | {g['Fy_rmse_over_load']:.3f} | "
-                  f"{1e3 * g['sinkage_rmse_m']:.1f} mm | {g['chi2_per_dof']:.1f} |")
+           "prediction with one parameter set for every slip angle cannot be expected below it.", ""]
+    md += floor_table_markdown(fl, "°")
     for key, what in (("slip_angle_le_75", "up to 75°"), ("all", "all slip angles")):
         e = fl[key]
         if e is None:

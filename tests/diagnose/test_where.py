@@ -78,12 +78,7 @@ def test_every_row_sits_in_one_bin_of_each_binning(problem):
     d = problem.data
     jitter = 1.0 + 0.01 * np.random.default_rng(1).random(len(d))  # loads measured per row
     for keep, scale in ((d.load > 0, 1.0), (d.load < 1.2 * np.median(d.load), 1.0), (d.load > 0, jitter)):
-        sub = dataclasses.replace(d, slip=d.slip[keep], beta=d.beta[keep], load=(d.load * scale)[keep],
-                                  outputs={k: v[keep] for k, v in d.outputs.items()},
-                                  sd={k: v[keep] for k, v in d.sd.items()},
-                                  speed=None if d.speed is None else d.speed[keep],
-                                  rim_speed=None if d.rim_speed is None else d.rim_speed[keep],
-                                  groups={k: v[keep] for k, v in d.groups.items()})
+        sub = dataclasses.replace(d.subset(keep), load=(d.load * scale)[keep])
         p = OneWheelProblem(sub)
         bins = p.bins({k: v[keep] for k, v in pred.items()})
         for label, rows in bins.items():
