@@ -430,7 +430,7 @@ def cmd_diagnose(args) -> int:
 
     say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     if args.max_causes is not None:
-        check_range("--max-causes", args.max_causes, 1, 6)
+        check_range("--max-causes", args.max_causes, 1, 8)
     if args.workers is not None:
         check_range("--workers", args.workers, 1, 1024)
     if args.beam is not None:

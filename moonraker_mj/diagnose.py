@@ -106,11 +106,16 @@ CATALOGUE = {c.name: c for c in (
           "(empirical, CMU data)", (Param("n_beta", "1", -1.0, 3.0),), "soil"),
     Cause("shear_modulus", "shear deformation moduli kx, ky (or K), as a factor",
           (Param("kshear_scale", "1", 0.02, 50.0, log=True),), "soil"),
+    Cause("rim_friction", "rim–soil interface friction angle δ (a smooth rim slides on the sand below φ)",
+          (Param("delta", "rad", 5 * DEG, 45 * DEG, display=1 / DEG, display_unit="deg"),), "soil"),
     Cause("rear_ratio", "rear/front sinkage ratio κ", (Param("kappa", "1", 0.02, 2.0),), "soil"),
     Cause("max_stress_angle", "max-stress angle coefficients a0, a1",
           (Param("a0", "1", 0.0, 1.0), Param("a1", "1", -0.6, 0.6)), "soil"),
     Cause("side_force_scale", "side-wall (bulldozing) force, as a factor",
           (Param("bulldozing_scale", "1", 0.0, 30.0),), "soil"),
+    Cause("skid_bulldozing", "skid bulldozing: a braked or locked rim pushes a soil wedge ahead, the Rankine passive "
+          "force of its front face (b × h) × the sliding share w, against the travel direction (empirical, CMU data)",
+          (Param("front_wall_scale", "1", 0.0, 20.0),), "soil"),
     Cause("grouser_effectiveness", "grouser forces, as a factor", (Param("grouser_scale", "1", 0.0, 5.0),), "soil"),
     Cause("speed_dependence", "lateral force rate sensitivity k_v: Fy × (1 + k_v ln(v / v_ref))",
           (Param("k_speed", "1", -0.6, 0.6),), "soil"),
@@ -141,8 +146,8 @@ CATALOGUE = {c.name: c for c in (
 def base_value(pname, soil: ParameterSet, run_defaults=None):
     """The 'no change' value of a cause parameter for this soil (and run)."""
     v = soil.values
-    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "n_beta_s": v.n_beta_s, "n_w": v.n_w, "kappa": v.kappa, "a0": v.a0,
-              "a1": v.a1, "bulldozing_scale": v.bulldozing_scale, "grouser_scale": v.grouser_scale,
+    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "n_beta_s": v.n_beta_s, "n_w": v.n_w, "delta": v.phi if v.delta is None else v.delta, "kappa": v.kappa, "a0": v.a0,
+              "a1": v.a1, "bulldozing_scale": v.bulldozing_scale, "front_wall_scale": v.front_wall_scale, "grouser_scale": v.grouser_scale,
               "k_speed": v.k_speed}
     if pname in direct:
         return float(direct[pname])
@@ -321,10 +326,11 @@ class OneWheelProblem:
 
         At a given sinkage (the pressure–sinkage modulus rescaled per row to carry the measured
         load, as in :meth:`sinkage_split`) the model's forces split into a normal-stress part, a
-        shear part (τ), the grousers and the side wall (F_b, from a second evaluation without it):
+        shear part (τ), the grousers, the side wall (F_b, from a second evaluation without it) and
+        the front wall of skid bulldozing (F_w, likewise; held as modelled):
 
-        .. math:: F_x = F_{x\sigma} + F_{xg} + \mu_f F_{x\tau} + b_f F_{xb},\qquad
-                  F_y = \mu_f F_u + b_f F_{yb}
+        .. math:: F_x = F_{x\sigma} + F_{xg} + F_{xw} + \mu_f F_{x\tau} + b_f F_{xb},\qquad
+                  F_y = F_{yw} + \mu_f F_u + b_f F_{yb}
 
         solved per row for (μ_f, b_f), with standard errors from the measured SDs. Where the side
         wall is too small to be determined (under 1 % of the load, as at β = 0 with the default
@@ -344,7 +350,12 @@ class OneWheelProblem:
         W = d.load
         bare = self._evaluate(WheelSoilModel(soil_variant(soil, {"bulldozing_scale": 0.0}), m.wheel, self.options), h=h)
         Fxb, Fyb = res.Fx - bare.Fx, res.Fy - bare.Fy       # side wall (does not depend on the modulus)
-        fixed = at_f("Fx_sigma") + at_f("Fxg")
+        Fxw = Fyw = np.zeros(len(d))                        # front wall (skid bulldozing; nor does it)
+        if soil.values.front_wall_scale != 0.0:
+            nofront = self._evaluate(WheelSoilModel(soil_variant(soil, {"front_wall_scale": 0.0}), m.wheel, self.options), h=h)
+            Fxw, Fyw = res.Fx - nofront.Fx, res.Fy - nofront.Fy
+        normal = at_f("Fx_sigma") + at_f("Fxg")
+        fixed = normal + Fxw
         Fxt = at_f("Fx") - Fxb - fixed                      # the shear part of Fx
         Fu = at_f("Fu")
         sx = self.sigma["Fx_N"]
@@ -358,7 +369,7 @@ class OneWheelProblem:
         rows = []
         for i in range(len(d)):
             A = np.array([[Fxt[i], Fxb[i]], [Fu[i], Fyb[i]]])
-            y = np.array([d.outputs["Fx_N"][i] - fixed[i], d.outputs["Fy_N"][i]])
+            y = np.array([d.outputs["Fx_N"][i] - fixed[i], d.outputs["Fy_N"][i] - Fyw[i]])
             wall = max(abs(Fxb[i]), abs(Fyb[i])) > 0.01 * W[i]
             mu = b = se_mu = se_b = None
             if not moving[i]:
@@ -380,8 +391,9 @@ class OneWheelProblem:
             row = {"slip": float(d.slip[i]), "slip_angle_deg": float(np.degrees(d.beta[i])),
                    "shear_factor": mu, "shear_factor_se": se_mu, "side_wall_factor": b, "side_wall_factor_se": se_b,
                    "standstill": not bool(moving[i]), "bearing_ratio": float(res.Fz[i] / W[i]),
-                   "parts_N": {"Fx_normal_and_grousers": float(fixed[i]), "Fx_shear": float(Fxt[i]),
-                               "Fx_side_wall": float(Fxb[i]), "Fy_shear": float(Fu[i]), "Fy_side_wall": float(Fyb[i])}}
+                   "parts_N": {"Fx_normal_and_grousers": float(normal[i]), "Fx_shear": float(Fxt[i]),
+                               "Fx_side_wall": float(Fxb[i]), "Fy_shear": float(Fu[i]), "Fy_side_wall": float(Fyb[i]),
+                               "Fx_front_wall": float(Fxw[i]), "Fy_front_wall": float(Fyw[i])}}
             if speeds:
                 vy = abs(d.speed[i] * math.sin(d.beta[i]))
                 row["rim_speed_m_s"], row["travel_speed_m_s"] = float(d.rim_speed[i]), float(d.speed[i])

@@ -1,7 +1,7 @@
 """Real data: the CMU smooth-wheel slip-ratio × slip-angle data through `moonraker diagnose`.
 
     python scripts/cmu_report.py [--data ../shared/data/cmu-3d-terramechanics] [--out out/cmu_report]
-                                 [--max-causes 6] [--beam 3]
+                                 [--max-causes 8] [--beam 3]
 
 What the base model (the authors' soil values, `cmu-lab-sand`) gets wrong, which causes the
 catalogue finds, the fitted extension, and the gain with slip-angle-out cross-validation,
@@ -161,8 +161,8 @@ def _side_wall_laws(data, rows, max_beta=75.5) -> dict:
     P = [rows[i]["parts_N"] for i in keep]
     q = np.array([rows[i]["lateral_speed_share"] for i in keep])
     col = lambda k: np.array([p[k] for p in P])  # noqa: E731
-    y = np.concatenate([(data.outputs["Fx_N"][keep] - col("Fx_normal_and_grousers")) / W,
-                        data.outputs["Fy_N"][keep] / W])
+    y = np.concatenate([(data.outputs["Fx_N"][keep] - col("Fx_normal_and_grousers") - col("Fx_front_wall")) / W,
+                        (data.outputs["Fy_N"][keep] - col("Fy_front_wall")) / W])
     out = {}
     for name, cols in (("constant", [("Fx_shear", "Fy_shear", 1), ("Fx_side_wall", "Fy_side_wall", 1)]),
                        ("b0 + g q", [("Fx_shear", "Fy_shear", 1), ("Fx_side_wall", "Fy_side_wall", 1),
@@ -225,12 +225,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=str(DEFAULT_DATA))
     ap.add_argument("--out", default="out/cmu_report")
-    ap.add_argument("--max-causes", type=int, default=6)
+    ap.add_argument("--max-causes", type=int, default=8)
     ap.add_argument("--beam", type=int, default=3,
                     help="cause sets of each size the forward search keeps (default 3; 1 is the CLI's greedy search)")
     args = ap.parse_args(argv)
     try:
-        check_range("--max-causes", args.max_causes, 1, 6)
+        check_range("--max-causes", args.max_causes, 1, 8)
         check_range("--beam", args.beam, 1, 8)
         out = check_output_dir(args.out, "--out")
         data = read_cmu_single_wheel(args.data)

@@ -103,6 +103,9 @@ class SoilParameters:
     kappa_poly: tuple = _f(
         "κ(s)", "1", "slip-dependent rear ratio κ0 + κ1 s + κ2 s² (s ≥ 0)", -10.0, 10.0, required=False, shape=(3,)
     )
+    delta: float = _f("δ", "rad", "rim–soil interface friction angle: the rim's shear strength c + σ tanδ "
+                      "(absent: φ, the rim shears the soil itself)", 0.0, 60 * DEG, lo_open=True, required=False,
+                      radians_below_deg=1.5)
     X_c: float = _f("Xc", "rad", "soil destructive angle (default 45° − φ/2)", 0.0, 90 * DEG, required=False, lo_open=True, equation="eq 25")
     # submodels that extend the thesis's model (defaults: off / as modelled)
     n1: float = _f("n1", "1", "slip-sinkage: exponent n + n1 s_t, s_t the total slip (Ding et al. 2011; default 0)", -3.0, 3.0, required=False)
@@ -114,6 +117,9 @@ class SoilParameters:
                     "wheel sinks deeper than a driven one at the same |s| (empirical, CMU data; default 0)",
                     -3.0, 3.0, required=False)
     bulldozing_scale: float = _f("", "1", "scale of the side-wall bulldozing force (default 1)", 0.0, 50.0, required=False)
+    front_wall_scale: float = _f("", "1", "skid bulldozing: scale of the Rankine passive force of the rim's front "
+                                 "face, mobilised by the sliding share (empirical, CMU data; default 0: off)",
+                                 0.0, 20.0, required=False)
     grouser_scale: float = _f("", "1", "grouser effectiveness, scale of the grouser forces (default 1)", 0.0, 10.0, required=False)
     k_speed: float = _f("k_v", "1", "lateral rate sensitivity: Fy × (1 + k_v ln(v/v_ref)) (default 0)", -1.0, 1.0, required=False)
     v_ref: float = _f("v_ref", "m/s", "reference speed of k_v (default 0.03 m/s)", 1e-4, 10.0, required=False)
@@ -128,7 +134,7 @@ class SoilParameters:
             object.__setattr__(self, "beta_clip", 90 * DEG)
         if self.X_c is None:
             object.__setattr__(self, "X_c", math.pi / 4 - self.phi / 2)
-        for k, default in (("n1", 0.0), ("n_beta", 0.0), ("n_beta_s", 0.0), ("n_w", 0.0), ("bulldozing_scale", 1.0), ("grouser_scale", 1.0),
+        for k, default in (("n1", 0.0), ("n_beta", 0.0), ("n_beta_s", 0.0), ("n_w", 0.0), ("bulldozing_scale", 1.0), ("front_wall_scale", 0.0), ("grouser_scale", 1.0),
                            ("k_speed", 0.0), ("v_ref", 0.03)):
             if getattr(self, k) is None:
                 object.__setattr__(self, k, default)

@@ -52,6 +52,38 @@ def passive_side_wall_force(h, r, c, gamma, N_phi):
     return N_phi * gamma * first_moment + 2.0 * c * np.sqrt(N_phi) * A
 
 
+def rankine_front_wall_force(h, b, c, gamma, N_phi):
+    r"""Rankine passive resistance of the rim's front face, b wide and buried to depth h
+    (0 ≤ h ≤ 2r), pushed forward into the soil [N]:
+
+    .. math:: F_w = b\left(\tfrac12 N_\phi\,\gamma\,h^2 + 2c\sqrt{N_\phi}\,h\right)
+
+    with :math:`N_\phi = \tan^2(45° + \phi/2)` (Rankine; Terzaghi 1943, ch. 4): the wedge a
+    skidding wheel pushes ahead of its rim. The front-face counterpart of
+    :func:`passive_side_wall_force`, plane-strain, no wall friction; the caller caps h at 2r.
+    """
+    h = np.maximum(h, 0.0)
+    return b * (0.5 * N_phi * gamma * h * h + 2.0 * c * np.sqrt(N_phi) * h)
+
+
+def skid_bulldozing(F_w, w, beta):
+    r"""Skid bulldozing, the front wall's force on a braked or locked wheel (deriv.): the wedge
+    is pushed only as far as the rim does not roll over it, so the passive force F_w
+    (:func:`rankine_front_wall_force`) is mobilised by the sliding share w ∈ [0, 1]
+    (:func:`kinematics.sliding_share`: 1 locked, 0 once the rim turns at the travel speed) and
+    it acts against the travel direction (cos β, sin β):
+
+    .. math:: F_{wx} = -w F_w \cos\beta,\qquad F_{wy} = -w F_w \sin\beta
+
+    A wheel whose rim turns at least at the travel speed (w = 0) carries none: its rim drags the
+    soil under the wheel instead of pushing it ahead. Empirical in its mobilisation (from the CMU smooth-wheel data, where a
+    locked wheel sunk to 50 mm meets about twice its load at every slip angle up to 75°, an
+    isotropic sled, README, real data); the ploughing that Pavlov & Johnson model for skid.
+    Returns (F_wx, F_wy) [N].
+    """
+    return -w * F_w * np.cos(beta), -w * F_w * np.sin(beta)
+
+
 def bulldozing_ishigami_code(F_s, beta):
     r"""Bulldozing force components, Ishigami's Terradyn combination (spec §1 row 26):
     the projected side area scales the force by |sinβ| and it acts against the travel

@@ -51,6 +51,8 @@ passive_side_wall_force = _jit(_bd.passive_side_wall_force)
 bulldozing_ishigami_code = _jit(_bd.bulldozing_ishigami_code)
 bulldozing_jfr07 = _jit(_bd.bulldozing_jfr07)
 bulldozing_thesis_eq26 = _jit(_bd.bulldozing_thesis_eq26)
+rankine_front_wall_force = _jit(_bd.rankine_front_wall_force)
+skid_bulldozing = _jit(_bd.skid_bulldozing)
 sutoh_grouser_force = _jit(_gr.sutoh_grouser_force)
 sutoh_grouser_moment = _jit(_gr.sutoh_grouser_moment)
 kinematic_lengths = _jit(_km.kinematic_lengths)
@@ -104,6 +106,7 @@ class KernelParams(NamedTuple):
     h_g: float        # grouser height [m]
     c: float          # cohesion [Pa]
     phi: float        # friction angle [rad]
+    phi_rim: float    # rim–soil interface friction angle δ [rad] (φ unless set)
     n: float          # sinkage exponent
     k: float          # pressure modulus, p = k h^n [Pa/m^n]
     k_num: float      # Reece: c k'c + γ b k'φ [Pa], so that k = k_num / b^n (0 for Bekker)
@@ -112,6 +115,7 @@ class KernelParams(NamedTuple):
     n_beta_s: float   # sliding sinkage: n_eff += n_beta_s w sin|β|, w the sliding share (0: off)
     n_w: float        # skid sinkage: n_eff += n_w w (0: off)
     fs_scale: float   # side-wall bulldozing scale (1: as modelled)
+    fw_scale: float   # skid bulldozing: scale of the front wall's passive force (0: off)
     g_scale: float    # grouser effectiveness (1: as modelled)
     k_speed: float    # lateral rate sensitivity k_v (0: rate independent)
     v_ref: float      # its reference speed [m/s]
@@ -263,7 +267,7 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
             cth = math.cos(th)
             sth = math.sin(th)
             sig = _stress(P, kp, npw, th, thf, thr, thm)
-            tmax = mohr_coulomb_shear_strength(sig, P.c, P.phi)
+            tmax = mohr_coulomb_shear_strength(sig, P.c, P.phi_rim)
             jx = longitudinal_shear_displacement(th, thf, P.r, mu)
             jy = lateral_shear_displacement(th, thf, muy)
             if P.shear == 0:
@@ -340,6 +344,14 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
         fbx, fby = bulldozing_jfr07(fs_tot, ab, P.beta0)
     elif P.bulldozing == 2:
         fbx, fby = bulldozing_thesis_eq26(fs_tot, ab)
+    if P.fw_scale != 0.0:
+        # skid bulldozing: the front wall a braked or locked rim pushes ahead, taken with the side wall
+        w_s = sliding_share(mu, muy, P.r_e)
+        if w_s > 0.0:
+            fw = P.fw_scale * rankine_front_wall_force(min(h, 2.0 * P.r), P.b, P.c, P.gamma, P.N_phi)
+            fwx, fwy = skid_bulldozing(fw, w_s, ab)
+            fbx += fwx
+            fby += fwy
     fy = fu + fby
     fx += fbx
     # bulldozing resultant taken at the rim point of θm (lever r sinθm for Mz, r cosθm for Mx)

@@ -33,6 +33,10 @@ DRAWS = {
     "wheel_radius": [(0.55, 0.65), (1.7, 2.0)],
     "sliding_sinkage": [(2.4, 3.0)],  # w sin β ≤ 0.57 × 0.5 in the synthetic plan (braked rows, β ≤ 30°)
     "skid_sinkage": [(1.1, 1.6)],  # w ≤ 0.5 (the braked rows); below ~1 the held-out error cannot halve over the noise
+    "rim_friction": [(24.0, 30.0)],  # δ below Toyoura's φ = 38°
+    # the front wall of a 10–20 mm rut, mobilised by w ≤ 0.5 in the braked rows only: about 0.26 × the
+    # noise per unit scale, so the scale must be ~11 to move the forces by ~3 × the noise
+    "skid_bulldozing": [(11.0, 14.0)],
 }
 ONE_WHEEL = [c for c in CATALOGUE.values() if "one_wheel" in c.applies]
 

@@ -270,6 +270,60 @@ def test_skid_sinkage_deepens_the_braked_wheel_only():
         soil_variant(base, {"n_w": 9.0})
 
 
+def test_rim_friction_limits_the_rim_shear_only():
+    """δ < φ lowers the rim's shear strength c + σ tanδ: a driven wheel pulls less and a sliding
+    one is pushed less sideways at the same sinkage, while the normal stresses and the side wall
+    (soil on soil, φ) stay; δ = φ is the model without it, and an absent δ follows φ."""
+    from moonraker_mj.variants import soil_variant
+
+    base = load_soil("toyoura")
+    assert base.values.delta is None  # absent: the rim shears the soil, δ = φ
+    low = soil_variant(base, {"delta": math.radians(22.0)})
+    m0, m1 = WheelSoilModel(base, "pfm2-smooth"), WheelSoilModel(low, "pfm2-smooth")
+    h = 0.01
+    r0, r1 = m0.at_sinkage(0.6, math.radians(20.0), h), m1.at_sinkage(0.6, math.radians(20.0), h)
+    assert r1.Fx < r0.Fx and abs(r1.Fu) < abs(r0.Fu), (r0.Fx, r1.Fx, r0.Fu, r1.Fu)
+    assert r1.Fx_sigma == pytest.approx(r0.Fx_sigma, rel=1e-12) and r1.Fs == pytest.approx(r0.Fs, rel=1e-12)
+    same = soil_variant(base, {"delta": base.values.phi})
+    assert float(WheelSoilModel(same, "pfm2-smooth").at_load(0.3, 0.2, W_NOMINAL).Fx) == pytest.approx(
+        float(m0.at_load(0.3, 0.2, W_NOMINAL).Fx), rel=1e-12)
+    moved = soil_variant(base, {"phi": math.radians(33.0)})  # absent δ follows φ; a set δ stays
+    assert moved.values.delta is None and WheelSoilModel(moved, "pfm2-smooth").params.phi_rim == moved.values.phi
+    assert WheelSoilModel(soil_variant(low, {"phi": math.radians(33.0)}), "pfm2-smooth").params.phi_rim == \
+        pytest.approx(math.radians(22.0))
+    with pytest.raises(MoonrakerError, match="delta|δ"):
+        soil_variant(base, {"delta": math.radians(70.0)})
+
+
+def test_skid_bulldozing_acts_on_the_sliding_wheel_against_its_travel():
+    """The front wall resists a braked or locked wheel along its travel direction (cos β, sin β),
+    in proportion to the sliding share w, and leaves a wheel whose rim turns at least at the
+    travel speed alone; at a given sinkage it adds w × scale × the Rankine front-wall force."""
+    from moonraker_mj.terramechanics.bulldozing import rankine_front_wall_force
+    from moonraker_mj.variants import soil_variant
+
+    base = load_soil("toyoura")
+    m0 = WheelSoilModel(base, "pfm2-smooth")
+    m1 = WheelSoilModel(soil_variant(base, {"front_wall_scale": 0.8}), "pfm2-smooth")
+    h = 0.02
+    P = m0.params
+    Fw = 0.8 * rankine_front_wall_force(h, P.b, P.c, P.gamma, P.N_phi)
+    for s in (0.0, 0.4, 1.0):  # rolling or driven at β = 0: w = 0
+        a, b = m0.at_sinkage(s, 0.0, h), m1.at_sinkage(s, 0.0, h)
+        assert b.Fx == pytest.approx(a.Fx, rel=1e-12) and b.Fy == pytest.approx(a.Fy, abs=1e-12)
+    for s in (-0.3, -1.0):  # braked at β = 0: w = −s
+        a, b = m0.at_sinkage(s, 0.0, h), m1.at_sinkage(s, 0.0, h)
+        assert b.Fx - a.Fx == pytest.approx(s * Fw, rel=1e-9) and b.Fz == pytest.approx(a.Fz, rel=1e-12)
+    for beta in np.radians([15.0, 45.0, 75.0]):  # locked: w = 1, against the travel direction
+        a, b = m0.at_sinkage(-1.0, beta, h), m1.at_sinkage(-1.0, beta, h)
+        assert b.Fx - a.Fx == pytest.approx(-Fw * math.cos(beta), rel=1e-6)
+        assert b.Fy - a.Fy == pytest.approx(-Fw * math.sin(beta), rel=1e-6)
+        am, bm = m0.at_sinkage(-1.0, -beta, h), m1.at_sinkage(-1.0, -beta, h)  # odd in β
+        assert bm.Fy - am.Fy == pytest.approx(Fw * math.sin(beta), rel=1e-6)
+    with pytest.raises(MoonrakerError, match="front_wall_scale"):
+        soil_variant(base, {"front_wall_scale": -1.0})
+
+
 def test_buried_side_wall_force_grows_with_sinkage():
     """Both side-wall laws stay positive and rising when the wheel sinks past its axle."""
     h = np.linspace(0.3, 1.5, 25) * 0.058

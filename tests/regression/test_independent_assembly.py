@@ -26,6 +26,7 @@ def reconstruct(model, s, beta, h):
     thm = ps.max_stress_angle(thf, thr, s, soil.a0, soil.a1)
     mu = P.r_e * (1 - s)
     muy = mu * math.tan(beta)
+    rim_phi = soil.phi if soil.delta is None else soil.delta  # the rim's friction angle δ (absent: φ)
     kx = sh.ishigami_shear_modulus(beta, soil.k_x0, soil.k_x1, soil.k_x2, soil.beta_clip)
     ky = sh.ishigami_shear_modulus(beta, soil.k_y0, soil.k_y1, soil.k_y2, soil.beta_clip)
 
@@ -33,11 +34,11 @@ def reconstruct(model, s, beta, h):
         return float(ps.wong_reece_normal_stress(th, thf, thr, thm, r, P.k, P.n))
 
     def tx(th):
-        return float(sh.janosi_hanamoto_shear(sh.mohr_coulomb_shear_strength(sig(th), soil.c, soil.phi),
+        return float(sh.janosi_hanamoto_shear(sh.mohr_coulomb_shear_strength(sig(th), soil.c, rim_phi),
                                               sh.longitudinal_shear_displacement(th, thf, r, mu), kx))
 
     def ty(th):
-        return -float(sh.janosi_hanamoto_shear(sh.mohr_coulomb_shear_strength(sig(th), soil.c, soil.phi),
+        return -float(sh.janosi_hanamoto_shear(sh.mohr_coulomb_shear_strength(sig(th), soil.c, rim_phi),
                                                sh.lateral_shear_displacement(th, thf, muy), ky))
 
     def integ(f):
@@ -62,10 +63,17 @@ def reconstruct(model, s, beta, h):
     return out
 
 
+@pytest.mark.parametrize("rim", ["soil", "delta_25"])
 @pytest.mark.parametrize("wheel", ["pfm2-smooth", "pfm2"])
 @pytest.mark.parametrize("s, beta_deg", [(0.0, 0.0), (0.2, 0.0), (0.4, 10.0), (0.8, 30.0)])
-def test_assembly_against_independent_quadrature(wheel, s, beta_deg):
-    model = WheelSoilModel("toyoura", wheel, "b0")
+def test_assembly_against_independent_quadrature(wheel, s, beta_deg, rim):
+    """Also with a rim–soil friction angle δ = 25° below φ (the rim's strength only; the grousers
+    shear soil on soil)."""
+    from moonraker_mj.parameters import load_soil
+    from moonraker_mj.variants import soil_variant
+
+    soil = load_soil("toyoura") if rim == "soil" else soil_variant(load_soil("toyoura"), {"delta": math.radians(25.0)})
+    model = WheelSoilModel(soil, wheel, "b0")
     res = model.at_load(s, math.radians(beta_deg), W_NOMINAL)
     ref = reconstruct(model, s, math.radians(beta_deg), float(res.sinkage_m))
     W = W_NOMINAL
