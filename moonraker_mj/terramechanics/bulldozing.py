@@ -76,9 +76,10 @@ def skid_bulldozing(F_w, w, beta):
     .. math:: F_{wx} = -w F_w \cos\beta,\qquad F_{wy} = -w F_w \sin\beta
 
     A wheel whose rim turns at least at the travel speed (w = 0) carries none: its rim drags the
-    soil under the wheel instead of pushing it ahead. Empirical in its mobilisation (from the CMU smooth-wheel data, where a
-    locked wheel sunk to 50 mm meets about twice its load at every slip angle up to 75°, an
-    isotropic sled, README, real data); the ploughing that Pavlov & Johnson model for skid.
+    soil under the wheel instead of pushing it ahead. Empirical in its mobilisation, from the CMU
+    smooth-wheel data, where a locked wheel sunk to 50 mm meets about twice its load at every slip
+    angle up to 75°, an isotropic sled (README, real data); the ploughing that Pavlov & Johnson
+    model for skid.
     Returns (F_wx, F_wy) [N].
     """
     return -w * F_w * np.cos(beta), -w * F_w * np.sin(beta)
