@@ -426,11 +426,11 @@ def cmd_sensitivity(args) -> int:
 
 
 def cmd_diagnose(args) -> int:
-    from .diagnose import diagnose
+    from .diagnose import MAX_CAUSES_CLI, diagnose
 
     say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     if args.max_causes is not None:
-        check_range("--max-causes", args.max_causes, 1, 8)
+        check_range("--max-causes", args.max_causes, 1, MAX_CAUSES_CLI)
     if args.workers is not None:
         check_range("--workers", args.workers, 1, 1024)
     if args.beam is not None:

@@ -65,6 +65,7 @@ def within_noise(chi2, dof) -> bool:
 
 
 MAX_CAUSES = 3
+MAX_CAUSES_CLI = 8  # the most causes `moonraker diagnose --max-causes` and cmu_report.py combine (run time)
 DEG = math.pi / 180.0
 FAR_OFF = 50.0                  # the residual (in σ) of a sample the simulation did not reach
 CHANNELS = ("x", "y", "yaw")    # a traverse's residual channels, in the order of its residuals
@@ -115,7 +116,7 @@ CATALOGUE = {c.name: c for c in (
           (Param("bulldozing_scale", "1", 0.0, 30.0),), "soil"),
     Cause("skid_bulldozing", "skid bulldozing: a braked or locked rim pushes a soil wedge ahead, the Rankine passive "
           "force of its front face (b × h) × the sliding share w, against the travel direction (empirical, CMU data)",
-          (Param("front_wall_scale", "1", 0.0, 20.0),), "soil"),
+          (Param("front_wall_scale", "1", 0.0, 20.0),), "soil", ("one_wheel",)),
     Cause("grouser_effectiveness", "grouser forces, as a factor", (Param("grouser_scale", "1", 0.0, 5.0),), "soil"),
     Cause("speed_dependence", "lateral force rate sensitivity k_v: Fy × (1 + k_v ln(v / v_ref))",
           (Param("k_speed", "1", -0.6, 0.6),), "soil"),
@@ -146,9 +147,10 @@ CATALOGUE = {c.name: c for c in (
 def base_value(pname, soil: ParameterSet, run_defaults=None):
     """The 'no change' value of a cause parameter for this soil (and run)."""
     v = soil.values
-    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "n_beta_s": v.n_beta_s, "n_w": v.n_w, "delta": v.phi if v.delta is None else v.delta, "kappa": v.kappa, "a0": v.a0,
-              "a1": v.a1, "bulldozing_scale": v.bulldozing_scale, "front_wall_scale": v.front_wall_scale, "grouser_scale": v.grouser_scale,
-              "k_speed": v.k_speed}
+    direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "n_beta_s": v.n_beta_s, "n_w": v.n_w,
+              "delta": v.rim_friction_angle, "kappa": v.kappa, "a0": v.a0, "a1": v.a1,
+              "bulldozing_scale": v.bulldozing_scale, "front_wall_scale": v.front_wall_scale,
+              "grouser_scale": v.grouser_scale, "k_speed": v.k_speed}
     if pname in direct:
         return float(direct[pname])
     return {"slope_offset": 0.0, "heading_offset": 0.0}.get(pname, 1.0)
@@ -1061,9 +1063,10 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     say = progress or (lambda m: None)
     if isinstance(beam, bool) or not isinstance(beam, (int, np.integer)) or not 1 <= beam <= 8:
         raise MoonrakerError(f"beam = {beam!r}: the cause sets kept per size must be a whole number in [1, 8]")
-    if isinstance(max_causes, bool) or not isinstance(max_causes, (int, np.integer)) or not 1 <= max_causes <= 19:
+    if isinstance(max_causes, bool) or not isinstance(max_causes, (int, np.integer)) \
+            or not 1 <= max_causes <= len(CATALOGUE):
         raise MoonrakerError(f"max_causes = {max_causes!r}: the largest number of combined causes must be a whole "
-                             "number in [1, 19]")
+                             f"number in [1, {len(CATALOGUE)}]")
     if not isinstance(floor, bool):
         raise MoonrakerError(f"floor = {floor!r}: must be true or false")
     if isinstance(data, (str, Path)):

@@ -85,7 +85,7 @@ def soil_variant(soil: ParameterSet, values: dict, name: str | None = None) -> P
             if "X_c" not in values and x != sv.phi and abs(sv.X_c - (math.pi / 4 - sv.phi / 2)) < 1e-9:
                 changes["X_c"] = math.pi / 4 - x / 2  # Xc = 45° − φ/2 (eq 25)
         else:
-            if getattr(sv, k) is None and k != "delta":  # δ absent is δ = φ
+            if getattr(sv, k) is None and k != "delta":  # an absent δ is φ (rim_friction_angle)
                 raise MoonrakerError(f"soil {soil.name!r} has no {k!r} (its pressure or shear law does not use it)")
             changes[k] = x
     if not changes:

@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from moonraker_mj._io import check_output_dir, write_json_atomic, write_text_atomic
-from moonraker_mj.diagnose import OneWheelProblem, apply_causes, diagnose, floor_table_markdown, locked_wheel
+from moonraker_mj.diagnose import (MAX_CAUSES_CLI, OneWheelProblem, apply_causes, diagnose, floor_table_markdown,
+                                   locked_wheel)
 from moonraker_mj.errors import MoonrakerError, check_range
 from moonraker_mj.measured import read_cmu_single_wheel
 from moonraker_mj.parameters import load_soil
@@ -225,12 +226,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=str(DEFAULT_DATA))
     ap.add_argument("--out", default="out/cmu_report")
-    ap.add_argument("--max-causes", type=int, default=8)
+    ap.add_argument("--max-causes", type=int, default=MAX_CAUSES_CLI)
     ap.add_argument("--beam", type=int, default=3,
                     help="cause sets of each size the forward search keeps (default 3; 1 is the CLI's greedy search)")
     args = ap.parse_args(argv)
     try:
-        check_range("--max-causes", args.max_causes, 1, 8)
+        check_range("--max-causes", args.max_causes, 1, MAX_CAUSES_CLI)
         check_range("--beam", args.beam, 1, 8)
         out = check_output_dir(args.out, "--out")
         data = read_cmu_single_wheel(args.data)

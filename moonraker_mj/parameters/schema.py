@@ -104,8 +104,8 @@ class SoilParameters:
         "κ(s)", "1", "slip-dependent rear ratio κ0 + κ1 s + κ2 s² (s ≥ 0)", -10.0, 10.0, required=False, shape=(3,)
     )
     delta: float = _f("δ", "rad", "rim–soil interface friction angle: the rim's shear strength c + σ tanδ "
-                      "(absent: φ, the rim shears the soil itself)", 0.0, 60 * DEG, lo_open=True, required=False,
-                      radians_below_deg=1.5)
+                      "(absent: φ, the rim shears the soil itself; above φ it acts as φ)", 0.0, 60 * DEG,
+                      lo_open=True, required=False, radians_below_deg=1.5)
     X_c: float = _f("Xc", "rad", "soil destructive angle (default 45° − φ/2)", 0.0, 90 * DEG, required=False, lo_open=True, equation="eq 25")
     # submodels that extend the thesis's model (defaults: off / as modelled)
     n1: float = _f("n1", "1", "slip-sinkage: exponent n + n1 s_t, s_t the total slip (Ding et al. 2011; default 0)", -3.0, 3.0, required=False)
@@ -123,6 +123,12 @@ class SoilParameters:
     grouser_scale: float = _f("", "1", "grouser effectiveness, scale of the grouser forces (default 1)", 0.0, 10.0, required=False)
     k_speed: float = _f("k_v", "1", "lateral rate sensitivity: Fy × (1 + k_v ln(v/v_ref)) (default 0)", -1.0, 1.0, required=False)
     v_ref: float = _f("v_ref", "m/s", "reference speed of k_v (default 0.03 m/s)", 1e-4, 10.0, required=False)
+
+    @property
+    def rim_friction_angle(self) -> float:
+        """The rim's friction angle: δ, or φ where δ is absent, and never above φ (a rim rougher
+        than the soil shears the soil itself)."""
+        return self.phi if self.delta is None else min(self.delta, self.phi)
 
     def __post_init__(self):
         if self.k_x1 is None:

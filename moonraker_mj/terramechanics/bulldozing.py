@@ -60,7 +60,7 @@ def rankine_front_wall_force(h, b, c, gamma, N_phi):
 
     with :math:`N_\phi = \tan^2(45° + \phi/2)` (Rankine; Terzaghi 1943, ch. 4): the wedge a
     skidding wheel pushes ahead of its rim. The front-face counterpart of
-    :func:`passive_side_wall_force`, plane-strain, no wall friction; the caller caps h at 2r.
+    :func:`passive_side_wall_force`, plane-strain, no wall friction (h ≤ 1.5 r in the model).
     """
     h = np.maximum(h, 0.0)
     return b * (0.5 * N_phi * gamma * h * h + 2.0 * c * np.sqrt(N_phi) * h)
@@ -76,10 +76,13 @@ def skid_bulldozing(F_w, w, beta):
     .. math:: F_{wx} = -w F_w \cos\beta,\qquad F_{wy} = -w F_w \sin\beta
 
     A wheel whose rim turns at least at the travel speed (w = 0) carries none: its rim drags the
-    soil under the wheel instead of pushing it ahead. Empirical in its mobilisation, from the CMU
+    soil under the wheel instead of pushing it ahead. A wheel rolling freely at a slip angle has
+    w = 1 − cos β > 0, so the term also resists its sideways sliding, on top of the side wall: it
+    is an empirical sled term, isotropic in the travel direction and mobilised by w, from the CMU
     smooth-wheel data, where a locked wheel sunk to 50 mm meets about twice its load at every slip
-    angle up to 75°, an isotropic sled (README, real data); the ploughing that Pavlov & Johnson
-    model for skid.
+    angle up to 75° (README, real data); the ploughing that Pavlov & Johnson model for skid. The
+    front face's normal stresses on the arc (θ up to θf) are also in the Wong–Reece σ(θ): the wall
+    is the wedge's passive failure ahead of it, which the pressure–sinkage law does not hold.
     Returns (F_wx, F_wy) [N].
     """
     return -w * F_w * np.cos(beta), -w * F_w * np.sin(beta)

@@ -106,7 +106,7 @@ class KernelParams(NamedTuple):
     h_g: float        # grouser height [m]
     c: float          # cohesion [Pa]
     phi: float        # friction angle [rad]
-    phi_rim: float    # rim–soil interface friction angle δ [rad] (φ unless set)
+    delta: float      # the rim's friction angle [rad]: δ ≤ φ, φ unless set (SoilParameters.rim_friction_angle)
     n: float          # sinkage exponent
     k: float          # pressure modulus, p = k h^n [Pa/m^n]
     k_num: float      # Reece: c k'c + γ b k'φ [Pa], so that k = k_num / b^n (0 for Bekker)
@@ -267,7 +267,7 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
             cth = math.cos(th)
             sth = math.sin(th)
             sig = _stress(P, kp, npw, th, thf, thr, thm)
-            tmax = mohr_coulomb_shear_strength(sig, P.c, P.phi_rim)
+            tmax = mohr_coulomb_shear_strength(sig, P.c, P.delta)
             jx = longitudinal_shear_displacement(th, thf, P.r, mu)
             jy = lateral_shear_displacement(th, thf, muy)
             if P.shear == 0:
@@ -345,10 +345,12 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
     elif P.bulldozing == 2:
         fbx, fby = bulldozing_thesis_eq26(fs_tot, ab)
     if P.fw_scale != 0.0:
-        # skid bulldozing: the front wall a braked or locked rim pushes ahead, taken with the side wall
+        # skid bulldozing: the front wall a braked or locked rim pushes ahead, taken with the side
+        # wall (so its moments are the side wall's approximation, at the rim point of θm; in the
+        # over-spinning quadrant the callers' blend gives it q × its locked value)
         w_s = sliding_share(mu, muy, P.r_e)
         if w_s > 0.0:
-            fw = P.fw_scale * rankine_front_wall_force(min(h, 2.0 * P.r), P.b, P.c, P.gamma, P.N_phi)
+            fw = P.fw_scale * rankine_front_wall_force(h, P.b, P.c, P.gamma, P.N_phi)
             fwx, fwy = skid_bulldozing(fw, w_s, ab)
             fbx += fwx
             fby += fwy

@@ -272,24 +272,29 @@ def test_skid_sinkage_deepens_the_braked_wheel_only():
 
 def test_rim_friction_limits_the_rim_shear_only():
     """δ < φ lowers the rim's shear strength c + σ tanδ: a driven wheel pulls less and a sliding
-    one is pushed less sideways at the same sinkage, while the normal stresses and the side wall
-    (soil on soil, φ) stay; δ = φ is the model without it, and an absent δ follows φ."""
+    one is pushed less sideways at the same sinkage, while the normal stresses and the grousers
+    (soil on soil, φ) stay; δ = φ is the model without it, an absent δ follows φ, and a δ above φ
+    acts as φ (a rim rougher than the soil shears the soil)."""
     from moonraker_mj.variants import soil_variant
 
     base = load_soil("toyoura")
     assert base.values.delta is None  # absent: the rim shears the soil, δ = φ
     low = soil_variant(base, {"delta": math.radians(22.0)})
-    m0, m1 = WheelSoilModel(base, "pfm2-smooth"), WheelSoilModel(low, "pfm2-smooth")
-    h = 0.01
-    r0, r1 = m0.at_sinkage(0.6, math.radians(20.0), h), m1.at_sinkage(0.6, math.radians(20.0), h)
-    assert r1.Fx < r0.Fx and abs(r1.Fu) < abs(r0.Fu), (r0.Fx, r1.Fx, r0.Fu, r1.Fu)
-    assert r1.Fx_sigma == pytest.approx(r0.Fx_sigma, rel=1e-12) and r1.Fs == pytest.approx(r0.Fs, rel=1e-12)
-    same = soil_variant(base, {"delta": base.values.phi})
-    assert float(WheelSoilModel(same, "pfm2-smooth").at_load(0.3, 0.2, W_NOMINAL).Fx) == pytest.approx(
-        float(m0.at_load(0.3, 0.2, W_NOMINAL).Fx), rel=1e-12)
+    h, s, b = 0.01, 0.6, math.radians(20.0)
+    for wheel in ("pfm2-smooth", "pfm2"):
+        r0 = WheelSoilModel(base, wheel).at_sinkage(s, b, h)
+        r1 = WheelSoilModel(low, wheel).at_sinkage(s, b, h)
+        assert r1.Fx < r0.Fx and abs(r1.Fu) < abs(r0.Fu), (wheel, r0.Fx, r1.Fx, r0.Fu, r1.Fu)
+        assert r1.Fx_sigma == pytest.approx(r0.Fx_sigma, rel=1e-12)
+        assert r1.Fxg == pytest.approx(r0.Fxg, rel=1e-12) and r1.Fzg == pytest.approx(r0.Fzg, rel=1e-12)
+    assert WheelSoilModel("toyoura", "pfm2").at_sinkage(s, b, h).Fxg > 0  # the grousers are there
+    m0 = WheelSoilModel(base, "pfm2-smooth")
+    for same in (soil_variant(base, {"delta": base.values.phi}), soil_variant(base, {"delta": math.radians(50.0)})):
+        assert float(WheelSoilModel(same, "pfm2-smooth").at_load(0.3, 0.2, W_NOMINAL).Fx) == pytest.approx(
+            float(m0.at_load(0.3, 0.2, W_NOMINAL).Fx), rel=1e-12)
     moved = soil_variant(base, {"phi": math.radians(33.0)})  # absent δ follows φ; a set δ stays
-    assert moved.values.delta is None and WheelSoilModel(moved, "pfm2-smooth").params.phi_rim == moved.values.phi
-    assert WheelSoilModel(soil_variant(low, {"phi": math.radians(33.0)}), "pfm2-smooth").params.phi_rim == \
+    assert moved.values.delta is None and WheelSoilModel(moved, "pfm2-smooth").params.delta == moved.values.phi
+    assert WheelSoilModel(soil_variant(low, {"phi": math.radians(33.0)}), "pfm2-smooth").params.delta == \
         pytest.approx(math.radians(22.0))
     with pytest.raises(MoonrakerError, match="delta|δ"):
         soil_variant(base, {"delta": math.radians(70.0)})
@@ -298,16 +303,18 @@ def test_rim_friction_limits_the_rim_shear_only():
 def test_skid_bulldozing_acts_on_the_sliding_wheel_against_its_travel():
     """The front wall resists a braked or locked wheel along its travel direction (cos β, sin β),
     in proportion to the sliding share w, and leaves a wheel whose rim turns at least at the
-    travel speed alone; at a given sinkage it adds w × scale × the Rankine front-wall force."""
-    from moonraker_mj.terramechanics.bulldozing import rankine_front_wall_force
+    travel speed alone; at a given sinkage it adds w × scale × b (N_φ γ h²/2 + 2c√N_φ h), written
+    out here. In the velocity form the same holds for β < 0 and for a wheel travelling backward."""
     from moonraker_mj.variants import soil_variant
 
-    base = load_soil("toyoura")
+    base = soil_variant(load_soil("toyoura"), {"c": 300.0})
     m0 = WheelSoilModel(base, "pfm2-smooth")
     m1 = WheelSoilModel(soil_variant(base, {"front_wall_scale": 0.8}), "pfm2-smooth")
     h = 0.02
-    P = m0.params
-    Fw = 0.8 * rankine_front_wall_force(h, P.b, P.c, P.gamma, P.N_phi)
+    v = base.values
+    Np = math.tan(math.pi / 4 + v.phi / 2) ** 2
+    gamma = v.rho * m0.gravity
+    Fw = 0.8 * m0.wheel.values.b * (0.5 * Np * gamma * h * h + 2.0 * v.c * math.sqrt(Np) * h)
     for s in (0.0, 0.4, 1.0):  # rolling or driven at β = 0: w = 0
         a, b = m0.at_sinkage(s, 0.0, h), m1.at_sinkage(s, 0.0, h)
         assert b.Fx == pytest.approx(a.Fx, rel=1e-12) and b.Fy == pytest.approx(a.Fy, abs=1e-12)
@@ -320,6 +327,14 @@ def test_skid_bulldozing_acts_on_the_sliding_wheel_against_its_travel():
         assert b.Fy - a.Fy == pytest.approx(-Fw * math.sin(beta), rel=1e-6)
         am, bm = m0.at_sinkage(-1.0, -beta, h), m1.at_sinkage(-1.0, -beta, h)  # odd in β
         assert bm.Fy - am.Fy == pytest.approx(Fw * math.sin(beta), rel=1e-6)
+    # velocity form: a locked wheel sliding at ±30°, forward and backward, is resisted against its travel
+    speed = 0.03
+    for vx, vy in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+        vel = (vx * speed * math.cos(math.radians(30.0)), vy * speed * math.sin(math.radians(30.0)), 0.0)
+        a, b = m0.at_velocity(*vel, h=h)[0], m1.at_velocity(*vel, h=h)[0]
+        dF = np.array([float(b.Fx - a.Fx), float(b.Fy - a.Fy)])
+        assert dF == pytest.approx(-Fw * np.array(vel[:2]) / speed, rel=1e-6), (vel, dF)
+        assert float(b.My) == pytest.approx(float(a.My), rel=1e-12, abs=1e-12)  # normal to the rim: no axle moment
     with pytest.raises(MoonrakerError, match="front_wall_scale"):
         soil_variant(base, {"front_wall_scale": -1.0})
 

@@ -26,7 +26,7 @@ def reconstruct(model, s, beta, h):
     thm = ps.max_stress_angle(thf, thr, s, soil.a0, soil.a1)
     mu = P.r_e * (1 - s)
     muy = mu * math.tan(beta)
-    rim_phi = soil.phi if soil.delta is None else soil.delta  # the rim's friction angle δ (absent: φ)
+    rim_phi = soil.phi if soil.delta is None else min(soil.delta, soil.phi)  # the rim's δ (absent: φ; ≤ φ)
     kx = sh.ishigami_shear_modulus(beta, soil.k_x0, soil.k_x1, soil.k_x2, soil.beta_clip)
     ky = sh.ishigami_shear_modulus(beta, soil.k_y0, soil.k_y1, soil.k_y2, soil.beta_clip)
 
@@ -46,16 +46,17 @@ def reconstruct(model, s, beta, h):
 
     sp = min(max(s, 0.0), 1.0)
     Ng = P.n_g / (2 * math.pi)
+    N_phi = float(gr.passive_earth_pressure_coefficient(soil.phi))  # the grousers shear soil on soil (φ, not δ)
 
     def fg(th):
-        return float(gr.sutoh_grouser_force(sig(th), sp, b, P.h_g, soil.c, P.gamma, P.N_phi))
+        return float(gr.sutoh_grouser_force(sig(th), sp, b, P.h_g, soil.c, P.gamma, N_phi))
 
     out = {
         "Fz": r * b * integ(lambda th: tx(th) * math.sin(th) + sig(th) * math.cos(th))
         + Ng * integ(lambda th: fg(th) * math.sin(th)),
         "Fxg": Ng * integ(lambda th: fg(th) * math.cos(th)),
         "Myg": -Ng * integ(lambda th: float(gr.sutoh_grouser_moment(sig(th), sp, b, r, P.h_g, soil.c, P.gamma,
-                                                                     P.N_phi))),
+                                                                     N_phi))),
         "Fu": r * b * integ(ty),
         "My_shear": -r * r * b * integ(tx),
         "Fx_stress": r * b * integ(lambda th: tx(th) * math.cos(th) - sig(th) * math.sin(th)),
