@@ -883,8 +883,11 @@ def param_range(p: Param, soil: ParameterSet, wheel: ParameterSet | None = None)
     """The cause parameter's bounds narrowed to what ``soil`` (and ``wheel``) allow: a scale
     (k_scale, kshear_scale) must keep every field it multiplies inside that field's valid range
     (toyoura's kx1 = −0.0403 m/rad may grow only 24.8×, not the scale's 50×, within [−1, 1]); a
-    radius scale the wheel radius inside its own."""
+    radius scale the wheel radius inside its own; the rim's friction angle δ at most φ (above it
+    the rim acts as the soil, :attr:`SoilParameters.rim_friction_angle`, and the fit would be flat)."""
     lo, hi = p.lo, p.hi
+    if p.name == "delta":
+        return lo, min(hi, soil.values.phi)
     if p.name == "radius_scale" and wheel is not None:
         from .parameters.schema import WheelParameters, field_specs
 
