@@ -426,7 +426,7 @@ def cmd_sensitivity(args) -> int:
 
 
 def cmd_diagnose(args) -> int:
-    from .diagnose import MAX_CAUSES_CLI, diagnose
+    from .diagnose import MAX_BEAM, MAX_CAUSES_CLI, diagnose
 
     say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     if args.max_causes is not None:
@@ -434,7 +434,7 @@ def cmd_diagnose(args) -> int:
     if args.workers is not None:
         check_range("--workers", args.workers, 1, 1024)
     if args.beam is not None:
-        check_range("--beam", args.beam, 1, 8)
+        check_range("--beam", args.beam, 1, MAX_BEAM)
     res = diagnose(args.path, max_causes=args.max_causes or 3, write_set=not args.no_write, set_dir=args.sets_dir,
                    report_dir=args.report, progress=say, workers=args.workers, beam=args.beam or 1,
                    floor=args.floor)

@@ -66,6 +66,7 @@ def within_noise(chi2, dof) -> bool:
 
 MAX_CAUSES = 3
 MAX_CAUSES_CLI = 8  # the most causes `moonraker diagnose --max-causes` and cmu_report.py combine (run time)
+MAX_BEAM = 8        # the most cause sets of each size the forward search keeps (`--beam`)
 DEG = math.pi / 180.0
 FAR_OFF = 50.0                  # the residual (in σ) of a sample the simulation did not reach
 CHANNELS = ("x", "y", "yaw")    # a traverse's residual channels, in the order of its residuals
@@ -1064,8 +1065,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     data's soil set and the extension, written or not."""
     t0 = time.perf_counter()
     say = progress or (lambda m: None)
-    if isinstance(beam, bool) or not isinstance(beam, (int, np.integer)) or not 1 <= beam <= 8:
-        raise MoonrakerError(f"beam = {beam!r}: the cause sets kept per size must be a whole number in [1, 8]")
+    if isinstance(beam, bool) or not isinstance(beam, (int, np.integer)) or not 1 <= beam <= MAX_BEAM:
+        raise MoonrakerError(f"beam = {beam!r}: the cause sets kept per size must be a whole number in [1, {MAX_BEAM}]")
     if isinstance(max_causes, bool) or not isinstance(max_causes, (int, np.integer)) \
             or not 1 <= max_causes <= len(CATALOGUE):
         raise MoonrakerError(f"max_causes = {max_causes!r}: the largest number of combined causes must be a whole "

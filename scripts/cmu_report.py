@@ -31,8 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from moonraker_mj._io import check_output_dir, write_json_atomic, write_text_atomic
-from moonraker_mj.diagnose import (MAX_CAUSES_CLI, OneWheelProblem, apply_causes, diagnose, floor_table_markdown,
-                                   locked_wheel)
+from moonraker_mj.diagnose import (MAX_BEAM, MAX_CAUSES_CLI, OneWheelProblem, apply_causes, diagnose,
+                                   floor_table_markdown, locked_wheel)
 from moonraker_mj.errors import MoonrakerError, check_range
 from moonraker_mj.measured import read_cmu_single_wheel
 from moonraker_mj.parameters import load_soil
@@ -232,7 +232,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     try:
         check_range("--max-causes", args.max_causes, 1, MAX_CAUSES_CLI)
-        check_range("--beam", args.beam, 1, 8)
+        check_range("--beam", args.beam, 1, MAX_BEAM)
         out = check_output_dir(args.out, "--out")
         data = read_cmu_single_wheel(args.data)
     except MoonrakerError as exc:
