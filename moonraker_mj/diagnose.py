@@ -49,6 +49,10 @@ from .variants import SCALES, soil_variant, wheel_with_radius
 
 DELTA_BIC_SIGNIFICANT = 10.0
 DELTA_BIC_CONFOUNDED = 6.0
+# a traverse's screening fit of each single cause (a simulation of every run per evaluation) stops
+# once a step lowers χ² by less than 0.2 %: about 1 in χ² at the noise level, a sixth of the
+# ΔBIC that makes two causes confounded; the leading screened fits are refitted to convergence
+SCREEN_FTOL = 2e-3
 
 
 # a bearing ratio (load carried at the measured sinkage / measured load) inside this band is
@@ -616,6 +620,8 @@ class TraverseProblem:
         self.wheel_rates = (f"measured (omega_<i>_rad_s), replayed in {k} of {len(data.runs)} runs" if k else
                             "commanded (the manifest's speed_m_s or wheel_rate_rad_s; no omega_<i>_rad_s columns)")
         self._tables = {}
+        self._predictions = {}  # (soil content, run overrides) -> predict()'s list, most recent last
+        self.simulated_runs = 0  # simulations run so far (a prediction found again runs none)
 
     def _table(self, soil, mass_scale=1.0):
         # the load range of the rover as simulated: heavier rovers (rover_weight) get a table per
@@ -671,6 +677,22 @@ class TraverseProblem:
         return out
 
     def predict(self, soil, run=None):
+        """Simulated x, y, yaw at the measured times, per run (None where a run could not be
+        simulated). The simulations are deterministic, so a prediction already made for the
+        same soil values and run overrides is returned again instead of simulated twice: the
+        search meets the same model often (the base model at the start of every cause's fit,
+        each fit's optimum again for its error and its held-out folds)."""
+        key = (soil.content_hash, tuple(sorted((k, float(v)) for k, v in (run or {}).items())))
+        if key in self._predictions:
+            self._predictions[key] = self._predictions.pop(key)  # most recently used last
+            return list(self._predictions[key])
+        out = self._simulate(soil, run)
+        self._predictions[key] = out
+        while len(self._predictions) > 48:
+            self._predictions.pop(next(iter(self._predictions)))
+        return list(out)
+
+    def _simulate(self, soil, run=None):
         from .batch import run_batch
 
         cfgs = self.configs(soil, run)
@@ -679,6 +701,7 @@ class TraverseProblem:
         except MoonrakerError:  # this variant of the soil cannot carry the rover: far off
             return [None] * len(cfgs)
         results = run_batch(cfgs, workers=self.workers, progress=False, tables=[table] * len(cfgs))
+        self.simulated_runs += len(cfgs)
         out = []
         for r, res in zip(self.data.runs, results):
             t = res.column("time_s")
@@ -688,7 +711,7 @@ class TraverseProblem:
             x = np.interp(r.t, t, res.column("x_m"), right=np.nan)
             y = np.interp(r.t, t, res.column("y_m"), right=np.nan)
             yaw = np.interp(r.t, t, np.unwrap(res.column("yaw_rad")), right=np.nan)
-            out.append({"x": x, "y": y, "yaw": yaw, "status": res.summary["status"], "result": res})
+            out.append({"x": x, "y": y, "yaw": yaw, "status": res.summary["status"]})
         return out
 
     def residuals(self, pred, mask=None):
@@ -917,7 +940,7 @@ def _from_u(p: Param, u):
     return math.exp(u) if p.log else u
 
 
-def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
+def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8) -> Fit:
     """Bounded least squares of the noise-normalised residuals over the causes' parameters.
 
     BIC = −2 ln L + k ln n, AIC = −2 ln L + 2k (n residuals, k fitted parameters). For a one-wheel
@@ -981,7 +1004,7 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60) -> Fit:
         return J
 
     sol = least_squares(fun_cached, z0, jac=jac, bounds=(np.zeros(len(params)), np.ones(len(params))),
-                        max_nfev=max_nfev, method="trf")
+                        max_nfev=max_nfev, method="trf", ftol=ftol)
     r = sol.fun
     chi2 = float(r @ r)
     n, k = r.size, len(params)
@@ -1106,7 +1129,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     screen = problem.kind == "traverse"
     singles = []
     for i, c in enumerate(causes, start=1):
-        f = fit_causes(problem, [c], max_nfev=8 if screen else 60)
+        f = fit_causes(problem, [c], max_nfev=8, ftol=SCREEN_FTOL) if screen else fit_causes(problem, [c])
         singles.append(f)
         say(f"  [{i}/{len(causes)}] {c.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
     singles.sort(key=lambda f: f.bic)
@@ -1198,6 +1221,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         result["baseline_residual_correlation"] = problem.residual_correlation(base.noise)
         result["wheel_rates"] = problem.wheel_rates
         result["measured_wheel_rates"] = problem.measured_rates()
+        result["simulated_runs"] = problem.simulated_runs
     if problem.kind == "one_wheel" and "sinkage_m" in problem.outputs:
         split = {"before": problem.sinkage_split(problem.soil, pred=base_pred)}
         if final is not None:

@@ -5,7 +5,8 @@ traverse dataset of four runs of 30 s (synthetic, with a hidden slope offset).
 
 The one-wheel case is the CMU per-trial file (189 rows) when present, else a synthetic dataset.
 Prints one JSON object: one_wheel_rows, one_wheel_diagnose_s (greedy), one_wheel_beam3_diagnose_s
-(`beam=3`), traverse_runs, traverse_diagnose_s, and the causes found.
+(`beam=3`), traverse_runs, traverse_diagnose_s, traverse_simulated_runs (the simulations the
+traverse diagnosis ran: its cost, free of the machine's load), and the causes found.
 """
 
 from __future__ import annotations
@@ -51,7 +52,8 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             r = diagnose(path, write_set=False, progress=say)
             out.update(traverse_runs=4, traverse_run_s=30.0, traverse_diagnose_s=time.perf_counter() - t0,
-                       traverse_cause=r["cause"], traverse_fitted=r["fitted"])
+                       traverse_simulated_runs=r["simulated_runs"], traverse_cause=r["cause"],
+                       traverse_fitted=r["fitted"])
     if args.out:
         write_json_atomic(args.out, out)
     print(json.dumps(out))

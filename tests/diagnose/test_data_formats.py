@@ -358,6 +358,30 @@ def test_measured_wheel_rates_are_replayed_by_the_diagnosis(tmp_path):
     assert side["measured"] < 0.001 < 0.005 < side["commanded"], side  # 0.16 mm against 10 mm
 
 
+def test_a_traverse_prediction_made_again_is_not_simulated_again(tmp_path):
+    """The search meets the same model often (the base model at the start of every cause's fit):
+    the same soil values and run overrides give the same prediction without a simulation; any
+    other value, in the soil or the setup, is simulated."""
+    from moonraker_mj.diagnose import TraverseProblem
+    from moonraker_mj.parameters import load_soil
+    from moonraker_mj.synth import synth_traverse
+    from moonraker_mj.variants import soil_variant
+
+    path = synth_traverse(tmp_path / "t", seed=1, duration=3.0, runs=((10.0, 0.0, 0.03), (20.0, 10.0, 0.06)))
+    problem = TraverseProblem(load_traverse(path))
+    first = problem.predict(problem.soil)
+    assert problem.simulated_runs == 2
+    again = problem.predict(load_soil(problem.soil.name))  # the same values, loaded anew
+    assert problem.simulated_runs == 2
+    assert all(np.array_equal(a[k], b[k]) for a, b in zip(first, again) for k in ("x", "y", "yaw"))
+    other = problem.predict(soil_variant(problem.soil, {"c": problem.soil.values.c + 100.0}))
+    shifted = problem.predict(problem.soil, {"slope_offset": 0.01})
+    assert problem.simulated_runs == 6
+    assert not np.array_equal(other[1]["y"], first[1]["y"]) and not np.array_equal(shifted[1]["y"], first[1]["y"])
+    fresh = TraverseProblem(load_traverse(path)).predict(problem.soil)  # bit-identical to a new simulation
+    assert all(np.array_equal(a[k], b[k]) for a, b in zip(first, fresh) for k in ("x", "y", "yaw"))
+
+
 def test_logged_wheel_rates_explain_a_wheel_speed_bias(tmp_path):
     """Wheels turning 15 % slower than commanded: without the logged rates the base model is far
     off the trajectories; with them (synth --wheel-rates) it replays the real rates and is within
