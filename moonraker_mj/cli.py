@@ -491,7 +491,7 @@ def cmd_diagnose(args) -> int:
 
 
 def cmd_synth(args) -> int:
-    from .synth import default_magnitude, synth_one_wheel, synth_traverse
+    from .synth import SLIP_ANGLES_DEG, default_magnitude, synth_one_wheel, synth_traverse
 
     if args.magnitude is not None and args.effect in (None, "none"):
         raise MoonrakerError("--magnitude: the data without an effect (--effect none) has no magnitude")
@@ -501,11 +501,15 @@ def cmd_synth(args) -> int:
     if args.kind == "one-wheel":
         if args.wheel_rates:
             raise MoonrakerError("--wheel-rates applies to traverse data (--kind traverse)")
+        angles = _float_list("--slip-angles", args.slip_angles) if args.slip_angles else SLIP_ANGLES_DEG
         path = synth_one_wheel(args.out, effect=args.effect, magnitude=mag, soil=args.soil,
-                               wheel=args.wheel or "pfm2-smooth", seed=args.seed, noise=args.noise)
+                               wheel=args.wheel or "pfm2-smooth", seed=args.seed, noise=args.noise,
+                               slip_angles_deg=angles)
     else:
         if args.wheel:
             raise MoonrakerError("--wheel applies to one-wheel data; a traverse uses the rover's wheels")
+        if args.slip_angles:
+            raise MoonrakerError("--slip-angles applies to one-wheel data; a traverse's slip angles follow from its runs")
         path = synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed,
                               wheel_rates=args.wheel_rates)
     print(json.dumps({"path": str(path), "kind": args.kind}) if args.json else f"wrote {path}")
@@ -701,6 +705,8 @@ def build_parser() -> argparse.ArgumentParser:
     sy.add_argument("--wheel-rates", action="store_true",
                     help="traverses: also write the wheel rates as encoders log them (omega_<i>_rad_s)")
     sy.add_argument("--noise", type=float, default=0.02, help="force noise as a fraction of the load")
+    sy.add_argument("--slip-angles", default=None,
+                    help="one-wheel: the test plan's slip angles in degrees, e.g. 0,15,30,45,60 (default 0,8,16,30)")
     sy.add_argument("--out", required=True, help="NAME (one-wheel: writes NAME.csv, NAME.toml) or a folder")
     sy.add_argument("--json", action="store_true")
     sy.set_defaults(func=cmd_synth)

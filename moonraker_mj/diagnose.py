@@ -50,9 +50,12 @@ from .variants import SCALES, soil_variant, wheel_with_radius
 DELTA_BIC_SIGNIFICANT = 10.0
 DELTA_BIC_CONFOUNDED = 6.0
 # a traverse's screening fit of each single cause (a simulation of every run per evaluation) stops
-# once a step lowers χ² by less than 0.2 %: about 1 in χ² at the noise level, a sixth of the
-# ΔBIC that makes two causes confounded; the leading screened fits are refitted to convergence
+# once a step lowers χ² by less than 0.2 % (about 4 at the noise level of four 30 s runs, 1800
+# residuals); the leading screened fits, and every one within SCREEN_REFIT_BIC of the best, are
+# refitted to convergence, so that a cause confounded with the best (ΔBIC < 6) is not missed for
+# an unconverged screen
 SCREEN_FTOL = 2e-3
+SCREEN_REFIT_BIC = 30.0
 
 
 # a bearing ratio (load carried at the measured sinkage / measured load) inside this band is
@@ -69,7 +72,7 @@ def within_noise(chi2, dof) -> bool:
 
 
 MAX_CAUSES = 3
-MAX_CAUSES_CLI = 8  # the most causes `moonraker diagnose --max-causes` and cmu_report.py combine (run time)
+MAX_CAUSES_CLI = 10  # the most causes `moonraker diagnose --max-causes` and cmu_report.py combine (run time)
 MAX_BEAM = 8        # the most cause sets of each size the forward search keeps (`--beam`)
 DEG = math.pi / 180.0
 FAR_OFF = 50.0                  # the residual (in σ) of a sample the simulation did not reach
@@ -135,6 +138,9 @@ CATALOGUE = {c.name: c for c in (
     Cause("skid_sinkage", "skid sinkage: exponent n + n_w w, w = 1 − rω/|v| the sliding share: a braked or locked "
           "wheel sinks deeper than a driven one at the same |slip| (a separate skid coefficient, as in Pavlov & "
           "Johnson's model; empirical, CMU data)", (Param("n_w", "1", -1.0, 3.0),), "soil"),
+    Cause("side_wall_relief", "side-wall relief: a driven rim carries the soil beside it back, and the side wall's "
+          "longitudinal part fades as exp(−k_r u), u = (rω − v_x)/|v| the rim's forward slip speed over the travel "
+          "speed (empirical, CMU data)", (Param("side_wall_relief", "1", 0.0, 10.0),), "soil", ("one_wheel",)),
     Cause("rover_weight", "rover mass (all masses and inertias), as a factor",
           (Param("mass_scale", "1", 0.5, 1.6),), "rover", ("traverse",)),
     Cause("slope_offset", "slope different from the recorded one",
@@ -155,6 +161,7 @@ def base_value(pname, soil: ParameterSet, run_defaults=None):
     direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "n_beta_s": v.n_beta_s, "n_w": v.n_w,
               "delta": v.rim_friction_angle, "kappa": v.kappa, "a0": v.a0, "a1": v.a1,
               "bulldozing_scale": v.bulldozing_scale, "front_wall_scale": v.front_wall_scale,
+              "side_wall_relief": v.side_wall_relief,
               "grouser_scale": v.grouser_scale, "k_speed": v.k_speed}
     if pname in direct:
         return float(direct[pname])
@@ -443,7 +450,7 @@ class OneWheelProblem:
             return self.data.wheel.values.grouser_count > 0
         if cause.name == "speed_dependence":
             return self.data.speed is not None and np.ptp(np.log(np.maximum(self.data.speed, 1e-6))) > 0.3
-        return True
+        return _has_range(cause, self.soil, self.data.wheel)
 
     def bins(self, pred):
         """Where the residuals sit: by slip, |slip angle|, load, wheel state (locked, braked,
@@ -821,7 +828,7 @@ class TraverseProblem:
         if cause.name == "speed_dependence":
             speeds = {r.speed or r.wheel_rate for r in self.data.runs}
             return len(speeds) > 1
-        return "traverse" in cause.applies
+        return "traverse" in cause.applies and _has_range(cause, self.soil)
 
     def bins(self, pred):
         """Where the residuals sit: per run (slope, heading) the RMS of x, y [m] and yaw [deg],
@@ -930,6 +937,12 @@ def param_range(p: Param, soil: ParameterSet, wheel: ParameterSet | None = None)
             # a hair inside, so that an open field bound is not reached either
             lo, hi = max(lo, a * (1 + 1e-9) if a > 0 else a), min(hi, b * (1 - 1e-9) if b > 0 else b)
     return lo, hi
+
+
+def _has_range(cause: Cause, soil: ParameterSet, wheel: ParameterSet | None = None) -> bool:
+    """Whether every parameter of ``cause`` has room to move for this soil (and wheel): the rim's
+    friction angle has none on a soil with φ at or below its 5° floor."""
+    return all(a < b for a, b in (param_range(p, soil, wheel) for p in cause.params))
 
 
 def _to_u(p: Param, x):
@@ -1133,8 +1146,9 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         singles.append(f)
         say(f"  [{i}/{len(causes)}] {c.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
     singles.sort(key=lambda f: f.bic)
-    if screen:  # the leading screened fits (every single a path may start from) refitted to convergence
-        n_lead = max(3, beam)
+    if screen:  # the leading screened fits (every single a path may start from, and any near the best)
+        # refitted to convergence
+        n_lead = max(3, beam, sum(f.bic - singles[0].bic < SCREEN_REFIT_BIC for f in singles))
         lead = [fit_causes(problem, list(f.causes), start=f.values, max_nfev=40) for f in singles[:n_lead]]
         singles = sorted(lead + singles[n_lead:], key=lambda f: f.bic)
     best = singles[0]
@@ -1415,6 +1429,7 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
                     cfg = dataclasses.replace(cfg, slope_deg=slope, heading_deg=heading, duration=30.0)
                     preds.append(simulate(cfg, table=problem._table(soil, run.get("mass_scale", 1.0)))
                                  .summary["side_slip_m"])
+                    problem.simulated_runs += 1
                 diff = abs(preds[0] - preds[1]) / problem.sig_pos
                 if best is None or diff > best["difference_sigma"]:
                     best = {"measure": "side slip of a 30 s traverse", "slope_deg": slope, "heading_deg": heading,

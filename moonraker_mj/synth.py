@@ -65,16 +65,28 @@ def _truth(soil_name, effect, magnitude, *, kind, wheel=None):
     return apply_causes(soil, [cause], values)
 
 
+SLIP_ANGLES_DEG = (0.0, 8.0, 16.0, 30.0)  # the default plan's slip angles
+
+
 def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="pfm2-smooth", seed=0,
-                    noise=0.02, sinkage_noise=5e-4, load=16.985) -> Path:
-    """Write ``out.csv`` + ``out.toml``: 8 slips × 4 slip angles × 3 loads, two travel speeds."""
+                    noise=0.02, sinkage_noise=5e-4, load=16.985, slip_angles_deg=SLIP_ANGLES_DEG) -> Path:
+    """Write ``out.csv`` + ``out.toml``: 8 slips × the slip angles (default 0, 8, 16, 30°) × 3
+    loads, two travel speeds."""
     check_range("--noise", noise, 0.0, 0.5)
     check_range("sinkage_noise", sinkage_noise, 0.0, 0.05, unit="m")
+    try:
+        angles = np.atleast_1d(np.asarray(slip_angles_deg, dtype=float))
+    except (TypeError, ValueError):
+        raise MoonrakerError(f"--slip-angles {slip_angles_deg!r}: give numbers in degrees") from None
+    if not 1 <= angles.size <= 12 or len(np.unique(angles)) != angles.size:
+        raise MoonrakerError(f"--slip-angles {', '.join(f'{a:g}' for a in angles)}: give 1 to 12 different angles")
+    for a in angles:
+        check_range("--slip-angles", a, 0.0, 85.0, unit="deg")
     rng = np.random.default_rng(seed)
     soil_t, run_t = _truth(soil, effect, magnitude, kind="one_wheel", wheel=wheel)
     w = load_wheel(wheel)
     s = np.array([-0.5, -0.2, 0.0, 0.1, 0.2, 0.35, 0.5, 0.7])
-    b = np.radians([0.0, 8.0, 16.0, 30.0])
+    b = np.radians(np.sort(angles))
     L = np.array([0.5, 1.0, 1.6]) * load
     S, B, W = (x.ravel() for x in np.meshgrid(s, b, L, indexing="ij"))
     V = np.where(np.arange(S.size) % 2 == 0, 0.02, 0.08)  # travel speeds [m/s]
@@ -174,7 +186,7 @@ def synth_traverse(out_dir, *, effect=None, magnitude=0.0, soil="toyoura", rover
 def default_magnitude(effect):
     """A clearly detectable but realistic magnitude per effect (display units)."""
     return {"cohesion": 800.0, "friction_angle": 33.0, "pressure_sinkage_modulus": 0.4, "sinkage_exponent": 1.45,
-            "slip_sinkage": 0.6, "slip_angle_sinkage": 2.8, "sliding_sinkage": 2.7, "skid_sinkage": 1.2, "rim_friction": 28.0, "skid_bulldozing": 12.0, "shear_modulus": 2.5, "rear_ratio": 0.9, "max_stress_angle": (0.25, 0.3),
+            "slip_sinkage": 0.6, "slip_angle_sinkage": 2.8, "sliding_sinkage": 2.7, "skid_sinkage": 1.2, "rim_friction": 28.0, "skid_bulldozing": 12.0, "side_wall_relief": 5.0, "shear_modulus": 2.5, "rear_ratio": 0.9, "max_stress_angle": (0.25, 0.3),
             "side_force_scale": 3.0, "grouser_effectiveness": 0.5, "speed_dependence": 0.2,
             "wheel_radius": 0.8, "rover_weight": 0.8, "slope_offset": 2.0, "heading_offset": 3.0, "wheel_speed_bias": 0.9,
             "fx_offset": 1.5, "sinkage_offset": 0.004}.get(effect, 0.0)

@@ -120,6 +120,9 @@ class SoilParameters:
     front_wall_scale: float = _f("", "1", "skid bulldozing: scale of the Rankine passive force of the rim's front "
                                  "face, mobilised by the sliding share (empirical, CMU data; default 0: off)",
                                  0.0, 20.0, required=False)
+    side_wall_relief: float = _f("k_r", "1", "side-wall relief: the side wall's longitudinal part × exp(−k_r u), u = "
+                                 "(rω − v_x)/|v| > 0 the rim's forward slip speed over the travel speed (empirical, "
+                                 "CMU data; default 0: off)", 0.0, 50.0, required=False)
     grouser_scale: float = _f("", "1", "grouser effectiveness, scale of the grouser forces (default 1)", 0.0, 10.0, required=False)
     k_speed: float = _f("k_v", "1", "lateral rate sensitivity: Fy × (1 + k_v ln(v/v_ref)) (default 0)", -1.0, 1.0, required=False)
     v_ref: float = _f("v_ref", "m/s", "reference speed of k_v (default 0.03 m/s)", 1e-4, 10.0, required=False)
@@ -140,7 +143,8 @@ class SoilParameters:
             object.__setattr__(self, "beta_clip", 90 * DEG)
         if self.X_c is None:
             object.__setattr__(self, "X_c", math.pi / 4 - self.phi / 2)
-        for k, default in (("n1", 0.0), ("n_beta", 0.0), ("n_beta_s", 0.0), ("n_w", 0.0), ("bulldozing_scale", 1.0), ("front_wall_scale", 0.0), ("grouser_scale", 1.0),
+        for k, default in (("n1", 0.0), ("n_beta", 0.0), ("n_beta_s", 0.0), ("n_w", 0.0), ("bulldozing_scale", 1.0), ("front_wall_scale", 0.0),
+                           ("side_wall_relief", 0.0), ("grouser_scale", 1.0),
                            ("k_speed", 0.0), ("v_ref", 0.03)):
             if getattr(self, k) is None:
                 object.__setattr__(self, k, default)

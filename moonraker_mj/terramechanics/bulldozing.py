@@ -102,6 +102,25 @@ def bulldozing_ishigami_code(F_s, beta):
     return -F_s * np.abs(sb) * np.cos(beta), -F_s * sb * np.abs(sb)
 
 
+def side_wall_relief(u, k_r):
+    r"""Side-wall relief of a driven rim (deriv.; empirical in its rate, CMU data): the share of
+    the side wall's longitudinal force F_bx that remains when the rim out-runs the travel,
+
+    .. math:: F_{bx}' = F_{bx}\,e^{-k_r \max(u, 0)},\qquad u = \frac{r\omega - v_x}{|v|}
+
+    with u the rim's forward slip speed over the travel speed
+    (:func:`kinematics.rim_excess_speed_ratio`) and k_r ≥ 0 (0: off, Ishigami's side wall). A
+    driven rim shears the soil under and beside it backward at its slip speed, so the soil the
+    side face pushes is carried back with it and the face meets less resistance along the heading;
+    a braked, locked or freely rolling wheel (u ≤ 0) keeps the whole wall. The lateral part, what
+    the face pushes sideways, is unchanged. Why: in the CMU smooth-wheel data a wheel whose rim
+    turns 4–10 times faster than it travels pulls 0.05–0.12 W forward at 45–75°, as much as at 0°,
+    while Ishigami's wall F_s|sin β| cos β takes 0.16–0.19 W of its pull (README, real data).
+    Returns the factor on F_bx [-].
+    """
+    return np.exp(-k_r * np.maximum(u, 0.0))
+
+
 def bulldozing_jfr07(F_s, beta, beta0):
     r"""JFR 2007 / J05 form: the full bulldozing force laterally, no longitudinal part,
     :math:`F_{by} = -F_s\tanh(\beta/\beta_0)`, where the tanh (β0 [rad]) smooths the

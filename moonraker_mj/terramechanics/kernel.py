@@ -53,6 +53,7 @@ bulldozing_jfr07 = _jit(_bd.bulldozing_jfr07)
 bulldozing_thesis_eq26 = _jit(_bd.bulldozing_thesis_eq26)
 rankine_front_wall_force = _jit(_bd.rankine_front_wall_force)
 skid_bulldozing = _jit(_bd.skid_bulldozing)
+side_wall_relief = _jit(_bd.side_wall_relief)
 sutoh_grouser_force = _jit(_gr.sutoh_grouser_force)
 sutoh_grouser_moment = _jit(_gr.sutoh_grouser_moment)
 kinematic_lengths = _jit(_km.kinematic_lengths)
@@ -65,6 +66,7 @@ over_spin_weight = _jit(_km.over_spin_weight)
 lateral_rate_factor = _jit(_km.lateral_rate_factor)
 total_slip = _jit(_km.total_slip)
 sliding_share = _jit(_km.sliding_share)
+rim_excess_speed_ratio = _jit(_km.rim_excess_speed_ratio)
 
 # option codes (strings of options.OPTIONS -> ints for the compiled code)
 CODES = {
@@ -116,6 +118,7 @@ class KernelParams(NamedTuple):
     n_w: float        # skid sinkage: n_eff += n_w w (0: off)
     fs_scale: float   # side-wall bulldozing scale (1: as modelled)
     fw_scale: float   # skid bulldozing: scale of the front wall's passive force (0: off)
+    k_relief: float   # side-wall relief: rate k_r of the x part's fade with the rim's slip speed (0: off)
     g_scale: float    # grouser effectiveness (1: as modelled)
     k_speed: float    # lateral rate sensitivity k_v (0: rate independent)
     v_ref: float      # its reference speed [m/s]
@@ -344,10 +347,14 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
         fbx, fby = bulldozing_jfr07(fs_tot, ab, P.beta0)
     elif P.bulldozing == 2:
         fbx, fby = bulldozing_thesis_eq26(fs_tot, ab)
+    if P.k_relief != 0.0:
+        # side-wall relief: the x part fades as a driven rim carries the soil back
+        fbx *= side_wall_relief(rim_excess_speed_ratio(mu, muy, P.r_e), P.k_relief)
     if P.fw_scale != 0.0:
         # skid bulldozing: the front wall a braked or locked rim pushes ahead, taken with the side
-        # wall (so its moments are the side wall's approximation, at the rim point of θm; in the
-        # over-spinning quadrant the callers' blend gives it q × its locked value)
+        # wall (so its moments are the side wall's approximation: its lateral part at the rim point
+        # of θm, no axle moment My; in the over-spinning quadrant the callers' blend gives it q ×
+        # its locked value)
         w_s = sliding_share(mu, muy, P.r_e)
         if w_s > 0.0:
             fw = P.fw_scale * rankine_front_wall_force(h, P.b, P.c, P.gamma, P.N_phi)

@@ -64,6 +64,19 @@ def sliding_share(mu, mu_y, r_e):
     return np.maximum(1.0 - r_e / np.maximum(np.sqrt(mu * mu + mu_y * mu_y), 1e-300), 0.0)
 
 
+def rim_excess_speed_ratio(mu, mu_y, r_e):
+    r"""The rim's forward slip speed over the travel speed,
+
+    .. math:: u = \frac{r\omega - v_x}{|v|} = \frac{r_e - \mu}{\sqrt{\mu^2 + \mu_y^2}}
+
+    in the kinematic lengths μ = vx/ω, μ_y = vy/ω: how fast a driven rim carries the soil under
+    and beside it backward, in units of the travel speed. u > 0 only when the rim turns faster
+    than the centre moves along the heading (s > 0 of eq 10: u = cos β s/(1 − s)); 0 at free
+    rolling straight ahead, −cos β for a locked wheel. Used by the side-wall relief submodel (deriv.).
+    """
+    return (r_e - mu) / np.maximum(np.sqrt(mu * mu + mu_y * mu_y), 1e-300)
+
+
 def over_spin_weight(v_x, r_omega):
     r"""Position in the *over-spinning* quadrant, where the rim turns forward (rω > 0) while the
     centre moves backward (vx < 0): :math:`q = |v_x| / (|v_x| + |r\omega|)` ∈ [0, 1].

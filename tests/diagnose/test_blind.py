@@ -37,6 +37,16 @@ DRAWS = {
     # the front wall of a 10–20 mm rut, mobilised by w ≤ 0.5 in the braked rows only: about 0.26 × the
     # noise per unit scale, so the scale must be ~11 to move the forces by ~3 × the noise
     "skid_bulldozing": [(11.0, 14.0)],
+    # the relief removes at most the side wall's longitudinal part of a driven wheel, a few % of the
+    # load: it is hidden in data like the CMU rig's (its sand and wheel, slip angles to 60°) from a
+    # testbed with 1 % force noise (PLANS), where it can halve the held-out error
+    "side_wall_relief": [(3.0, 8.0)],
+}
+# the test plan an effect needs to show, where it is not the default (toyoura, pfm2-smooth, 0–30°, 2 %)
+PLANS = {
+    "grouser_effectiveness": {"wheel": "pfm2"},
+    "side_wall_relief": {"soil": "cmu-lab-sand", "wheel": "cmu-k10-smooth", "slip_angles_deg": (0, 15, 30, 45, 60),
+                         "noise": 0.01},
 }
 ONE_WHEEL = [c for c in CATALOGUE.values() if "one_wheel" in c.applies]
 
@@ -71,14 +81,14 @@ def test_every_cause_has_a_default_magnitude_that_changes_something():
 
 @pytest.mark.parametrize("effect, magnitude", _cases())
 def test_hidden_effect_found_measured_and_fixed(tmp_path, effect, magnitude):
-    wheel = "pfm2" if effect == "grouser_effectiveness" else "pfm2-smooth"
-    path = synth_one_wheel(tmp_path / "data", effect=effect, magnitude=magnitude, wheel=wheel, seed=7)
+    plan = {"soil": "toyoura", "wheel": "pfm2-smooth", **PLANS.get(effect, {})}
+    path = synth_one_wheel(tmp_path / "data", effect=effect, magnitude=magnitude, seed=7, **plan)
     text = path.read_text() + path.with_suffix(".toml").read_text()
     assert effect not in text  # nothing in the files names the effect
     res = diagnose(path, write_set=False)
     assert res["cause"] == effect, (res["verdict"], [c["name"] for c in res["candidates"][:3]])
     cand = res["candidates"][0]
-    soil = load_soil("toyoura")
+    soil = load_soil(plan["soil"])
     for p, truth in zip(CATALOGUE[effect].params, np.atleast_1d(magnitude)):
         got, se = cand["params"][p.name], cand["stderr"][p.name]
         size = abs(truth - base_value(p.name, soil) * p.display)

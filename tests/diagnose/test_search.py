@@ -194,3 +194,17 @@ def test_diagnose_with_the_floor_reports_it(tmp_path, capsys):
     trav = synth_traverse(tmp_path / "t", effect="none", seed=1, runs=((10.0, 0.0, 0.03),), duration=2.0)
     assert main(["diagnose", str(trav), "--floor", "--no-write", "--quiet"]) == 2
     assert "for one-wheel data" in capsys.readouterr().err
+
+
+def test_a_cause_without_room_on_the_soil_is_not_offered():
+    """The rim's friction angle may range over [5°, φ]: on a soil with φ at or below 5° it has no
+    room, and fitting it would report a value the data cannot set (± 0)."""
+    import math
+
+    from moonraker_mj.diagnose import _has_range
+    from moonraker_mj.variants import soil_variant
+
+    soil = load_soil("toyoura")
+    assert _has_range(CATALOGUE["rim_friction"], soil)
+    assert not _has_range(CATALOGUE["rim_friction"], soil_variant(soil, {"phi": math.radians(4.0)}))
+    assert _has_range(CATALOGUE["cohesion"], soil_variant(soil, {"phi": math.radians(4.0)}))

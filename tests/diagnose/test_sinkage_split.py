@@ -1,6 +1,8 @@
 """The sinkage split: the model at the measured sinkage tells a wrong pressure–sinkage law from
 wrong force laws."""
 
+import math
+
 import pytest
 
 from moonraker_mj.diagnose import BEARING_OK, OneWheelProblem
@@ -50,7 +52,7 @@ def test_data_the_model_explains_blames_no_law(tmp_path):
 
 
 
-def _side_wall_data(tmp_path, scale, noise=0.005, seed=4, options=None):
+def _side_wall_data(tmp_path, scale, noise=0.005, seed=4, options=None, soil=None):
     """One-wheel data of the CMU wheel on cmu-lab-sand with the side wall × ``scale``, at slip
     angles where it is large (synth's plan stops at 30°, where it is within the noise)."""
     import numpy as np
@@ -60,7 +62,7 @@ def _side_wall_data(tmp_path, scale, noise=0.005, seed=4, options=None):
 
     p0 = OneWheelProblem(load_one_wheel(synth_one_wheel(tmp_path / "ref", effect="none", soil="cmu-lab-sand",
                                                         wheel="cmu-k10-smooth", load=20.0)))
-    model = WheelSoilModel(soil_variant(p0.soil, {"bulldozing_scale": scale}), "cmu-k10-smooth",
+    model = WheelSoilModel(soil_variant(p0.soil, {"bulldozing_scale": scale, **(soil or {})}), "cmu-k10-smooth",
                            {**p0.options, **(options or {})})
     S, B = (x.ravel() for x in np.meshgrid([-0.5, -0.2, 0.1, 0.3, 0.5, 0.8], np.radians([0, 30, 45, 60, 75])))
     W = np.full(S.size, 20.0)
@@ -97,6 +99,24 @@ def test_the_force_split_finds_a_side_wall_of_another_size(tmp_path, scale):
         for k in ("shear_factor", "side_wall_factor"):
             assert (r[k] is None) == (r[k + "_se"] is None)
             assert r[k + "_se"] is None or r[k + "_se"] <= 0.25
+
+
+def test_the_force_split_holds_the_front_wall_as_modelled(tmp_path):
+    """Data with the front wall of skid bulldozing and a side wall × 3: split with the front wall
+    in the model, the side wall is still read as 3 and the shear as right, and the front wall's
+    part is there only where the rim turns slower than the wheel travels."""
+    from moonraker_mj.variants import soil_variant
+
+    p = OneWheelProblem(_side_wall_data(tmp_path, 3.0, soil={"front_wall_scale": 1.0}))
+    rows = p.force_split(soil_variant(p.soil, {"front_wall_scale": 1.0}))["rows"]
+    b, n_b = _median(rows, "side_wall_factor")
+    mu, _ = _median(rows, "shear_factor")
+    assert n_b >= 10 and b == pytest.approx(3.0, rel=0.1) and mu == pytest.approx(1.0, abs=0.05)
+    for r in rows:  # the sliding share w = 1 − rω/|v|: the wall is there only where the rim lags the travel
+        c, s = math.cos(math.radians(r["slip_angle_deg"])), r["slip"]
+        w = max(0.0, 1.0 - (c * (1.0 + s) if s < 0 else c / (1.0 - s)))
+        f = r["parts_N"]["Fx_front_wall"]
+        assert (f == 0.0) if w == 0.0 else (f < 0.0), (s, r["slip_angle_deg"], f)
 
 
 def test_the_force_split_finds_weaker_shear(tmp_path):

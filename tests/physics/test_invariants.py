@@ -334,9 +334,48 @@ def test_skid_bulldozing_acts_on_the_sliding_wheel_against_its_travel():
         a, b = m0.at_velocity(*vel, h=h)[0], m1.at_velocity(*vel, h=h)[0]
         dF = np.array([float(b.Fx - a.Fx), float(b.Fy - a.Fy)])
         assert dF == pytest.approx(-Fw * np.array(vel[:2]) / speed, rel=1e-6), (vel, dF)
-        assert float(b.My) == pytest.approx(float(a.My), rel=1e-12, abs=1e-12)  # normal to the rim: no axle moment
+        # no axle moment: the wall is bookkept as the side wall is, its lateral part at the rim point of
+        # θm (Mx, Mz) and no torque about the axle (a simplification; a horizontal force applied below
+        # the axle would add one)
+        assert float(b.My) == pytest.approx(float(a.My), rel=1e-12, abs=1e-12)
     with pytest.raises(MoonrakerError, match="front_wall_scale"):
         soil_variant(base, {"front_wall_scale": -1.0})
+
+
+def test_side_wall_relief_fades_only_the_driven_wheels_longitudinal_side_wall():
+    """The relief multiplies the side wall's x part, −F_s|sin β| cos β, by exp(−k_r u) with
+    u = cos β s/(1 − s) for a driven wheel, written out here; a braked, locked or freely rolling
+    wheel (u ≤ 0) and every other output are untouched. Fx stays even in β, and a wheel driven
+    backward gets the mirrored change."""
+    from moonraker_mj.variants import soil_variant
+
+    base = load_soil("toyoura")
+    k = 1.5
+    m0 = WheelSoilModel(base, "pfm2-smooth")
+    m1 = WheelSoilModel(soil_variant(base, {"side_wall_relief": k}), "pfm2-smooth")
+    h = 0.02
+    same = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+    for s, beta in ((0.0, 30.0), (-0.4, 30.0), (-1.0, 45.0), (0.6, 0.0)):  # u ≤ 0, or no side wall at β = 0
+        a, b = m0.at_sinkage(s, math.radians(beta), h), m1.at_sinkage(s, math.radians(beta), h)
+        assert all(float(getattr(b, o)) == pytest.approx(float(getattr(a, o)), rel=1e-12, abs=1e-12) for o in same)
+    for s, beta in ((0.2, 15.0), (0.5, 30.0), (0.9, 60.0)):
+        bt = math.radians(beta)
+        a, b = m0.at_sinkage(s, bt, h), m1.at_sinkage(s, bt, h)
+        Fbx = -float(a.Fs) * math.sin(bt) * math.cos(bt)
+        u = math.cos(bt) * s / (1.0 - s)
+        assert float(b.Fx - a.Fx) == pytest.approx(Fbx * (math.exp(-k * u) - 1.0), rel=1e-6)
+        assert float(b.Fx - a.Fx) > 0.0  # less drag
+        for o in ("Fy", "Fz", "Mx", "My", "Mz"):
+            assert float(getattr(b, o)) == pytest.approx(float(getattr(a, o)), rel=1e-12, abs=1e-12), o
+        am, bm = m0.at_sinkage(s, -bt, h), m1.at_sinkage(s, -bt, h)
+        assert float(bm.Fx - am.Fx) == pytest.approx(float(b.Fx - a.Fx), rel=1e-9)
+    # velocity form: driven forward and the same wheel driven backward
+    vx, vy, om = 0.02 * math.cos(math.radians(30.0)), 0.02 * math.sin(math.radians(30.0)), 0.8
+    fwd = [float(m.at_velocity(vx, vy, om, h=h)[0].Fx) for m in (m0, m1)]
+    back = [float(m.at_velocity(-vx, vy, -om, h=h)[0].Fx) for m in (m0, m1)]
+    assert fwd[1] - fwd[0] > 0.0 and back[1] - back[0] == pytest.approx(-(fwd[1] - fwd[0]), rel=1e-9)
+    with pytest.raises(MoonrakerError, match="side_wall_relief"):
+        soil_variant(base, {"side_wall_relief": -1.0})
 
 
 def test_buried_side_wall_force_grows_with_sinkage():

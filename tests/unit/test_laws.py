@@ -206,6 +206,20 @@ def test_sliding_share():
     assert 0.0 <= km.sliding_share(1e30 * r_e, 1e30 * r_e, r_e) <= 1.0
 
 
+def test_rim_excess_speed_ratio_and_side_wall_relief():
+    r_e = 0.1
+    b = math.radians(40.0)
+    s = np.array([-1.0, -0.5, 0.0, 0.5, 0.8])
+    mu, muy = km.kinematic_lengths(s, b, r_e)
+    u = km.rim_excess_speed_ratio(mu, muy, r_e)
+    # driven: (rω − vx)/|v| = cos β s/(1 − s); free rolling 0; braked negative, locked −cos β
+    assert np.allclose(u[2:], math.cos(b) * s[2:] / (1.0 - s[2:]))
+    assert u[1] < 0.0 and u[0] == pytest.approx(-math.cos(b), rel=1e-6)
+    assert np.allclose(bd.side_wall_relief(u, 2.0), np.where(u > 0, np.exp(-2.0 * np.maximum(u, 0)), 1.0))
+    assert np.all(bd.side_wall_relief(u, 0.0) == 1.0)
+    assert bd.side_wall_relief(np.inf, 1.0) == 0.0  # spinning in place: none of the x part is left
+
+
 def test_rolling_and_sliding_travel_shares():
     b = np.radians([0.0, 60.0, 90.0])
     assert np.allclose(ps.rolling_travel_share(b, 0.0), [0.0, 0.25, 1.0])
