@@ -1034,10 +1034,14 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
     except np.linalg.LinAlgError:  # pragma: no cover
         cov_z = np.full((k, k), np.nan)
     vals = values_of(sol.x)
+    # a parameter that moves no residual at the optimum (the rim's δ above a fitted φ, where the
+    # rim acts as the soil) is undetermined: an infinite standard error (null in JSON), not the 0
+    # the pseudo-inverse gives it
+    moves = np.any(J != 0.0, axis=0)
     se = {}
     for i, p in enumerate(params):
         d = span[i] * (vals[p.name] if p.log else 1.0)  # dx/dz
-        se[p.name] = float(abs(d) * math.sqrt(max(cov_z[i, i], 0.0)))
+        se[p.name] = float(abs(d) * math.sqrt(max(cov_z[i, i], 0.0))) if moves[i] else math.inf
     sd = np.sqrt(np.maximum(np.diag(cov_z), 1e-300))
     corr = (cov_z / np.outer(sd, sd)).tolist() if k > 1 else []
     at_bound = [p.name for p, zi in zip(params, sol.x) if min(zi, 1 - zi) < 1e-6]
@@ -1502,9 +1506,10 @@ def _soil_covariance(fit: Fit) -> dict:
     :mod:`moonraker_mj.variants` knows them), for ``moonraker uncertainty --soil FITTED
     --covariance``: about the *fitted* set, so a scale (k_scale, kshear_scale, already applied
     in that set) has mean 1 and a relative standard error. A parameter the fit left on a bound
-    has no meaningful linearised error: it is left out (listed under ``fixed_at_bound``)."""
+    has no meaningful linearised error: it is left out (listed under ``fixed_at_bound``), as is
+    one the data does not determine (an infinite standard error, listed under ``undetermined``)."""
     soil_params = [p.name for c in fit.causes if c.target == "soil" for p in c.params]
-    names = [n for n in soil_params if n not in fit.at_bound]
+    names = [n for n in soil_params if n not in fit.at_bound and math.isfinite(fit.stderr[n])]
     all_names = [p.name for c in fit.causes for p in c.params]
     idx = [all_names.index(n) for n in names]
     rel = np.array([fit.values[n] if n in SCALES else 1.0 for n in names])
@@ -1513,7 +1518,8 @@ def _soil_covariance(fit: Fit) -> dict:
     C = corr[np.ix_(idx, idx)] * np.outer(se, se)
     mean = [1.0 if n in SCALES else fit.values[n] for n in names]
     return {"names": names, "mean": mean, "covariance": C.tolist(),
-            "fixed_at_bound": [n for n in soil_params if n in fit.at_bound]}
+            "fixed_at_bound": [n for n in soil_params if n in fit.at_bound],
+            "undetermined": [n for n in soil_params if n not in fit.at_bound and not math.isfinite(fit.stderr[n])]}
 
 
 def _data_hash(data) -> str:

@@ -208,3 +208,25 @@ def test_a_cause_without_room_on_the_soil_is_not_offered():
     assert _has_range(CATALOGUE["rim_friction"], soil)
     assert not _has_range(CATALOGUE["rim_friction"], soil_variant(soil, {"phi": math.radians(4.0)}))
     assert _has_range(CATALOGUE["cohesion"], soil_variant(soil, {"phi": math.radians(4.0)}))
+
+
+def test_a_parameter_the_data_cannot_set_has_no_finite_standard_error(tmp_path):
+    """Fitted with the friction angle below it, the rim's δ acts as φ and moves nothing: its
+    standard error is infinite (null in JSON), not the pseudo-inverse's 0, and it stays out of the
+    covariance of the fitted set."""
+    import math
+
+    from moonraker_mj.diagnose import OneWheelProblem, _soil_covariance
+    from moonraker_mj.measured import load_one_wheel
+    from moonraker_mj.synth import synth_one_wheel
+
+    p = OneWheelProblem(load_one_wheel(synth_one_wheel(tmp_path / "d", effect="friction_angle", magnitude=30.0,
+                                                       seed=2)))
+    f = fit_causes(p, [CATALOGUE["friction_angle"], CATALOGUE["rim_friction"]],
+                   start={"phi": math.radians(30.0), "delta": math.radians(36.0)})
+    assert f.values["phi"] < f.values["delta"]
+    assert math.isfinite(f.stderr["phi"]) and f.stderr["phi"] > 0 and f.stderr["delta"] == math.inf
+    cov = _soil_covariance(f)
+    assert cov["names"] == ["phi"] and cov["undetermined"] == ["delta"]
+    alone = fit_causes(p, [CATALOGUE["rim_friction"]])  # alone it moves the shear: a finite error
+    assert 0 < alone.stderr["delta"] < math.inf
