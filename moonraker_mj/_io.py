@@ -99,7 +99,8 @@ def jsonable(x):
 
 
 def write_json_atomic(path, obj) -> None:
-    write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
+    """``obj`` as strict JSON (NaN and infinities as null, :func:`jsonable`), written atomically."""
+    write_text_atomic(path, json.dumps(jsonable(obj), indent=2, sort_keys=False, allow_nan=False) + "\n")
 
 
 def canonical_hash(obj, n: int = 16) -> str:

@@ -501,14 +501,14 @@ def cmd_synth(args) -> int:
     if args.kind == "one-wheel":
         if args.wheel_rates:
             raise MoonrakerError("--wheel-rates applies to traverse data (--kind traverse)")
-        angles = _float_list("--slip-angles", args.slip_angles) if args.slip_angles else SLIP_ANGLES_DEG
+        angles = SLIP_ANGLES_DEG if args.slip_angles is None else _float_list("--slip-angles", args.slip_angles)
         path = synth_one_wheel(args.out, effect=args.effect, magnitude=mag, soil=args.soil,
                                wheel=args.wheel or "pfm2-smooth", seed=args.seed, noise=args.noise,
                                slip_angles_deg=angles)
     else:
         if args.wheel:
             raise MoonrakerError("--wheel applies to one-wheel data; a traverse uses the rover's wheels")
-        if args.slip_angles:
+        if args.slip_angles is not None:
             raise MoonrakerError("--slip-angles applies to one-wheel data; a traverse's slip angles follow from its runs")
         path = synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed,
                               wheel_rates=args.wheel_rates)

@@ -51,9 +51,9 @@ DELTA_BIC_SIGNIFICANT = 10.0
 DELTA_BIC_CONFOUNDED = 6.0
 # a traverse's screening fit of each single cause (a simulation of every run per evaluation) stops
 # once a step lowers χ² by less than 0.2 % (about 4 at the noise level of four 30 s runs, 1800
-# residuals); the leading screened fits, and every one within SCREEN_REFIT_BIC of the best, are
-# refitted to convergence, so that a cause confounded with the best (ΔBIC < 6) is not missed for
-# an unconverged screen
+# residuals); the leading screened fits, and where the best is significant every one within
+# SCREEN_REFIT_BIC of it, are refitted to convergence, so that a cause confounded with the best
+# (ΔBIC < 6) is not missed for an unconverged screen
 SCREEN_FTOL = 2e-3
 SCREEN_REFIT_BIC = 30.0
 
@@ -1152,7 +1152,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     singles.sort(key=lambda f: f.bic)
     if screen:  # the leading screened fits (every single a path may start from, and any near the best)
         # refitted to convergence
-        n_lead = max(3, beam, sum(f.bic - singles[0].bic < SCREEN_REFIT_BIC for f in singles))
+        near = sum(f.bic - singles[0].bic < SCREEN_REFIT_BIC for f in singles)
+        n_lead = max(3, beam, near if base.bic - singles[0].bic >= DELTA_BIC_SIGNIFICANT else 0)
         lead = [fit_causes(problem, list(f.causes), start=f.values, max_nfev=40) for f in singles[:n_lead]]
         singles = sorted(lead + singles[n_lead:], key=lambda f: f.bic)
     best = singles[0]

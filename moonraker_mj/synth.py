@@ -75,13 +75,13 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
     check_range("--noise", noise, 0.0, 0.5)
     check_range("sinkage_noise", sinkage_noise, 0.0, 0.05, unit="m")
     try:
-        angles = np.atleast_1d(np.asarray(slip_angles_deg, dtype=float))
+        angles = [float(a) for a in np.atleast_1d(np.asarray(slip_angles_deg, dtype=float))]
     except (TypeError, ValueError):
         raise MoonrakerError(f"--slip-angles {slip_angles_deg!r}: give numbers in degrees") from None
-    if not 1 <= angles.size <= 12 or len(np.unique(angles)) != angles.size:
-        raise MoonrakerError(f"--slip-angles {', '.join(f'{a:g}' for a in angles)}: give 1 to 12 different angles")
     for a in angles:
         check_range("--slip-angles", a, 0.0, 85.0, unit="deg")
+    if not 1 <= len(angles) <= 12 or len(set(angles)) != len(angles):
+        raise MoonrakerError(f"--slip-angles {', '.join(f'{a:g}' for a in angles)}: give 1 to 12 different angles")
     rng = np.random.default_rng(seed)
     soil_t, run_t = _truth(soil, effect, magnitude, kind="one_wheel", wheel=wheel)
     w = load_wheel(wheel)

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from moonraker_mj._io import check_output_dir, write_json_atomic, write_text_atomic
+from moonraker_mj._io import check_output_dir, jsonable, write_json_atomic, write_text_atomic
 from moonraker_mj.diagnose import (MAX_BEAM, MAX_CAUSES_CLI, OneWheelProblem, apply_causes, diagnose,
                                    floor_table_markdown, locked_wheel)
 from moonraker_mj.errors import MoonrakerError, check_range
@@ -273,7 +273,7 @@ def main(argv=None) -> int:
     }
     write_json_atomic(out / "cmu_summary.json", summary)
     write_text_atomic(out / "report.md", _markdown(summary))
-    print(json.dumps(summary, default=float))
+    print(json.dumps(jsonable(summary), allow_nan=False))
     return 0
 
 

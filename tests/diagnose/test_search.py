@@ -230,3 +230,19 @@ def test_a_parameter_the_data_cannot_set_has_no_finite_standard_error(tmp_path):
     assert cov["names"] == ["phi"] and cov["undetermined"] == ["delta"]
     alone = fit_causes(p, [CATALOGUE["rim_friction"]])  # alone it moves the shear: a finite error
     assert 0 < alone.stderr["delta"] < math.inf
+
+
+def test_a_report_with_an_undetermined_parameter_is_strict_json(tmp_path):
+    """At β = 0 alone the slip-angle and side-wall causes move nothing (infinite standard
+    errors): the report's diagnosis.json must still be strict JSON, with null for them."""
+    import json
+
+    from moonraker_mj.synth import synth_one_wheel
+
+    path = synth_one_wheel(tmp_path / "b0", effect="friction_angle", magnitude=33.0, slip_angles_deg=(0.0,))
+    res = diagnose(path, write_set=False, report_dir=tmp_path / "rep")
+    text = (tmp_path / "rep" / "diagnosis.json").read_text()
+    data = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c} in diagnosis.json"))
+    side = {c["name"]: c for c in data["candidates"]}["side_wall_relief"]
+    assert side["stderr"]["side_wall_relief"] is None
+    assert res["candidates"][0]["stderr"] == data["candidates"][0]["stderr"]  # the finite ones as they were
