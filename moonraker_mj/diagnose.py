@@ -76,6 +76,7 @@ MAX_CAUSES_CLI = 10  # the most causes `moonraker diagnose --max-causes` and cmu
 MAX_BEAM = 8        # the most cause sets of each size the forward search keeps (`--beam`)
 DEG = math.pi / 180.0
 FAR_OFF = 50.0                  # the residual (in σ) of a sample the simulation did not reach
+PREDICTIONS_KEPT = 48           # traverse predictions a problem keeps for reuse (the most recent)
 CHANNELS = ("x", "y", "yaw")    # a traverse's residual channels, in the order of its residuals
 
 
@@ -695,7 +696,7 @@ class TraverseProblem:
             return list(self._predictions[key])
         out = self._simulate(soil, run)
         self._predictions[key] = out
-        while len(self._predictions) > 48:
+        while len(self._predictions) > PREDICTIONS_KEPT:
             self._predictions.pop(next(iter(self._predictions)))
         return list(out)
 
@@ -1510,7 +1511,9 @@ def _soil_covariance(fit: Fit) -> dict:
     has no meaningful linearised error: it is left out (listed under ``fixed_at_bound``), as is
     one the data does not determine (an infinite standard error, listed under ``undetermined``)."""
     soil_params = [p.name for c in fit.causes if c.target == "soil" for p in c.params]
-    names = [n for n in soil_params if n not in fit.at_bound and math.isfinite(fit.stderr[n])]
+    fixed = [n for n in soil_params if n in fit.at_bound]
+    undetermined = [n for n in soil_params if n not in fixed and not math.isfinite(fit.stderr[n])]
+    names = [n for n in soil_params if n not in fixed and n not in undetermined]
     all_names = [p.name for c in fit.causes for p in c.params]
     idx = [all_names.index(n) for n in names]
     rel = np.array([fit.values[n] if n in SCALES else 1.0 for n in names])
@@ -1518,9 +1521,8 @@ def _soil_covariance(fit: Fit) -> dict:
     corr = np.asarray(fit.correlation, float) if fit.correlation else np.eye(len(all_names))
     C = corr[np.ix_(idx, idx)] * np.outer(se, se)
     mean = [1.0 if n in SCALES else fit.values[n] for n in names]
-    return {"names": names, "mean": mean, "covariance": C.tolist(),
-            "fixed_at_bound": [n for n in soil_params if n in fit.at_bound],
-            "undetermined": [n for n in soil_params if n not in fit.at_bound and not math.isfinite(fit.stderr[n])]}
+    return {"names": names, "mean": mean, "covariance": C.tolist(), "fixed_at_bound": fixed,
+            "undetermined": undetermined}
 
 
 def _data_hash(data) -> str:

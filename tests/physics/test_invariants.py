@@ -365,7 +365,7 @@ def test_side_wall_relief_fades_only_the_driven_wheels_longitudinal_side_wall():
         u = math.cos(bt) * s / (1.0 - s)
         assert float(b.Fx - a.Fx) == pytest.approx(Fbx * (math.exp(-k * u) - 1.0), rel=1e-6)
         assert float(b.Fx - a.Fx) > 0.0  # less drag
-        for o in ("Fy", "Fz", "Mx", "My", "Mz"):
+        for o in same[1:]:  # all but Fx
             assert float(getattr(b, o)) == pytest.approx(float(getattr(a, o)), rel=1e-12, abs=1e-12), o
         am, bm = m0.at_sinkage(s, -bt, h), m1.at_sinkage(s, -bt, h)
         assert float(bm.Fx - am.Fx) == pytest.approx(float(b.Fx - a.Fx), rel=1e-9)

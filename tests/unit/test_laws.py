@@ -215,7 +215,7 @@ def test_rim_excess_speed_ratio_and_side_wall_relief():
     # driven: (rω − vx)/|v| = cos β s/(1 − s); free rolling 0; braked negative, locked −cos β
     assert np.allclose(u[2:], math.cos(b) * s[2:] / (1.0 - s[2:]))
     assert u[1] < 0.0 and u[0] == pytest.approx(-math.cos(b), rel=1e-6)
-    assert np.allclose(bd.side_wall_relief(u, 2.0), np.where(u > 0, np.exp(-2.0 * np.maximum(u, 0)), 1.0))
+    assert np.allclose(bd.side_wall_relief(u, 2.0), np.where(u > 0, np.exp(-2.0 * u), 1.0))
     assert np.all(bd.side_wall_relief(u, 0.0) == 1.0)
     assert bd.side_wall_relief(np.inf, 1.0) == 0.0  # spinning in place: none of the x part is left
 
