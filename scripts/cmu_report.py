@@ -216,6 +216,22 @@ def floor_summary(data, starts, progress=None) -> dict:
     return fl
 
 
+def interpolation_summary(data) -> dict:
+    """The model-free reference (:func:`moonraker_mj.diagnose.interpolation_reference`): each
+    slip angle predicted from the measured rows of the others at the same commanded rim speed,
+    by straight lines and by the monotone cubic, over every slip angle and up to 75°."""
+    from moonraker_mj.diagnose import INTERPOLATION_METHODS, interpolation_reference
+
+    out = {}
+    for key, d in (("all", data), ("slip_angle_le_75", _subset(data, np.degrees(data.beta) <= 75.5))):
+        out[key] = {}
+        for method in INTERPOLATION_METHODS:
+            ref = interpolation_reference(d, d.groups["cmd_Vry_mm_s"], method)
+            ref.pop("predictions")
+            out[key][method] = ref
+    return out
+
+
 def _pass_summary(res, held_out) -> dict:
     return {"verdict": res["verdict"], "causes": res["causes"], "fitted": res["fitted"],
             "baseline": res["baseline_error"], "held_out": held_out, "gain": res["gain"],
@@ -254,6 +270,7 @@ def main(argv=None) -> int:
     ho_sub_old = held_out_physical(le75, sub_old, old_law)
     starts = [r["extended_set"]["soil_path"] for r in (sub, full) if r["extended_set"]]
     floor = floor_summary(data, starts, _say)
+    reference = interpolation_summary(data)
     # the between-trial noise as the data README states it: the median SD of Fx and Fy over the load
     noise = float(np.median(np.concatenate([data.sd["Fx_N"] / data.load, data.sd["Fy_N"] / data.load])))
     summary = {
@@ -268,6 +285,7 @@ def main(argv=None) -> int:
         "slip_angle_le_75_one_minus_cos": _pass_summary(sub_old, ho_sub_old),
         "by_slip_angle": full["by_slip_angle"],
         "model_family_floor": floor,
+        "interpolation_reference": reference,
         "force_split": {k: v for k, v in force_split_summary(data, (sub["extended_set"] or {}).get(
             "soil_path", data.soil), out).items() if k != "rows"},
     }
@@ -349,6 +367,20 @@ def _markdown(s) -> str:
             continue
         md.append(f"\nPooled {what}: Fx/W {e['Fx_rmse_over_load']:.3f}, Fy/W {e['Fy_rmse_over_load']:.3f} "
                   f"(target {t:.3f}), sinkage {1e3 * e['sinkage_rmse_m']:.1f} mm.")
+    md += ["", "## What the data's own neighbours predict", "",
+           "A reference without a model: each slip angle predicted from the measured rows of the other "
+           "slip angles at the same commanded rim speed, interpolated over the slip angle (straight lines, "
+           "or the monotone cubic PCHIP; beyond the measured range the end pieces extended), held out as "
+           "above. A held-out error below it predicts an unseen slip angle better than the measurements "
+           "around it do.", "",
+           "| data | method | Fx/W | Fy/W | sinkage | by slip angle, Fx/W / Fy/W |", "|---|---|---|---|---|---|"]
+    for key, what in (("all", "all slip angles"), ("slip_angle_le_75", "≤ 75°")):
+        for method, ref in s["interpolation_reference"][key].items():
+            p = ref["pooled"]
+            md.append(f"| {what} | {method} | {p['Fx_rmse_over_load']:.3f} | {p['Fy_rmse_over_load']:.3f} | "
+                      f"{1e3 * p['sinkage_rmse_m']:.1f} mm | " + ", ".join(
+                          f"{g['group']:.0f}°: {g['Fx_rmse_over_load']:.3f} / {g['Fy_rmse_over_load']:.3f}"
+                          for g in ref["groups"]) + " |")
     md += ["", "Plots: `all_slip_angles/*.png`, `slip_angle_le_75/*.png`, `force_split.png`; full results in the "
            "JSON files."]
     return "\n".join(md) + "\n"

@@ -246,3 +246,41 @@ def test_a_report_with_an_undetermined_parameter_is_strict_json(tmp_path):
     side = {c["name"]: c for c in data["candidates"]}["side_wall_relief"]
     assert side["stderr"]["side_wall_relief"] is None
     assert res["candidates"][0]["stderr"] == data["candidates"][0]["stderr"]  # the finite ones as they were
+
+
+def test_the_interpolation_reference_is_exact_where_the_data_are_lines_in_the_slip_angle(tmp_path):
+    """The model-free held-out reference: outputs that are straight lines in β (per slip and
+    load) are predicted exactly by both methods, at the ends of the range too; a curved one is
+    not, and less well by straight lines than by the monotone cubic inside the range; a key
+    with one other group takes its value; a bad method or key is refused."""
+    import dataclasses
+
+    from moonraker_mj.diagnose import interpolation_reference
+    from moonraker_mj.measured import load_one_wheel
+    from moonraker_mj.synth import synth_one_wheel
+
+    d = load_one_wheel(synth_one_wheel(tmp_path / "d", effect="none", seed=1))   # 0, 8, 16, 30°
+    bd, W = np.degrees(d.beta), d.load
+    keys = np.round(d.slip, 3) * 1e4 + np.round(W, 2)
+    line = {"Fx_N": W * (0.1 + 0.01 * bd), "Fy_N": -W * 0.02 * bd, "sinkage_m": 0.01 + 1e-4 * bd}
+    for method in ("linear", "pchip"):
+        ref = interpolation_reference(dataclasses.replace(d, outputs={**d.outputs, **line}), keys, method)
+        assert ref["held_out_by"] == "slip angle" and len(ref["groups"]) == 4
+        assert ref["pooled"]["rows_not_predicted"] == 0 and ref["pooled"]["n_rows"] == len(d)
+        for k in ("Fx_rmse_over_load", "Fy_rmse_over_load", "sinkage_rmse_m"):
+            assert ref["pooled"][k] < 1e-9, (method, k)
+    curved = dataclasses.replace(d, outputs={**d.outputs, "Fy_N": -W * 0.001 * bd ** 2})
+    lin, cub = (interpolation_reference(curved, keys, m) for m in ("linear", "pchip"))
+    inner = [g for g in lin["groups"] if g["group"] in (8.0, 16.0)]
+    assert all(g["Fy_rmse_over_load"] > 0.01 for g in inner)
+    assert all(c["Fy_rmse_over_load"] < g["Fy_rmse_over_load"]
+               for g, c in zip(lin["groups"], cub["groups"]) if g["group"] in (8.0, 16.0))
+    k0 = keys[0]   # this slip and load left at 0° and 30° only: the 0° row takes the 30° value
+    keep = (keys != k0) | np.isin(np.round(bd), (0.0, 30.0))
+    ref = interpolation_reference(d.subset(keep), keys[keep], "linear")["predictions"]
+    at = {a: np.flatnonzero((keys[keep] == k0) & (np.round(bd[keep]) == a))[0] for a in (0.0, 30.0)}
+    assert ref["Fx_N"][at[0.0]] / W[keep][at[0.0]] == pytest.approx(d.outputs["Fx_N"][keep][at[30.0]] / W[keep][at[30.0]])
+    with pytest.raises(MoonrakerError, match="method 'cubic'"):
+        interpolation_reference(d, keys, "cubic")
+    with pytest.raises(MoonrakerError, match="one finite key per row"):
+        interpolation_reference(d, keys[:-1])
