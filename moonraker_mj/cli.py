@@ -484,6 +484,9 @@ def cmd_diagnose(args) -> int:
         parts = [f"{kind} set {ext[kind]} ({ext[kind + '_path']})" for kind in ("soil", "rover", "wheel") if kind in ext]
         if ext.get("calibration"):
             parts.append("calibration " + ", ".join(f"{k} = {v:.4g}" for k, v in ext["calibration"].items()))
+        if ext.get("rig"):
+            parts.append(f"rig load W0 = {ext['rig']['rig_load_N']:.4g} N, k = {1e-3 * ext['rig']['rig_stiffness']:.4g} "
+                         f"N/mm ({ext['rig_path']})")
         print("  extended: " + "; ".join(parts))
     if res.get("report"):
         print(f"  report: {res['report'].get('markdown')}")
@@ -504,12 +507,14 @@ def cmd_synth(args) -> int:
         angles = SLIP_ANGLES_DEG if args.slip_angles is None else _float_list("--slip-angles", args.slip_angles)
         path = synth_one_wheel(args.out, effect=args.effect, magnitude=mag, soil=args.soil,
                                wheel=args.wheel or "pfm2-smooth", seed=args.seed, noise=args.noise,
-                               slip_angles_deg=angles)
+                               slip_angles_deg=angles, load_noise=args.load_noise)
     else:
         if args.wheel:
             raise MoonrakerError("--wheel applies to one-wheel data; a traverse uses the rover's wheels")
         if args.slip_angles is not None:
             raise MoonrakerError("--slip-angles applies to one-wheel data; a traverse's slip angles follow from its runs")
+        if args.load_noise is not None:
+            raise MoonrakerError("--load-noise applies to one-wheel data; a traverse's loads follow from its rover")
         path = synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed,
                               wheel_rates=args.wheel_rates)
     print(json.dumps({"path": str(path), "kind": args.kind}) if args.json else f"wrote {path}")
@@ -707,6 +712,9 @@ def build_parser() -> argparse.ArgumentParser:
     sy.add_argument("--noise", type=float, default=0.02, help="force noise as a fraction of the load")
     sy.add_argument("--slip-angles", default=None,
                     help="one-wheel: the test plan's slip angles in degrees, e.g. 0,15,30,45,60 (default 0,8,16,30)")
+    sy.add_argument("--load-noise", type=float, default=None,
+                    help="one-wheel: noise of the load reading as a fraction of the load, written with its SD "
+                         "(default 0; 0.05 for --effect rig_load)")
     sy.add_argument("--out", required=True, help="NAME (one-wheel: writes NAME.csv, NAME.toml) or a folder")
     sy.add_argument("--json", action="store_true")
     sy.set_defaults(func=cmd_synth)

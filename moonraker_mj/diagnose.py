@@ -43,6 +43,7 @@ from .errors import MoonrakerError
 from .measured import OneWheelDataset, TraverseDataset, load_dataset, rate_profile
 from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
+from .terramechanics.kernel import BOGGED
 from .terramechanics.kinematics import V_EPS, kinematic_lengths, sliding_share, standstill_factor
 from .terramechanics.options import resolve_options
 from .variants import SCALES, soil_variant, wheel_with_radius
@@ -142,6 +143,12 @@ CATALOGUE = {c.name: c for c in (
     Cause("side_wall_relief", "side-wall relief: a driven rim carries the soil beside it back, and the side wall's "
           "longitudinal part fades as exp(−k_r u), u = (rω − v_x)/|v| the rim's forward slip speed over the travel "
           "speed (empirical, CMU data)", (Param("side_wall_relief", "1", 0.0, 10.0),), "soil", ("one_wheel",)),
+    Cause("rig_load", "test-rig load: the load the soil carries is the rig's, W = W0 − k h, falling with the "
+          "sinkage h (a counterweight, spring or cable taking up weight as the wheel sinks), not each row's "
+          "measured load, which becomes data with its SD: a passively loaded wheel whose load reading "
+          "scatters more than the soil feels (empirical, CMU data); for one-wheel data with the load's SD",
+          (Param("rig_load_N", "N", 0.01, 1000.0, log=True, display_unit="N"),
+           Param("rig_stiffness", "N/m", 0.0, 1.0e4, display=1e-3, display_unit="N/mm")), "setup", ("one_wheel",)),
     Cause("rover_weight", "rover mass (all masses and inertias), as a factor",
           (Param("mass_scale", "1", 0.5, 1.6),), "rover", ("traverse",)),
     Cause("slope_offset", "slope different from the recorded one",
@@ -157,7 +164,11 @@ CATALOGUE = {c.name: c for c in (
 
 # --- applying causes -------------------------------------------------------------------------
 def base_value(pname, soil: ParameterSet, run_defaults=None):
-    """The 'no change' value of a cause parameter for this soil (and run)."""
+    """The 'no change' value of a cause parameter for this soil (and run): ``run_defaults``
+    gives those that scale with the data (the rig's load at zero sinkage: the median load, as
+    :attr:`OneWheelProblem.start_values` has it)."""
+    if run_defaults and pname in run_defaults:
+        return float(run_defaults[pname])
     v = soil.values
     direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "n_beta_s": v.n_beta_s, "n_w": v.n_w,
               "delta": v.rim_friction_angle, "kappa": v.kappa, "a0": v.a0, "a1": v.a1,
@@ -166,7 +177,7 @@ def base_value(pname, soil: ParameterSet, run_defaults=None):
               "grouser_scale": v.grouser_scale, "k_speed": v.k_speed}
     if pname in direct:
         return float(direct[pname])
-    return {"slope_offset": 0.0, "heading_offset": 0.0}.get(pname, 1.0)
+    return {"slope_offset": 0.0, "heading_offset": 0.0, "rig_stiffness": 0.0}.get(pname, 1.0)
 
 
 def apply_causes(soil: ParameterSet, causes, values: dict) -> tuple[ParameterSet, dict]:
@@ -177,6 +188,82 @@ def apply_causes(soil: ParameterSet, causes, values: dict) -> tuple[ParameterSet
         for p in cause.params:
             (changes if cause.target == "soil" else run)[p.name] = float(values[p.name])
     return soil_variant(soil, changes), run
+
+
+# --- the test rig's load ----------------------------------------------------------------------
+def rig_load_law(h, W0, k):
+    r"""The load of a passively loaded test wheel that falls with its sinkage (cause ``rig_load``):
+
+    .. math:: W = W_0 - k\,h
+
+    W0 the load at zero sinkage [N], k the weight the rig takes up per metre of sinkage [N/m]
+    (a counterweight, spring or cable), floored at 10⁻⁶ W0. Empirical: in the CMU testbed the
+    measured Fz falls by 0.14 N per mm of sinkage over the conditions, while from trial to trial
+    it scatters by 1.1 N without moving the sinkage (deriv.)."""
+    return np.maximum(W0 - k * np.asarray(h), 1e-6 * W0)
+
+
+def solve_rig_load(evaluate, W_start, W0, k, tol=1e-8, max_iter=60):
+    """The load W that the soil carries at the sinkage it causes, under :func:`rig_load_law`:
+    the root of g(W) = W − T(W), T(W) = W0 − k h(W), h(W) the model's sinkage under W.
+
+    The root lies in (0, W0]: g(0⁺) = −W0 (no load, no sinkage) and g(W0) = k h(W0) ≥ 0, so it is
+    bracketed whatever the sinkage law does. Row by row the bracket is narrowed by the start
+    ``W_start`` and its image T(W_start) (on either side of the root where the sinkage grows
+    with the load), then by the Illinois variant of regula falsi, with a bisection whenever two
+    steps have not halved it, until |g| < tol W0 or the bracket is narrower than tol W0 (where
+    the sinkage jumps with the load, as it can near burial, g jumps over zero: the load there is
+    the equilibrium). ``evaluate(W)`` returns the model's result at the loads W (an array per
+    row; its ``sinkage_m`` is h). Returns (W, the result at W); a row still open after
+    ``max_iter`` steps is returned bogged (the bisections halve the bracket at least every other
+    step, so the default 60 narrow it 2³⁰-fold: in practice only a smaller ``max_iter`` leaves one)."""
+    start = np.asarray(W_start, dtype=float)
+    if k == 0.0:  # a constant load
+        W = np.full(start.shape, float(W0))
+        return W, evaluate(W)
+
+    def g_of(W):
+        return W - rig_load_law(evaluate(W).sinkage_m, W0, k)
+
+    lo, g_lo = np.zeros(start.shape), np.full(start.shape, -float(W0))
+    hi, g_hi = np.full(start.shape, float(W0)), np.full(start.shape, np.nan)  # g(W0) evaluated if needed
+    x = g = None
+
+    def narrow(x, g):
+        nonlocal lo, g_lo, hi, g_hi
+        below = g < 0.0
+        lo, g_lo = np.where(below, x, lo), np.where(below, g, g_lo)
+        hi, g_hi = np.where(below, hi, x), np.where(below, g_hi, g)
+
+    for trial in (np.clip(start, 0.0, W0), None):  # the start, then its image T(start)
+        x = trial if trial is not None else np.clip(x - g, lo, hi)
+        g = g_of(x)
+        narrow(x, g)
+    if np.any(np.isnan(g_hi)):  # no point above the root yet: the bracket's end W0
+        g_hi = np.where(np.isnan(g_hi), g_of(hi), g_hi)
+    kept = np.zeros(start.shape, int)      # Illinois: the end kept in the last step (-1 lo, +1 hi)
+    widths = [np.inf, np.inf, hi - lo]     # the bracket's width after each step
+    for _ in range(max_iter):
+        done = (np.abs(g) < tol * W0) | (hi - lo < tol * W0)
+        if done.all():
+            break
+        slow = widths[-1] > 0.5 * widths[-3]
+        den = np.where(g_hi != g_lo, g_hi - g_lo, 1.0)
+        c = np.where(slow, 0.5 * (lo + hi), hi - g_hi * (hi - lo) / den)
+        x = np.where(done, x, np.clip(c, lo, hi))
+        g_new = g_of(x)
+        g = np.where(done, g, g_new)
+        keep_lo, keep_hi = g >= 0.0, g < 0.0  # which end stays: the one across the root from x
+        g_lo = np.where(keep_lo & (kept == -1) & ~slow, 0.5 * g_lo, g_lo)
+        g_hi = np.where(keep_hi & (kept == 1) & ~slow, 0.5 * g_hi, g_hi)
+        narrow(np.where(done, np.where(g < 0.0, lo, hi), x), np.where(done, np.where(g < 0.0, g_lo, g_hi), g))
+        kept = np.where(keep_lo, -1, 1)
+        widths.append(hi - lo)
+    else:
+        done = (np.abs(g) < tol * W0) | (hi - lo < tol * W0)
+    res = evaluate(x)
+    res.status[~done] = BOGGED
+    return x, res
 
 
 # --- problems: one-wheel and traverse ---------------------------------------------------------
@@ -201,6 +288,10 @@ class OneWheelProblem:
                 self.sigma[k] = default
             else:  # measured SDs, floored (a 3-trial SD can be accidentally tiny)
                 self.sigma[k] = np.maximum(sd, 0.5 * np.median(sd[sd > 0]) if np.any(sd > 0) else default)
+        # the measured load's SD, floored alike: data for the rig's load law (cause rig_load)
+        sw = data.sd.get("load_N")
+        if sw is not None and np.any(sw > 0):
+            self.sigma["load_N"] = np.maximum(sw, 0.5 * np.median(sw[sw > 0]))
         assumed = [k for k in self.outputs if k not in data.sd or not np.any(data.sd[k] > 0)]
         self.noise_source = ("assumed (2 % of the load, 0.5 mm)" if len(assumed) == len(self.outputs) else
                              "measured" + (f" (assumed for {', '.join(assumed)}: no SD given above 0)" if assumed else ""))
@@ -213,6 +304,8 @@ class OneWheelProblem:
         # the data's speeds.
         moving = data.speed[data.speed > 0] if data.speed is not None else np.empty(0)
         self.v_eps = DATA_V_EPS_SHARE * float(np.median(moving)) if moving.size else V_EPS
+        # where a fit of a data-scaled cause parameter starts: the rig's load at the median load
+        self.start_values = {"rig_load_N": float(np.median(data.load))}
 
     def _cv_groups(self):
         b = np.round(np.degrees(self.data.beta), 0)
@@ -225,10 +318,26 @@ class OneWheelProblem:
 
     def predict(self, soil: ParameterSet, run=None):
         """The model at every row: the velocity form where travel and rim speeds are known (it
-        keeps vy/ω, which eq 10's slip loses at large slip angles), else the slip form."""
-        res = self._evaluate(self._model(soil, run), W=self.data.load)
-        return {"Fx_N": res.Fx, "Fy_N": res.Fy, "sinkage_m": res.sinkage_m, "Mx_Nm": res.Mx, "My_Nm": res.My,
-                "Mz_Nm": res.Mz, "status": res.status}
+        keeps vy/ω, which eq 10's slip loses at large slip angles), else the slip form. The load
+        is each row's measured load, or with the cause ``rig_load`` (run overrides rig_load_N,
+        rig_stiffness) the rig's (:func:`rig_load_law`), solved with the sinkage it causes and
+        returned as ``load_N``."""
+        m = self._model(soil, run)
+        run = run or {}
+        if "rig_load_N" in run:
+            # from the loads of the last solve (a fit's next step is close to it), else the readings
+            start = getattr(self, "_rig_loads", None)
+            start = self.data.load if start is None or start.shape != self.data.load.shape else start
+            W, res = solve_rig_load(lambda W: self._evaluate(m, W=W), start, float(run["rig_load_N"]),
+                                    float(run.get("rig_stiffness", 0.0)))
+            self._rig_loads = W
+        else:
+            W, res = None, self._evaluate(m, W=self.data.load)
+        out = {"Fx_N": res.Fx, "Fy_N": res.Fy, "sinkage_m": res.sinkage_m, "Mx_Nm": res.Mx, "My_Nm": res.My,
+               "Mz_Nm": res.Mz, "status": res.status}
+        if W is not None:
+            out["load_N"] = W
+        return out
 
     def _model(self, soil: ParameterSet, run=None):
         """The wheel–soil model of the rows: with a ``radius_scale`` (cause ``wheel_radius``) the
@@ -265,13 +374,21 @@ class OneWheelProblem:
         res = self._evaluate(m, h=h)
         res2 = self._evaluate(WheelSoilModel(soil_variant(soil, {"k_scale": 2.0}), m.wheel, self.options), h=h)
         dz = res2.Fz - res.Fz
-        f = np.maximum(1.0 + (d.load - res.Fz) / np.where(np.abs(dz) > 1e-12, dz, np.inf), 0.0)
+        W = self._load_at(h, run)
+        f = np.maximum(1.0 + (W - res.Fz) / np.where(np.abs(dz) > 1e-12, dz, np.inf), 0.0)
 
         def at_f(name):
             a, b = getattr(res, name), getattr(res2, name)
             return a + (f - 1.0) * (b - a)
 
         return m, h, res, at_f
+
+    def _load_at(self, h, run=None):
+        """The load at sinkage h: the rig's (cause ``rig_load``) or else each row's reading."""
+        run = run or {}
+        if "rig_load_N" in run:
+            return rig_load_law(h, float(run["rig_load_N"]), float(run.get("rig_stiffness", 0.0)))
+        return self.data.load
 
     def sinkage_split(self, soil: ParameterSet, run=None, pred=None) -> dict | None:
         """Which law the error lies in, where the sinkage is measured: the model evaluated at the
@@ -284,7 +401,7 @@ class OneWheelProblem:
             return None
         d = self.data
         m, h, res, at_f = self._at_measured_sinkage(soil, run)
-        ratio = res.Fz / d.load
+        ratio = res.Fz / self._load_at(h, run)
         fixed = {"Fx_N": at_f("Fx"), "Fy_N": at_f("Fy"), "sinkage_m": h}
         pred = self.predict(soil, run) if pred is None else pred
         label, keys = self.groups
@@ -362,7 +479,7 @@ class OneWheelProblem:
             return None
         d = self.data
         m, h, res, at_f = at_measured or self._at_measured_sinkage(soil, run)
-        W = d.load
+        W = self._load_at(h, run)
         bare = self._evaluate(WheelSoilModel(soil_variant(soil, {"bulldozing_scale": 0.0}), m.wheel, self.options), h=h)
         Fxb, Fyb = res.Fx - bare.Fx, res.Fy - bare.Fy       # side wall (does not depend on the modulus)
         Fxw = Fyw = np.zeros(len(d))                        # front wall (skid bulldozing; nor does it)
@@ -422,6 +539,10 @@ class OneWheelProblem:
             r = (pred[k] - self.data.outputs[k]) / self.sigma[k]
             r = np.where(pred["status"] == 2, FAR_OFF, r)  # bogged: far off
             parts.append(r if mask is None else r[mask])
+        if "load_N" in pred:  # the rig's load law must explain the measured loads too
+            r = (pred["load_N"] - self.data.load) / self.sigma["load_N"]
+            r = np.where(pred["status"] == 2, FAR_OFF, r)
+            parts.append(r if mask is None else r[mask])
         return np.concatenate(parts)
 
     def row_mask_of(self, groups_selected):
@@ -441,12 +562,16 @@ class OneWheelProblem:
         out["model_error"] = float(np.sqrt(max(out["force_rmse_over_load"] ** 2 - noise ** 2, 0.0)))
         if "sinkage_m" in self.outputs:
             out["sinkage_rmse_m"] = float(np.sqrt(np.mean((pred["sinkage_m"][m] - self.data.outputs["sinkage_m"][m]) ** 2)))
+        if "load_N" in pred:
+            out["load_rmse_N"] = float(np.sqrt(np.mean((pred["load_N"][m] - self.data.load[m]) ** 2)))
         out["error"] = out["force_rmse_over_load"]
         return out
 
     def applicable(self, cause: Cause) -> bool:
         if "one_wheel" not in cause.applies:
             return False
+        if cause.name == "rig_load":  # the measured loads become data: it needs their SD
+            return "load_N" in self.sigma
         if cause.name == "grouser_effectiveness":
             return self.data.wheel.values.grouser_count > 0
         if cause.name == "speed_dependence":
@@ -911,13 +1036,23 @@ class Fit:
         return out
 
 
-def param_range(p: Param, soil: ParameterSet, wheel: ParameterSet | None = None) -> tuple[float, float]:
+RIG_LOAD_RANGE = (0.1, 10.0)  # the rig's W0 over the median load; its k up to the upper one × load / radius
+
+
+def param_range(p: Param, soil: ParameterSet, wheel: ParameterSet | None = None,
+                load: float | None = None) -> tuple[float, float]:
     """The cause parameter's bounds narrowed to what ``soil`` (and ``wheel``) allow: a scale
     (k_scale, kshear_scale) must keep every field it multiplies inside that field's valid range
     (toyoura's kx1 = −0.0403 m/rad may grow only 24.8×, not the scale's 50×, within [−1, 1]); a
     radius scale the wheel radius inside its own; the rim's friction angle δ at most φ (above it
-    the rim acts as the soil, :attr:`SoilParameters.rim_friction_angle`, and the fit would be flat)."""
+    the rim acts as the soil, :attr:`SoilParameters.rim_friction_angle`, and the fit would be flat).
+    The rig's load law scales with the data's median ``load`` [N] where it is given: W0 within
+    :data:`RIG_LOAD_RANGE` × load, k from 0 to 10 loads per wheel radius."""
     lo, hi = p.lo, p.hi
+    if p.name == "rig_load_N" and load:
+        return RIG_LOAD_RANGE[0] * load, RIG_LOAD_RANGE[1] * load
+    if p.name == "rig_stiffness" and load and wheel is not None:
+        return 0.0, RIG_LOAD_RANGE[1] * load / wheel.values.r
     if p.name == "delta":
         return lo, min(hi, soil.values.phi)
     if p.name == "radius_scale" and wheel is not None:
@@ -969,10 +1104,12 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
     from scipy.optimize import least_squares
 
     params = [p for c in causes for p in c.params]
-    x0 = {p.name: base_value(p.name, problem.soil) for p in params}
+    x0 = {p.name: base_value(p.name, problem.soil, getattr(problem, "start_values", None)) for p in params}
     if start:
         x0.update({k: v for k, v in start.items() if k in x0})
-    ranges = [param_range(p, problem.soil, getattr(problem.data, "wheel", None)) for p in params]
+    loads = getattr(getattr(problem, "data", None), "load", None)  # one-wheel data: what the rig's law scales with
+    load = float(np.median(loads)) if loads is not None else None
+    ranges = [param_range(p, problem.soil, getattr(problem.data, "wheel", None), load) for p in params]
     lo = np.array([_to_u(p, a if not p.log else max(a, 1e-12)) for p, (a, _) in zip(params, ranges)])
     hi = np.array([_to_u(p, b) for p, (_, b) in zip(params, ranges)])
     span = hi - lo
@@ -1131,7 +1268,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     if write_set:
         env = None if set_dir or not os.environ.get("MOONRAKER_MJ_HOME") else "MOONRAKER_MJ_HOME"
         base = check_output_dir(set_dir or user_dir(), "--sets-dir", env=env)
-        for sub in ("soil", "rover", "wheel", "calibration"):  # where the fitted files go
+        for sub in ("soil", "rover", "wheel", "calibration", "rig"):  # where the fitted files go
             if (base / sub).exists() and not (base / sub).is_dir():
                 where = f"{env}={base}" if env else f"--sets-dir {base}"
                 raise MoonrakerError(f"{where}: {base / sub} is a file, not a folder (the fitted files go in it)")
@@ -1514,14 +1651,22 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
     preds = []
     for f in (a, b):
         soil, run = apply_causes(problem.soil, list(f.causes), f.values)
-        r = problem._model(soil, run).at_load(S, B, L)
-        preds.append({"Fx_N": r.Fx, "Fy_N": r.Fy, "sinkage_m": r.sinkage_m})
+        m = problem._model(soil, run)
+        if "rig_load_N" in run:  # the rig's law sets the load whatever the nominal one
+            W, r = solve_rig_load(lambda x: m.at_load(S, B, x), L, run["rig_load_N"], run.get("rig_stiffness", 0.0))
+        else:
+            W, r = L, m.at_load(S, B, L)
+        preds.append({"Fx_N": r.Fx, "Fy_N": r.Fy, "sinkage_m": r.sinkage_m, "load_N": W})
     best = None
-    for k, sig in (("Fx_N", 0.02 * L), ("Fy_N", 0.02 * L), ("sinkage_m", np.full_like(L, 5e-4))):
+    outs = [("Fx_N", 0.02 * L), ("Fy_N", 0.02 * L), ("sinkage_m", np.full_like(L, 5e-4))]
+    if "load_N" in problem.sigma:
+        outs.append(("load_N", np.full_like(L, float(np.median(problem.sigma["load_N"])))))
+    for k, sig in outs:
         diff = np.abs(preds[0][k] - preds[1][k]) / sig
         i = int(np.argmax(diff))
         if best is None or diff[i] > best["difference_sigma"]:
-            best = {"measure": k + ("" if k in d.outputs else " (not in this dataset)"), "slip": float(S[i]),
+            here = k in d.outputs or k == "load_N"
+            best = {"measure": k + ("" if here else " (not in this dataset)"), "slip": float(S[i]),
                     "slip_angle_deg": float(np.degrees(B[i])), "load_N": float(L[i]), "difference_sigma": float(diff[i])}
     return best
 
@@ -1530,8 +1675,9 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
     """The fitted causes as a new soil set (kind fitted) and, for traverses, rover set and calibration."""
     soil_f, run = apply_causes(problem.soil, list(fit.causes), fit.values)
     tag = canonical_hash({"data": _data_hash(data), "fit": fit.values}, n=8)
+    rig = ("rig_load_N", "rig_stiffness")
     out = {"calibration": {k: (math.degrees(v) if k.endswith("offset") else v) for k, v in run.items()
-                           if k not in ("mass_scale", "radius_scale")}}
+                           if k not in ("mass_scale", "radius_scale", *rig)}}
     set_dir = Path(set_dir) if set_dir else user_dir()
     if soil_f is not problem.soil:
         name = f"{problem.soil.name}-fit-{tag}"
@@ -1562,8 +1708,15 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
     if out["calibration"]:
         path = check_output_dir(set_dir / "calibration", "calibration") / f"{data.name}-fit-{tag}.json"
         write_json_atomic(path, {"dataset": data.name, "calibration": out["calibration"],
-                                 "stderr": {k: fit.stderr[k] for k in run}})
+                                 "stderr": {k: fit.stderr[k] for k in out["calibration"]}})
         out["calibration_path"] = str(path)
+    if "rig_load_N" in run:  # the test rig's, not a simulation's: a record of its own
+        path = check_output_dir(set_dir / "rig", "rig load law") / f"{data.name}-rig-fit-{tag}.json"
+        write_json_atomic(path, {"dataset": data.name, "law": "W = rig_load_N - rig_stiffness * sinkage (SI)",
+                                 "rig": {k: run[k] for k in rig}, "stderr": {k: fit.stderr[k] for k in rig},
+                                 "units": {"rig_load_N": "N", "rig_stiffness": "N/m"}})
+        out["rig"] = {k: run[k] for k in rig}
+        out["rig_path"] = str(path)
     return out
 
 

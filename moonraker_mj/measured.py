@@ -3,7 +3,8 @@
 **One-wheel dataset**: ``NAME.csv`` + ``NAME.toml``. CSV, SI, one row per steady condition:
 ``slip_ratio`` (eq 10; or ``travel_speed_m_s`` and ``rim_speed_m_s``), ``slip_angle_deg``,
 ``load_N``, ``Fx_N``, ``Fy_N`` (soil on wheel, wheel frame, Fy < 0 for β > 0); optional
-``sinkage_m``, ``Fz_N``, ``Mx_Nm``, ``My_Nm``, ``Mz_Nm`` and ``<column>_sd``. TOML: ``[wheel]``
+``sinkage_m``, ``Fz_N``, ``Mx_Nm``, ``My_Nm``, ``Mz_Nm`` and ``<column>_sd`` (``load_N_sd`` too: the
+measured load's SD, which lets the diagnosis test the rig's load law, cause ``rig_load``). TOML: ``[wheel]``
 radius_m, width_m, grouser_count, grouser_height_m; ``[soil]`` set; optional ``[model]`` preset;
 ``[source]`` free text.
 
@@ -200,7 +201,7 @@ def load_one_wheel(path) -> OneWheelDataset:
     model = _model_preset(toml_path, meta)
     header, data, lines = _read_csv(csv_path)
     known = {"slip_ratio", "travel_speed_m_s", "rim_speed_m_s", "slip_angle_deg", "load_N", *ONE_WHEEL_OUTPUTS}
-    known |= {f"{k}_sd" for k in ONE_WHEEL_OUTPUTS} | {"trial", "group"}
+    known |= {f"{k}_sd" for k in ("load_N", *ONE_WHEEL_OUTPUTS)} | {"trial", "group"}
     _known_keys(csv_path, "", header, sorted(known), what="column")
     speed = _col(csv_path, header, data, "travel_speed_m_s", required=False)
     rim = _col(csv_path, header, data, "rim_speed_m_s", required=False)
@@ -214,7 +215,7 @@ def load_one_wheel(path) -> OneWheelDataset:
     load = _col(csv_path, header, data, "load_N")
     outputs = {k: _col(csv_path, header, data, k, required=k in ("Fx_N", "Fy_N")) for k in ONE_WHEEL_OUTPUTS}
     outputs = {k: v for k, v in outputs.items() if v is not None}
-    sd = {k: data[:, header.index(f"{k}_sd")] for k in outputs if f"{k}_sd" in header}
+    sd = {k: data[:, header.index(f"{k}_sd")] for k in ("load_N", *outputs) if f"{k}_sd" in header}
     _check_one_wheel(csv_path, slip, beta_deg, load, outputs, sd, wheel, speed, rim, lines=lines)
     groups = {g: data[:, header.index(g)] for g in ("trial", "group") if g in header}
     return OneWheelDataset(
@@ -364,6 +365,8 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
         sd = {"Fx_N": col("std_Fx_long_N"), "Fy_N": col("std_Fy_lat_N"), "Fz_N": col("std_Fz_load_N"),
               "sinkage_m": col("std_sinkage_mm") * 1e-3}
     load = col("Fz_load_N")
+    if "Fz_N" in sd:  # the load is the measured Fz: its SD is the load's
+        sd["load_N"] = sd["Fz_N"]
     outputs = {"Fx_N": col("Fx_long_N"), "Fy_N": -col("Fy_lat_N"), "Fz_N": load.copy(),
                "sinkage_m": col("sinkage_mm") * 1e-3}
     groups = {"cmd_beta_deg": col("cmd_beta_deg"), "cmd_Vry_mm_s": col("cmd_Vry_mm_s")}

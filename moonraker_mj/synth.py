@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_path, check_output_dir, write_text_atomic
-from .diagnose import CATALOGUE, apply_causes, param_range
+from .diagnose import CATALOGUE, apply_causes, param_range, solve_rig_load
 from .errors import MoonrakerError, check_range
 from .parameters import load_soil, load_wheel
 from .terramechanics import WheelSoilModel
@@ -24,7 +24,7 @@ from .variants import wheel_with_radius
 OUTSIDE_EFFECTS = {"fx_offset": "N", "sinkage_offset": "m"}
 
 
-def _truth(soil_name, effect, magnitude, *, kind, wheel=None):
+def _truth(soil_name, effect, magnitude, *, kind, wheel=None, load=None):
     """The truth soil and run overrides of ``effect`` at ``magnitude`` (display units), refusing
     an effect that would change nothing in data of this kind (it would be hidden nowhere)."""
     soil = load_soil(soil_name)
@@ -54,7 +54,7 @@ def _truth(soil_name, effect, magnitude, *, kind, wheel=None):
     values = {}
     for p, m in zip(cause.params, mags):
         x = m / p.display
-        lo, hi = param_range(p, soil, load_wheel(wheel) if wheel is not None else None)
+        lo, hi = param_range(p, soil, load_wheel(wheel) if wheel is not None else None, load)
         if not lo <= x <= hi:
             unit = p.display_unit or p.unit
             of = f"soil {soil.name!r}" if cause.target == "soil" else f"wheel {wheel!r}" if cause.target == "wheel" \
@@ -68,12 +68,27 @@ def _truth(soil_name, effect, magnitude, *, kind, wheel=None):
 SLIP_ANGLES_DEG = (0.0, 8.0, 16.0, 30.0)  # the default plan's slip angles
 
 
+RIG_LOAD_NOISE = 0.05  # the load reading's noise, as a share of the load, where the rig's load law is hidden
+PLAN_LOAD_N = 16.985  # the one-wheel plan's middle load: a quarter of Moonraker's 6.928 kg, as in the spec
+
+
 def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="pfm2-smooth", seed=0,
-                    noise=0.02, sinkage_noise=5e-4, load=16.985, slip_angles_deg=SLIP_ANGLES_DEG) -> Path:
+                    noise=0.02, sinkage_noise=5e-4, load=PLAN_LOAD_N, slip_angles_deg=SLIP_ANGLES_DEG,
+                    load_noise=None) -> Path:
     """Write ``out.csv`` + ``out.toml``: 8 slips × the slip angles (default 0, 8, 16, 30°) × 3
-    loads, two travel speeds."""
+    loads, two travel speeds. ``load_noise`` (a share of the load; default 0, and
+    :data:`RIG_LOAD_NOISE` for the effect ``rig_load``) adds noise to the written load and writes
+    its SD (``load_N_sd``): the truth carries the true load. Under ``rig_load`` the true load is
+    the rig's (:func:`moonraker_mj.diagnose.rig_load_law`) at the sinkage it causes, in place of
+    the plan's three load levels, and only the noisy reading shows it."""
     check_range("--noise", noise, 0.0, 0.5)
     check_range("sinkage_noise", sinkage_noise, 0.0, 0.05, unit="m")
+    if load_noise is None:
+        load_noise = RIG_LOAD_NOISE if effect == "rig_load" else 0.0
+    check_range("--load-noise", load_noise, 0.0, 0.5)
+    if effect == "rig_load" and load_noise == 0.0:
+        raise MoonrakerError("--effect rig_load: give --load-noise > 0 (with an exact load reading the rig's "
+                             "load law changes nothing the diagnosis could see)")
     try:
         angles = [float(a) for a in np.atleast_1d(np.asarray(slip_angles_deg, dtype=float))]
     except (TypeError, ValueError):
@@ -83,7 +98,7 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
     if not 1 <= len(angles) <= 12 or len(set(angles)) != len(angles):
         raise MoonrakerError(f"--slip-angles {', '.join(f'{a:g}' for a in angles)}: give 1 to 12 different angles")
     rng = np.random.default_rng(seed)
-    soil_t, run_t = _truth(soil, effect, magnitude, kind="one_wheel", wheel=wheel)
+    soil_t, run_t = _truth(soil, effect, magnitude, kind="one_wheel", wheel=wheel, load=load)
     w = load_wheel(wheel)
     s = np.array([-0.5, -0.2, 0.0, 0.1, 0.2, 0.35, 0.5, 0.7])
     b = np.radians(np.sort(angles))
@@ -96,9 +111,13 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
     if soil_t.values.k_speed != 0.0:
         vx, vy = V * np.cos(B), V * np.sin(B)
         om = np.where(S >= 0, vx / (m.slip_radius * np.maximum(1 - S, 1e-9)), vx * (1 + S) / m.slip_radius)
-        res, _, _ = m.at_velocity(vx, vy, om, W=W)
+        evaluate = lambda x: m.at_velocity(vx, vy, om, W=x)[0]  # noqa: E731
     else:
-        res = m.at_load(S, B, W)
+        evaluate = lambda x: m.at_load(S, B, x)  # noqa: E731
+    if "rig_load_N" in run_t:  # the true load is the rig's, at the sinkage it causes
+        W, res = solve_rig_load(evaluate, W, run_t["rig_load_N"], run_t["rig_stiffness"])
+    else:
+        res = evaluate(W)
     if np.any(res.status != 0):
         raise MoonrakerError("the truth model cannot carry some of the loads of the test plan")
     fx, fy, h = res.Fx.copy(), res.Fy.copy(), res.sinkage_m.copy()
@@ -113,6 +132,10 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
         "sinkage_m": h + rng.normal(0.0, sinkage_noise, h.size),
         "Fx_N_sd": sdF, "Fy_N_sd": sdF, "sinkage_m_sd": np.full_like(h, sinkage_noise),
     }
+    if load_noise > 0.0:  # drawn after the others, so that the same seed keeps their noise
+        read = np.maximum(W + rng.normal(0.0, load_noise * W), 1e-3 * W)
+        # the stated SDs are the experimenter's, from the reading: they must not give the true load away
+        cols.update({"load_N": read, "load_N_sd": load_noise * read, "Fx_N_sd": noise * read, "Fy_N_sd": noise * read})
     out = Path(out)
     if not out.name or out.name in (".", ".."):
         raise MoonrakerError(f"--out {str(out)!r}: give NAME (writes NAME.csv and NAME.toml)")
@@ -186,7 +209,7 @@ def synth_traverse(out_dir, *, effect=None, magnitude=0.0, soil="toyoura", rover
 def default_magnitude(effect):
     """A clearly detectable but realistic magnitude per effect (display units)."""
     return {"cohesion": 800.0, "friction_angle": 33.0, "pressure_sinkage_modulus": 0.4, "sinkage_exponent": 1.45,
-            "slip_sinkage": 0.6, "slip_angle_sinkage": 2.8, "sliding_sinkage": 2.7, "skid_sinkage": 1.2, "rim_friction": 28.0, "skid_bulldozing": 12.0, "side_wall_relief": 5.0, "shear_modulus": 2.5, "rear_ratio": 0.9, "max_stress_angle": (0.25, 0.3),
+            "slip_sinkage": 0.6, "rig_load": (20.0, 0.15), "slip_angle_sinkage": 2.8, "sliding_sinkage": 2.7, "skid_sinkage": 1.2, "rim_friction": 28.0, "skid_bulldozing": 12.0, "side_wall_relief": 5.0, "shear_modulus": 2.5, "rear_ratio": 0.9, "max_stress_angle": (0.25, 0.3),
             "side_force_scale": 3.0, "grouser_effectiveness": 0.5, "speed_dependence": 0.2,
             "wheel_radius": 0.8, "rover_weight": 0.8, "slope_offset": 2.0, "heading_offset": 3.0, "wheel_speed_bias": 0.9,
             "fx_offset": 1.5, "sinkage_offset": 0.004}.get(effect, 0.0)

@@ -13,7 +13,7 @@ import pytest
 
 from moonraker_mj.diagnose import CATALOGUE, base_value, diagnose
 from moonraker_mj.parameters import load_soil
-from moonraker_mj.synth import synth_one_wheel, synth_traverse
+from moonraker_mj.synth import PLAN_LOAD_N, synth_one_wheel, synth_traverse
 
 # per cause: ranges of the truth (display units) that move the forces by clearly more than noise —
 # an error of at least about twice the noise RMS, so that the held-out error, noise included, can halve
@@ -41,12 +41,16 @@ DRAWS = {
     # load: it is hidden in data like the CMU rig's (its sand and wheel, slip angles to 60°) from a
     # testbed with 1 % force noise (PLANS), where it can halve the held-out error
     "side_wall_relief": [(3.0, 8.0)],
+    # the rig's load (W0 in N, k in N/mm): hidden only by a noisy load reading (PLANS: 10 % of the
+    # load, the forces to 1 %), which moves a toyoura wheel's forces by ~2 × their noise
+    "rig_load": [((18.0, 24.0), (0.2, 0.4))],
 }
 # the test plan an effect needs to show, where it is not the default (toyoura, pfm2-smooth, 0–30°, 2 %)
 PLANS = {
     "grouser_effectiveness": {"wheel": "pfm2"},
     "side_wall_relief": {"soil": "cmu-lab-sand", "wheel": "cmu-k10-smooth", "slip_angles_deg": (0, 15, 30, 45, 60),
                          "noise": 0.01},
+    "rig_load": {"noise": 0.01, "load_noise": 0.1},
 }
 ONE_WHEEL = [c for c in CATALOGUE.values() if "one_wheel" in c.applies]
 
@@ -91,7 +95,8 @@ def test_hidden_effect_found_measured_and_fixed(tmp_path, effect, magnitude):
     soil = load_soil(plan["soil"])
     for p, truth in zip(CATALOGUE[effect].params, np.atleast_1d(magnitude)):
         got, se = cand["params"][p.name], cand["stderr"][p.name]
-        size = abs(truth - base_value(p.name, soil) * p.display)
+        # the size of the effect against no change (the rig's load: against the plan's median load)
+        size = abs(truth - base_value(p.name, soil, {"rig_load_N": PLAN_LOAD_N}) * p.display)
         assert abs(got - truth) <= max(3 * se, 0.25 * size), (p.name, got, se, truth)
     g = res["gain"]  # the held-out error (noise included) at least halved
     assert g["held_out_error_after"] <= 0.5 * g["held_out_error_before"], g
@@ -121,6 +126,31 @@ def test_residual_beyond_noise_that_no_cause_reduces_is_unexplained(tmp_path):
     res = diagnose(path, write_set=False)
     assert res["cause"] == "unexplained" and "outside the catalogue" in res["verdict"], res["verdict"]
     assert res["extended_set"] is None
+
+
+def test_a_noisy_load_reading_without_a_rig_law_is_not_blamed_on_the_rig(tmp_path):
+    """The plan's three load levels read with 10 % noise (forces to 1 %): the base model, fed the
+    readings, is off beyond noise, but the rig's load law cannot make three load levels, so the
+    load noise is not attributed to it (nor, confidently, to anything else)."""
+    res = diagnose(synth_one_wheel(tmp_path / "d", effect="none", seed=7, noise=0.01, load_noise=0.1),
+                   write_set=False)
+    assert res["cause"] == "unexplained", res["verdict"]
+    assert "rig_load" not in [c["name"] for c in res["candidates"][:3]]
+
+
+def test_a_fitted_rig_load_is_written_as_the_rig_s_not_as_a_calibration(tmp_path):
+    """The rig's law belongs to the test: it is written to a rig file of its own (SI, with its
+    standard errors), not to the calibration that simulations take with --calibration."""
+    import json
+
+    path = synth_one_wheel(tmp_path / "d", effect="rig_load", magnitude=(20.0, 0.3), seed=7, **PLANS["rig_load"])
+    res = diagnose(path, set_dir=tmp_path / "sets")
+    ext = res["extended_set"]
+    assert res["cause"] == "rig_load" and "calibration_path" not in ext and "soil" not in ext, ext
+    doc = json.loads(open(ext["rig_path"]).read())
+    assert doc["rig"] == ext["rig"] and doc["units"] == {"rig_load_N": "N", "rig_stiffness": "N/m"}
+    assert abs(doc["rig"]["rig_load_N"] - 20.0) <= 3 * doc["stderr"]["rig_load_N"]
+    assert abs(doc["rig"]["rig_stiffness"] - 300.0) <= 3 * doc["stderr"]["rig_stiffness"]
 
 
 @pytest.mark.parametrize("effect, magnitude", [("fx_offset", 1.5), ("sinkage_offset", 0.004)])

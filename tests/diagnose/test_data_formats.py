@@ -46,6 +46,17 @@ def test_one_wheel_reads(tmp_path):
     assert d.slip[0] == pytest.approx(0.1, abs=1e-3) and d.rim_speed is not None
 
 
+def test_the_load_may_carry_its_sd(tmp_path):
+    """`load_N_sd`, the load reading's SD, is read with the outputs' SDs (the rig's load law
+    needs it) and checked alike; the CMU reader gives the measured Fz's SD to the load."""
+    csv = CSV.replace("sinkage_m\n", "sinkage_m,load_N_sd\n").replace("0.0145\n", "0.0145,0.5\n") \
+        .replace("0.0147\n", "0.0147,0.6\n").replace("0.0151\n", "0.0151,0.4\n")
+    d = load_one_wheel(_one_wheel(tmp_path, csv))
+    assert np.allclose(d.sd["load_N"], [0.5, 0.6, 0.4]) and "load_N" not in d.outputs
+    with pytest.raises(MoonrakerError, match=r"column 'load_N_sd': standard deviation must be >= 0"):
+        load_one_wheel(_one_wheel(tmp_path, csv.replace("0.0147,0.6", "0.0147,-0.6")))
+
+
 @pytest.mark.parametrize("change, pattern", [
     (("Fy_N", "Fy"), r"unknown column 'Fy'; did you mean 'Fy_N'"),
     (("load_N,", ""), r"values for|missing column 'load_N'"),
@@ -122,6 +133,7 @@ def test_cmu_reader_maps_signs_and_slip():
     i = np.argmin(np.abs(b - 30) + np.abs(d.rim_speed - 0.02))
     assert d.slip[i] == pytest.approx((0.02 - d.speed[i] * np.cos(d.beta[i])) / 0.02, abs=1e-3)
     assert d.sd["Fx_N"].shape == (63,) and 0.1 < np.median(d.sd["Fx_N"]) < 1.0
+    assert np.array_equal(d.sd["load_N"], d.sd["Fz_N"]) and 0.3 < np.median(d.sd["load_N"]) < 2.0
     trials = read_cmu_single_wheel(path, per_trial=True)
     assert len(trials) == 189 and "trial" in trials.groups
     assert np.degrees(trials.beta).max() == 90.0  # measured up to 90.3°: noise about the axle
@@ -146,6 +158,29 @@ def test_cli_synth_and_diagnose(tmp_path, capsys):
     assert main(["diagnose", str(tmp_path / "nothing.csv")]) == 2
     assert re.search("does not exist", capsys.readouterr().err)
     assert main(["synth", "--effect", "gravity_waves", "--out", str(tmp_path / "x")]) == 2
+
+
+def test_cli_synth_load_noise(tmp_path, capsys):
+    """`--load-noise`: the written load scatters about the truth's and carries its SD; the rig's
+    load law is hidden with 5 % by default and refused without any (it would change nothing)."""
+    assert main(["synth", "--effect", "rig_load", "--out", str(tmp_path / "r")]) == 0
+    d = load_one_wheel(tmp_path / "r.csv")
+    assert np.allclose(d.sd["load_N"], 0.05 * d.load, rtol=0.5)
+    assert main(["synth", "--load-noise", "0.1", "--out", str(tmp_path / "n")]) == 0
+    noisy = load_one_wheel(tmp_path / "n.csv")
+    assert main(["synth", "--out", str(tmp_path / "e")]) == 0
+    exact = load_one_wheel(tmp_path / "e.csv")
+    assert "load_N" not in exact.sd
+    assert 0.02 < np.std(noisy.load / exact.load - 1) < 0.2   # the readings scatter about the plan's loads
+    # the stated SDs follow the readings, so that they do not give the true loads away
+    assert np.allclose(noisy.sd["load_N"], 0.1 * noisy.load) and np.allclose(noisy.sd["Fx_N"], 0.02 * noisy.load)
+    capsys.readouterr()
+    assert main(["synth", "--effect", "rig_load", "--load-noise", "0", "--out", str(tmp_path / "z")]) == 2
+    assert "--load-noise > 0" in capsys.readouterr().err
+    assert main(["synth", "--load-noise", "0.9", "--out", str(tmp_path / "z")]) == 2
+    assert "--load-noise" in capsys.readouterr().err
+    assert main(["synth", "--kind", "traverse", "--load-noise", "0.1", "--out", str(tmp_path / "t")]) == 2
+    assert "applies to one-wheel data" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("edit, pattern", [
