@@ -328,8 +328,14 @@ class OneWheelProblem:
             # from the loads of the last solve (a fit's next step is close to it), else the readings
             start = getattr(self, "_rig_loads", None)
             start = self.data.load if start is None or start.shape != self.data.load.shape else start
-            W, res = solve_rig_load(lambda W: self._evaluate(m, W=W), start, float(run["rig_load_N"]),
-                                    float(run.get("rig_stiffness", 0.0)))
+            last = {}
+
+            def evaluate(W):  # each sinkage solve from the last one's sinkage: the loads are close
+                r = self._evaluate(m, W=W, h_guess=last.get("h"))
+                last["h"] = r.sinkage_m
+                return r
+
+            W, res = solve_rig_load(evaluate, start, float(run["rig_load_N"]), float(run.get("rig_stiffness", 0.0)))
             self._rig_loads = W
         else:
             W, res = None, self._evaluate(m, W=self.data.load)
@@ -348,8 +354,9 @@ class OneWheelProblem:
         wheel = d.wheel if k == 1.0 else wheel_with_radius(d.wheel, d.wheel.values.r * k)
         return WheelSoilModel(soil, wheel, self.options)
 
-    def _evaluate(self, m: WheelSoilModel, *, W=None, h=None):
-        """The model at every row at the given load (sinkage solved) or the given sinkage."""
+    def _evaluate(self, m: WheelSoilModel, *, W=None, h=None, h_guess=None):
+        """The model at every row at the given load (sinkage solved, from ``h_guess`` where
+        given) or the given sinkage."""
         d = self.data
         if d.speed is not None and (d.rim_speed is not None or m.soil.values.k_speed != 0.0):
             vx, vy = d.speed * np.cos(d.beta), d.speed * np.sin(d.beta)
@@ -358,8 +365,9 @@ class OneWheelProblem:
             else:
                 r_e = m.slip_radius
                 om = np.where(d.slip >= 0, vx / (r_e * np.maximum(1 - d.slip, 1e-9)), vx * (1 + d.slip) / r_e)
-            return m.at_velocity(vx, vy, om, W=W, h=h, v_eps=self.v_eps)[0]
-        return m.at_load(d.slip, d.beta, W) if h is None else m.at_sinkage(d.slip, d.beta, h)
+            return m.at_velocity(vx, vy, om, W=W, h=h, v_eps=self.v_eps,
+                                 h_guess=h_guess if h is None else None)[0]
+        return m.at_load(d.slip, d.beta, W, h_guess=h_guess) if h is None else m.at_sinkage(d.slip, d.beta, h)
 
     def _at_measured_sinkage(self, soil: ParameterSet, run=None):
         """The model at the measured sinkage, with its pressure–sinkage modulus corrected row by

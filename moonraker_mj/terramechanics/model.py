@@ -225,12 +225,14 @@ class WheelSoilModel:
         K.many_at_sinkage(self.params, sf, bf, hf, out)
         return self._result(out, shape)
 
-    def at_velocity(self, vx, vy, omega, *, W=None, h=None, v_eps=V_EPS):
+    def at_velocity(self, vx, vy, omega, *, W=None, h=None, v_eps=V_EPS, h_guess=None):
         """Velocity form, as the direct simulation uses it (spec §4 steps 0–9).
 
         vx, vy: wheel-centre velocity in the wheel frame [m/s]; omega: spin about +y [rad/s]
         (relative to the ground). Give the load W [N] (sinkage solved) or the sinkage h [m].
-        Returns (result, s, β): the regularised slip ratio and slip angle [rad] used.
+        ``h_guess`` [m] (with W): where the sinkage solve starts, per row (a nearby solution
+        saves steps; values outside (0, h_max) start from the default). Returns (result, s, β):
+        the regularised slip ratio and slip angle [rad] used.
         """
         if (W is None) == (h is None):
             raise MoonrakerError("give exactly one of W (load) or h (sinkage)")
@@ -241,7 +243,12 @@ class WheelSoilModel:
         shape = np.broadcast_shapes(vx.shape, vy.shape, omega.shape, other.shape)
         flat = [np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (vx, vy, omega, other)]
         Wf = flat[3] if load is not None else np.full(flat[0].size, -1.0)
-        hf = np.zeros_like(Wf) if load is not None else flat[3]
+        if load is None:
+            hf = flat[3]
+        elif h_guess is None:
+            hf = np.zeros_like(Wf)
+        else:
+            hf = np.ascontiguousarray(np.broadcast_to(np.asarray(h_guess, float), shape), dtype=float).ravel()
         out = np.empty((flat[0].size, K.NOUT))
         slip = np.empty((flat[0].size, 2))
         K.many_velocity(self.params, flat[0], flat[1], flat[2], Wf, hf, float(v_eps), out, slip)

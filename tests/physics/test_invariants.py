@@ -114,6 +114,20 @@ def test_velocity_form_equals_slip_form_when_moving(wheel):
                 assert getattr(v, name) == pytest.approx(getattr(ref, name), rel=1e-9, abs=1e-9), (c, name)
 
 
+def test_a_sinkage_guess_changes_where_the_solve_starts_not_its_answer(wheel):
+    """at_velocity's h_guess (the rig's load solve passes the last sinkage): the same outputs
+    to the solver's tolerance from a good guess, a poor one, or guesses outside (0, h_max)."""
+    for c, m in _models(wheel):
+        vx = np.array([0.03, 0.03, 0.0, 0.01])
+        vy = np.array([0.0, 0.012, 0.02, 0.0])
+        om = np.array([0.4, 0.3, 0.2, 0.0])
+        ref, _, _ = m.at_velocity(vx, vy, om, W=W_NOMINAL)
+        for guess in (ref.sinkage_m, 0.5 * ref.sinkage_m + 1e-3, np.array([0.0, -1.0, 10.0, np.nan])):
+            got, _, _ = m.at_velocity(vx, vy, om, W=W_NOMINAL, h_guess=guess)
+            for name in ("Fx", "Fy", "Fz", "My", "sinkage_m"):
+                assert np.allclose(getattr(got, name), getattr(ref, name), rtol=1e-8, atol=1e-10), (c, name, guess)
+
+
 def test_drawbar_pull_monotonic_and_rolling_resistance(wheel):
     """Fx(s = 0) < 0 (smooth wheel) and Fx grows with s on [0, 0.8].
 
