@@ -203,6 +203,13 @@ def rig_load_law(h, W0, k):
     return np.maximum(W0 - k * np.asarray(h), 1e-6 * W0)
 
 
+def rig_of(run):
+    """(W0 [N], k [N/m]) of the rig's load law in the run overrides, or None without the cause."""
+    if not run or "rig_load_N" not in run:
+        return None
+    return float(run["rig_load_N"]), float(run.get("rig_stiffness", 0.0))
+
+
 def solve_rig_load(evaluate, W_start, W0, k, tol=1e-8, max_iter=60):
     """The load W that the soil carries at the sinkage it causes, under :func:`rig_load_law`:
     the root of g(W) = W − T(W), T(W) = W0 − k h(W), h(W) the model's sinkage under W.
@@ -243,8 +250,12 @@ def solve_rig_load(evaluate, W_start, W0, k, tol=1e-8, max_iter=60):
         g_hi = np.where(np.isnan(g_hi), g_of(hi), g_hi)
     kept = np.zeros(start.shape, int)      # Illinois: the end kept in the last step (-1 lo, +1 hi)
     widths = [np.inf, np.inf, hi - lo]     # the bracket's width after each step
+
+    def finished():
+        return (np.abs(g) < tol * W0) | (hi - lo < tol * W0)
+
     for _ in range(max_iter):
-        done = (np.abs(g) < tol * W0) | (hi - lo < tol * W0)
+        done = finished()
         if done.all():
             break
         slow = widths[-1] > 0.5 * widths[-3]
@@ -256,13 +267,11 @@ def solve_rig_load(evaluate, W_start, W0, k, tol=1e-8, max_iter=60):
         keep_lo, keep_hi = g >= 0.0, g < 0.0  # which end stays: the one across the root from x
         g_lo = np.where(keep_lo & (kept == -1) & ~slow, 0.5 * g_lo, g_lo)
         g_hi = np.where(keep_hi & (kept == 1) & ~slow, 0.5 * g_hi, g_hi)
-        narrow(np.where(done, np.where(g < 0.0, lo, hi), x), np.where(done, np.where(g < 0.0, g_lo, g_hi), g))
+        narrow(x, g)  # a finished row's x is already an end of its bracket
         kept = np.where(keep_lo, -1, 1)
         widths.append(hi - lo)
-    else:
-        done = (np.abs(g) < tol * W0) | (hi - lo < tol * W0)
     res = evaluate(x)
-    res.status[~done] = BOGGED
+    res.status[~finished()] = BOGGED
     return x, res
 
 
@@ -323,8 +332,8 @@ class OneWheelProblem:
         rig_stiffness) the rig's (:func:`rig_load_law`), solved with the sinkage it causes and
         returned as ``load_N``."""
         m = self._model(soil, run)
-        run = run or {}
-        if "rig_load_N" in run:
+        rig = rig_of(run)
+        if rig is not None:
             # from the loads of the last solve (a fit's next step is close to it), else the readings
             start = getattr(self, "_rig_loads", None)
             start = self.data.load if start is None or start.shape != self.data.load.shape else start
@@ -335,7 +344,7 @@ class OneWheelProblem:
                 last["h"] = r.sinkage_m
                 return r
 
-            W, res = solve_rig_load(evaluate, start, float(run["rig_load_N"]), float(run.get("rig_stiffness", 0.0)))
+            W, res = solve_rig_load(evaluate, start, *rig)
             self._rig_loads = W
         else:
             W, res = None, self._evaluate(m, W=self.data.load)
@@ -393,10 +402,8 @@ class OneWheelProblem:
 
     def _load_at(self, h, run=None):
         """The load at sinkage h: the rig's (cause ``rig_load``) or else each row's reading."""
-        run = run or {}
-        if "rig_load_N" in run:
-            return rig_load_law(h, float(run["rig_load_N"]), float(run.get("rig_stiffness", 0.0)))
-        return self.data.load
+        rig = rig_of(run)
+        return self.data.load if rig is None else rig_load_law(h, *rig)
 
     def sinkage_split(self, soil: ParameterSet, run=None, pred=None) -> dict | None:
         """Which law the error lies in, where the sinkage is measured: the model evaluated at the
@@ -1660,8 +1667,8 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
     for f in (a, b):
         soil, run = apply_causes(problem.soil, list(f.causes), f.values)
         m = problem._model(soil, run)
-        if "rig_load_N" in run:  # the rig's law sets the load whatever the nominal one
-            W, r = solve_rig_load(lambda x: m.at_load(S, B, x), L, run["rig_load_N"], run.get("rig_stiffness", 0.0))
+        if rig_of(run) is not None:  # the rig's law sets the load whatever the nominal one
+            W, r = solve_rig_load(lambda x: m.at_load(S, B, x), L, *rig_of(run))
         else:
             W, r = L, m.at_load(S, B, L)
         preds.append({"Fx_N": r.Fx, "Fy_N": r.Fy, "sinkage_m": r.sinkage_m, "load_N": W})
