@@ -43,7 +43,7 @@ from .errors import MoonrakerError
 from .measured import OneWheelDataset, TraverseDataset, load_dataset, rate_profile
 from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
-from .terramechanics.kernel import BOGGED
+from .terramechanics.loading import rig_load_law
 from .terramechanics.kinematics import V_EPS, kinematic_lengths, sliding_share, standstill_factor
 from .terramechanics.options import resolve_options
 from .variants import SCALES, soil_variant, wheel_with_radius
@@ -191,88 +191,12 @@ def apply_causes(soil: ParameterSet, causes, values: dict) -> tuple[ParameterSet
 
 
 # --- the test rig's load ----------------------------------------------------------------------
-def rig_load_law(h, W0, k):
-    r"""The load of a passively loaded test wheel that falls with its sinkage (cause ``rig_load``):
-
-    .. math:: W = W_0 - k\,h
-
-    W0 the load at zero sinkage [N], k the weight the rig takes up per metre of sinkage [N/m]
-    (a counterweight, spring or cable), floored at 10⁻⁶ W0. Empirical: in the CMU testbed the
-    measured Fz falls by 0.14 N per mm of sinkage over the conditions, while from trial to trial
-    it scatters by 1.1 N without moving the sinkage (deriv.)."""
-    return np.maximum(W0 - k * np.asarray(h), 1e-6 * W0)
-
-
 def rig_of(run):
-    """(W0 [N], k [N/m]) of the rig's load law in the run overrides, or None without the cause."""
+    """(W0 [N], k [N/m]) of the rig's load law (:func:`terramechanics.loading.rig_load_law`) in
+    the run overrides, or None without the cause ``rig_load``."""
     if not run or "rig_load_N" not in run:
         return None
     return float(run["rig_load_N"]), float(run.get("rig_stiffness", 0.0))
-
-
-def solve_rig_load(evaluate, W_start, W0, k, tol=1e-8, max_iter=60):
-    """The load W that the soil carries at the sinkage it causes, under :func:`rig_load_law`:
-    the root of g(W) = W − T(W), T(W) = W0 − k h(W), h(W) the model's sinkage under W.
-
-    The root lies in (0, W0]: g(0⁺) = −W0 (no load, no sinkage) and g(W0) = k h(W0) ≥ 0, so it is
-    bracketed whatever the sinkage law does. Row by row the bracket is narrowed by the start
-    ``W_start`` and its image T(W_start) (on either side of the root where the sinkage grows
-    with the load), then by the Illinois variant of regula falsi, with a bisection whenever two
-    steps have not halved it, until |g| < tol W0 or the bracket is narrower than tol W0 (where
-    the sinkage jumps with the load, as it can near burial, g jumps over zero: the load there is
-    the equilibrium). ``evaluate(W)`` returns the model's result at the loads W (an array per
-    row; its ``sinkage_m`` is h). Returns (W, the result at W); a row still open after
-    ``max_iter`` steps is returned bogged (the bisections halve the bracket at least every other
-    step, so the default 60 narrow it 2³⁰-fold: in practice only a smaller ``max_iter`` leaves one)."""
-    start = np.asarray(W_start, dtype=float)
-    if k == 0.0:  # a constant load
-        W = np.full(start.shape, float(W0))
-        return W, evaluate(W)
-
-    def g_of(W):
-        return W - rig_load_law(evaluate(W).sinkage_m, W0, k)
-
-    lo, g_lo = np.zeros(start.shape), np.full(start.shape, -float(W0))
-    hi, g_hi = np.full(start.shape, float(W0)), np.full(start.shape, np.nan)  # g(W0) evaluated if needed
-    x = g = None
-
-    def narrow(x, g):
-        nonlocal lo, g_lo, hi, g_hi
-        below = g < 0.0
-        lo, g_lo = np.where(below, x, lo), np.where(below, g, g_lo)
-        hi, g_hi = np.where(below, hi, x), np.where(below, g_hi, g)
-
-    for trial in (np.clip(start, 0.0, W0), None):  # the start, then its image T(start)
-        x = trial if trial is not None else np.clip(x - g, lo, hi)
-        g = g_of(x)
-        narrow(x, g)
-    if np.any(np.isnan(g_hi)):  # no point above the root yet: the bracket's end W0
-        g_hi = np.where(np.isnan(g_hi), g_of(hi), g_hi)
-    kept = np.zeros(start.shape, int)      # Illinois: the end kept in the last step (-1 lo, +1 hi)
-    widths = [np.inf, np.inf, hi - lo]     # the bracket's width after each step
-
-    def finished():
-        return (np.abs(g) < tol * W0) | (hi - lo < tol * W0)
-
-    for _ in range(max_iter):
-        done = finished()
-        if done.all():
-            break
-        slow = widths[-1] > 0.5 * widths[-3]
-        den = np.where(g_hi != g_lo, g_hi - g_lo, 1.0)
-        c = np.where(slow, 0.5 * (lo + hi), hi - g_hi * (hi - lo) / den)
-        x = np.where(done, x, np.clip(c, lo, hi))
-        g_new = g_of(x)
-        g = np.where(done, g, g_new)
-        keep_lo, keep_hi = g >= 0.0, g < 0.0  # which end stays: the one across the root from x
-        g_lo = np.where(keep_lo & (kept == -1) & ~slow, 0.5 * g_lo, g_lo)
-        g_hi = np.where(keep_hi & (kept == 1) & ~slow, 0.5 * g_hi, g_hi)
-        narrow(x, g)  # a finished row's x is already an end of its bracket
-        kept = np.where(keep_lo, -1, 1)
-        widths.append(hi - lo)
-    res = evaluate(x)
-    res.status[~finished()] = BOGGED
-    return x, res
 
 
 # --- problems: one-wheel and traverse ---------------------------------------------------------
@@ -334,18 +258,14 @@ class OneWheelProblem:
         m = self._model(soil, run)
         rig = rig_of(run)
         if rig is not None:
-            # from the loads of the last solve (a fit's next step is close to it), else the readings
-            start = getattr(self, "_rig_loads", None)
-            start = self.data.load if start is None or start.shape != self.data.load.shape else start
-            last = {}
-
-            def evaluate(W):  # each sinkage solve from the last one's sinkage: the loads are close
-                r = self._evaluate(m, W=W, h_guess=last.get("h"))
-                last["h"] = r.sinkage_m
-                return r
-
-            W, res = solve_rig_load(evaluate, start, *rig)
-            self._rig_loads = W
+            # the kernel solves the sinkage under the rig's law, from the last prediction's
+            # sinkage (a fit's next step is close to it)
+            W0, k = rig
+            guess = getattr(self, "_rig_sinkage", None)
+            res = self._evaluate(m, W=np.full(self.n_rows, W0), load_stiffness=k,
+                                 h_guess=guess if guess is not None and guess.shape == (self.n_rows,) else None)
+            self._rig_sinkage = res.sinkage_m
+            W = rig_load_law(res.sinkage_m, W0, k)
         else:
             W, res = None, self._evaluate(m, W=self.data.load)
         out = {"Fx_N": res.Fx, "Fy_N": res.Fy, "sinkage_m": res.sinkage_m, "Mx_Nm": res.Mx, "My_Nm": res.My,
@@ -363,9 +283,10 @@ class OneWheelProblem:
         wheel = d.wheel if k == 1.0 else wheel_with_radius(d.wheel, d.wheel.values.r * k)
         return WheelSoilModel(soil, wheel, self.options)
 
-    def _evaluate(self, m: WheelSoilModel, *, W=None, h=None, h_guess=None):
+    def _evaluate(self, m: WheelSoilModel, *, W=None, h=None, h_guess=None, load_stiffness=0.0):
         """The model at every row at the given load (sinkage solved, from ``h_guess`` where
-        given) or the given sinkage."""
+        given; with ``load_stiffness`` k the load W − k h of :meth:`WheelSoilModel.at_load`) or
+        the given sinkage."""
         d = self.data
         if d.speed is not None and (d.rim_speed is not None or m.soil.values.k_speed != 0.0):
             vx, vy = d.speed * np.cos(d.beta), d.speed * np.sin(d.beta)
@@ -375,8 +296,10 @@ class OneWheelProblem:
                 r_e = m.slip_radius
                 om = np.where(d.slip >= 0, vx / (r_e * np.maximum(1 - d.slip, 1e-9)), vx * (1 + d.slip) / r_e)
             return m.at_velocity(vx, vy, om, W=W, h=h, v_eps=self.v_eps,
-                                 h_guess=h_guess if h is None else None)[0]
-        return m.at_load(d.slip, d.beta, W, h_guess=h_guess) if h is None else m.at_sinkage(d.slip, d.beta, h)
+                                 h_guess=h_guess if h is None else None, load_stiffness=load_stiffness)[0]
+        if h is None:
+            return m.at_load(d.slip, d.beta, W, h_guess=h_guess, load_stiffness=load_stiffness)
+        return m.at_sinkage(d.slip, d.beta, h)
 
     def _at_measured_sinkage(self, soil: ParameterSet, run=None):
         """The model at the measured sinkage, with its pressure–sinkage modulus corrected row by
@@ -1668,7 +1591,9 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
         soil, run = apply_causes(problem.soil, list(f.causes), f.values)
         m = problem._model(soil, run)
         if rig_of(run) is not None:  # the rig's law sets the load whatever the nominal one
-            W, r = solve_rig_load(lambda x: m.at_load(S, B, x), L, *rig_of(run))
+            W0, k = rig_of(run)
+            r = m.at_load(S, B, np.full(L.shape, W0), load_stiffness=k)
+            W = rig_load_law(r.sinkage_m, W0, k)
         else:
             W, r = L, m.at_load(S, B, L)
         preds.append({"Fx_N": r.Fx, "Fy_N": r.Fy, "sinkage_m": r.sinkage_m, "load_N": W})

@@ -14,10 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_path, check_output_dir, write_text_atomic
-from .diagnose import CATALOGUE, apply_causes, param_range, solve_rig_load
+from .diagnose import CATALOGUE, apply_causes, param_range
 from .errors import MoonrakerError, check_range
 from .parameters import load_soil, load_wheel
 from .terramechanics import WheelSoilModel
+from .terramechanics.loading import rig_load_law
 from .variants import wheel_with_radius
 
 # effects outside the catalogue: a constant force-sensor offset, a zero error of the sinkage gauge
@@ -79,7 +80,7 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
     loads, two travel speeds. ``load_noise`` (a share of the load; default 0, and
     :data:`RIG_LOAD_NOISE` for the effect ``rig_load``) adds noise to the written load and writes
     its SD (``load_N_sd``): the truth carries the true load. Under ``rig_load`` the true load is
-    the rig's (:func:`moonraker_mj.diagnose.rig_load_law`) at the sinkage it causes, in place of
+    the rig's (:func:`moonraker_mj.terramechanics.loading.rig_load_law`) at the sinkage it causes, in place of
     the plan's three load levels, and only the noisy reading shows it."""
     check_range("--noise", noise, 0.0, 0.5)
     check_range("sinkage_noise", sinkage_noise, 0.0, 0.05, unit="m")
@@ -108,16 +109,17 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
     m = WheelSoilModel(soil_t, w, _options(soil))
     if "radius_scale" in run_t:  # the wheel is not the one the file describes (its slip is right)
         m = WheelSoilModel(soil_t, wheel_with_radius(w, w.values.r * run_t["radius_scale"]), _options(soil))
+    k_rig = 0.0
+    if "rig_load_N" in run_t:  # the true load is the rig's, at the sinkage it causes
+        W, k_rig = np.full(S.shape, float(run_t["rig_load_N"])), float(run_t["rig_stiffness"])
     if soil_t.values.k_speed != 0.0:
         vx, vy = V * np.cos(B), V * np.sin(B)
         om = np.where(S >= 0, vx / (m.slip_radius * np.maximum(1 - S, 1e-9)), vx * (1 + S) / m.slip_radius)
-        evaluate = lambda x: m.at_velocity(vx, vy, om, W=x)[0]  # noqa: E731
+        res = m.at_velocity(vx, vy, om, W=W, load_stiffness=k_rig)[0]
     else:
-        evaluate = lambda x: m.at_load(S, B, x)  # noqa: E731
-    if "rig_load_N" in run_t:  # the true load is the rig's, at the sinkage it causes
-        W, res = solve_rig_load(evaluate, W, run_t["rig_load_N"], run_t["rig_stiffness"])
-    else:
-        res = evaluate(W)
+        res = m.at_load(S, B, W, load_stiffness=k_rig)
+    if k_rig:
+        W = rig_load_law(res.sinkage_m, W, k_rig)
     if np.any(res.status != 0):
         raise MoonrakerError("the truth model cannot carry some of the loads of the test plan")
     fx, fy, h = res.Fx.copy(), res.Fy.copy(), res.sinkage_m.copy()

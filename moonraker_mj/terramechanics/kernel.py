@@ -20,6 +20,7 @@ import numpy as np
 from . import bulldozing as _bd
 from . import grousers as _gr
 from . import kinematics as _km
+from . import loading as _ld
 from . import pressure_sinkage as _ps
 from . import shear as _sh
 
@@ -67,6 +68,7 @@ lateral_rate_factor = _jit(_km.lateral_rate_factor)
 total_slip = _jit(_km.total_slip)
 sliding_share = _jit(_km.sliding_share)
 rim_excess_speed_ratio = _jit(_km.rim_excess_speed_ratio)
+rig_load_law = _jit(_ld.rig_load_law)
 
 # option codes (strings of options.OPTIONS -> ints for the compiled code)
 CODES = {
@@ -151,6 +153,7 @@ class KernelParams(NamedTuple):
     buried: int       # sinkage_limit: 0 rim (h < 0.999 r), 1 buried (h < 1.5 r)
     sas: int          # slip_angle_sinkage: 0 one_minus_cos, 1 rolling_sliding
     h_max: float      # largest sinkage solved for [m]
+    k_load: float     # the load falls with the sinkage, W − k_load h (a test rig's, :func:`loading.rig_load_law`) [N/m]; 0: constant
     gl_x: np.ndarray  # Gauss–Legendre nodes on [-1, 1]
     gl_w: np.ndarray  # and weights
 
@@ -436,13 +439,24 @@ def _fz(P, s, ab, mu, muy, h, work):
 
 
 @nb.njit(cache=True)
-def solve_sinkage(P, s, ab, mu, muy, W, h_guess, work):
-    """Rim sinkage h with Fz(h) + Fzg(h) = W (spec §4 step 2), and a status flag.
+def _load(W, k_load, h):
+    """The load at sinkage h: W, or with k_load > 0 the rig's W − k_load h (W its load at zero
+    sinkage; :func:`loading.rig_load_law`)."""
+    if k_load == 0.0:
+        return W
+    return rig_load_law(h, W, k_load)
 
-    Safeguarded secant on log Fz against log h (nearly linear, so 2–4 evaluations from a
+
+@nb.njit(cache=True)
+def solve_sinkage(P, s, ab, mu, muy, W, k_load, h_guess, work):
+    """Rim sinkage h with Fz(h) + Fzg(h) = W(h) (spec §4 step 2), and a status flag. W(h) is the
+    load W, or with k_load > 0 a test rig's load falling with the sinkage (:func:`_load`), solved
+    together with it: Fz grows with h and W(h) falls, so the root stays single.
+
+    Safeguarded secant on log(Fz/W(h)) against log h (nearly linear, so 2–4 evaluations from a
     warm start), falling back to bisection in log h inside the bracket (0, h_max), h_max
-    0.999 r or 1.5 r (option sinkage_limit). If even h_max cannot carry W, returns h_max with
-    status BOGGED.
+    0.999 r or 1.5 r (option sinkage_limit). If even h_max cannot carry W(h_max), returns h_max
+    with status BOGGED.
     """
     if not W > 0.0:
         return 0.0, NO_CONTACT
@@ -456,17 +470,19 @@ def solve_sinkage(P, s, ab, mu, muy, W, h_guess, work):
     have_prev = False
     p_est = P.n + 0.5  # Fz ~ h^(n + 1/2) for small sinkage (Bekker)
     for _ in range(100):
-        F = _fz(P, s, ab, mu, muy, math.exp(x), work)
-        if F > W:
+        h = math.exp(x)
+        F = _fz(P, s, ab, mu, muy, h, work)
+        Wh = _load(W, k_load, h)
+        if F > Wh:
             x_hi = x
             f_hi_known = True
         else:
             x_lo = x
-        if abs(F - W) <= 1e-11 * W:
-            return math.exp(x), OK
+        if abs(F - Wh) <= 1e-11 * Wh:
+            return h, OK
         if F > 0.0:
-            g = math.log(F / W)
-            slope = p_est
+            g = math.log(F / Wh)
+            slope = p_est + k_load * h / Wh  # d ln W(h)/d ln h = −k h / W(h)
             if have_prev and x != x_prev:
                 sl = (g - g_prev) / (x - x_prev)
                 if sl > 0.0:
@@ -481,7 +497,7 @@ def solve_sinkage(P, s, ab, mu, muy, W, h_guess, work):
         if not f_hi_known and x_new >= x_hi:
             # test the deepest admissible sinkage once
             F_max = _fz(P, s, ab, mu, muy, h_max, work)
-            if F_max < W:
+            if F_max < _load(W, k_load, h_max):
                 return h_max, BOGGED
             f_hi_known = True
         if not (x_lo < x_new < x_hi):
@@ -494,7 +510,12 @@ def solve_sinkage(P, s, ab, mu, muy, W, h_guess, work):
 
 @nb.njit(cache=True)
 def _at_load(P, s, ab, mu, muy, W, h_guess, out):
-    h, status = solve_sinkage(P, s, ab, mu, muy, W, h_guess, out)
+    _at_load_k(P, s, ab, mu, muy, W, P.k_load, h_guess, out)
+
+
+@nb.njit(cache=True)
+def _at_load_k(P, s, ab, mu, muy, W, k_load, h_guess, out):
+    h, status = solve_sinkage(P, s, ab, mu, muy, W, k_load, h_guess, out)
     if status == NO_CONTACT:
         for i in range(NOUT):
             out[i] = 0.0
@@ -546,7 +567,9 @@ def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
     """Velocity form (direct simulation): load W (h = initial guess) or, if W < 0, sinkage h.
 
     Near standstill (weight w < 1, :func:`kinematics.standstill_factor`) the free-rolling
-    forces F(0, 0) at the same load are subtracted with weight 1 − w (spec §3.2 item 9).
+    forces F(0, 0) at the same load are subtracted with weight 1 − w (spec §3.2 item 9); under a
+    rig's load (``P.k_load`` > 0) at the load the wheel carries. In the over-spinning quadrant
+    each of the two blended states carries its own rig load.
     Returns the slip ratio of eq 10 clipped to [−1, 1] and the regularised β.
     """
     mirror, lat, s, ab, mu, muy, wgt, q = velocity_kinematics(P, vx, vy, omega, v_eps)
@@ -567,7 +590,7 @@ def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
     if wgt < 1.0:
         free = np.empty(NOUT)
         if W >= 0.0:
-            _at_load(P, 0.0, 0.0, P.r_e, 0.0, W, out[I_H], free)
+            _at_load_k(P, 0.0, 0.0, P.r_e, 0.0, _load(W, P.k_load, out[I_H]), 0.0, out[I_H], free)
         else:
             _evaluate(P, 0.0, 0.0, P.r_e, 0.0, h, free, True)
         for i in (I_FX, I_MY, I_FXSIG):
@@ -609,7 +632,7 @@ def _guard_cache():
     guard(__file__, [v for v in globals().values() if hasattr(v, "_cache") and hasattr(v, "py_func")
                      and v.py_func.__module__ == __name__],
           [here / f for f in ("kernel.py", "pressure_sinkage.py", "shear.py", "bulldozing.py", "grousers.py",
-                              "kinematics.py")])
+                              "kinematics.py", "loading.py")])
 
 
 _guard_cache()

@@ -166,7 +166,7 @@ class WheelSoilModel:
             side_wall=K.CODES["side_wall"][o["side_wall"]],
             grousers=K.CODES["grousers"][o["grousers"]], lever=K.CODES["grouser_lever"][o["grouser_lever"]],
             buried=K.CODES["sinkage_limit"][o["sinkage_limit"]],
-            sas=K.CODES["slip_angle_sinkage"][o["slip_angle_sinkage"]], h_max=self.h_max_fraction * w.r,
+            sas=K.CODES["slip_angle_sinkage"][o["slip_angle_sinkage"]], h_max=self.h_max_fraction * w.r, k_load=0.0,
             gl_x=np.ascontiguousarray(x), gl_w=np.ascontiguousarray(wt),
         )
 
@@ -194,20 +194,23 @@ class WheelSoilModel:
         }
 
     # --- evaluation -------------------------------------------------------------------
-    def at_load(self, s, beta, W, *, h_guess=None, on_bogged="flag") -> WheelSoilResult:
+    def at_load(self, s, beta, W, *, h_guess=None, on_bogged="flag", load_stiffness=0.0) -> WheelSoilResult:
         """Quasi-static evaluation: the sinkage is solved from Fz(h) + Fzg(h) = W.
 
         s slip ratio [-] in [−1, 1]; beta slip angle [rad] in [−π/2, π/2]; W load [N] ≥ 0.
         ``on_bogged="raise"`` raises when the soil cannot carry W (h would exceed 0.999 r, or 1.5 r
-        with the option sinkage_limit = buried).
+        with the option sinkage_limit = buried). With ``load_stiffness`` k > 0 [N/m] the load
+        falls with the sinkage, W − k h (a test rig's, :func:`loading.rig_load_law`; W is then
+        the load at zero sinkage), solved together with it: the load carried is ``Fz``.
         """
         s, beta, W = _check_inputs(s=s, beta=beta, W=W)
+        P = self._params_with(load_stiffness)
         shape = np.broadcast_shapes(s.shape, beta.shape, W.shape)
         sf, bf, Wf = (np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (s, beta, W))
         hg = np.zeros_like(sf) if h_guess is None else np.ascontiguousarray(
             np.broadcast_to(np.asarray(h_guess, float), shape)).ravel()
         out = np.empty((sf.size, K.NOUT))
-        K.many_at_load(self.params, sf, bf, Wf, hg, out)
+        K.many_at_load(P, sf, bf, Wf, hg, out)
         res = self._result(out, shape)
         if on_bogged == "raise" and np.any(res.status == K.BOGGED):
             Wmax = float(self.max_load(float(np.ravel(sf)[0]), float(np.ravel(bf)[0])))
@@ -225,17 +228,19 @@ class WheelSoilModel:
         K.many_at_sinkage(self.params, sf, bf, hf, out)
         return self._result(out, shape)
 
-    def at_velocity(self, vx, vy, omega, *, W=None, h=None, v_eps=V_EPS, h_guess=None):
+    def at_velocity(self, vx, vy, omega, *, W=None, h=None, v_eps=V_EPS, h_guess=None, load_stiffness=0.0):
         """Velocity form, as the direct simulation uses it (spec §4 steps 0–9).
 
         vx, vy: wheel-centre velocity in the wheel frame [m/s]; omega: spin about +y [rad/s]
         (relative to the ground). Give the load W [N] (sinkage solved) or the sinkage h [m].
         ``h_guess`` [m] (with W): where the sinkage solve starts, per row (a nearby solution
-        saves steps; values outside (0, h_max) start from the default). Returns (result, s, β):
-        the regularised slip ratio and slip angle [rad] used.
+        saves steps; values outside (0, h_max) start from the default). ``load_stiffness`` (with
+        W): as in :meth:`at_load`. Returns (result, s, β): the regularised slip ratio and slip
+        angle [rad] used.
         """
         if (W is None) == (h is None):
             raise MoonrakerError("give exactly one of W (load) or h (sinkage)")
+        P = self._params_with(load_stiffness)
         vx, vy, omega = _check_inputs(vx=vx, vy=vy, omega=omega)
         load = _check_inputs(W=W)[0] if W is not None else None
         sink = _check_inputs(h=(h, self.h_bound))[0] if h is not None else None
@@ -251,8 +256,15 @@ class WheelSoilModel:
             hf = np.ascontiguousarray(np.broadcast_to(np.asarray(h_guess, float), shape), dtype=float).ravel()
         out = np.empty((flat[0].size, K.NOUT))
         slip = np.empty((flat[0].size, 2))
-        K.many_velocity(self.params, flat[0], flat[1], flat[2], Wf, hf, float(v_eps), out, slip)
+        K.many_velocity(P, flat[0], flat[1], flat[2], Wf, hf, float(v_eps), out, slip)
         return self._result(out, shape), slip[:, 0].reshape(shape), slip[:, 1].reshape(shape)
+
+    def _params_with(self, load_stiffness) -> K.KernelParams:
+        """The kernel's parameters with a load falling with the sinkage at ``load_stiffness`` [N/m]."""
+        k = float(load_stiffness)
+        if not (math.isfinite(k) and k >= 0.0):
+            raise MoonrakerError(f"load_stiffness = {k:g} N/m is outside the valid range [0, inf) (finite)")
+        return self.params if k == 0.0 else self.params._replace(k_load=k)
 
     def max_load(self, s=0.0, beta=0.0) -> float:
         """Largest load the soil carries at (s, β) before the sinkage reaches 0.999 r (or 1.5 r,

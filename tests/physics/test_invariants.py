@@ -115,7 +115,7 @@ def test_velocity_form_equals_slip_form_when_moving(wheel):
 
 
 def test_a_sinkage_guess_changes_where_the_solve_starts_not_its_answer(wheel):
-    """at_velocity's h_guess (the rig's load solve passes the last sinkage): the same outputs
+    """at_velocity's h_guess (the rig's load solve passes the last prediction's sinkage): the same outputs
     to the solver's tolerance from a good guess, a poor one, or guesses outside (0, h_max)."""
     for c, m in _models(wheel):
         vx = np.array([0.03, 0.03, 0.0, 0.01])
@@ -126,6 +126,27 @@ def test_a_sinkage_guess_changes_where_the_solve_starts_not_its_answer(wheel):
             got, _, _ = m.at_velocity(vx, vy, om, W=W_NOMINAL, h_guess=guess)
             for name in ("Fx", "Fy", "Fz", "My", "sinkage_m"):
                 assert np.allclose(getattr(got, name), getattr(ref, name), rtol=1e-8, atol=1e-10), (c, name, guess)
+
+
+def test_a_load_falling_with_the_sinkage_is_the_plain_solve_at_the_load_carried(wheel):
+    """A test rig's load W0 − k h (load_stiffness k, solved with the sinkage in the kernel): at
+    the answer Fz = W0 − k h, and every output is the plain solve's at that load, in the slip
+    and the velocity form alike, for every option."""
+    W0, k = 1.3 * W_NOMINAL, 0.3 * W_NOMINAL / 0.02  # a rig taking up 30 % of the load per 20 mm
+    s = np.array([-0.5, 0.0, 0.3, 0.7])
+    beta = np.radians([20.0, 0.0, 45.0, 10.0])
+    vx = np.array([0.03, 0.03, 0.02, 0.01])
+    vy, om = vx * np.tan(beta), np.array([0.1, 0.4, 0.3, 0.6])
+    for c, m in _models(wheel):
+        for rig, plain in ((m.at_load(s, beta, W0, load_stiffness=k), lambda W: m.at_load(s, beta, W)),
+                           (m.at_velocity(vx, vy, om, W=W0, load_stiffness=k)[0],
+                            lambda W: m.at_velocity(vx, vy, om, W=W)[0])):
+            ok = rig.status == 0
+            assert ok.any(), c
+            assert np.allclose(rig.Fz[ok], W0 - k * rig.sinkage_m[ok], rtol=1e-9), c
+            ref = plain(np.where(ok, rig.Fz, W_NOMINAL))
+            for name in ("sinkage_m", "Fx", "Fy", "Fz", "Mx", "My", "Mz"):
+                assert np.allclose(getattr(rig, name)[ok], getattr(ref, name)[ok], rtol=1e-7, atol=1e-9), (c, name)
 
 
 def test_drawbar_pull_monotonic_and_rolling_resistance(wheel):

@@ -246,42 +246,32 @@ def test_passive_side_wall_force_closed_form():
     assert bd.passive_side_wall_force(3 * r, r, c, gamma, N) == pytest.approx(full)  # clipped at 2r
 
 
-def test_the_rig_load_law_and_its_equilibrium():
-    """W = W0 − k h, floored above 0, and the load a wheel carries at the sinkage it causes:
-    for h = c W^p (a Bekker-like sinkage) the root of W = W0 − k c W^p to the tolerance, from
-    starts on either side; where the sinkage jumps with the load (a cliff at W = 5 N), the load
-    at the jump; with a sinkage that does not grow with the load everywhere, a root inside
-    (0, W0] all the same; a row still open after the steps allowed is returned bogged, not raised."""
-    from types import SimpleNamespace
+def test_the_rig_load_law_and_the_sinkage_solved_under_it():
+    """W = W0 − k h, floored above 0; the kernel solves the sinkage under it: Fz = W0 − k h at
+    the answer, the same state as the plain solve at that load; a rig so stiff that it would
+    take up the whole load leaves the floor's load; a load the soil cannot carry even at h_max is
+    flagged bogged there; a negative or non-finite stiffness is refused by name."""
+    from moonraker_mj.errors import MoonrakerError
+    from moonraker_mj.parameters import load_soil, load_wheel
+    from moonraker_mj.terramechanics import WheelSoilModel
+    from moonraker_mj.terramechanics.kernel import BOGGED, OK
+    from moonraker_mj.terramechanics.loading import rig_load_law
 
-    from moonraker_mj.diagnose import BOGGED, rig_load_law, solve_rig_load
-
-    assert np.allclose(rig_load_law([0.0, 0.05, 1.0], 26.0, 140.0), [26.0, 19.0, 26e-6])
-    c, p, W0, k = 0.004, 0.7, 25.0, 150.0
-
-    def smooth(W):
-        W = np.asarray(W, float)
-        return SimpleNamespace(sinkage_m=c * W ** p, status=np.zeros(W.shape, int))
-
-    W, res = solve_rig_load(smooth, np.array([1.0, 20.0, 60.0]), W0, k)
-    assert np.allclose(W, W0 - k * c * W ** p, atol=1e-5) and np.ptp(W) < 1e-5 and np.all(res.status == 0)
-
-    def cliff(W):  # 10 mm below 5 N, 80 mm above: W0 − k h is 23.5 N below and 13 N above the cliff
-        W = np.asarray(W, float)
-        return SimpleNamespace(sinkage_m=np.where(W < 5.0, 0.01, 0.08), status=np.zeros(W.shape, int))
-
-    W, _ = solve_rig_load(cliff, np.array([2.0, 10.0]), W0, k)
-    assert np.allclose(W, 13.0, atol=1e-4)                      # above the cliff: the root W0 − 0.08 k
-    W, _ = solve_rig_load(cliff, np.array([2.0]), 6.0, 100.0)   # g jumps from below 0 to +5 N at the cliff
-    assert W[0] == pytest.approx(5.0, abs=1e-4)
-
-    def wavy(W):  # a sinkage that does not grow with the load everywhere: still bracketed in (0, W0]
-        W = np.asarray(W, float)
-        return SimpleNamespace(sinkage_m=0.05 + 0.03 * np.sin(W), status=np.zeros(W.shape, int))
-
-    W, res = solve_rig_load(wavy, np.array([0.5, 9.0, 60.0, -3.0]), W0, k)
-    assert np.all((W > 0) & (W <= W0)) and np.allclose(W, rig_load_law(wavy(W).sinkage_m, W0, k), atol=1e-4)
-    W, res = solve_rig_load(smooth, np.array([1.0, 20.0]), W0, 0.0)           # k = 0: the constant W0
-    assert np.all(W == W0)
-    W, res = solve_rig_load(smooth, np.array([1.0, 20.0]), W0, k, max_iter=1)  # too few steps allowed
-    assert np.all(res.status == BOGGED)                          # the open rows are flagged, not raised
+    assert np.allclose(rig_load_law(np.array([0.0, 0.05, 1.0]), 26.0, 140.0), [26.0, 19.0, 26e-6])
+    m = WheelSoilModel(load_soil("cmu-lab-sand"), load_wheel("cmu-k10-smooth"))
+    s, beta = np.array([-1.0, -0.3, 0.0, 0.5, 0.9]), np.radians([0.0, 30.0, 60.0, 15.0, 75.0])
+    W0, k = 25.6, 120.0
+    rig = m.at_load(s, beta, W0, load_stiffness=k)
+    assert np.all(rig.status == OK)
+    assert np.allclose(rig.Fz, W0 - k * rig.sinkage_m, rtol=1e-10)
+    plain = m.at_load(s, beta, rig.Fz)
+    for name in ("sinkage_m", "Fx", "Fy", "Mz"):
+        assert np.allclose(getattr(plain, name), getattr(rig, name), rtol=1e-8, atol=1e-10), name
+    assert np.all(m.at_load(s, beta, W0, load_stiffness=0.0).Fz == pytest.approx(W0, rel=1e-10))
+    stiff = m.at_load(0.0, 0.0, W0, load_stiffness=1e9)     # the rig takes up all but 1e-6 W0
+    assert stiff.status == OK and stiff.Fz == pytest.approx(1e-6 * W0, rel=1e-6)
+    heavy = m.at_load(0.0, 0.0, 1e5, load_stiffness=10.0)   # 100 kN on a 58 mm wheel: bogged
+    assert heavy.status == BOGGED and heavy.sinkage_m == pytest.approx(m.params.h_max)
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(MoonrakerError, match="load_stiffness"):
+            m.at_load(0.0, 0.0, W0, load_stiffness=bad)
