@@ -241,6 +241,8 @@ class WheelSoilModel:
         if (W is None) == (h is None):
             raise MoonrakerError("give exactly one of W (load) or h (sinkage)")
         P = self._params_with(load_stiffness)
+        if h is not None and P.k_load != 0.0:
+            raise MoonrakerError("load_stiffness needs the load W (at zero sinkage), not a given sinkage h")
         vx, vy, omega = _check_inputs(vx=vx, vy=vy, omega=omega)
         load = _check_inputs(W=W)[0] if W is not None else None
         sink = _check_inputs(h=(h, self.h_bound))[0] if h is not None else None

@@ -250,7 +250,8 @@ def test_the_rig_load_law_and_the_sinkage_solved_under_it():
     """W = W0 − k h, floored above 0; the kernel solves the sinkage under it: Fz = W0 − k h at
     the answer, the same state as the plain solve at that load; a rig so stiff that it would
     take up the whole load leaves the floor's load; a load the soil cannot carry even at h_max is
-    flagged bogged there; a negative or non-finite stiffness is refused by name."""
+    flagged bogged there; a negative or non-finite stiffness, or one with a given sinkage, is
+    refused by name."""
     from moonraker_mj.errors import MoonrakerError
     from moonraker_mj.parameters import load_soil, load_wheel
     from moonraker_mj.terramechanics import WheelSoilModel
@@ -275,3 +276,5 @@ def test_the_rig_load_law_and_the_sinkage_solved_under_it():
     for bad in (-1.0, float("nan")):
         with pytest.raises(MoonrakerError, match="load_stiffness"):
             m.at_load(0.0, 0.0, W0, load_stiffness=bad)
+    with pytest.raises(MoonrakerError, match="load_stiffness needs the load"):
+        m.at_velocity(0.01, 0.0, 0.1, h=0.02, load_stiffness=k)
