@@ -951,6 +951,9 @@ class Fit:
     cv_error: float | None = None
     cv_chi2: float | None = None
     cv_model_error: float | None = None
+    # the held-out predictions, each group's from the fit without it (one-wheel: outputs row by
+    # row; traverses: per run), for the report's plots
+    cv_pred: object = field(default=None, repr=False)
     error_after: dict = field(default_factory=dict)
     # traverses: the correlated-noise likelihood (TraverseProblem.noise_fit) the bic, aic and
     # stderr rest on, and the bic the samples taken as independent would give
@@ -1127,7 +1130,7 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
 
 def cross_validate(problem, causes, fit: Fit, predictions=False):
     """Held-out error: fit on all groups but one, predict the left-out group. With
-    ``predictions`` (one-wheel data) also the held-out predictions assembled row by row."""
+    ``predictions`` also the held-out predictions assembled from the folds (:func:`_assembled`)."""
     label, g = problem.groups
     levels = np.unique(g)
     chi2 = 0.0
@@ -1143,18 +1146,27 @@ def cross_validate(problem, causes, fit: Fit, predictions=False):
         held.append((test, pred))
     err = _held_out_error(problem, held)
     if predictions:
-        return err, chi2, _assembled(held)
+        return err, chi2, _assembled(held, problem)
     return err, chi2
 
 
 def _cross_validate_fit(problem, f: Fit) -> None:
     """Cross-validate ``f``'s causes and keep the held-out error, χ² and model error on it."""
-    err, chi2 = cross_validate(problem, list(f.causes), f)
-    f.cv_error, f.cv_chi2, f.cv_model_error = err["error"], chi2, err["model_error"]
+    err, chi2, pred = cross_validate(problem, list(f.causes), f, predictions=True)
+    f.cv_error, f.cv_chi2, f.cv_model_error, f.cv_pred = err["error"], chi2, err["model_error"], pred
 
 
-def _assembled(held) -> dict:
-    """One-wheel held-out predictions, row by row from the fold that held each row out."""
+def _assembled(held, problem=None):
+    """Held-out predictions from the folds ``held`` ((test mask, prediction) each): one-wheel
+    outputs row by row from the fold that held each row out, or (a traverse ``problem``, whose
+    masks are over its samples, ``problem.groups`` the run of each) its runs each from the fold
+    that held it out."""
+    if problem is not None and problem.kind != "one_wheel":
+        runs = [None] * len(problem.data.runs)
+        for test, pred in held:
+            for i in np.unique(problem.groups[1][test]):
+                runs[int(i)] = pred[int(i)]
+        return runs
     assembled = {}
     for test, pred in held:
         for k, v in pred.items():
@@ -1330,7 +1342,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         result["model_family_floor"] = fl
     result["wall_s"] = time.perf_counter() - t0
     if report_dir:
-        result["report"] = write_report(problem, result, base_pred, final_pred, report_dir)
+        result["report"] = write_report(problem, result, base_pred, final_pred, report_dir,
+                                        held_out=final.cv_pred if final is not None else None)
     return result
 
 
@@ -1786,9 +1799,10 @@ def _where_markdown(result) -> list[str]:
     return md + [""]
 
 
-def write_report(problem, result, base_pred, after, report_dir) -> dict:
+def write_report(problem, result, base_pred, after, report_dir, held_out=None) -> dict:
     """Plots of measured against simulated (before, and ``after`` the extension: its prediction or
-    None) and the result as JSON and Markdown."""
+    None; ``held_out``: the extension's held-out predictions, each group's from the fit without it,
+    :func:`cross_validate`) and the result as JSON and Markdown."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -1828,13 +1842,17 @@ def write_report(problem, result, base_pred, after, report_dir) -> dict:
                     ax.plot(x, base_pred[k][m][o], "--", color=col, lw=1, label="before" + lab if j == 0 else None)
                     if after is not None:
                         ax.plot(x, after[k][m][o], "-", color=col, lw=1.2, label="after" + lab if j == 0 else None)
+                    if held_out is not None and k in held_out:
+                        ax.plot(x, held_out[k][m][o], ":", color=col, lw=1.2,
+                                label="held out" + lab if j == 0 else None)
                 ax.set_title(f"β = {b:g}°", fontsize=8)
                 ax.set_xlabel("rim speed rω [mm/s]" if by_rim else "slip ratio")
                 ax.grid(alpha=0.3)
             axes[0][0].set_ylabel(k)
             axes[0][0].legend(fontsize=5)
-            fig.suptitle(f"{k}: measured (points), model before (dashed) and after (solid) the extension",
-                         fontsize=8)
+            fig.suptitle(f"{k}: measured (points), model before (dashed) and after (solid) the extension"
+                         + (f"; dotted: held out, each {problem.groups[0]} predicted by the fit without it"
+                            if held_out is not None else ""), fontsize=8)
             files[k] = _save_png(fig, out / f"{k}.png")
     else:
         fig, ax = plt.subplots(figsize=(6, 4))
@@ -1844,6 +1862,9 @@ def write_report(problem, result, base_pred, after, report_dir) -> dict:
                 ax.plot(p["x"], p["y"], "r--", lw=1, label="model before" if i == 0 else None)
             if after is not None and after[i] is not None:
                 ax.plot(after[i]["x"], after[i]["y"], "b-", lw=1, label="after" if i == 0 else None)
+            if held_out is not None and held_out[i] is not None:
+                ax.plot(held_out[i]["x"], held_out[i]["y"], "b:", lw=1,
+                        label="held out (fit without the run)" if i == 0 else None)
         ax.set_xlabel("x_h [m]")
         ax.set_ylabel("y_h [m]")
         ax.grid(alpha=0.3)
