@@ -1851,7 +1851,7 @@ def write_report(problem, result, base_pred, after, report_dir, held_out=None) -
             axes[0][0].set_ylabel(k)
             axes[0][0].legend(fontsize=5)
             fig.suptitle(f"{k}: measured (points), model before (dashed) and after (solid) the extension"
-                         + (f"; dotted: held out, each {problem.groups[0]} predicted by the fit without it"
+                         + (f"; dotted: held out (each {problem.groups[0]} group predicted by the fit to the others)"
                             if held_out is not None else ""), fontsize=8)
             files[k] = _save_png(fig, out / f"{k}.png")
     else:
