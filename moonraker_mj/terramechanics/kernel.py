@@ -455,8 +455,8 @@ def solve_sinkage(P, s, ab, mu, muy, W, k_load, h_guess, work):
 
     Safeguarded secant on log(Fz/W(h)) against log h (nearly linear, so 2–4 evaluations from a
     warm start), falling back to bisection in log h inside the bracket (0, h_max), h_max
-    0.999 r or 1.5 r (option sinkage_limit). If even h_max cannot carry W(h_max), returns h_max
-    with status BOGGED.
+    0.999 r or 1.5 r (option sinkage_limit), and to bisection alone if the secant stalls. If
+    even h_max cannot carry W(h_max), returns h_max with status BOGGED.
     """
     if not W > 0.0:
         return 0.0, NO_CONTACT
@@ -482,7 +482,9 @@ def solve_sinkage(P, s, ab, mu, muy, W, k_load, h_guess, work):
             return h, OK
         if F > 0.0:
             g = math.log(F / Wh)
-            slope = p_est + k_load * h / Wh  # d ln W(h)/d ln h = −k h / W(h)
+            slope = p_est
+            if W - k_load * h > 1e-6 * W:  # d ln W(h)/d ln h = −k h / W(h); 0 where floored
+                slope += k_load * h / Wh
             if have_prev and x != x_prev:
                 sl = (g - g_prev) / (x - x_prev)
                 if sl > 0.0:
@@ -505,7 +507,25 @@ def solve_sinkage(P, s, ab, mu, muy, W, k_load, h_guess, work):
         if abs(x_new - x) < 1e-14:
             return math.exp(x_new), OK
         x = x_new
-    return math.exp(x), OK
+    # the secant stalled (as at the kink where a rig's load W − k h meets its floor): bisection
+    # in log h on the bracket the steps above have narrowed, to the tolerance or to 1e-15 in
+    # log h (the kink's h to that precision)
+    if not f_hi_known:
+        F_max = _fz(P, s, ab, mu, muy, h_max, work)
+        if F_max < _load(W, k_load, h_max):
+            return h_max, BOGGED
+    for _ in range(200):
+        x = 0.5 * (x_lo + x_hi)
+        h = math.exp(x)
+        F = _fz(P, s, ab, mu, muy, h, work)
+        Wh = _load(W, k_load, h)
+        if abs(F - Wh) <= 1e-11 * Wh or x_hi - x_lo < 1e-15:
+            return h, OK
+        if F > Wh:
+            x_hi = x
+        else:
+            x_lo = x
+    return math.exp(0.5 * (x_lo + x_hi)), OK
 
 
 @nb.njit(cache=True)

@@ -16,4 +16,4 @@ def rig_load_law(h, W0, k):
     0.14 N per mm of sinkage over the conditions, while from trial to trial it scatters by 1.1 N
     without moving the sinkage (deriv.; the cause ``rig_load`` of the diagnosis). The kernel
     solves the sinkage under it directly (``KernelParams.k_load``)."""
-    return np.maximum(W0 - k * h, 1e-6 * W0)
+    return np.maximum(W0 - k * np.asarray(h), 1e-6 * W0)

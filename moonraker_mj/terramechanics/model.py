@@ -214,8 +214,10 @@ class WheelSoilModel:
         res = self._result(out, shape)
         if on_bogged == "raise" and np.any(res.status == K.BOGGED):
             Wmax = float(self.max_load(float(np.ravel(sf)[0]), float(np.ravel(bf)[0])))
+            load = f"load W = {float(np.max(Wf)):g} N" if P.k_load == 0.0 else (
+                f"rig load W − k h = {float(np.max(Wf)) - P.k_load * P.h_max:g} N at the deepest sinkage")
             raise MoonrakerError(
-                f"load W = {float(np.max(Wf)):g} N is beyond what soil {self.soil.name!r} can carry under wheel "
+                f"{load} is beyond what soil {self.soil.name!r} can carry under wheel "
                 f"{self.wheel.name!r} (sinkage would exceed {self.h_max_fraction:g} r; maximum ≈ {Wmax:.4g} N)")
         return res
 

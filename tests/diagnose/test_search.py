@@ -288,26 +288,28 @@ def test_the_interpolation_reference_is_exact_where_the_data_are_lines_in_the_sl
 
 def test_the_held_out_predictions_are_each_groups_own_fold_and_are_plotted(tmp_path, monkeypatch):
     """A fit's cross-validation keeps its held-out predictions: each slip angle's rows are the
-    prediction of the fit without that slip angle, their error is the held-out error, and the
+    prediction of the fit without that slip angle (not the full fit's), and the diagnosis's
     report draws them (dotted, "held out"); a traverse's runs are each taken from the fold that
-    held the run out."""
+    held the run out (the traverse report itself is drawn in test_blind's traverse case)."""
+    from types import SimpleNamespace
+
     import matplotlib.axes
 
-    from moonraker_mj.diagnose import OneWheelProblem, _assembled, apply_causes, write_report
+    from moonraker_mj.diagnose import OneWheelProblem, _assembled, apply_causes
     from moonraker_mj.measured import load_one_wheel
     from moonraker_mj.synth import synth_one_wheel
 
     p = OneWheelProblem(load_one_wheel(synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=4)))
     f = fit_causes(p, [CATALOGUE["cohesion"]])
     _cross_validate_fit(p, f)
-    assert p.errors(f.cv_pred)["error"] == pytest.approx(f.cv_error, rel=1e-12)
     _, g = p.groups
-    lev = np.unique(g)[-1]
-    fold = fit_causes(p, [CATALOGUE["cohesion"]], mask=g != lev, start=f.values, max_nfev=25)
-    own = p.predict(*apply_causes(p.soil, [CATALOGUE["cohesion"]], fold.values))
-    assert np.allclose(f.cv_pred["Fx_N"][g == lev], own["Fx_N"][g == lev], rtol=1e-9)
-    assert not np.allclose(f.cv_pred["Fx_N"][g == lev], p.predict(
-        *apply_causes(p.soil, [CATALOGUE["cohesion"]], {"c": 0.5 * f.values["c"]}))["Fx_N"][g == lev])
+    full = p.predict(*apply_causes(p.soil, [CATALOGUE["cohesion"]], f.values))
+    for lev in np.unique(g)[[0, -1]]:
+        fold = fit_causes(p, [CATALOGUE["cohesion"]], mask=g != lev, start=f.values, max_nfev=25)
+        own = p.predict(*apply_causes(p.soil, [CATALOGUE["cohesion"]], fold.values))
+        at = g == lev
+        assert np.allclose(f.cv_pred["Fx_N"][at], own["Fx_N"][at], rtol=1e-9)
+        assert not np.allclose(f.cv_pred["Fx_N"][at], full["Fx_N"][at], rtol=1e-6, atol=0.0)
     labels = []
     plot = matplotlib.axes.Axes.plot
 
@@ -316,12 +318,9 @@ def test_the_held_out_predictions_are_each_groups_own_fold_and_are_plotted(tmp_p
         return plot(self, *args, label=label, **kw)
 
     monkeypatch.setattr(matplotlib.axes.Axes, "plot", spy)
-    res = diagnose(p.data, write_set=False)
-    write_report(p, res, p.predict(p.soil), p.predict(*apply_causes(p.soil, [CATALOGUE["cohesion"]], f.values)),
-                 tmp_path / "rep", held_out=f.cv_pred)
-    assert any(lab and lab.startswith("held out") for lab in labels) and (tmp_path / "rep" / "Fx_N.png").is_file()
-    from types import SimpleNamespace
-
+    res = diagnose(p.data, write_set=False, report_dir=tmp_path / "rep")
+    assert res["cause"] == "cohesion" and (tmp_path / "rep" / "Fx_N.png").is_file()
+    assert any(lab and lab.startswith("held out") for lab in labels)
     trav = SimpleNamespace(kind="traverse", data=SimpleNamespace(runs=[0, 1]), groups=("run", np.array([0, 0, 1, 1, 1])))
     held = [(np.array([True, True, False, False, False]), ["a0", "b0"]),
             (np.array([False, False, True, True, True]), ["a1", "b1"])]

@@ -133,10 +133,10 @@ def test_a_load_falling_with_the_sinkage_is_the_plain_solve_at_the_load_carried(
     the answer Fz = W0 − k h, and every output is the plain solve's at that load, in the slip
     and the velocity form alike, for every option."""
     W0, k = 1.3 * W_NOMINAL, 0.3 * W_NOMINAL / 0.02  # a rig taking up 30 % of the load per 20 mm
-    s = np.array([-0.5, 0.0, 0.3, 0.7])
-    beta = np.radians([20.0, 0.0, 45.0, 10.0])
-    vx = np.array([0.03, 0.03, 0.02, 0.01])
-    vy, om = vx * np.tan(beta), np.array([0.1, 0.4, 0.3, 0.6])
+    s = np.array([-0.5, 0.0, 0.3, 0.7, 0.0])
+    beta = np.radians([20.0, 0.0, 45.0, 10.0, 0.0])
+    vx = np.array([0.03, 0.03, 0.02, 0.01, 0.001])  # the last near rest: the standstill blend
+    vy, om = vx * np.tan(beta), np.array([0.1, 0.4, 0.3, 0.6, 0.005])
     for c, m in _models(wheel):
         for rig, plain in ((m.at_load(s, beta, W0, load_stiffness=k), lambda W: m.at_load(s, beta, W)),
                            (m.at_velocity(vx, vy, om, W=W0, load_stiffness=k)[0],
@@ -147,6 +147,9 @@ def test_a_load_falling_with_the_sinkage_is_the_plain_solve_at_the_load_carried(
             ref = plain(np.where(ok, rig.Fz, W_NOMINAL))
             for name in ("sinkage_m", "Fx", "Fy", "Fz", "Mx", "My", "Mz"):
                 assert np.allclose(getattr(rig, name)[ok], getattr(ref, name)[ok], rtol=1e-7, atol=1e-9), (c, name)
+        # over-spinning (rim forward, centre backward): each blended state carries its own rig load
+        over, _, _ = m.at_velocity(-0.01, 0.002, 0.2, W=W0, load_stiffness=k)
+        assert over.status == 0 and 0.0 < over.Fz < W0 and np.isfinite(over.Fx), c
 
 
 def test_drawbar_pull_monotonic_and_rolling_resistance(wheel):

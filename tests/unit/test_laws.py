@@ -271,6 +271,20 @@ def test_the_rig_load_law_and_the_sinkage_solved_under_it():
     assert np.all(m.at_load(s, beta, W0, load_stiffness=0.0).Fz == pytest.approx(W0, rel=1e-10))
     stiff = m.at_load(0.0, 0.0, W0, load_stiffness=1e9)     # the rig takes up all but 1e-6 W0
     assert stiff.status == OK and stiff.Fz == pytest.approx(1e-6 * W0, rel=1e-6)
+    stiff = m.at_load(0.0, 0.0, W0, load_stiffness=1e12, h_guess=0.08)  # from a start on the floor
+    assert stiff.status == OK and stiff.Fz == pytest.approx(1e-6 * W0, rel=1e-6)
+    # rigs whose load meets its floor near the answer (a kink of W(h)): seeded rows, any start
+    rng = np.random.default_rng(3)
+    n = 600
+    k_r, W_r = 10 ** rng.uniform(3.0, 9.0, n), W0 * rng.uniform(0.2, 3.0, n)
+    for i in range(0, n, 60):
+        sl = slice(i, i + 60)
+        r = m.at_load(rng.uniform(-1, 1, 60), rng.uniform(-1.5, 1.5, 60), W_r[sl], load_stiffness=k_r[i],
+                      h_guess=np.where(rng.random(60) < 0.5, 0.0, 10 ** rng.uniform(-6, -1, 60)))
+        ok = r.status == OK
+        assert ok.mean() > 0.9
+        carried = rig_load_law(r.sinkage_m, W_r[sl], k_r[i])
+        assert np.allclose(r.Fz[ok], carried[ok], rtol=1e-7), k_r[i]
     heavy = m.at_load(0.0, 0.0, 1e5, load_stiffness=10.0)   # 100 kN on a 58 mm wheel: bogged
     assert heavy.status == BOGGED and heavy.sinkage_m == pytest.approx(m.params.h_max)
     for bad in (-1.0, float("nan")):
