@@ -386,6 +386,60 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
         speed=V, rim_speed=rw, groups=groups)
 
 
+@dataclass(frozen=True)
+class StaticTest:
+    """One static pressure–sinkage test: a plate (its radius) or a wheel pushed straight down."""
+
+    name: str                     # sandbox/test
+    indenter: str                 # e.g. plate_d60, wheel_smooth
+    plate_radius: float | None    # [m] for a circular plate, None for a wheel
+    sinkage: np.ndarray           # [m], in time order
+    load: np.ndarray              # [N]
+
+
+def read_cmu_static_tests(path) -> list[StaticTest]:
+    """The CMU static tests (``plate_and_wheel_sinkage_tests.csv`` in
+    shared/data/cmu-3d-terramechanics, or its folder): circular plates of 60, 80 and 100 mm
+    diameter and the smooth and grousered wheels pushed down, in two sandboxes; sinkage mm → m,
+    Fz [N] (zero-corrected) as the load. For :mod:`moonraker_mj.static_tests`."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "plate_and_wheel_sinkage_tests.csv"
+    if not path.is_file():
+        raise MoonrakerError(f"CMU static test file {path} not found (github.com/robomechanics/3d-terramechanics)")
+    with open(path, newline="", encoding="utf-8-sig") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        raise MoonrakerError(f"{path}: no rows")
+    for k in ("sandbox", "test_file", "indenter", "sinkage_mm", "Fz_N"):
+        if k not in rows[0]:
+            _fail(path, "missing column", col=k)
+    tests = {}
+    for n, r in enumerate(rows, start=2):
+        try:
+            z, F = float(r["sinkage_mm"]) * 1e-3, float(r["Fz_N"])
+        except (TypeError, ValueError):
+            _fail(path, f"sinkage {r.get('sinkage_mm')!r} or load {r.get('Fz_N')!r} is not a number", row=n)
+        if not (math.isfinite(z) and math.isfinite(F)):
+            _fail(path, "sinkage or load is not finite", row=n)
+        ind = r["indenter"]
+        if ind.startswith("plate_d"):
+            try:
+                radius = float(ind[len("plate_d"):]) * 0.5e-3
+            except ValueError:
+                _fail(path, f"indenter {ind!r}: a plate is named plate_d<diameter in mm>", row=n, col="indenter")
+        elif ind.startswith("wheel"):
+            radius = None
+        else:
+            _fail(path, f"unknown indenter {ind!r} (plate_d<mm> or wheel_*)", row=n, col="indenter")
+        key = (r["sandbox"], r["test_file"], ind)
+        tests.setdefault(key, (radius, [], []))
+        tests[key][1].append(z)
+        tests[key][2].append(F)
+    return [StaticTest(f"{box}/{test}", ind, radius, np.array(z), np.array(F))
+            for (box, test, ind), (radius, z, F) in tests.items()]
+
+
 def load_traverse(path) -> TraverseDataset:
     """Read a traverse dataset folder (``manifest.toml`` + run CSVs)."""
     path = Path(path)

@@ -232,6 +232,29 @@ def interpolation_summary(data) -> dict:
     return out
 
 
+def static_summary(data_dir, data, sets) -> dict | None:
+    """The static tests (plates and the wheels pushed down; independent of the driving data):
+    Bekker's law fitted to the plates of each sandbox, and the static sinkage of the smooth wheel
+    under each parameter set of ``sets`` (label → set name or path) against the measured. None
+    where the file is absent."""
+    from moonraker_mj.measured import read_cmu_static_tests
+    from moonraker_mj.static_tests import bekker_plate_fit, static_wheel_check
+    from moonraker_mj.terramechanics import WheelSoilModel
+
+    try:
+        tests = read_cmu_static_tests(data_dir)
+    except MoonrakerError as exc:
+        _say(f"static tests: {exc}")
+        return None
+    options = OneWheelProblem(data).options
+    boxes = sorted({t.name.split("/")[0] for t in tests})
+    plates = {box: bekker_plate_fit([t for t in tests if t.name.startswith(box + "/")]) for box in boxes}
+    wheels = [t for t in tests if t.indenter == "wheel_smooth"]
+    checks = {label: static_wheel_check(WheelSoilModel(load_soil(soil), data.wheel, options), wheels)
+              for label, soil in sets.items()}
+    return {"plates": plates, "wheel_smooth": checks}
+
+
 def _pass_summary(res, held_out) -> dict:
     return {"verdict": res["verdict"], "causes": res["causes"], "fitted": res["fitted"],
             "baseline": res["baseline_error"], "held_out": held_out, "gain": res["gain"],
@@ -288,6 +311,9 @@ def main(argv=None) -> int:
         "interpolation_reference": reference,
         "force_split": {k: v for k, v in force_split_summary(data, (sub["extended_set"] or {}).get(
             "soil_path", data.soil), out).items() if k != "rows"},
+        "static_tests": static_summary(args.data, data, {"literature set": data.soil, **{
+            label: r["extended_set"]["soil_path"] for label, r in (("≤ 75° extension", sub), ("all-angle extension", full))
+            if r["extended_set"]}}),
     }
     write_json_atomic(out / "cmu_summary.json", summary)
     write_text_atomic(out / "report.md", _markdown(summary))
@@ -381,6 +407,30 @@ def _markdown(s) -> str:
                       f"{1e3 * p['sinkage_rmse_m']:.1f} mm | " + ", ".join(
                           f"{g['group']:.0f}°: {g['Fx_rmse_over_load']:.3f} / {g['Fy_rmse_over_load']:.3f}"
                           for g in ref["groups"]) + " |")
+    st = s.get("static_tests")
+    if st:
+        md += ["", "## The static tests (independent of the driving data)", "",
+               "Bekker's law p = (k_c/b + k_φ) zⁿ fitted to the circular plates (b the radius; 60, 80 and 100 mm "
+               "diameter) of each sandbox (`static_tests.bekker_plate_fit`; standard errors of the fit, the tests' "
+               "own n in brackets):", "", "| sandbox | k_c [kN/m^(n+1)] | k_φ [kN/m^(n+2)] | n | RMS of ln p |",
+               "|---|---|---|---|---|"]
+        for box, f in st["plates"].items():
+            ns = [r["n"] for r in f["per_test"]]
+            md.append(f"| {box} | {f['k_c'] / 1e3:.0f} ± {f['stderr']['k_c'] / 1e3:.0f} | {f['k_phi'] / 1e3:.0f} ± "
+                      f"{f['stderr']['k_phi'] / 1e3:.0f} | {f['n']:.3f} ± {f['stderr']['n']:.3f} ({min(ns):.2f}–"
+                      f"{max(ns):.2f}) | {f['rms_ln_p']:.3f} |")
+        md += ["", "The smooth wheel pushed down: measured static sinkage against each parameter set's "
+               "(thesis eqs 4–7, symmetric contact, pressure only; `static_tests.static_wheel_check`):", "",
+               "| parameter set | RMS error | mean error | model sinkage at 20 / 25 N |", "|---|---|---|---|"]
+        for label, c in st["wheel_smooth"].items():
+            at = dict(zip(c["loads_N"], c["model_sinkage_m"]))
+            rms = "–" if c["rmse_m"] is None else f"{1e3 * c['rmse_m']:.1f} mm"
+            mean = "–" if c["mean_error_m"] is None else f"{1e3 * c['mean_error_m']:+.1f} mm"
+            md.append(f"| {label} | {rms} | {mean} | {1e3 * at[20.0]:.1f} / {1e3 * at[25.0]:.1f} mm |")
+        first = next(iter(st["wheel_smooth"].values()))
+        meas = [dict(zip(first["loads_N"], t["sinkage_m"])) for t in first["tests"]]
+        md += ["", "Measured at 20 / 25 N: " + ", ".join(f"{1e3 * m[20.0]:.1f} / {1e3 * m[25.0]:.1f} mm"
+                                                           for m in meas) + "."]
     md += ["", "Plots: `all_slip_angles/*.png`, `slip_angle_le_75/*.png`, `force_split.png`; full results in the "
            "JSON files."]
     return "\n".join(md) + "\n"

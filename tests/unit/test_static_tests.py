@@ -1,0 +1,97 @@
+"""Static pressure–sinkage tests: the CMU reader, Bekker's plate fit and the static wheel check."""
+
+import math
+
+import numpy as np
+import pytest
+
+from moonraker_mj.errors import MoonrakerError
+from moonraker_mj.measured import StaticTest, read_cmu_static_tests
+from moonraker_mj.parameters import load_soil, load_wheel
+from moonraker_mj.static_tests import bekker_plate_fit, sinkage_at_loads, static_wheel_check
+from moonraker_mj.terramechanics import WheelSoilModel
+from moonraker_mj.variants import soil_variant
+
+from ..conftest import shared_data_or_skip
+
+
+def _plate(radius, k_c, k_phi, n, z_max=0.03, noise=None, rng=None):
+    z = np.linspace(0.0, z_max, 400)
+    p = (k_c / radius + k_phi) * z ** n
+    if noise:
+        p = p * np.exp(noise * rng.standard_normal(z.size))
+    return StaticTest(f"box/d{2e3 * radius:.0f}", f"plate_d{2e3 * radius:.0f}", radius, z, p * math.pi * radius ** 2)
+
+
+def test_bekker_plate_fit_recovers_the_law_of_plates_of_three_sizes():
+    """Plates of 60, 80 and 100 mm made with p = (k_c/b + k_φ) zⁿ (a negative k_c, as for dry
+    sand) give back k_c, k_φ, n; with 5 % scatter in p within about two standard errors; one
+    plate size cannot part k_c from k_φ and is refused."""
+    truth = (-1.2e5, 7.5e6, 1.3)
+    tests = [_plate(r, *truth) for r in (0.03, 0.04, 0.05)]
+    f = bekker_plate_fit(tests)
+    assert (f["k_c"], f["k_phi"], f["n"]) == pytest.approx(truth, rel=1e-4)  # the resampling's interpolation
+    assert f["rms_ln_p"] < 1e-4 and f["tests"] == 3 and f["plate_radii_m"] == [0.03, 0.04, 0.05]
+    rng = np.random.default_rng(2)
+    noisy = bekker_plate_fit([_plate(r, *truth, noise=0.05, rng=rng) for r in (0.03, 0.04, 0.05) for _ in range(3)])
+    for name, true in zip(("k_c", "k_phi", "n"), truth):
+        assert abs(noisy[name] - true) < 3 * noisy["stderr"][name] + 0.02 * abs(true), (name, noisy[name])
+    with pytest.raises(MoonrakerError, match="two sizes"):
+        bekker_plate_fit([_plate(0.03, *truth), _plate(0.03, *truth)])
+
+
+def test_a_wheel_test_made_by_the_model_is_its_static_sinkage():
+    """A wheel test whose loading curve is the model's own static sinkage is matched to the
+    interpolation's precision, with the unloading part of the record ignored; a soil that
+    cannot carry the larger loads reports them instead of averaging them."""
+    m = WheelSoilModel(load_soil("cmu-lab-sand"), load_wheel("cmu-k10-smooth"))
+    W = np.linspace(0.5, 60.0, 600)
+    z = np.array([m.static_sinkage(w)[0] for w in W])
+    test = StaticTest("box/w", "wheel_smooth", None, np.concatenate([z, z[::-1] * 0.99]), np.concatenate([W, W[::-1] * 0.5]))
+    assert np.allclose(sinkage_at_loads(test, (10.0, 20.0)), [m.static_sinkage(10.0)[0], m.static_sinkage(20.0)[0]],
+                       rtol=2e-3)
+    c = static_wheel_check(m, [test])
+    assert c["rmse_m"] < 5e-5 and c["not_carried_N"] == [] and len(c["loads_compared_N"]) == 8
+    soft = WheelSoilModel(soil_variant(load_soil("cmu-lab-sand"), {"k_scale": 0.02}), load_wheel("cmu-k10-smooth"))
+    c = static_wheel_check(soft, [test])
+    assert c["not_carried_N"] and all(w in c["loads_N"] for w in c["not_carried_N"])
+    with pytest.raises(MoonrakerError, match="no wheel"):
+        static_wheel_check(m, [_plate(0.03, -1.2e5, 7.5e6, 1.3)])
+
+
+def test_the_cmu_static_reader_checks_its_file(tmp_path):
+    """Plates named by their diameter, wheels as such; a missing column, a word for a number
+    or an unknown indenter is refused with the file, row and column."""
+    head = "sandbox,test_file,indenter,time_s,sinkage_mm,Fz_N,pressure_kPa\n"
+    f = tmp_path / "s.csv"
+    f.write_text(head + "large,t1,plate_d60,0,1.0,2.0,0.7\nlarge,t1,plate_d60,0.1,2.0,5.0,1.7\n"
+                        "large,w1,wheel_smooth,0,1.0,3.0,0\n")
+    tests = read_cmu_static_tests(f)
+    assert [(t.indenter, t.plate_radius, t.sinkage.size) for t in tests] == [("plate_d60", 0.03, 2), ("wheel_smooth", None, 1)]
+    assert tests[0].sinkage == pytest.approx([1e-3, 2e-3]) and tests[0].name == "large/t1"
+    f.write_text(head.replace(",Fz_N", ",Fz") + "large,t1,plate_d60,0,1.0,2.0,0.7\n")
+    with pytest.raises(MoonrakerError, match="column 'Fz_N'"):
+        read_cmu_static_tests(f)
+    f.write_text(head + "large,t1,plate_d60,0,one,2.0,0.7\n")
+    with pytest.raises(MoonrakerError, match="row 2"):
+        read_cmu_static_tests(f)
+    f.write_text(head + "large,t1,cone_30,0,1.0,2.0,0.7\n")
+    with pytest.raises(MoonrakerError, match="unknown indenter 'cone_30'"):
+        read_cmu_static_tests(f)
+    with pytest.raises(MoonrakerError, match="not found"):
+        read_cmu_static_tests(tmp_path / "none.csv")
+
+
+def test_the_cmu_static_tests_confirm_the_authors_pressure_law():
+    """The real tests: nine plates per sandbox and three smooth wheels; Bekker's n from the
+    plates is 1.2–1.35 with a negative k_c (larger plates sink less at a pressure, as dry sand
+    does), and the authors' set (k = 8000 kN/m^(n+2), n = 1.46) predicts the smooth wheel's static
+    sinkage to about a millimetre."""
+    tests = read_cmu_static_tests(shared_data_or_skip("cmu-3d-terramechanics"))
+    assert len(tests) == 25 and sum(t.indenter == "wheel_smooth" for t in tests) == 3
+    for box in ("large", "small"):
+        f = bekker_plate_fit([t for t in tests if t.name.startswith(box + "/")])
+        assert f["tests"] == 9 and 1.2 < f["n"] < 1.35 and f["k_c"] < 0 < f["k_phi"], (box, f)
+    m = WheelSoilModel(load_soil("cmu-lab-sand"), load_wheel("cmu-k10-smooth"))
+    c = static_wheel_check(m, [t for t in tests if t.indenter == "wheel_smooth"])
+    assert c["rmse_m"] < 1.5e-3 and c["not_carried_N"] == []
