@@ -240,6 +240,7 @@ def static_summary(data_dir, data, sets) -> dict | None:
     from moonraker_mj.measured import read_cmu_static_tests
     from moonraker_mj.static_tests import bekker_plate_fit, static_wheel_check
     from moonraker_mj.terramechanics import WheelSoilModel
+    from moonraker_mj.variants import soil_variant
 
     try:
         tests = read_cmu_static_tests(data_dir)
@@ -252,6 +253,10 @@ def static_summary(data_dir, data, sets) -> dict | None:
     wheels = [t for t in tests if t.indenter == "wheel_smooth"]
     checks = {label: static_wheel_check(WheelSoilModel(load_soil(soil), data.wheel, options), wheels)
               for label, soil in sets.items()}
+    for box, f in plates.items():  # the plates' own law, carried over to the wheel (Bekker's b its width)
+        plate_soil = soil_variant(load_soil(data.soil), {"k_c": f["k_c"], "k_phi": f["k_phi"], "n": f["n"]})
+        checks[f"Bekker from the {box} sandbox's plates"] = static_wheel_check(
+            WheelSoilModel(plate_soil, data.wheel, options), wheels)
     return {"plates": plates, "wheel_smooth": checks}
 
 
