@@ -401,7 +401,8 @@ def read_cmu_static_tests(path) -> list[StaticTest]:
     """The CMU static tests (``plate_and_wheel_sinkage_tests.csv`` in
     shared/data/cmu-3d-terramechanics, or its folder): circular plates of 60, 80 and 100 mm
     diameter and the smooth and grousered wheels pushed down, in two sandboxes; sinkage mm → m,
-    Fz [N] (zero-corrected) as the load. For :mod:`moonraker_mj.static_tests`."""
+    Fz [N] (zero-corrected) as the load, each test in time order (refused otherwise). For
+    :mod:`moonraker_mj.static_tests`."""
     path = Path(path)
     if path.is_dir():
         path = path / "plate_and_wheel_sinkage_tests.csv"
@@ -411,33 +412,47 @@ def read_cmu_static_tests(path) -> list[StaticTest]:
         rows = list(csv.DictReader(f))
     if not rows:
         raise MoonrakerError(f"{path}: no rows")
-    for k in ("sandbox", "test_file", "indenter", "sinkage_mm", "Fz_N"):
+    import difflib
+
+    need = ("sandbox", "test_file", "indenter", "time_s", "sinkage_mm", "Fz_N")
+    for k in need:
         if k not in rows[0]:
-            _fail(path, "missing column", col=k)
+            close = difflib.get_close_matches(k, [c for c in rows[0] if c not in need], n=1, cutoff=0.5)
+            _fail(path, "missing column" + (f" (did you mean {close[0]!r}?)" if close else ""), col=k)
     tests = {}
     for n, r in enumerate(rows, start=2):
-        try:
-            z, F = float(r["sinkage_mm"]) * 1e-3, float(r["Fz_N"])
-        except (TypeError, ValueError):
-            _fail(path, f"sinkage {r.get('sinkage_mm')!r} or load {r.get('Fz_N')!r} is not a number", row=n)
-        if not (math.isfinite(z) and math.isfinite(F)):
-            _fail(path, "sinkage or load is not finite", row=n)
+        vals = {}
+        for k in ("time_s", "sinkage_mm", "Fz_N"):
+            try:
+                vals[k] = float(r[k])
+            except (TypeError, ValueError):
+                _fail(path, f"value {r.get(k)!r} is not a number", row=n, col=k)
+            if not math.isfinite(vals[k]):
+                _fail(path, f"value {r[k]!r} is not finite", row=n, col=k)
         ind = r["indenter"]
         if ind.startswith("plate_d"):
             try:
-                radius = float(ind[len("plate_d"):]) * 0.5e-3
+                diameter = float(ind[len("plate_d"):])
             except ValueError:
-                _fail(path, f"indenter {ind!r}: a plate is named plate_d<diameter in mm>", row=n, col="indenter")
+                diameter = math.nan
+            if not (math.isfinite(diameter) and 1.0 <= diameter <= 2000.0):
+                _fail(path, f"indenter {ind!r}: a plate is named plate_d<diameter in mm>, 1–2000 mm", row=n,
+                      col="indenter")
+            radius = 0.5e-3 * diameter
         elif ind.startswith("wheel"):
             radius = None
         else:
             _fail(path, f"unknown indenter {ind!r} (plate_d<mm> or wheel_*)", row=n, col="indenter")
         key = (r["sandbox"], r["test_file"], ind)
-        tests.setdefault(key, (radius, [], []))
-        tests[key][1].append(z)
-        tests[key][2].append(F)
+        t = tests.setdefault(key, (radius, [], [], []))
+        if t[1] and vals["time_s"] <= t[1][-1]:
+            _fail(path, f"time {vals['time_s']:g} s does not follow the test's previous {t[1][-1]:g} s", row=n,
+                  col="time_s")
+        t[1].append(vals["time_s"])
+        t[2].append(vals["sinkage_mm"] * 1e-3)
+        t[3].append(vals["Fz_N"])
     return [StaticTest(f"{box}/{test}", ind, radius, np.array(z), np.array(F))
-            for (box, test, ind), (radius, z, F) in tests.items()]
+            for (box, test, ind), (radius, _, z, F) in tests.items()]
 
 
 def load_traverse(path) -> TraverseDataset:

@@ -4,8 +4,8 @@ They measure the pressure–sinkage law alone, apart from slip, slip angle and t
 a travelling wheel, so they are an independent check of a parameter set fitted to driving data:
 
 * :func:`bekker_plate_fit` fits Bekker's law p = (k_c/b + k_φ) zⁿ to plates of several sizes
-  (the classical bevameter procedure; b the plate's smaller half-dimension, a circular plate's
-  radius);
+  (the classical bevameter procedure; b a circular plate's radius, a rectangular plate's width:
+  both are 2A/P, twice the area over the perimeter, for a long rectangle);
 * :func:`static_wheel_check` compares the static sinkage of a wheel pushed down (thesis eqs 4–7,
   :meth:`WheelSoilModel.static_sinkage`) under a parameter set with the measured one.
 
@@ -49,17 +49,43 @@ def bekker_plate_fit(tests, z_min=2e-3):
     least squares in ln p over the plates' loading curves from ``z_min`` [m] on (each test's
     record, sorted by sinkage, resampled to :data:`PLATE_POINTS` points log-spaced in z, so that a
     long record does not
-    outweigh a short one), p the load over the plate's area, b its radius (Bekker, 1956: the
-    smaller half-dimension). Needs at least two plate sizes (k_c and k_φ are told apart only by
-    the size). Returns k_c [N/m^(n+1)], k_phi [N/m^(n+2)], n, their standard errors (of the fit;
-    the tests' own spread is in ``per_test``), the RMS of the residual in ln p and, per test,
-    its own power law p = k zⁿ."""
-    from scipy.optimize import least_squares
-
+    outweigh a short one), p the load over the plate's area, b its radius (Bekker, 1956).
+    Needs at least two plate sizes (k_c and k_φ are told apart only by the size). Returns k_c
+    [N/m^(n+1)], k_phi [N/m^(n+2)], n; their standard errors by leaving one test out at a time
+    (the jackknife: the tests' scatter, since a test's own points are not independent; None with
+    fewer than three tests or where a test cannot be left out), and those of the pooled fit
+    (``stderr_fit``, which shrink with the points taken per test and say little); the RMS of the
+    residual in ln p and, per test, its own power law p = k zⁿ."""
     plates = [t for t in tests if t.plate_radius is not None]
     if len({t.plate_radius for t in plates}) < 2:
         raise MoonrakerError(f"a Bekker plate fit needs plates of at least two sizes; got "
                              f"{sorted({t.plate_radius for t in plates})} m radius")
+    fit, per = _bekker_fit(plates, z_min)
+    se_fit = fit.pop("se")
+    jack = []
+    for i in range(len(plates)):
+        try:
+            jack.append(_bekker_fit(plates[:i] + plates[i + 1:], z_min)[0])
+        except MoonrakerError:  # without this test a size is missing: no jackknife
+            jack = []
+            break
+    keys = ("k_c", "k_phi", "n")
+    if len(jack) >= 3:
+        m = len(jack)
+        se = {k: float(math.sqrt((m - 1) / m * sum((j[k] - np.mean([q[k] for q in jack])) ** 2 for j in jack)))
+              for k in keys}
+    else:
+        se = {k: None for k in keys}
+    return {"law": "p = (k_c / b + k_phi) z^n, b the plate radius (SI)", **fit, "stderr": se,
+            "stderr_fit": dict(zip(keys, se_fit)), "tests": len(per),
+            "plate_radii_m": sorted({r["plate_radius_m"] for r in per}), "z_min_m": z_min, "per_test": per}
+
+
+def _bekker_fit(plates, z_min):
+    """The pooled least squares of :func:`bekker_plate_fit` (values, standard errors of the fit)
+    and each test's own power law."""
+    from scipy.optimize import least_squares
+
     Z, P, B, per = [], [], [], []
     for t in plates:
         z, F = t.sinkage, t.load  # the loading curve as recorded (a running maximum would bias p up)
@@ -97,23 +123,22 @@ def bekker_plate_fit(tests, z_min=2e-3):
     D = 1.0 / np.maximum(np.linalg.norm(J, axis=0), 1e-300)  # columns scaled alike (k_c, k_φ, n differ by 1e13)
     cov = (D[:, None] * np.linalg.inv((J * D).T @ (J * D)) * D[None, :]) * s2
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    return {"law": "p = (k_c / b + k_phi) z^n, b the plate radius (SI)",
-            "k_c": float(fit.x[0]), "k_phi": float(fit.x[1]), "n": float(fit.x[2]),
-            "stderr": {"k_c": float(se[0]), "k_phi": float(se[1]), "n": float(se[2])},
-            "rms_ln_p": float(np.sqrt(np.mean(fit.fun ** 2))), "tests": len(per),
-            "plate_radii_m": sorted({r["plate_radius_m"] for r in per}), "z_min_m": z_min, "per_test": per}
+    return {"k_c": float(fit.x[0]), "k_phi": float(fit.x[1]), "n": float(fit.x[2]), "se": [float(v) for v in se],
+            "rms_ln_p": float(np.sqrt(np.mean(fit.fun ** 2)))}, per
 
 
-def static_wheel_check(model, tests, loads=STATIC_LOADS_N):
+def static_wheel_check(model, tests, indenter="wheel_smooth", loads=STATIC_LOADS_N):
     """The static sinkage of ``model`` (a :class:`WheelSoilModel`; thesis eqs 4–7, symmetric
-    contact, pressure only) against wheels pushed down in ``tests`` (those with no plate radius
-    whose indenter names the model's wheel kind, e.g. ``wheel_smooth``): per test and load, the
-    measured and the modelled sinkage [m]; pooled, the RMS and mean of model − measured over the
-    loads every test reached. A load the model's soil cannot carry (it would sink past the rim) is
-    reported as such, not averaged."""
-    wheels = [t for t in tests if t.plate_radius is None]
+    contact, pressure only) against the wheels pushed down in ``tests`` whose indenter is
+    ``indenter`` (the model's wheel: the CMU files hold a smooth and a grousered one): per test
+    and load, the measured and the modelled sinkage [m]; pooled, the RMS and mean of model −
+    measured over the loads every test reached. A load the model's soil cannot carry (it would
+    sink past the rim) is listed in ``not_carried_N`` and left out of the RMS: read the two
+    together."""
+    wheels = [t for t in tests if t.plate_radius is None and t.indenter == indenter]
     if not wheels:
-        raise MoonrakerError("no wheel pushed down among the static tests")
+        raise MoonrakerError(f"no wheel {indenter!r} pushed down among the static tests "
+                             f"(indenters: {', '.join(sorted({t.indenter for t in tests})) or 'none'})")
     modelled = []
     for W in loads:
         try:

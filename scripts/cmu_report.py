@@ -235,10 +235,11 @@ def interpolation_summary(data) -> dict:
 def static_summary(data_dir, data, sets) -> dict | None:
     """The static tests (plates and the wheels pushed down; independent of the driving data):
     Bekker's law fitted to the plates of each sandbox, and the static sinkage of the smooth wheel
-    under each parameter set of ``sets`` (label → set name or path) against the measured. None
-    where the file is absent."""
+    under each parameter set of ``sets`` (label → set name or path) and under the plates' law
+    carried over to the wheel, against the measured. None where the file is absent; a part that
+    cannot be computed is reported by its error, so that the rest of the report is kept."""
     from moonraker_mj.measured import read_cmu_static_tests
-    from moonraker_mj.static_tests import bekker_plate_fit, static_wheel_check
+    from moonraker_mj.static_tests import bekker_plate_fit, sinkage_at_loads, static_wheel_check
     from moonraker_mj.terramechanics import WheelSoilModel
     from moonraker_mj.variants import soil_variant
 
@@ -248,16 +249,35 @@ def static_summary(data_dir, data, sets) -> dict | None:
         _say(f"static tests: {exc}")
         return None
     options = OneWheelProblem(data).options
+
+    def attempt(f, *a):
+        try:
+            return f(*a)
+        except MoonrakerError as exc:
+            return {"error": str(exc)}
+
     boxes = sorted({t.name.split("/")[0] for t in tests})
-    plates = {box: bekker_plate_fit([t for t in tests if t.name.startswith(box + "/")]) for box in boxes}
-    wheels = [t for t in tests if t.indenter == "wheel_smooth"]
-    checks = {label: static_wheel_check(WheelSoilModel(load_soil(soil), data.wheel, options), wheels)
+    plates = {box: attempt(bekker_plate_fit, [t for t in tests if t.name.startswith(box + "/")]) for box in boxes}
+    checks = {label: attempt(static_wheel_check, WheelSoilModel(load_soil(soil), data.wheel, options), tests)
               for label, soil in sets.items()}
-    for box, f in plates.items():  # the plates' own law, carried over to the wheel (Bekker's b its width)
-        plate_soil = soil_variant(load_soil(data.soil), {"k_c": f["k_c"], "k_phi": f["k_phi"], "n": f["n"]})
-        checks[f"Bekker from the {box} sandbox's plates"] = static_wheel_check(
-            WheelSoilModel(plate_soil, data.wheel, options), wheels)
-    return {"plates": plates, "wheel_smooth": checks}
+    # the plates' law carried over to the wheel: with b its width (Bekker's convention for a
+    # wheel), and with b = 2A/P of its contact patch at 20 N (a circle's 2A/P is its radius, the
+    # b of the plates), chord 2√(2rh − h²) long and the wheel's width wide
+    r, width = data.wheel.values.r, data.wheel.values.b
+    wheels = [t for t in tests if t.indenter == "wheel_smooth"]
+    h20 = float(np.nanmean([sinkage_at_loads(t, (20.0,))[0] for t in wheels])) if wheels else float("nan")
+    chord = 2.0 * np.sqrt(max(2.0 * r * h20 - h20 * h20, 0.0)) if np.isfinite(h20) else float("nan")
+    b_eff = width * chord / (width + chord) if np.isfinite(chord) else None
+    for box, f in plates.items():
+        if "error" in f:
+            continue
+        for label, b in (("the wheel's width", width), ("2A/P of its contact", b_eff)):
+            if b is None:
+                continue
+            plate_soil = soil_variant(load_soil(data.soil), {"k_c": f["k_c"] * width / b, "k_phi": f["k_phi"], "n": f["n"]})
+            checks[f"Bekker from the {box} sandbox's plates, b = {label} ({1e3 * b:.0f} mm)"] = attempt(
+                static_wheel_check, WheelSoilModel(plate_soil, data.wheel, options), tests)
+    return {"plates": plates, "wheel_smooth": checks, "wheel_b_2A_over_P_m": b_eff}
 
 
 def _pass_summary(res, held_out) -> dict:
@@ -416,26 +436,36 @@ def _markdown(s) -> str:
     if st:
         md += ["", "## The static tests (independent of the driving data)", "",
                "Bekker's law p = (k_c/b + k_φ) zⁿ fitted to the circular plates (b the radius; 60, 80 and 100 mm "
-               "diameter) of each sandbox (`static_tests.bekker_plate_fit`; standard errors of the fit, the tests' "
-               "own n in brackets):", "", "| sandbox | k_c [kN/m^(n+1)] | k_φ [kN/m^(n+2)] | n | RMS of ln p |",
-               "|---|---|---|---|---|"]
+               "diameter) of each sandbox (`static_tests.bekker_plate_fit`; standard errors by leaving one test "
+               "out, the tests' own n in brackets):", "", "| sandbox | k_c [kN/m^(n+1)] | k_φ [kN/m^(n+2)] | n | "
+               "RMS of ln p |", "|---|---|---|---|---|"]
+        se = lambda f, k, d=1e3: "" if f["stderr"][k] is None else f" ± {f['stderr'][k] / d:.{0 if d > 1 else 3}f}"  # noqa: E731
         for box, f in st["plates"].items():
+            if "error" in f:
+                md.append(f"| {box} | {f['error']} | | | |")
+                continue
             ns = [r["n"] for r in f["per_test"]]
-            md.append(f"| {box} | {f['k_c'] / 1e3:.0f} ± {f['stderr']['k_c'] / 1e3:.0f} | {f['k_phi'] / 1e3:.0f} ± "
-                      f"{f['stderr']['k_phi'] / 1e3:.0f} | {f['n']:.3f} ± {f['stderr']['n']:.3f} ({min(ns):.2f}–"
-                      f"{max(ns):.2f}) | {f['rms_ln_p']:.3f} |")
+            md.append(f"| {box} | {f['k_c'] / 1e3:.0f}{se(f, 'k_c')} | {f['k_phi'] / 1e3:.0f}{se(f, 'k_phi')} | "
+                      f"{f['n']:.3f}{se(f, 'n', 1)} ({min(ns):.2f}–{max(ns):.2f}) | {f['rms_ln_p']:.3f} |")
         md += ["", "The smooth wheel pushed down: measured static sinkage against each parameter set's "
                "(thesis eqs 4–7, symmetric contact, pressure only; `static_tests.static_wheel_check`):", "",
-               "| parameter set | RMS error | mean error | model sinkage at 20 / 25 N |", "|---|---|---|---|"]
+               "| parameter set | RMS error | mean error | model sinkage at 20 / 25 N | loads not carried |",
+               "|---|---|---|---|---|"]
+        meas = None
         for label, c in st["wheel_smooth"].items():
+            if "error" in c:
+                md.append(f"| {label} | {c['error']} | | | |")
+                continue
             at = dict(zip(c["loads_N"], c["model_sinkage_m"]))
+            mm = lambda v: "–" if v is None or v != v else f"{1e3 * v:.1f}"  # noqa: E731
             rms = "–" if c["rmse_m"] is None else f"{1e3 * c['rmse_m']:.1f} mm"
             mean = "–" if c["mean_error_m"] is None else f"{1e3 * c['mean_error_m']:+.1f} mm"
-            md.append(f"| {label} | {rms} | {mean} | {1e3 * at[20.0]:.1f} / {1e3 * at[25.0]:.1f} mm |")
-        first = next(iter(st["wheel_smooth"].values()))
-        meas = [dict(zip(first["loads_N"], t["sinkage_m"])) for t in first["tests"]]
-        md += ["", "Measured at 20 / 25 N: " + ", ".join(f"{1e3 * m[20.0]:.1f} / {1e3 * m[25.0]:.1f} mm"
-                                                           for m in meas) + "."]
+            md.append(f"| {label} | {rms} | {mean} | {mm(at[20.0])} / {mm(at[25.0])} mm | "
+                      f"{', '.join(f'{w:g} N' for w in c['not_carried_N']) or 'none'} |")
+            meas = meas or [dict(zip(c["loads_N"], t["sinkage_m"])) for t in c["tests"]]
+        if meas:
+            md += ["", "Measured at 20 / 25 N: " + ", ".join(f"{1e3 * m[20.0]:.1f} / {1e3 * m[25.0]:.1f} mm"
+                                                               for m in meas) + "."]
     md += ["", "Plots: `all_slip_angles/*.png`, `slip_angle_le_75/*.png`, `force_split.png`; full results in the "
            "JSON files."]
     return "\n".join(md) + "\n"

@@ -18,24 +18,30 @@ from ..conftest import shared_data_or_skip
 def _plate(radius, k_c, k_phi, n, z_max=0.03, noise=None, rng=None):
     z = np.linspace(0.0, z_max, 400)
     p = (k_c / radius + k_phi) * z ** n
-    if noise:
-        p = p * np.exp(noise * rng.standard_normal(z.size))
+    if noise:  # a test-to-test scatter of the soil's stiffness, and a little sensor noise
+        p = p * np.exp(noise * rng.standard_normal()) * np.exp(0.01 * rng.standard_normal(z.size))
     return StaticTest(f"box/d{2e3 * radius:.0f}", f"plate_d{2e3 * radius:.0f}", radius, z, p * math.pi * radius ** 2)
 
 
 def test_bekker_plate_fit_recovers_the_law_of_plates_of_three_sizes():
     """Plates of 60, 80 and 100 mm made with p = (k_c/b + k_φ) zⁿ (a negative k_c, as for dry
-    sand) give back k_c, k_φ, n; with 5 % scatter in p within about two standard errors; one
-    plate size cannot part k_c from k_φ and is refused."""
+    sand) give back k_c, k_φ, n, their leave-one-test-out standard errors near 0; with the
+    stiffness scattering by 5 % from test to test the truth lies within three of those standard
+    errors, the moduli's several times the pooled fit's (its points are not independent); one plate
+    size cannot part k_c from k_φ and is refused."""
     truth = (-1.2e5, 7.5e6, 1.3)
     tests = [_plate(r, *truth) for r in (0.03, 0.04, 0.05)]
     f = bekker_plate_fit(tests)
     assert (f["k_c"], f["k_phi"], f["n"]) == pytest.approx(truth, rel=1e-4)  # the resampling's interpolation
     assert f["rms_ln_p"] < 1e-4 and f["tests"] == 3 and f["plate_radii_m"] == [0.03, 0.04, 0.05]
+    exact = bekker_plate_fit([_plate(r, *truth) for r in (0.03, 0.04, 0.05) for _ in range(2)])
+    assert all(exact["stderr"][k] < 1e-3 * abs(t) for k, t in zip(("k_c", "k_phi", "n"), truth))
     rng = np.random.default_rng(2)
     noisy = bekker_plate_fit([_plate(r, *truth, noise=0.05, rng=rng) for r in (0.03, 0.04, 0.05) for _ in range(3)])
     for name, true in zip(("k_c", "k_phi", "n"), truth):
-        assert abs(noisy[name] - true) < 3 * noisy["stderr"][name] + 0.02 * abs(true), (name, noisy[name])
+        assert abs(noisy[name] - true) < 3 * noisy["stderr"][name], (name, noisy[name], noisy["stderr"][name])
+        if name != "n":  # a stiffness scattering from test to test: the moduli's errors are the tests' scatter
+            assert noisy["stderr"][name] > 2 * noisy["stderr_fit"][name], name
     with pytest.raises(MoonrakerError, match="two sizes"):
         bekker_plate_fit([_plate(0.03, *truth), _plate(0.03, *truth)])
 
@@ -45,17 +51,21 @@ def test_a_wheel_test_made_by_the_model_is_its_static_sinkage():
     interpolation's precision, with the unloading part of the record ignored; a soil that
     cannot carry the larger loads reports them instead of averaging them."""
     m = WheelSoilModel(load_soil("cmu-lab-sand"), load_wheel("cmu-k10-smooth"))
-    W = np.linspace(0.5, 60.0, 600)
-    z = np.array([m.static_sinkage(w)[0] for w in W])
+    W = np.array([0.5, 2.0, 5.0, 7.0, 10.0, 12.0, 15.0, 18.0, 20.0, 22.0, 25.0, 28.0, 30.0, 35.0, 40.0, 45.0, 50.0, 60.0])
+    z = np.array([m.static_sinkage(w)[0] for w in W])  # the loads compared among them: exact there
     test = StaticTest("box/w", "wheel_smooth", None, np.concatenate([z, z[::-1] * 0.99]), np.concatenate([W, W[::-1] * 0.5]))
     assert np.allclose(sinkage_at_loads(test, (10.0, 20.0)), [m.static_sinkage(10.0)[0], m.static_sinkage(20.0)[0]],
-                       rtol=2e-3)
+                       rtol=1e-12)
+    assert np.isnan(sinkage_at_loads(test, (61.0,))[0])  # beyond the test's largest load
     c = static_wheel_check(m, [test])
-    assert c["rmse_m"] < 5e-5 and c["not_carried_N"] == [] and len(c["loads_compared_N"]) == 8
+    assert c["rmse_m"] < 1e-12 and c["not_carried_N"] == [] and len(c["loads_compared_N"]) == 8
+    other = StaticTest("box/g", "wheel_grouser", None, 0.5 * test.sinkage, test.load)  # another wheel: not this model's
+    assert static_wheel_check(m, [test, other])["rmse_m"] == c["rmse_m"]
+    assert static_wheel_check(m, [test, other], indenter="wheel_grouser")["rmse_m"] > 1e-3
     soft = WheelSoilModel(soil_variant(load_soil("cmu-lab-sand"), {"k_scale": 0.02}), load_wheel("cmu-k10-smooth"))
     c = static_wheel_check(soft, [test])
     assert c["not_carried_N"] and all(w in c["loads_N"] for w in c["not_carried_N"])
-    with pytest.raises(MoonrakerError, match="no wheel"):
+    with pytest.raises(MoonrakerError, match="no wheel 'wheel_smooth'"):
         static_wheel_check(m, [_plate(0.03, -1.2e5, 7.5e6, 1.3)])
 
 
@@ -69,14 +79,24 @@ def test_the_cmu_static_reader_checks_its_file(tmp_path):
     tests = read_cmu_static_tests(f)
     assert [(t.indenter, t.plate_radius, t.sinkage.size) for t in tests] == [("plate_d60", 0.03, 2), ("wheel_smooth", None, 1)]
     assert tests[0].sinkage == pytest.approx([1e-3, 2e-3]) and tests[0].name == "large/t1"
-    f.write_text(head.replace(",Fz_N", ",Fz") + "large,t1,plate_d60,0,1.0,2.0,0.7\n")
-    with pytest.raises(MoonrakerError, match="column 'Fz_N'"):
+    f.write_text(head.replace(",Fz_N", ",Fz_n") + "large,t1,plate_d60,0,1.0,2.0,0.7\n")
+    with pytest.raises(MoonrakerError, match="column 'Fz_N'.*did you mean 'Fz_n'"):
         read_cmu_static_tests(f)
     f.write_text(head + "large,t1,plate_d60,0,one,2.0,0.7\n")
     with pytest.raises(MoonrakerError, match="row 2"):
         read_cmu_static_tests(f)
     f.write_text(head + "large,t1,cone_30,0,1.0,2.0,0.7\n")
     with pytest.raises(MoonrakerError, match="unknown indenter 'cone_30'"):
+        read_cmu_static_tests(f)
+    for bad in ("plate_d0", "plate_dnan", "plate_d-60"):
+        f.write_text(head + f"large,t1,{bad},0,1.0,2.0,0.7\n")
+        with pytest.raises(MoonrakerError, match="1–2000 mm"):
+            read_cmu_static_tests(f)
+    f.write_text(head + "large,t1,plate_d60,0.1,1.0,2.0,0.7\nlarge,t1,plate_d60,0.1,2.0,3.0,0.7\n")
+    with pytest.raises(MoonrakerError, match="row 3, column 'time_s'"):
+        read_cmu_static_tests(f)
+    f.write_text(head + "large,t1,plate_d60,0,inf,2.0,0.7\n")
+    with pytest.raises(MoonrakerError, match="column 'sinkage_mm'.*not finite"):
         read_cmu_static_tests(f)
     with pytest.raises(MoonrakerError, match="not found"):
         read_cmu_static_tests(tmp_path / "none.csv")
