@@ -48,9 +48,8 @@ def bekker_plate_fit(tests, z_min=2e-3):
 
     least squares in ln p over the plates' loading curves from ``z_min`` [m] on (each test's
     record, sorted by sinkage, resampled to :data:`PLATE_POINTS` points log-spaced in z, so that a
-    long record does not
-    outweigh a short one), p the load over the plate's area, b its radius (Bekker, 1956).
-    Needs at least two plate sizes (k_c and k_φ are told apart only by the size). Returns k_c
+    long record does not outweigh a short one), p the load over the plate's area, b its radius
+    (Bekker, 1956). Needs at least two plate sizes (k_c and k_φ are told apart only by the size). Returns k_c
     [N/m^(n+1)], k_phi [N/m^(n+2)], n; their standard errors by leaving one test out at a time
     (the jackknife: the tests' scatter, since a test's own points are not independent; None with
     fewer than three tests or where a test cannot be left out), and those of the pooled fit
