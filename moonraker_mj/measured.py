@@ -312,6 +312,20 @@ def _check_one_wheel(path, slip, beta_deg, load, outputs, sd, wheel, speed=None,
         bad(v < 0, f"{k}_sd", "standard deviation must be >= 0")
 
 
+def _cmu_rows(path, name, what):
+    """(path, rows as dicts) of a CMU CSV file: ``path`` itself or ``path/name`` for a folder."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / name
+    if not path.is_file():
+        raise MoonrakerError(f"{what} {path} not found (github.com/robomechanics/3d-terramechanics)")
+    with open(path, newline="", encoding="utf-8-sig") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        raise MoonrakerError(f"{path}: no rows")
+    return path, rows
+
+
 def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", per_trial=False) -> OneWheelDataset:
     """The CMU single-wheel files (shared/data/cmu-3d-terramechanics), mapped to our conventions.
 
@@ -323,16 +337,8 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
     """
     from .parameters import load_wheel
 
-    path = Path(path)
-    if path.is_dir():
-        path = path / ("single_wheel_slip_angle_trials_smooth.csv" if per_trial
-                       else "single_wheel_slip_angle_condition_means_smooth.csv")
-    if not path.is_file():
-        raise MoonrakerError(f"CMU data file {path} not found (github.com/robomechanics/3d-terramechanics)")
-    with open(path, newline="", encoding="utf-8-sig") as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        raise MoonrakerError(f"{path}: no rows")
+    path, rows = _cmu_rows(path, "single_wheel_slip_angle_trials_smooth.csv" if per_trial
+                           else "single_wheel_slip_angle_condition_means_smooth.csv", "CMU data file")
     need = ["cmd_beta_deg", "cmd_Vry_mm_s", "meas_Vx_mm_s", "meas_Vry_mm_s", "Fx_long_N", "Fy_lat_N",
             "Fz_load_N", "sinkage_mm"]
     for k in need:
@@ -403,16 +409,9 @@ def read_cmu_static_tests(path) -> list[StaticTest]:
     diameter and the smooth and grousered wheels pushed down, in two sandboxes; sinkage mm → m,
     Fz [N] (zero-corrected) as the load, each test in time order (refused otherwise). For
     :mod:`moonraker_mj.static_tests`."""
-    path = Path(path)
-    if path.is_dir():
-        path = path / "plate_and_wheel_sinkage_tests.csv"
-    if not path.is_file():
-        raise MoonrakerError(f"CMU static test file {path} not found (github.com/robomechanics/3d-terramechanics)")
-    with open(path, newline="", encoding="utf-8-sig") as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        raise MoonrakerError(f"{path}: no rows")
     import difflib
+
+    path, rows = _cmu_rows(path, "plate_and_wheel_sinkage_tests.csv", "CMU static test file")
 
     need = ("sandbox", "test_file", "indenter", "time_s", "sinkage_mm", "Fz_N")
     for k in need:

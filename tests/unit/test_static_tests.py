@@ -79,25 +79,16 @@ def test_the_cmu_static_reader_checks_its_file(tmp_path):
     tests = read_cmu_static_tests(f)
     assert [(t.indenter, t.plate_radius, t.sinkage.size) for t in tests] == [("plate_d60", 0.03, 2), ("wheel_smooth", None, 1)]
     assert tests[0].sinkage == pytest.approx([1e-3, 2e-3]) and tests[0].name == "large/t1"
-    f.write_text(head.replace(",Fz_N", ",Fz_n") + "large,t1,plate_d60,0,1.0,2.0,0.7\n")
-    with pytest.raises(MoonrakerError, match="column 'Fz_N'.*did you mean 'Fz_n'"):
-        read_cmu_static_tests(f)
-    f.write_text(head + "large,t1,plate_d60,0,one,2.0,0.7\n")
-    with pytest.raises(MoonrakerError, match="row 2"):
-        read_cmu_static_tests(f)
-    f.write_text(head + "large,t1,cone_30,0,1.0,2.0,0.7\n")
-    with pytest.raises(MoonrakerError, match="unknown indenter 'cone_30'"):
-        read_cmu_static_tests(f)
-    for bad in ("plate_d0", "plate_dnan", "plate_d-60"):
-        f.write_text(head + f"large,t1,{bad},0,1.0,2.0,0.7\n")
-        with pytest.raises(MoonrakerError, match="1–2000 mm"):
+    for text, message in (
+            (head.replace(",Fz_N", ",Fz_n") + "large,t1,plate_d60,0,1.0,2.0,0.7\n", "column 'Fz_N'.*did you mean 'Fz_n'"),
+            (head + "large,t1,plate_d60,0,one,2.0,0.7\n", "row 2"),
+            (head + "large,t1,cone_30,0,1.0,2.0,0.7\n", "unknown indenter 'cone_30'"),
+            *((head + f"large,t1,{bad},0,1.0,2.0,0.7\n", "1–2000 mm") for bad in ("plate_d0", "plate_dnan", "plate_d-60")),
+            (head + "large,t1,plate_d60,0.1,1.0,2.0,0.7\nlarge,t1,plate_d60,0.1,2.0,3.0,0.7\n", "row 3, column 'time_s'"),
+            (head + "large,t1,plate_d60,0,inf,2.0,0.7\n", "column 'sinkage_mm'.*not finite")):
+        f.write_text(text)
+        with pytest.raises(MoonrakerError, match=message):
             read_cmu_static_tests(f)
-    f.write_text(head + "large,t1,plate_d60,0.1,1.0,2.0,0.7\nlarge,t1,plate_d60,0.1,2.0,3.0,0.7\n")
-    with pytest.raises(MoonrakerError, match="row 3, column 'time_s'"):
-        read_cmu_static_tests(f)
-    f.write_text(head + "large,t1,plate_d60,0,inf,2.0,0.7\n")
-    with pytest.raises(MoonrakerError, match="column 'sinkage_mm'.*not finite"):
-        read_cmu_static_tests(f)
     with pytest.raises(MoonrakerError, match="not found"):
         read_cmu_static_tests(tmp_path / "none.csv")
 
