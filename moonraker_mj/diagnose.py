@@ -261,11 +261,10 @@ class OneWheelProblem:
             # the kernel solves the sinkage under the rig's law, from the last prediction's
             # sinkage (a fit's next step is close to it)
             W0, k = rig
-            guess = getattr(self, "_rig_sinkage", None)
             res = self._evaluate(m, W=np.full(self.n_rows, W0), load_stiffness=k,
-                                 h_guess=guess if guess is not None and guess.shape == (self.n_rows,) else None)
+                                 h_guess=getattr(self, "_rig_sinkage", None))
             self._rig_sinkage = res.sinkage_m
-            W = rig_load_law(res.sinkage_m, W0, k)
+            W = self._load_at(res.sinkage_m, run)
         else:
             W, res = None, self._evaluate(m, W=self.data.load)
         out = {"Fx_N": res.Fx, "Fy_N": res.Fy, "sinkage_m": res.sinkage_m, "Mx_Nm": res.Mx, "My_Nm": res.My,
@@ -1144,9 +1143,10 @@ def cross_validate(problem, causes, fit: Fit, predictions=False):
         r = problem.residuals(pred, test)
         chi2 += float(r @ r)
         held.append((test, pred))
-    err = _held_out_error(problem, held)
+    assembled = _assembled(held, problem)
+    err = _held_out_error(problem, held, assembled)
     if predictions:
-        return err, chi2, _assembled(held, problem)
+        return err, chi2, assembled
     return err, chi2
 
 
@@ -1175,9 +1175,11 @@ def _assembled(held, problem=None):
     return assembled
 
 
-def _held_out_error(problem, held):
+def _held_out_error(problem, held, assembled):
+    """The held-out error of the folds ``held``: of the ``assembled`` predictions for one-wheel
+    data, the mean of the runs' side-slip errors for traverses."""
     if problem.kind == "one_wheel":
-        return problem.errors(_assembled(held))
+        return problem.errors(assembled)
     per = []
     for test, pred in held:
         per.extend(problem.errors(pred, test)["side_slip_error_over_distance"])

@@ -25,15 +25,10 @@ STATIC_LOADS_N = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0)  # where a whee
 PLATE_POINTS = 40  # points per plate test in the fit (log-spaced in z), so that each test counts alike
 
 
-def _monotone(test):
-    """A test's loading curve with the load as its running maximum (unloading and the sensor's
-    small dips removed), so that the sinkage at a load is where the load is first reached."""
-    return test.sinkage, np.maximum.accumulate(test.load)
-
-
 def sinkage_at_loads(test, loads=STATIC_LOADS_N):
-    """The measured sinkage [m] where the test first reaches each load [N] (NaN beyond its largest)."""
-    z, F = _monotone(test)
+    """The measured sinkage [m] where the test first reaches each load [N] (NaN beyond its largest):
+    on the loading curve with the load as its running maximum (the sensor's small dips removed)."""
+    z, F = test.sinkage, np.maximum.accumulate(test.load)
     out = []
     for W in loads:
         i = int(np.argmax(F >= W))
@@ -56,9 +51,6 @@ def bekker_plate_fit(tests, z_min=2e-3):
     (``stderr_fit``, which shrink with the points taken per test and say little); the RMS of the
     residual in ln p and, per test, its own power law p = k zⁿ."""
     plates = [t for t in tests if t.plate_radius is not None]
-    if len({t.plate_radius for t in plates}) < 2:
-        raise MoonrakerError(f"a Bekker plate fit needs plates of at least two sizes; got "
-                             f"{sorted({t.plate_radius for t in plates})} m radius")
     fit, per = _bekker_fit(plates, z_min)
     se_fit = fit.pop("se")
     jack = []
@@ -99,7 +91,8 @@ def _bekker_fit(plates, z_min):
         per.append({"test": t.name, "plate_radius_m": t.plate_radius, "n": float(n_t), "k": float(math.exp(lnk))})
         Z.append(zs), P.append(p), B.append(np.full(zs.size, t.plate_radius))
     if len({r["plate_radius_m"] for r in per}) < 2:
-        raise MoonrakerError(f"a Bekker plate fit needs plate tests reaching {1e3 * z_min:g} mm at two sizes at least")
+        raise MoonrakerError(f"a Bekker plate fit needs plates of at least two sizes reaching {1e3 * z_min:g} mm; got "
+                             f"radii {sorted({r['plate_radius_m'] for r in per})} m")
     Z, P, B = (np.concatenate(a) for a in (Z, P, B))
     b_min = float(B.min())
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_path, check_output_dir, write_text_atomic
-from .diagnose import CATALOGUE, apply_causes, param_range
+from .diagnose import CATALOGUE, apply_causes, param_range, rig_of
 from .errors import MoonrakerError, check_range
 from .parameters import load_soil, load_wheel
 from .terramechanics import WheelSoilModel
@@ -109,17 +109,18 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
     m = WheelSoilModel(soil_t, w, _options(soil))
     if "radius_scale" in run_t:  # the wheel is not the one the file describes (its slip is right)
         m = WheelSoilModel(soil_t, wheel_with_radius(w, w.values.r * run_t["radius_scale"]), _options(soil))
+    rig = rig_of(run_t)  # the true load is the rig's, at the sinkage it causes
     k_rig = 0.0
-    if "rig_load_N" in run_t:  # the true load is the rig's, at the sinkage it causes
-        W, k_rig = np.full(S.shape, float(run_t["rig_load_N"])), float(run_t["rig_stiffness"])
+    if rig is not None:
+        W, k_rig = np.full(S.shape, rig[0]), rig[1]
     if soil_t.values.k_speed != 0.0:
         vx, vy = V * np.cos(B), V * np.sin(B)
         om = np.where(S >= 0, vx / (m.slip_radius * np.maximum(1 - S, 1e-9)), vx * (1 + S) / m.slip_radius)
         res = m.at_velocity(vx, vy, om, W=W, load_stiffness=k_rig)[0]
     else:
         res = m.at_load(S, B, W, load_stiffness=k_rig)
-    if k_rig:
-        W = rig_load_law(res.sinkage_m, W, k_rig)
+    if rig is not None:
+        W = rig_load_law(res.sinkage_m, *rig)
     if np.any(res.status != 0):
         raise MoonrakerError("the truth model cannot carry some of the loads of the test plan")
     fx, fy, h = res.Fx.copy(), res.Fy.copy(), res.sinkage_m.copy()

@@ -23,6 +23,7 @@ from . import kernel as K
 from .bulldozing import hegedus_bulldozing_coefficients
 from .grousers import grouser_effective_radius, passive_earth_pressure_coefficient
 from .kinematics import V_EPS
+from .loading import rig_load_law
 from .options import options_made_for
 from .pressure_sinkage import bekker_pressure_modulus, pressure_sinkage, reece_pressure_modulus
 
@@ -215,7 +216,7 @@ class WheelSoilModel:
         if on_bogged == "raise" and np.any(res.status == K.BOGGED):
             Wmax = float(self.max_load(float(np.ravel(sf)[0]), float(np.ravel(bf)[0])))
             load = f"load W = {float(np.max(Wf)):g} N" if P.k_load == 0.0 else (
-                f"rig load W − k h = {float(np.max(Wf)) - P.k_load * P.h_max:g} N at the deepest sinkage")
+                f"rig load W − k h = {float(rig_load_law(P.h_max, np.max(Wf), P.k_load)):g} N at the deepest sinkage")
             raise MoonrakerError(
                 f"{load} is beyond what soil {self.soil.name!r} can carry under wheel "
                 f"{self.wheel.name!r} (sinkage would exceed {self.h_max_fraction:g} r; maximum ≈ {Wmax:.4g} N)")
