@@ -405,7 +405,7 @@ class OneWheelProblem:
         wall is too small to be determined (under 1 % of the load, as at β = 0 with the default
         bulldozing form) b_f is held at 1 and μ_f is the weighted least squares of both equations.
         A factor is None where the row does not determine it (a standard error above 0.25), and
-        both are None in the standstill band of the velocity form (max(|v_x|, |rω|) < 3 v_ε, a
+        both are None in the standstill band of the velocity form (max(|v_x|, |v_y|, |rω|) < 3 v_ε, a
         locked wheel sliding along its axle), where the model subtracts its free-rolling state
         and the parts are a large cancellation. The vertical part of the shear (τ sinθ) is held
         at μ_f = 1 in the load balance. Also returned per row: the parts [N], and where speeds
@@ -431,8 +431,8 @@ class OneWheelProblem:
         sy = self.sigma["Fy_N"]
         speeds = d.speed is not None and d.rim_speed is not None
         if speeds:
-            vx = d.speed * np.cos(d.beta)
-            moving = standstill_factor(vx, m.slip_radius * d.rim_speed / m.wheel.values.r, self.v_eps) >= 1.0
+            vx, vy = d.speed * np.cos(d.beta), d.speed * np.sin(d.beta)
+            moving = standstill_factor(vx, m.slip_radius * d.rim_speed / m.wheel.values.r, self.v_eps, vy) >= 1.0
         else:
             moving = np.ones(len(d), bool)
         rows = []

@@ -428,7 +428,7 @@ def velocity_kinematics(P, vx, vy, omega, v_eps):
         s = slip_ratio(P.r_e * omega, vx, v_eps)
     mu, muy_slip = kinematic_lengths(s, ab, P.r_e)
     muy = max(abs(vy) / max(omega, v_eps / P.r_e), muy_slip)
-    wgt = standstill_factor(vx, P.r_e * omega, v_eps)
+    wgt = standstill_factor(vx, P.r_e * omega, v_eps, vy)
     return mirror, vy < 0.0, s, ab, mu, muy, wgt, q
 
 

@@ -125,19 +125,22 @@ def needs_mirror(omega, v_x):
     return (omega < 0.0) | ((omega == 0.0) & (v_x < 0.0))
 
 
-def standstill_factor(v_x, r_omega, v_eps=V_EPS):
-    r"""Weight of motion near standstill: a C¹ smoothstep of the larger of |vx| and |rω|,
+def standstill_factor(v_x, r_omega, v_eps=V_EPS, v_y=0.0):
+    r"""Weight of motion near standstill: a C¹ smoothstep of the largest of |vx|, |vy| and |rω|,
 
-    .. math:: w = 3u^2 - 2u^3,\qquad u = \min\left(\frac{\max(|v_x|, |r\omega|)}{3 v_\varepsilon}, 1\right)
+    .. math:: w = 3u^2 - 2u^3,\qquad u = \min\left(\frac{\max(|v_x|, |v_y|, |r\omega|)}{3 v_\varepsilon}, 1\right)
 
     At rest the slip variables regularise to s = 0, β = 0, which is *free rolling*: the
     model then returns the rolling resistance (Fx ≈ −2 N for PFM2, from the asymmetric
     Wong–Reece stress and the rolling shear; spec §3.2 item 9), which would push a resting
     rover. The simulator subtracts (1 − w) times the free-rolling forces F(0, 0, W), so a
     wheel at rest carries no tangential force, and one moving faster than 3 v_ε (6 mm/s)
-    is untouched (w = 1 exactly).
+    is untouched (w = 1 exactly). A wheel sliding sideways with its rim still (vx = 0, ω = 0,
+    vy ≠ 0: a locked wheel at β = 90°) is not at rest: with |vy| in the test it keeps the
+    forces of β → 90°, where without it the free-rolling forces of β = 0 at another sinkage were
+    subtracted (the CMU wheel locked at 90°: Fx +28 N at β = 90° against −18 N at 89°).
     """
-    u = np.minimum(np.maximum(np.abs(v_x), np.abs(r_omega)) / (3.0 * v_eps), 1.0)
+    u = np.minimum(np.maximum(np.maximum(np.abs(v_x), np.abs(v_y)), np.abs(r_omega)) / (3.0 * v_eps), 1.0)
     return u * u * (3.0 - 2.0 * u)
 
 

@@ -195,6 +195,25 @@ def test_pure_lateral_sliding_finite(wheel):
             assert r.Fy < 0, c
 
 
+
+def test_a_wheel_sliding_sideways_with_its_rim_still_is_not_at_rest(wheel):
+    """vx = 0, ω = 0, vy ≠ 0 (a locked wheel at β = 90°) keeps every force of its regularised
+    slip state s = 0, β = atan2(vy, v_ε): the free-rolling forces are removed only at rest. The
+    standstill test once looked at |vx| and |rω| alone and subtracted the free-rolling forces of
+    β = 0 from this wheel (the CMU wheel locked at 90°: Fx +28 N against −18 N at 89°)."""
+    h = 0.012
+    v_eps = 0.002
+    for c, m in _models(wheel):
+        side, s, beta = m.at_velocity(0.0, 0.01, 0.0, h=h, v_eps=v_eps)
+        ref = m.at_sinkage(0.0, math.atan2(0.01, v_eps), h)
+        assert s == 0.0 and beta == pytest.approx(math.atan2(0.01, v_eps), rel=1e-12), c
+        for name in ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "Fx_sigma"):
+            assert getattr(side, name) == pytest.approx(getattr(ref, name), rel=1e-9, abs=1e-12), (c, name)
+        # inside the band (|vy| < 3 v_ε) the blend to rest still applies: less rolling resistance
+        slow, _, _ = m.at_velocity(0.0, 0.5 * v_eps, 0.0, h=h, v_eps=v_eps)
+        ref_slow = m.at_sinkage(0.0, math.atan2(0.5 * v_eps, v_eps), h)
+        assert abs(slow.Fx) < abs(ref_slow.Fx), c
+
 def test_zero_shear_gives_zero_torque(wheel):
     """Without friction and cohesion there is no shear: My only from grousers, Fy only from
     bulldozing (which also vanishes with φ → 0 and c = 0 once Rb's γ term is removed)."""
