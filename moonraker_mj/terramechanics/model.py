@@ -12,6 +12,7 @@ one call, threaded over points, with no Python loop per point.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 
@@ -287,24 +288,47 @@ class WheelSoilModel:
         """Static sinkage of thesis eqs 4–7: symmetric contact (θr = −θs), pressure only.
 
         Solves W = ∫_{−θs}^{θs} p(r(cosθ − cosθs)) b r cosθ dθ for θs (to 1e-12 rad).
-        Returns (h_s [m], θs [rad]).
+        Returns (h_s [m], θs [rad]); a load outside what the soil carries under the rim is an error.
         """
-        from scipy.optimize import brentq
+        W = float(W)
+        h, ts = self.static_sinkages(np.array([W]), nodes)
+        if not np.isfinite(h[0]):
+            top = self._static_load(np.array([self._static_top]), nodes)[0]
+            raise MoonrakerError(f"static load W = {W:g} N outside (0, {top:.4g}] N for this soil and wheel")
+        return float(h[0]), float(ts[0])
 
+    _static_top = math.acos(1.0 - K.H_MAX_FRACTION)  # θs of the deepest static sinkage, 0.999 r
+
+    def _static_load(self, ts, nodes=400):
+        """The load carried at half-angles ``ts`` (1-D) by the symmetric pressure-only contact."""
         r, b = self.wheel.values.r, self.wheel.values.b
         k, n = self.params.k, self.params.n
-        x, w = np.polynomial.legendre.leggauss(nodes)
+        x, w = _gauss_legendre(nodes)
+        th = ts[:, None] * x[None, :]
+        p = pressure_sinkage(r * (np.cos(th) - np.cos(ts)[:, None]), k, n)
+        return ts * np.sum(w * p * b * r * np.cos(th), axis=1)
 
-        def load(ts):
-            th = ts * x
-            return ts * np.sum(w * pressure_sinkage(r * (np.cos(th) - np.cos(ts)), k, n) * b * r * np.cos(th))
+    def static_sinkages(self, W, nodes=400):
+        """:meth:`static_sinkage` at every load of the 1-D array ``W`` at once (bisection on θs,
+        monotone in it, to 1e-13 rad); NaN where the load is not in (0, what the soil carries at
+        0.999 r]. Returns (h_s [m], θs [rad]) arrays."""
+        W = np.asarray(W, dtype=float)
+        top = self._static_load(np.array([self._static_top]), nodes)[0]
+        ok = np.isfinite(W) & (W > 0.0) & (W <= top)
+        lo, hi = np.full(W.shape, 1e-9), np.full(W.shape, self._static_top)
+        Wc = np.where(ok, W, 0.5 * top)
+        for _ in range(45):  # 1.6 rad / 2^45 < 1e-13 rad
+            mid = 0.5 * (lo + hi)
+            below = self._static_load(mid, nodes) < Wc
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        ts = np.where(ok, 0.5 * (lo + hi), np.nan)
+        return self.wheel.values.r * (1.0 - np.cos(ts)), ts
 
-        W = float(W)
-        hi = math.acos(1.0 - K.H_MAX_FRACTION)
-        if not 0.0 < W <= load(hi):
-            raise MoonrakerError(f"static load W = {W:g} N outside (0, {load(hi):.4g}] N for this soil and wheel")
-        ts = brentq(lambda t: load(t) - W, 1e-9, hi, xtol=1e-14, rtol=1e-15)
-        return r * (1.0 - math.cos(ts)), ts
+
+@functools.lru_cache(maxsize=8)
+def _gauss_legendre(nodes):
+    """Gauss–Legendre nodes and weights on [−1, 1] (computed once per node count: 60 ms at 400)."""
+    return np.polynomial.legendre.leggauss(nodes)
 
 
 def _check_inputs(**kw):
