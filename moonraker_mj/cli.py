@@ -437,7 +437,7 @@ def cmd_diagnose(args) -> int:
         check_range("--beam", args.beam, 1, MAX_BEAM)
     res = diagnose(args.path, max_causes=args.max_causes or 3, write_set=not args.no_write, set_dir=args.sets_dir,
                    report_dir=args.report, progress=say, workers=args.workers, beam=args.beam or 1,
-                   floor=args.floor)
+                   floor=args.floor, static_tests=args.static_tests, swap=args.swap)
     if args.json:
         print(json.dumps(jsonable(res)))
         return 0
@@ -464,6 +464,11 @@ def cmd_diagnose(args) -> int:
         print(f"  not separable from {c['name']} (dBIC {c['delta_bic']:.1f}); separate them by measuring "
               f"{sep.get('measure')} at " + ", ".join(f"{k} = {v:g}" for k, v in sep.items()
                                                        if k not in ('measure', 'difference_sigma')))
+    st = res.get("static_tests")
+    if st:
+        print(f"  static tests ({len(st['tests'])}, {st['residuals']} sinkages at {min(st['loads_N']):g}-"
+              f"{max(st['loads_N']):g} N): RMSE {1e3 * st['sinkage_rmse_before_m']:.1f} -> "
+              f"{1e3 * st['sinkage_rmse_after_m']:.1f} mm")
     for line in res.get("where", []):
         print(f"  where: {line}")
     fl = res.get("model_family_floor")
@@ -690,9 +695,15 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--beam", type=int, default=None,
                     help="cause sets of each size kept in the forward search (default 1: greedy; a wider "
                          "search can reach a lower BIC, and also explains more with combinations of causes)")
+    dg.add_argument("--swap", action="store_true",
+                    help="after the forward search, swap causes of the final set for others while that lowers "
+                         "BIC and not the held-out error (one-wheel data)")
     dg.add_argument("--floor", action="store_true",
                     help="also the model family's floor (one-wheel data): each held-out group fitted alone with "
                          "every soil cause free, the best the laws can do; says whether an error target is in reach")
+    dg.add_argument("--static-tests", default=None, metavar="FILE",
+                    help="the wheel pushed straight down (test, load_N, sinkage_m; or the CMU static file), fitted "
+                         "with one-wheel data: they test the pressure-sinkage law apart from slip and slip angle")
     dg.add_argument("--no-write", action="store_true", help="do not write the fitted parameter set")
     dg.add_argument("--sets-dir", default=None, help="where fitted sets go (default ~/.moonraker_mj)")
     dg.add_argument("--workers", type=int, default=None)

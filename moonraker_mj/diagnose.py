@@ -40,7 +40,7 @@ import numpy as np
 
 from ._io import canonical_hash, check_output_dir, write_json_atomic, write_text_atomic
 from .errors import MoonrakerError
-from .measured import OneWheelDataset, TraverseDataset, load_dataset, rate_profile
+from .measured import OneWheelDataset, TraverseDataset, load_dataset, load_static_tests, rate_profile
 from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
 from .terramechanics.loading import rig_load_law
@@ -64,6 +64,10 @@ SCREEN_REFIT_BIC = 30.0
 BEARING_OK = (0.67, 1.5)
 # regularising speed of a one-wheel diagnosis, as a share of the data's median travel speed
 DATA_V_EPS_SHARE = 1e-3
+# static tests (the wheel pushed straight down) as data: the sinkage SD floor at a load, and the
+# quadrature of the static balance (64 nodes: within 1e-9 m of 400 for n = 0.8–2.2)
+STATIC_SIGMA_FLOOR_M = 5e-4
+STATIC_NODES = 64
 
 
 def within_noise(chi2, dof) -> bool:
@@ -75,6 +79,7 @@ def within_noise(chi2, dof) -> bool:
 MAX_CAUSES = 3
 MAX_CAUSES_CLI = 10  # the most causes `moonraker diagnose --max-causes` and cmu_report.py combine (run time)
 MAX_BEAM = 8        # the most cause sets of each size the forward search keeps (`--beam`)
+SWAP_ROUNDS = 3     # the most swaps the refinement after the forward search makes (`--swap`)
 DEG = math.pi / 180.0
 FAR_OFF = 50.0                  # the residual (in σ) of a sample the simulation did not reach
 PREDICTIONS_KEPT = 48           # traverse predictions a problem keeps for reuse (the most recent)
@@ -239,6 +244,28 @@ class OneWheelProblem:
         self.v_eps = DATA_V_EPS_SHARE * float(np.median(moving)) if moving.size else V_EPS
         # where a fit of a data-scaled cause parameter starts: the rig's load at the median load
         self.start_values = {"rig_load_N": float(np.median(data.load))}
+        self.static = self._static_block(data)
+
+    @staticmethod
+    def _static_block(data):
+        """The static tests as data (the wheel pushed straight down, ``data.static``): each test's
+        sinkage where it first reaches each comparison load, and per load the SD between the tests
+        that reach it, floored at STATIC_SIGMA_FLOOR_M (that value alone where one test does). They
+        test the pressure–sinkage law apart from slip and slip angle; they belong to every fold's
+        training data and to no held-out group. None without static tests."""
+        if not data.static:
+            return None
+        from .static_tests import STATIC_LOADS_N, sinkage_at_loads
+
+        z = np.array([sinkage_at_loads(t, STATIC_LOADS_N) for t in data.static])
+        reached = np.any(np.isfinite(z), axis=0)
+        if not reached.any():
+            raise MoonrakerError(f"{data.name}: no static test reaches {STATIC_LOADS_N[0]:g} N, the lowest load "
+                                 "the static sinkage is compared at")
+        z = z[:, reached]
+        sd = np.array([np.std(c[np.isfinite(c)], ddof=1) if np.sum(np.isfinite(c)) >= 2 else 0.0 for c in z.T])
+        return {"loads_N": np.array(STATIC_LOADS_N)[reached], "sinkage_m": z,
+                "sigma_m": np.maximum(sd, STATIC_SIGMA_FLOOR_M), "tests": [t.name for t in data.static]}
 
     def _cv_groups(self):
         b = np.round(np.degrees(self.data.beta), 0)
@@ -271,6 +298,8 @@ class OneWheelProblem:
                "Mz_Nm": res.Mz, "status": res.status}
         if W is not None:
             out["load_N"] = W
+        if self.static is not None:  # the wheel pushed straight down (NaN: a load the soil does not carry)
+            out["static_sinkage_m"] = m.static_sinkages(self.static["loads_N"], STATIC_NODES)[0]
         return out
 
     def _model(self, soil: ParameterSet, run=None):
@@ -470,7 +499,9 @@ class OneWheelProblem:
             rows.append(row)
         return {"rows": rows, "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] > m.h_bound))}
 
-    def residuals(self, pred, mask=None):
+    def residuals(self, pred, mask=None, static=True):
+        """(prediction − measurement)/σ of the rows (``mask``: some of them), then the rig's
+        readings (cause ``rig_load``) and, with ``static``, the static tests' sinkage."""
         parts = []
         for k in self.outputs:
             r = (pred[k] - self.data.outputs[k]) / self.sigma[k]
@@ -480,7 +511,16 @@ class OneWheelProblem:
             r = (pred["load_N"] - self.data.load) / self.sigma["load_N"]
             r = np.where(pred["status"] == 2, FAR_OFF, r)
             parts.append(r if mask is None else r[mask])
+        if static and self.static is not None:
+            z, hs = self.static["sinkage_m"], pred["static_sinkage_m"]
+            r = np.where(np.isfinite(hs), (hs - z) / self.static["sigma_m"], FAR_OFF)
+            parts.append(r[np.isfinite(z)])
         return np.concatenate(parts)
+
+    def held_out_residuals(self, pred, mask):
+        """The residuals of the held-out rows ``mask`` alone: the static tests are in every
+        fold's training data, never held out."""
+        return self.residuals(pred, mask, static=False)
 
     def row_mask_of(self, groups_selected):
         return np.isin(self.groups[1], groups_selected)
@@ -501,6 +541,10 @@ class OneWheelProblem:
             out["sinkage_rmse_m"] = float(np.sqrt(np.mean((pred["sinkage_m"][m] - self.data.outputs["sinkage_m"][m]) ** 2)))
         if "load_N" in pred:
             out["load_rmse_N"] = float(np.sqrt(np.mean((pred["load_N"][m] - self.data.load[m]) ** 2)))
+        if "static_sinkage_m" in pred:  # every test at every load it reaches that the model's soil carries
+            d = (pred["static_sinkage_m"][None, :] - self.static["sinkage_m"]).ravel()
+            d = d[np.isfinite(d)]
+            out["static_sinkage_rmse_m"] = float(np.sqrt(np.mean(d ** 2))) if d.size else math.nan
         out["error"] = out["force_rmse_over_load"]
         return out
 
@@ -1140,7 +1184,8 @@ def cross_validate(problem, causes, fit: Fit, predictions=False):
         f = fit_causes(problem, causes, mask=train, start=fit.values, max_nfev=25) if causes else fit
         soil, run = apply_causes(problem.soil, causes, f.values)
         pred = problem.predict(soil, run)
-        r = problem.residuals(pred, test)
+        r = problem.held_out_residuals(pred, test) if hasattr(problem, "held_out_residuals") else \
+            problem.residuals(pred, test)
         chi2 += float(r @ r)
         held.append((test, pred))
     assembled = _assembled(held, problem)
@@ -1170,6 +1215,8 @@ def _assembled(held, problem=None):
     assembled = {}
     for test, pred in held:
         for k, v in pred.items():
+            if np.shape(v) != np.shape(test):  # not per row (the static tests): never held out
+                continue
             arr = assembled.setdefault(k, np.zeros_like(v, dtype=float))
             arr[test] = v[test]
     return assembled
@@ -1188,8 +1235,10 @@ def _held_out_error(problem, held, assembled):
 
 # --- the procedure ----------------------------------------------------------------------------
 def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_dir=None, report_dir=None,
-             progress=None, workers=None, beam=1, floor=False) -> dict:
+             progress=None, workers=None, beam=1, floor=False, static_tests=None, swap=False) -> dict:
     """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result.
+    ``static_tests``: a file of the wheel pushed straight down (:func:`measured.load_static_tests`)
+    to fit with one-wheel data, in place of the dataset's own ``[static]`` file.
     ``beam``: cause sets of each size the forward search keeps (1: greedy; :func:`_forward_search`).
     ``floor``: also the model family's floor (:func:`model_family_floor`, one-wheel data), from the
     data's soil set and the extension, written or not."""
@@ -1201,12 +1250,20 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
             or not 1 <= max_causes <= len(CATALOGUE):
         raise MoonrakerError(f"max_causes = {max_causes!r}: the largest number of combined causes must be a whole "
                              f"number in [1, {len(CATALOGUE)}]")
-    if not isinstance(floor, bool):
-        raise MoonrakerError(f"floor = {floor!r}: must be true or false")
+    for name, v in (("floor", floor), ("swap", swap)):
+        if not isinstance(v, bool):
+            raise MoonrakerError(f"{name} = {v!r}: must be true or false")
     if isinstance(data, (str, Path)):
         data = load_dataset(data)
+    if static_tests is not None:
+        if not isinstance(data, OneWheelDataset):
+            raise MoonrakerError(f"{data.name}: static tests (--static-tests) go with one-wheel data, not traverses")
+        data = dataclasses.replace(data, static=load_static_tests(static_tests, data.wheel))
     if floor and not isinstance(data, OneWheelDataset):
         raise MoonrakerError(f"{data.name}: the model family's floor (--floor) is for one-wheel data, not traverses")
+    if swap and not isinstance(data, OneWheelDataset):
+        raise MoonrakerError(f"{data.name}: the swap refinement (--swap) is for one-wheel data, not traverses "
+                             "(each of its fits would simulate every run many times)")
     problem = OneWheelProblem(data, options) if isinstance(data, OneWheelDataset) else \
         TraverseProblem(data, options, workers=workers)
     label, groups = problem.groups
@@ -1264,6 +1321,9 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     final = best if significant else None
     if significant and not within_noise(best.chi2, best.n - best.k):
         final, selected = _forward_search(problem, causes, singles, base, max_causes, beam, say)
+    swaps = []
+    if swap and final is not None and not within_noise(final.chi2, final.n - final.k):
+        final, swaps = _swap_refine(problem, causes, final, say)
     final_pred = None
     if final is not None:
         soil_f, run_f = apply_causes(problem.soil, list(final.causes), final.values)
@@ -1282,7 +1342,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         cause, verdict = "unexplained", (f"the residual stays at χ²/dof = {final.reduced_chi2:.1f} whatever the "
                                          "cause: its origin is outside the catalogue")
     else:
-        cause = selected[0].causes[0].name  # the root of the final set's selection path
+        # the root of the final set's selection path (unless a swap took it out)
+        cause = selected[0].causes[0].name if selected[0].causes[0] in final.causes else final.causes[0].name
         verdict = f"{' + '.join(final.names)} explains the data to within noise (χ²/dof = {final.reduced_chi2:.2f})"
     bins_before = problem.bins(base_pred)
     bins_after = problem.bins(final_pred) if final_pred is not None else None
@@ -1303,7 +1364,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         "baseline_error": base_err, "baseline_chi2_per_point": base.chi2 / max(base.n, 1),
         "baseline_bic": base.bic, "residuals_by_bin": bins_before,
         "residuals_by_bin_after": bins_after, "where": residual_reading(bins_before, bins_after),
-        "cause": cause, "verdict": verdict, "search": {"beam": int(beam), "max_causes": int(max_causes)},
+        "cause": cause, "verdict": verdict,
+        "search": {"beam": int(beam), "max_causes": int(max_causes), "swap": bool(swap), "swaps": swaps},
         "causes": list(final.names) if final is not None else [],
         "fitted": final.display() if final is not None else {},
         "candidates": [_candidate(f, base) for f in singles],
@@ -1331,6 +1393,19 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         result["wheel_rates"] = problem.wheel_rates
         result["measured_wheel_rates"] = problem.measured_rates()
         result["simulated_runs"] = problem.simulated_runs
+    if getattr(problem, "static", None) is not None:
+        st = problem.static
+        result["static_tests"] = {
+            "tests": st["tests"], "loads_N": st["loads_N"].tolist(), "sigma_m": st["sigma_m"].tolist(),
+            "residuals": int(np.isfinite(st["sinkage_m"]).sum()),
+            "sinkage_rmse_before_m": base_err["static_sinkage_rmse_m"],
+            "sinkage_rmse_after_m": (final.error_after if final is not None else base_err)["static_sinkage_rmse_m"],
+            "model_sinkage_before_m": base_pred["static_sinkage_m"].tolist(),
+            "model_sinkage_after_m": (final_pred if final is not None else base_pred)["static_sinkage_m"].tolist()}
+        for when, pr in (("before", base_pred), ("after", final_pred if final is not None else base_pred)):
+            # loads the soil does not carry under the wheel (far off in the fit, out of the RMSE)
+            result["static_tests"][f"loads_not_carried_{when}_N"] = [
+                float(W) for W, h in zip(st["loads_N"], pr["static_sinkage_m"]) if not np.isfinite(h)]
     if problem.kind == "one_wheel" and "sinkage_m" in problem.outputs:
         split = {"before": problem.sinkage_split(problem.soil, pred=base_pred)}
         if final is not None:
@@ -1409,6 +1484,51 @@ def _forward_search(problem, causes, singles, base, max_causes, beam, say):
     while parent[key(path[-1])] is not None:
         path.append(parent[key(path[-1])])
     return final, path[::-1]
+
+
+def _swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
+    """Swap refinement of the forward search's final set: each of its causes replaced in turn by
+    each cause outside it, fitted from the set's values without the replaced cause's. Of the
+    three best swaps by BIC, the first that lowers BIC by DELTA_BIC_SIGNIFICANT and does not raise
+    the held-out error is made; repeated until none passes (at most ``rounds``). The forward
+    search commits to each cause it adds, so a cause taken early for want of a better partner
+    stays; a swap can take it out. A cause that brings residuals of its own (``rig_load``: the
+    readings) is neither swapped in nor out, so that every set compared is scored on the same
+    residuals. Returns (final fit, the swaps made: ``out``, ``in``, ``delta_bic``,
+    ``held_out_error``)."""
+    own = {"rig_load"}
+    cur, made = final, []
+    for _ in range(rounds):
+        tried = []
+        for i, c_out in enumerate(cur.causes):
+            if c_out.name in own:
+                continue
+            start = {k: v for k, v in cur.values.items() if k not in {p.name for p in c_out.params}}
+            for c_in in causes:
+                if c_in in cur.causes or c_in.name in own:
+                    continue
+                new = list(cur.causes)
+                new[i] = c_in
+                tried.append((fit_causes(problem, new, start=start), c_out, c_in))
+        tried.sort(key=lambda t: t[0].bic)
+        if cur.cv_error is None:
+            _cross_validate_fit(problem, cur)
+        step = None
+        for f, c_out, c_in in tried[:3]:
+            if cur.bic - f.bic < DELTA_BIC_SIGNIFICANT:
+                break
+            _cross_validate_fit(problem, f)
+            if f.cv_error <= cur.cv_error:
+                step = (f, c_out, c_in)
+                break
+        if step is None:
+            break
+        f, c_out, c_in = step
+        say(f"  swap {c_out.name} → {c_in.name}: ΔBIC {cur.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}, "
+            f"held out {cur.cv_error:.4f} → {f.cv_error:.4f}")
+        made.append({"out": c_out.name, "in": c_in.name, "delta_bic": cur.bic - f.bic, "held_out_error": f.cv_error})
+        cur = f
+    return cur, made
 
 
 def model_family_floor(data, starts=(), options=None, progress=None) -> dict:
@@ -1891,6 +2011,21 @@ def write_report(problem, result, base_pred, after, report_dir, held_out=None) -
     md += ["", f"Gain: error {g['error_before']:.4f} → {g['error_after']:.4f}; held out ({g['held_out_by']}) "
            f"{g['held_out_error_before']:.4f} → {g['held_out_error_after']:.4f}.", ""]
     md += _where_markdown(result)
+    st = result.get("static_tests")
+    if st:
+        md += ["## The static tests", "",
+               f"{len(st['tests'])} tests of the wheel pushed straight down, {st['residuals']} sinkages at "
+               f"{min(st['loads_N']):g}–{max(st['loads_N']):g} N, fitted with the rows (never held out): static "
+               f"sinkage RMSE {1e3 * st['sinkage_rmse_before_m']:.1f} mm before, "
+               f"{1e3 * st['sinkage_rmse_after_m']:.1f} mm after.", "",
+               "| load | measured (tests) | model before | model after |", "|---|---|---|---|"]
+        meas = problem.static["sinkage_m"]
+        for j, W in enumerate(st["loads_N"]):
+            z = ", ".join(f"{1e3 * v:.1f}" for v in meas[:, j] if np.isfinite(v))
+            mm = lambda v: "–" if v is None or not np.isfinite(v) else f"{1e3 * v:.1f}"  # noqa: E731
+            md.append(f"| {W:g} N | {z} mm | {mm(st['model_sinkage_before_m'][j])} mm | "
+                      f"{mm(st['model_sinkage_after_m'][j])} mm |")
+        md.append("")
     split = result.get("sinkage_split")
     if split:
         md += ["## Sinkage law or force laws?", "",

@@ -50,6 +50,7 @@ class OneWheelDataset:
     speed: np.ndarray | None = None  # travel speed [m/s], where given
     rim_speed: np.ndarray | None = None  # rim speed r ω [m/s], where given
     groups: dict = field(default_factory=dict)  # extra grouping columns (e.g. trial)
+    static: tuple = ()            # StaticTest: the wheel pushed straight down (optional [static] data)
 
     def __len__(self):
         return self.slip.size
@@ -218,11 +219,20 @@ def load_one_wheel(path) -> OneWheelDataset:
     sd = {k: data[:, header.index(f"{k}_sd")] for k in ("load_N", *outputs) if f"{k}_sd" in header}
     _check_one_wheel(csv_path, slip, beta_deg, load, outputs, sd, wheel, speed, rim, lines=lines)
     groups = {g: data[:, header.index(g)] for g in ("trial", "group") if g in header}
+    static = ()
+    if "static" in meta:
+        f = _meta_str(toml_path, meta, "static", "file")
+        _known_keys(toml_path, "[static]", meta["static"], ("file",))
+        if not f:
+            _fail(toml_path, "[static] needs file = NAME.csv (the wheel pushed straight down; test, load_N, sinkage_m)")
+        if Path(f).is_absolute() or ".." in Path(f).parts:
+            _fail(toml_path, f"[static] file = {f!r} must be a path relative to this file's folder, without '..'")
+        static = load_static_tests(toml_path.parent / f, wheel)
     return OneWheelDataset(
         name=csv_path.stem, path=str(csv_path), slip=slip, beta=np.radians(beta_deg), load=load,
         outputs=outputs, sd=sd, wheel=wheel, soil=soil, model=model,
         source=_meta_source(toml_path, meta), speed=speed, rim_speed=rim,
-        groups=groups)
+        groups=groups, static=static)
 
 
 def eq10_slip(rim_speed, travel_speed):
@@ -326,8 +336,11 @@ def _cmu_rows(path, name, what):
     return path, rows
 
 
-def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", per_trial=False) -> OneWheelDataset:
+def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", per_trial=False,
+                          static=False) -> OneWheelDataset:
     """The CMU single-wheel files (shared/data/cmu-3d-terramechanics), mapped to our conventions.
+    With ``static`` the smooth wheel pushed straight down (``plate_and_wheel_sinkage_tests.csv``
+    beside the file; :func:`load_static_tests`) comes with the rows as data (``static``).
 
     * slip recomputed for eq 10 with the longitudinal speed: s = (rω − V cosβ)/max(rω, V cosβ);
     * Fy: the authors' Fy is positive for β > 0 (opposing the sliding); ours is negative;
@@ -389,7 +402,8 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
         name=path.stem, path=str(path), slip=slip, beta=np.radians(beta_deg), load=load, outputs=outputs, sd=sd,
         wheel=wheel, soil=soil, model=None,
         source="CMU Robomechanics Lab (Pavlov & Johnson), github.com/robomechanics/3d-terramechanics @ 55a6e92, MIT",
-        speed=V, rim_speed=rw, groups=groups)
+        speed=V, rim_speed=rw, groups=groups,
+        static=load_static_tests(path.parent / "plate_and_wheel_sinkage_tests.csv", wheel) if static else ())
 
 
 @dataclass(frozen=True)
@@ -452,6 +466,67 @@ def read_cmu_static_tests(path) -> list[StaticTest]:
         t[3].append(vals["Fz_N"])
     return [StaticTest(f"{box}/{test}", ind, radius, np.array(z), np.array(F))
             for (box, test, ind), (radius, _, z, F) in tests.items()]
+
+
+
+STATIC_COLUMNS = ("test", "load_N", "sinkage_m", "time_s")
+
+
+def load_static_tests(path, wheel) -> tuple:
+    """Static tests of a one-wheel dataset's wheel pushed straight down (its ``[static] file``, or
+    ``moonraker diagnose --static-tests``), as :class:`StaticTest` s: a CSV with the columns
+    ``test`` (a number per test), ``load_N``, ``sinkage_m`` and optionally ``time_s``, each test's
+    rows in loading order (in time order where given); or the CMU file
+    ``plate_and_wheel_sinkage_tests.csv``, whose wheel tests of the wheel's kind (smooth or
+    grousered) are taken. ``wheel`` is the dataset's wheel set: a sinkage must lie within
+    [−r/2, 2r], a load below the mean-pressure ceiling of the driving rows."""
+    path = Path(path)
+    if not path.is_file():
+        raise MoonrakerError(f"static tests {path}: not found")
+    r, b = wheel.values.r, wheel.values.b
+    top = MAX_MEAN_PRESSURE * 2 * r * b
+    deep = (f"outside [{-0.5 * r:g}, {2 * r:g}] m, the wheel's diameter (radius {r:g} m of [wheel]): millimetres "
+            "instead of metres, or the wrong wheel?")
+    heavy = (f"over {top:.4g} N, a mean pressure above {MAX_MEAN_PRESSURE / 1e3:g} kPa on the {2 * r:g} × {b:g} m "
+             "wheel: the wrong unit or the wrong wheel")
+    with open(path, newline="", encoding="utf-8-sig") as f:
+        first = f.readline()
+    if "indenter" in first.split(","):  # the CMU file: plates and both wheels
+        kind = "wheel_grouser" if wheel.values.grouser_count > 0 else "wheel_smooth"
+        tests = tuple(t for t in read_cmu_static_tests(path) if t.plate_radius is None and t.indenter == kind)
+        if not tests:
+            raise MoonrakerError(f"{path}: no {kind} test (the wheel of the dataset) among the static tests")
+        for t in tests:
+            if np.any((t.sinkage < -0.5 * r) | (t.sinkage > 2 * r)):
+                raise MoonrakerError(f"{path}, test {t.name}: a sinkage {deep}")
+            if np.max(np.abs(t.load)) > top:
+                raise MoonrakerError(f"{path}, test {t.name}: a load {heavy}")
+    else:
+        header, data, lines = _read_csv(path)
+        _known_keys(path, "", header, STATIC_COLUMNS, what="column")
+        ids, F, z = (_col(path, header, data, k) for k in ("test", "load_N", "sinkage_m"))
+        t = _col(path, header, data, "time_s", required=False)
+        for bad, col, msg in (((z < -0.5 * r) | (z > 2 * r), "sinkage_m", f"sinkage {deep}"),
+                              (np.abs(F) > top, "load_N", f"load {heavy}")):
+            if np.any(bad):
+                i = int(np.argmax(bad))
+                _fail(path, f"{data[i, header.index(col)]:g}: {msg}", row=int(lines[i]), col=col)
+        tests = []
+        for k in dict.fromkeys(ids):  # in the order of the file
+            m = np.flatnonzero(ids == k)
+            if t is not None and np.any(np.diff(t[m]) <= 0):
+                i = m[1:][np.diff(t[m]) <= 0][0]
+                _fail(path, f"time {t[i]:g} s does not follow the test's previous {t[i - 1]:g} s", row=int(lines[i]),
+                      col="time_s")
+            tests.append(StaticTest(f"{path.stem}/{k:g}", "wheel", None, z[m], F[m]))
+        tests = tuple(tests)
+    for t in tests:
+        where = f"{path}, test {t.name.split('/', 1)[1]}"
+        if t.sinkage.size < 3:
+            raise MoonrakerError(f"{where}: {t.sinkage.size} rows; a loading curve needs at least 3")
+        if np.max(t.load) <= 0:
+            raise MoonrakerError(f"{where}: the load never rises above 0 N")
+    return tests
 
 
 def load_traverse(path) -> TraverseDataset:

@@ -1,19 +1,24 @@
 """Real data: the CMU smooth-wheel slip-ratio × slip-angle data through `moonraker diagnose`.
 
     python scripts/cmu_report.py [--data ../shared/data/cmu-3d-terramechanics] [--out out/cmu_report]
-                                 [--max-causes 10] [--beam 3]
+                                 [--max-causes 10] [--beam 3] [--no-swap]
 
 What the base model (the authors' soil values, `cmu-lab-sand`) gets wrong, which causes the
 catalogue finds, the fitted extension, and the gain with slip-angle-out cross-validation,
 against the targets of the issue (held-out RMSE of Fx/W and Fy/W within three times the
 between-trial noise, sinkage within 5 mm). The search keeps the three best cause sets of each
-size (`--beam 3`; `moonraker diagnose` is greedy unless given `--beam`). A second pass keeps the slip angles up to 75°, where
+size (`--beam 3`; `moonraker diagnose` is greedy unless given `--beam`), and then swaps causes of
+the final set for others while that lowers BIC and not the held-out error (`diagnose --swap`; skip
+with `--no-swap`). A second pass keeps the slip angles up to 75°, where
 the wheel still rolls: at 90° it slides along its axle without rolling, buried 62–75 mm deep on
 its 58 mm radius, a regime (ploughing with the side wall of a buried disc) outside the catalogue.
 A third pass repeats the second with the Hegedus strip law for the side wall instead of the
 passive segment the set is made for: the evidence for that choice. Two more repeat the first two
 with the slip-angle sinkage term of earlier versions (`slip_angle_sinkage = one_minus_cos`, one
-law for every wheel state) instead of `rolling_sliding`: the evidence for that. Last, the force split of the
+law for every wheel state) instead of `rolling_sliding`: the evidence for that. Two more repeat the first
+two with the smooth wheel pushed straight down (three static tests, 24 sinkages at 5–50 N) as data of
+the fit, so that a pressure–sinkage law those tests contradict cannot buy a lower χ² on the
+driving rows. Last, the force split of the
 ≤ 75° extension over every slip angle: the shear and side-wall factors each row needs at its
 measured sinkage (force_split.json, force_split.png), and the model family's floor: each slip angle
 fitted alone with every soil cause free, the best these laws can do in sample. Writes report.md, diagnosis JSON and
@@ -67,11 +72,11 @@ def by_slip_angle(problem, result):
     return rows
 
 
-def run_pass(data, out, label, max_causes, options=None, beam=3):
+def run_pass(data, out, label, max_causes, options=None, beam=3, swap=True):
     from moonraker_mj.diagnose import CATALOGUE
 
     res = diagnose(data, options=options, max_causes=max_causes, write_set=True, set_dir=out / "sets", beam=beam,
-                   report_dir=out / label, progress=_say)
+                   report_dir=out / label, progress=_say, swap=swap)
     problem = OneWheelProblem(data, options)
     res["_final_causes"] = [CATALOGUE[n] for n in res["causes"]]
     res["_final_values"] = {k: v["value"] / _display(k) for k, v in res["fitted"].items()}
@@ -293,6 +298,8 @@ def main(argv=None) -> int:
     ap.add_argument("--max-causes", type=int, default=MAX_CAUSES_CLI)
     ap.add_argument("--beam", type=int, default=3,
                     help="cause sets of each size the forward search keeps (default 3; 1 is the CLI's greedy search)")
+    ap.add_argument("--no-swap", action="store_true",
+                    help="skip the swap refinement after each forward search (diagnose --swap; about half the time)")
     args = ap.parse_args(argv)
     try:
         check_range("--max-causes", args.max_causes, 1, MAX_CAUSES_CLI)
@@ -302,27 +309,42 @@ def main(argv=None) -> int:
     except MoonrakerError as exc:
         print(f"cmu_report: error: {exc}", file=sys.stderr)
         return 2
-    full = run_pass(data, out, "all_slip_angles", args.max_causes, beam=args.beam)
+    search = {"beam": args.beam, "swap": not args.no_swap}
+    full = run_pass(data, out, "all_slip_angles", args.max_causes, **search)
     le75 = _subset(data, np.degrees(data.beta) <= 75.5)
-    sub = run_pass(le75, out, "slip_angle_le_75", args.max_causes, beam=args.beam)
+    sub = run_pass(le75, out, "slip_angle_le_75", args.max_causes, **search)
     # the side-wall law the set is made for (passive_segment) against the strip law
     strips = {**OneWheelProblem(data).options, "side_wall": "hegedus_strips"}
-    alt = run_pass(le75, out, "slip_angle_le_75_hegedus_strips", args.max_causes, strips, beam=args.beam)
+    alt = run_pass(le75, out, "slip_angle_le_75_hegedus_strips", args.max_causes, strips, **search)
     ho_full, ho_sub = held_out_physical(data, full), held_out_physical(le75, sub)
     ho_alt = held_out_physical(le75, alt, strips)
     # the slip-angle term of earlier versions, one law for every wheel state, for comparison
     old_law = {**OneWheelProblem(data).options, "slip_angle_sinkage": "one_minus_cos"}
-    full_old = run_pass(data, out, "all_slip_angles_one_minus_cos", args.max_causes, old_law, beam=args.beam)
-    sub_old = run_pass(le75, out, "slip_angle_le_75_one_minus_cos", args.max_causes, old_law, beam=args.beam)
+    full_old = run_pass(data, out, "all_slip_angles_one_minus_cos", args.max_causes, old_law, **search)
+    sub_old = run_pass(le75, out, "slip_angle_le_75_one_minus_cos", args.max_causes, old_law, **search)
     ho_full_old = held_out_physical(data, full_old, old_law)
     ho_sub_old = held_out_physical(le75, sub_old, old_law)
+    # the smooth wheel pushed straight down as data too: a pressure–sinkage law the static tests
+    # contradict can no longer buy a lower χ² on the driving rows
+    try:
+        data_st = read_cmu_single_wheel(args.data, static=True)
+    except MoonrakerError as exc:
+        _say(f"static tests as data: skipped ({exc})")
+        data_st = None
+    statics = {}
+    if data_st is not None:
+        for key, label, d in (("all_static", "all_slip_angles_static", data_st),
+                              ("slip_angle_le_75_static", "slip_angle_le_75_static",
+                               _subset(data_st, np.degrees(data_st.beta) <= 75.5))):
+            r = run_pass(d, out, label, args.max_causes, **search)
+            statics[key] = (r, held_out_physical(d, r))
     starts = [r["extended_set"]["soil_path"] for r in (sub, full) if r["extended_set"]]
     floor = floor_summary(data, starts, _say)
     reference = interpolation_summary(data)
     # the between-trial noise as the data README states it: the median SD of Fx and Fy over the load
     noise = float(np.median(np.concatenate([data.sd["Fx_N"] / data.load, data.sd["Fy_N"] / data.load])))
     summary = {
-        "rows": full["rows"], "search": {"beam": args.beam, "max_causes": args.max_causes},
+        "rows": full["rows"], "search": {**search, "max_causes": args.max_causes},
         "noise_force_over_load": noise, "target_force_over_load": 3 * noise,
         "noise_rms_force_over_load": full["noise_force_over_load"],
         "target_sinkage_m": 0.005,
@@ -331,14 +353,18 @@ def main(argv=None) -> int:
         "slip_angle_le_75_hegedus_strips": _pass_summary(alt, ho_alt),
         "all_one_minus_cos": _pass_summary(full_old, ho_full_old),
         "slip_angle_le_75_one_minus_cos": _pass_summary(sub_old, ho_sub_old),
+        **{k: {**_pass_summary(r, ho), "static_tests": r.get("static_tests")} for k, (r, ho) in statics.items()},
         "by_slip_angle": full["by_slip_angle"],
         "model_family_floor": floor,
         "interpolation_reference": reference,
         "force_split": {k: v for k, v in force_split_summary(data, (sub["extended_set"] or {}).get(
             "soil_path", data.soil), out).items() if k != "rows"},
         "static_tests": static_summary(args.data, data, {"literature set": data.soil, **{
-            label: r["extended_set"]["soil_path"] for label, r in (("≤ 75° extension", sub), ("all-angle extension", full))
-            if r["extended_set"]}}),
+            label: r["extended_set"]["soil_path"] for label, r in (
+                ("≤ 75° extension", sub), ("all-angle extension", full),
+                ("≤ 75° extension with the static tests as data", statics.get("slip_angle_le_75_static", ({},))[0]),
+                ("all-angle extension with the static tests as data", statics.get("all_static", ({},))[0]))
+            if r.get("extended_set")}}),
     }
     write_json_atomic(out / "cmu_summary.json", summary)
     write_text_atomic(out / "report.md", _markdown(summary))
@@ -366,7 +392,10 @@ def _markdown(s) -> str:
           line("all slip angles", s["all"]), line("slip angles ≤ 75°", s["slip_angle_le_75"]),
           line("≤ 75°, Hegedus side-wall strips", s["slip_angle_le_75_hegedus_strips"]),
           line("all, slip-angle term one_minus_cos", s["all_one_minus_cos"]),
-          line("≤ 75°, slip-angle term one_minus_cos", s["slip_angle_le_75_one_minus_cos"]), "",
+          line("≤ 75°, slip-angle term one_minus_cos", s["slip_angle_le_75_one_minus_cos"]),
+          *[line(what, s[key]) for key, what in (("all_static", "all, static tests as data"),
+                                                 ("slip_angle_le_75_static", "≤ 75°, static tests as data"))
+            if key in s], "",
           f"Verdict (all): {s['all']['verdict']}.", "",
           f"Verdict (≤ 75°): {s['slip_angle_le_75']['verdict']}.", "",
           "| slip angle | measured sinkage | Fx/W before → after | Fy/W before → after | sinkage before → after |",

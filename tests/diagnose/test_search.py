@@ -4,7 +4,7 @@ search, committed to the best single cause, cannot reach; sets reached twice are
 import numpy as np
 import pytest
 
-from moonraker_mj.diagnose import CATALOGUE, _cross_validate_fit, _forward_search, diagnose, fit_causes
+from moonraker_mj.diagnose import CATALOGUE, _cross_validate_fit, _forward_search, _swap_refine, diagnose, fit_causes
 from moonraker_mj.errors import MoonrakerError
 from moonraker_mj.parameters import load_soil
 
@@ -70,6 +70,36 @@ def test_a_beam_finds_the_pair_the_greedy_search_cannot_reach():
     assert len(b_path) == 2 and b_path[-1] is beam and set(b_path[0].names) < set(beam.names)
 
 
+def test_a_swap_takes_out_the_cause_the_greedy_search_committed_to(monkeypatch):
+    """The problem above: the greedy pair holds cohesion; swapping it for the other of the true
+    pair lowers BIC by far and the held-out error, so the refinement makes that one swap and then
+    finds no other. The rig's load, a cause with residuals of its own, is never swapped in (nor
+    out): sets with and without it are not scored on the same residuals."""
+    import moonraker_mj.diagnose as D
+
+    p = LinearProblem({"c": (1000.0, G1 + G2 + 0.3 * G4), "phi": (0.1, G1), "n": (0.3, G2)}, G1 + G2)
+    base, singles = _singles(p)
+    greedy, _ = _forward_search(p, CAUSES, singles, base, 2, 1, lambda m: None)
+    assert "cohesion" in greedy.names
+    tried, real = [], D.fit_causes
+
+    def spy(problem, causes, **kw):
+        tried.append({c.name for c in causes})
+        return real(problem, causes, **kw)
+
+    monkeypatch.setattr(D, "fit_causes", spy)
+    said = []
+    final, made = _swap_refine(p, CAUSES + [CATALOGUE["rig_load"]], greedy, said.append)
+    assert set(final.names) == {"friction_angle", "sinkage_exponent"}
+    assert len(made) == 1 and made[0]["out"] == "cohesion" and made[0]["delta_bic"] > 100
+    assert made[0]["held_out_error"] == final.cv_error < greedy.cv_error
+    assert len(said) == 1 and said[0].startswith("  swap cohesion → ")
+    assert tried and not any("rig_load" in t for t in tried)
+    # from the true pair no swap passes
+    again, none = _swap_refine(p, CAUSES, final, said.append)
+    assert again is final and none == []
+
+
 def test_two_parents_reaching_the_same_set_keep_the_beam_full():
     """The two best singles share their best pair; the second then gives its next extension, so
     the beam of two keeps two sets of two causes, and each set appears once."""
@@ -123,10 +153,13 @@ def test_beam_is_checked_before_anything_is_read(tmp_path):
     for bad in (0, 9, 2.5, True, "3"):
         with pytest.raises(MoonrakerError, match=r"beam = .*\[1, 8\]"):
             diagnose(tmp_path / "not-there", write_set=False, beam=bad)
+    with pytest.raises(MoonrakerError, match=r"swap = 'yes': must be true or false"):
+        diagnose(tmp_path / "not-there", write_set=False, swap="yes")
     from moonraker_mj.synth import synth_one_wheel
 
-    res = diagnose(synth_one_wheel(tmp_path / "d", effect="none", seed=3), write_set=False, beam=np.int64(2))
-    assert res["cause"] == "none"
+    res = diagnose(synth_one_wheel(tmp_path / "d", effect="none", seed=3), write_set=False, beam=np.int64(2),
+                   swap=True)
+    assert res["cause"] == "none" and res["search"]["swaps"] == []
 
 
 def test_on_the_cmu_data_the_beam_reaches_a_lower_bic_than_the_greedy_path():
@@ -190,7 +223,8 @@ def test_diagnose_with_the_floor_reports_it(tmp_path, capsys):
     res = json.loads(next(rep.glob("*.json")).read_text())
     fl = res["model_family_floor"]
     assert fl["held_out_by"] == "slip angle" and len(fl["groups"]) == 4 and "predictions" not in fl
-    assert fl["pooled"]["Fx_rmse_over_load"] < 0.03 and res["search"] == {"beam": 1, "max_causes": 3}
+    assert fl["pooled"]["Fx_rmse_over_load"] < 0.03
+    assert res["search"] == {"beam": 1, "max_causes": 3, "swap": False, "swaps": []}
     trav = synth_traverse(tmp_path / "t", effect="none", seed=1, runs=((10.0, 0.0, 0.03),), duration=2.0)
     assert main(["diagnose", str(trav), "--floor", "--no-write", "--quiet"]) == 2
     assert "for one-wheel data" in capsys.readouterr().err

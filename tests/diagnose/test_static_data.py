@@ -1,0 +1,148 @@
+"""Static tests (the wheel pushed straight down) as data of a one-wheel diagnosis: the file
+format, its refusals, and the residual block (in every fold's training data, never held out)."""
+
+import dataclasses
+import json
+import re
+
+import numpy as np
+import pytest
+
+from moonraker_mj import MoonrakerError
+from moonraker_mj.cli import main
+from moonraker_mj.diagnose import CATALOGUE, OneWheelProblem, apply_causes, cross_validate, fit_causes
+from moonraker_mj.measured import load_one_wheel, load_static_tests, read_cmu_single_wheel
+from moonraker_mj.parameters import load_wheel
+from moonraker_mj.static_tests import STATIC_LOADS_N
+from moonraker_mj.synth import _truth, synth_one_wheel
+from moonraker_mj.terramechanics import WheelSoilModel
+
+from ..conftest import shared_data_or_skip
+
+WHEEL = load_wheel("pfm2-smooth")
+
+
+LOADS = np.union1d(np.linspace(0.5, 30.0, 40), [W for W in STATIC_LOADS_N if W <= 30.0])  # the compared included
+
+
+def _static_csv(path, model, loads=LOADS, tests=2, shift=0.0):
+    """Loading curves of ``tests`` tests, each the static sinkage of ``model`` (+ ``shift`` m;
+    the n-th test n − 1 × 0.1 mm deeper)."""
+    z = model.static_sinkages(loads)[0] + shift
+    rows = ["test,time_s,load_N,sinkage_m"]
+    for t in range(1, tests + 1):
+        rows += [f"{t},{0.1 * i:.1f},{W:.6g},{h + 1e-4 * (t - 1):.8g}" for i, (W, h) in enumerate(zip(loads, z))]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_static_file_reads_and_refuses_bad_rows(tmp_path):
+    m = WheelSoilModel("toyoura", WHEEL)
+    f = _static_csv(tmp_path / "s.csv", m)
+    tests = load_static_tests(f, WHEEL)
+    assert len(tests) == 2 and tests[0].plate_radius is None and tests[0].sinkage.size == LOADS.size
+    bad = {
+        "test,load_N,sinkage\n1,1,0.001\n": "unknown column 'sinkage'; did you mean 'sinkage_m'",
+        "test,load_N\n1,1\n1,2\n": "missing column 'sinkage_m'",
+        "test,load_N,sinkage_m\n1,1,0.001\n1,nan,0.002\n1,3,0.003\n": "row 3, column 'load_N'.*not finite",
+        "test,load_N,sinkage_m\n1,1,0.001\n1,2,2\n1,3,3\n": "row 3, column 'sinkage_m': 2: sinkage outside .*millimetres",
+        "test,load_N,sinkage_m\n1,1,0.001\n1,2,0.002\n": "test 1: 2 rows; a loading curve needs at least 3",
+        "test,time_s,load_N,sinkage_m\n1,0,1,0.001\n1,1,2,0.002\n1,1,3,0.003\n": "row 4, column 'time_s'.*does not follow",
+        "test,load_N,sinkage_m\n1,1,0.001\n1,2e6,0.002\n1,3e6,0.003\n": "row 3, column 'load_N': 2e\\+06: load over .*wrong unit",
+        "test,load_N,sinkage_m\n1,-1,0.001\n1,-2,0.002\n1,0,0.003\n": "the load never rises above 0 N",
+    }
+    for text, pattern in bad.items():
+        (tmp_path / "b.csv").write_text(text)
+        with pytest.raises(MoonrakerError, match=pattern):
+            load_static_tests(tmp_path / "b.csv", WHEEL)
+    with pytest.raises(MoonrakerError, match="not found"):
+        load_static_tests(tmp_path / "none.csv", WHEEL)
+
+
+def test_a_dataset_names_its_static_file_in_its_toml(tmp_path):
+    p = synth_one_wheel(tmp_path / "d", seed=1)
+    _static_csv(tmp_path / "d_static.csv", WheelSoilModel("toyoura", WHEEL))
+    toml = p.with_suffix(".toml")
+    base = toml.read_text()
+    toml.write_text(base + '\n[static]\nfile = "d_static.csv"\n')
+    assert len(load_one_wheel(p).static) == 2
+    for table, pattern in (('file = "/abs/s.csv"', "relative to this file's folder"),
+                           ('file = "../s.csv"', "without '..'"),
+                           ('file = "missing.csv"', "missing.csv: not found"),
+                           ('files = "d_static.csv"', "unknown key 'files'; did you mean 'file'"),
+                           ('file = 3', r"\[static\] file must be a string")):
+        toml.write_text(base + f"\n[static]\n{table}\n")
+        with pytest.raises(MoonrakerError, match=pattern):
+            load_one_wheel(p)
+
+
+def test_static_residuals_are_training_data_of_every_fold_and_never_held_out(tmp_path):
+    """The model's own static curve gives zero static residuals and one 2 mm deeper 2 mm over the
+    floored SD, at every test and load reached; the fit sees them, a held-out group does not, and
+    the held-out predictions carry no static sinkage."""
+    p = synth_one_wheel(tmp_path / "d", seed=1)
+    d = load_one_wheel(p)
+    m = WheelSoilModel("toyoura", d.wheel)
+    P0 = OneWheelProblem(d)
+    n0 = P0.residuals(P0.predict(P0.soil)).size
+    reached = [W for W in STATIC_LOADS_N if W <= 30.0]
+    for shift in (0.0, 2e-3):
+        f = _static_csv(tmp_path / f"s{shift}.csv", m, shift=shift)  # the second test 0.1 mm deeper
+        P = OneWheelProblem(dataclasses.replace(d, static=load_static_tests(f, d.wheel)))
+        assert P.static["loads_N"].tolist() == reached
+        assert np.all(P.static["sigma_m"] == 5e-4)  # 0.07 mm between the tests: the floor
+        pred = P.predict(P.soil)
+        r = P.residuals(pred)
+        L = len(reached)
+        expect = -np.concatenate([np.full(L, shift), np.full(L, shift + 1e-4)]) / 5e-4  # model − measured
+        assert r.size == n0 + 2 * L and np.allclose(r[:n0], P0.residuals(P0.predict(P0.soil)))
+        assert np.allclose(r[n0:], expect, atol=1e-5)
+        assert P.errors(pred)["static_sinkage_rmse_m"] == pytest.approx(np.sqrt(np.mean((expect * 5e-4) ** 2)),
+                                                                        abs=1e-8)
+        mask = P.groups[1] == P.groups[1][0]
+        assert np.array_equal(P.held_out_residuals(pred, mask), P0.residuals(P0.predict(P0.soil), mask))
+    causes = [CATALOGUE["sinkage_exponent"]]
+    fit = fit_causes(P, causes, max_nfev=10)
+    _, chi2, held = cross_validate(P, causes, fit, predictions=True)
+    assert "static_sinkage_m" not in held and np.isfinite(chi2)
+
+
+def test_cli_takes_static_tests_and_reports_them(tmp_path, capsys):
+    """A softer soil hidden in the driving rows, its static curve given with --static-tests: the
+    diagnosis reports the static sinkage before and after, the fitted soil matching it."""
+    p = synth_one_wheel(tmp_path / "d", effect="pressure_sinkage_modulus", magnitude=0.5, seed=3)
+    truth, _ = _truth("toyoura", "pressure_sinkage_modulus", 0.5, kind="one_wheel")
+    f = _static_csv(tmp_path / "s.csv", WheelSoilModel(truth, WHEEL))
+    assert main(["diagnose", str(p), "--static-tests", str(f), "--json", "--quiet", "--no-write",
+                 "--report", str(tmp_path / "r")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "## The static tests" in (tmp_path / "r" / "report.md").read_text()
+    st = out["static_tests"]
+    assert out["cause"] == "pressure_sinkage_modulus"
+    assert st["tests"] == ["s/1", "s/2"] and st["residuals"] == 2 * len(st["loads_N"])
+    assert st["sinkage_rmse_after_m"] < 0.2 * st["sinkage_rmse_before_m"]
+    assert main(["diagnose", str(p), "--static-tests", str(tmp_path / "none.csv")]) == 2
+    assert "not found" in capsys.readouterr().err
+    assert main(["diagnose", str(p), "--static-tests", str(f), "--quiet", "--no-write"]) == 0
+    assert re.search(r"static tests \(2, 12 sinkages at 5-30 N\): RMSE [\d.]+ -> [\d.]+ mm", capsys.readouterr().out)
+
+
+def test_cmu_static_tests_keep_the_le75_pressure_law_physical():
+    """On the CMU data up to 75° the ten causes fitted from the driving rows alone sink the wheel
+    pushed down 1 mm at 25 N (n = 0.82; measured 12 mm); with the three smooth-wheel tests as
+    data the fit keeps n near the authors' 1.46 and the static sinkage within 3 mm."""
+    path = shared_data_or_skip("cmu-3d-terramechanics")
+    d = read_cmu_single_wheel(path, static=True)
+    assert [t.indenter for t in d.static] == ["wheel_smooth"] * 3
+    d = d.subset(np.degrees(d.beta) <= 75.5)
+    P = OneWheelProblem(d)
+    names = ("sinkage_exponent", "sliding_sinkage", "max_stress_angle", "slip_angle_sinkage", "slip_sinkage",
+             "skid_sinkage", "friction_angle", "skid_bulldozing", "side_wall_relief", "rig_load")
+    start = {"n": 0.8185, "n_beta_s": 0.0346, "a0": 0.9883, "a1": 0.0003, "n_beta": 0.1296, "n1": 0.106,
+             "n_w": 0.0634, "phi": 0.3808, "front_wall_scale": 1.1209, "side_wall_relief": 0.1655,
+             "rig_load_N": 25.56, "rig_stiffness": 119.5}
+    causes = [CATALOGUE[n] for n in names]
+    f = fit_causes(P, causes, start=start, max_nfev=80)
+    e = P.errors(P.predict(*apply_causes(P.soil, causes, f.values)))
+    assert f.values["n"] > 1.2 and e["static_sinkage_rmse_m"] < 3e-3
+    assert e["Fx_rmse_over_load"] < 0.07 and e["Fy_rmse_over_load"] < 0.08
