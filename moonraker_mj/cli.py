@@ -437,7 +437,8 @@ def cmd_diagnose(args) -> int:
         check_range("--beam", args.beam, 1, MAX_BEAM)
     res = diagnose(args.path, max_causes=args.max_causes or 3, write_set=not args.no_write, set_dir=args.sets_dir,
                    report_dir=args.report, progress=say, workers=args.workers, beam=args.beam or 1,
-                   floor=args.floor, static_tests=args.static_tests, swap=args.swap)
+                   floor=args.floor, static_tests=args.static_tests, swap=args.swap,
+                   exclude=[n.strip() for n in args.exclude.split(",") if n.strip()] if args.exclude else ())
     if args.json:
         print(json.dumps(jsonable(res)))
         return 0
@@ -695,6 +696,9 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--beam", type=int, default=None,
                     help="cause sets of each size kept in the forward search (default 1: greedy; a wider "
                          "search can reach a lower BIC, and also explains more with combinations of causes)")
+    dg.add_argument("--exclude", default=None, metavar="NAMES",
+                    help="causes to leave out of the search, comma-separated catalogue names (what the data cannot "
+                         "have: e.g. wheel_radius where the radius was measured)")
     dg.add_argument("--swap", action="store_true",
                     help="after the forward search, swap causes of the final set for others while that lowers "
                          "BIC and not the held-out error (one-wheel data)")

@@ -1235,7 +1235,7 @@ def _held_out_error(problem, held, assembled):
 
 # --- the procedure ----------------------------------------------------------------------------
 def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_dir=None, report_dir=None,
-             progress=None, workers=None, beam=1, floor=False, static_tests=None, swap=False) -> dict:
+             progress=None, workers=None, beam=1, floor=False, static_tests=None, swap=False, exclude=()) -> dict:
     """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result.
     ``static_tests``: a file of the wheel pushed straight down (:func:`measured.load_static_tests`)
     to fit with one-wheel data, in place of the dataset's own ``[static]`` file.
@@ -1253,6 +1253,10 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     for name, v in (("floor", floor), ("swap", swap)):
         if not isinstance(v, bool):
             raise MoonrakerError(f"{name} = {v!r}: must be true or false")
+    exclude = (exclude,) if isinstance(exclude, str) else tuple(exclude)
+    unknown = [n for n in exclude if not isinstance(n, str) or n not in CATALOGUE]
+    if unknown:
+        raise MoonrakerError(f"exclude: {unknown[0]!r} is not a cause of the catalogue ({', '.join(CATALOGUE)})")
     if isinstance(data, (str, Path)):
         data = load_dataset(data)
     if static_tests is not None:
@@ -1281,7 +1285,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
             if (base / sub).exists() and not (base / sub).is_dir():
                 where = f"{env}={base}" if env else f"--sets-dir {base}"
                 raise MoonrakerError(f"{where}: {base / sub} is a file, not a folder (the fitted files go in it)")
-    causes = [c for c in CATALOGUE.values() if problem.applicable(c)]
+    causes = [c for c in CATALOGUE.values() if problem.applicable(c) and c.name not in exclude]
     say(f"diagnose {data.name}: {problem.n_rows} {'rows' if problem.kind == 'one_wheel' else 'samples'}, "
         f"{len(causes)} candidate causes, noise {problem.noise_source}")
     base_pred = problem.predict(problem.soil)
@@ -1365,7 +1369,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         "baseline_bic": base.bic, "residuals_by_bin": bins_before,
         "residuals_by_bin_after": bins_after, "where": residual_reading(bins_before, bins_after),
         "cause": cause, "verdict": verdict,
-        "search": {"beam": int(beam), "max_causes": int(max_causes), "swap": bool(swap), "swaps": swaps},
+        "search": {"beam": int(beam), "max_causes": int(max_causes), "swap": bool(swap), "swaps": swaps,
+                   "excluded": sorted(exclude)},
         "causes": list(final.names) if final is not None else [],
         "fitted": final.display() if final is not None else {},
         "candidates": [_candidate(f, base) for f in singles],

@@ -1,7 +1,7 @@
 """Real data: the CMU smooth-wheel slip-ratio × slip-angle data through `moonraker diagnose`.
 
     python scripts/cmu_report.py [--data ../shared/data/cmu-3d-terramechanics] [--out out/cmu_report]
-                                 [--max-causes 10] [--beam 3] [--no-swap]
+                                 [--max-causes 10] [--beam 3] [--no-swap] [--exclude wheel_radius]
 
 What the base model (the authors' soil values, `cmu-lab-sand`) gets wrong, which causes the
 catalogue finds, the fitted extension, and the gain with slip-angle-out cross-validation,
@@ -9,7 +9,8 @@ against the targets of the issue (held-out RMSE of Fx/W and Fy/W within three ti
 between-trial noise, sinkage within 5 mm). The search keeps the three best cause sets of each
 size (`--beam 3`; `moonraker diagnose` is greedy unless given `--beam`), and then swaps causes of
 the final set for others while that lowers BIC and not the held-out error (`diagnose --swap`; skip
-with `--no-swap`). A second pass keeps the slip angles up to 75°, where
+with `--no-swap`). The wheel's radius is measured, so the cause `wheel_radius` is left out
+(`--exclude`). A second pass keeps the slip angles up to 75°, where
 the wheel still rolls: at 90° it slides along its axle without rolling, buried 62–75 mm deep on
 its 58 mm radius, a regime (ploughing with the side wall of a buried disc) outside the catalogue.
 A third pass repeats the second with the Hegedus strip law for the side wall instead of the
@@ -43,6 +44,9 @@ from moonraker_mj.measured import read_cmu_single_wheel
 from moonraker_mj.parameters import load_soil
 
 DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "cmu-3d-terramechanics"
+# causes the report leaves out: the wheel's radius is measured (58 mm, the data's README); fitted,
+# it stood in for the geometry (× 0.6–0.8) where no law of the catalogue fits
+EXCLUDED = ("wheel_radius",)
 
 
 def _say(m):
@@ -72,11 +76,11 @@ def by_slip_angle(problem, result):
     return rows
 
 
-def run_pass(data, out, label, max_causes, options=None, beam=3, swap=True):
+def run_pass(data, out, label, max_causes, options=None, beam=3, swap=True, exclude=()):
     from moonraker_mj.diagnose import CATALOGUE
 
     res = diagnose(data, options=options, max_causes=max_causes, write_set=True, set_dir=out / "sets", beam=beam,
-                   report_dir=out / label, progress=_say, swap=swap)
+                   report_dir=out / label, progress=_say, swap=swap, exclude=exclude)
     problem = OneWheelProblem(data, options)
     res["_final_causes"] = [CATALOGUE[n] for n in res["causes"]]
     res["_final_values"] = {k: v["value"] / _display(k) for k, v in res["fitted"].items()}
@@ -298,18 +302,27 @@ def main(argv=None) -> int:
     ap.add_argument("--max-causes", type=int, default=MAX_CAUSES_CLI)
     ap.add_argument("--beam", type=int, default=3,
                     help="cause sets of each size the forward search keeps (default 3; 1 is the CLI's greedy search)")
+    ap.add_argument("--exclude", default=",".join(EXCLUDED),
+                    help=f"causes left out of the search, comma-separated (default {','.join(EXCLUDED)}: the "
+                         "wheel's radius is measured; '' searches the whole catalogue)")
     ap.add_argument("--no-swap", action="store_true",
                     help="skip the swap refinement after each forward search (diagnose --swap; about half the time)")
     args = ap.parse_args(argv)
     try:
         check_range("--max-causes", args.max_causes, 1, MAX_CAUSES_CLI)
         check_range("--beam", args.beam, 1, MAX_BEAM)
+        from moonraker_mj.diagnose import CATALOGUE
+
+        for name in (n.strip() for n in args.exclude.split(",") if n.strip()):
+            if name not in CATALOGUE:
+                raise MoonrakerError(f"--exclude: {name!r} is not a cause of the catalogue ({', '.join(CATALOGUE)})")
         out = check_output_dir(args.out, "--out")
         data = read_cmu_single_wheel(args.data)
     except MoonrakerError as exc:
         print(f"cmu_report: error: {exc}", file=sys.stderr)
         return 2
-    search = {"beam": args.beam, "swap": not args.no_swap}
+    search = {"beam": args.beam, "swap": not args.no_swap,
+              "exclude": tuple(n.strip() for n in args.exclude.split(",") if n.strip())}
     full = run_pass(data, out, "all_slip_angles", args.max_causes, **search)
     le75 = _subset(data, np.degrees(data.beta) <= 75.5)
     sub = run_pass(le75, out, "slip_angle_le_75", args.max_causes, **search)

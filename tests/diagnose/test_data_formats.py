@@ -157,6 +157,14 @@ def test_cli_synth_and_diagnose(tmp_path, capsys):
     assert (tmp_path / "r" / "report.md").exists() and (tmp_path / "r" / "Fy_N.png").exists()
     assert main(["diagnose", str(tmp_path / "nothing.csv")]) == 2
     assert re.search("does not exist", capsys.readouterr().err)
+    # a cause the user rules out is not searched: the hidden side wall is then not named
+    rc = main(["diagnose", str(tmp_path / "s.csv"), "--json", "--quiet", "--no-write", "--exclude",
+               "side_force_scale, cohesion"])
+    d = json.loads(capsys.readouterr().out)
+    assert rc == 0 and d["cause"] != "side_force_scale" and d["search"]["excluded"] == ["cohesion", "side_force_scale"]
+    assert not {"side_force_scale", "cohesion"} & {c["name"] for c in d["candidates"]}
+    assert main(["diagnose", str(tmp_path / "s.csv"), "--exclude", "wheel_raduis"]) == 2
+    assert "exclude: 'wheel_raduis' is not a cause of the catalogue" in capsys.readouterr().err
     assert main(["synth", "--effect", "gravity_waves", "--out", str(tmp_path / "x")]) == 2
 
 

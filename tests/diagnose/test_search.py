@@ -224,7 +224,7 @@ def test_diagnose_with_the_floor_reports_it(tmp_path, capsys):
     fl = res["model_family_floor"]
     assert fl["held_out_by"] == "slip angle" and len(fl["groups"]) == 4 and "predictions" not in fl
     assert fl["pooled"]["Fx_rmse_over_load"] < 0.03
-    assert res["search"] == {"beam": 1, "max_causes": 3, "swap": False, "swaps": []}
+    assert res["search"] == {"beam": 1, "max_causes": 3, "swap": False, "swaps": [], "excluded": []}
     trav = synth_traverse(tmp_path / "t", effect="none", seed=1, runs=((10.0, 0.0, 0.03),), duration=2.0)
     assert main(["diagnose", str(trav), "--floor", "--no-write", "--quiet"]) == 2
     assert "for one-wheel data" in capsys.readouterr().err
