@@ -1736,7 +1736,8 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
             W = rig_load_law(r.sinkage_m, W0, k)
         else:
             W, r = L, m.at_load(S, B, L)
-        preds.append({"Fx_N": r.Fx, "Fy_N": r.Fy, "sinkage_m": r.sinkage_m, "load_N": W})
+        preds.append({"Fx_N": r.Fx, "Fy_N": r.Fy, "sinkage_m": r.sinkage_m, "load_N": W,
+                      "static_sinkage_m": m.static_sinkages(loads, STATIC_NODES)[0]})
     best = None
     outs = [("Fx_N", 0.02 * L), ("Fy_N", 0.02 * L), ("sinkage_m", np.full_like(L, 5e-4))]
     if "load_N" in problem.sigma:
@@ -1748,6 +1749,13 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
             here = k in d.outputs or k == "load_N"
             best = {"measure": k + ("" if here else " (not in this dataset)"), "slip": float(S[i]),
                     "slip_angle_deg": float(np.degrees(B[i])), "load_N": float(L[i]), "difference_sigma": float(diff[i])}
+    # the wheel pushed straight down (a static test: no slip, no slip angle), where both soils carry the load
+    diff = np.abs(preds[0]["static_sinkage_m"] - preds[1]["static_sinkage_m"]) / STATIC_SIGMA_FLOOR_M
+    if np.any(np.isfinite(diff)) and np.nanmax(diff) > best["difference_sigma"]:
+        i = int(np.nanargmax(diff))
+        best = {"measure": "static_sinkage_m (the wheel pushed straight down" +
+                           (")" if problem.static is not None else "; not in this dataset)"),
+                "load_N": float(loads[i]), "difference_sigma": float(diff[i])}
     return best
 
 

@@ -146,3 +146,31 @@ def test_cmu_static_tests_keep_the_le75_pressure_law_physical():
     e = P.errors(P.predict(*apply_causes(P.soil, causes, f.values)))
     assert f.values["n"] > 1.2 and e["static_sinkage_rmse_m"] < 3e-3
     assert e["Fx_rmse_over_load"] < 0.07 and e["Fy_rmse_over_load"] < 0.08
+
+
+def test_the_separating_measurement_can_be_a_static_test(tmp_path, monkeypatch):
+    """Two explanations whose rolling wheels agree but whose wheels pushed straight down do not
+    (here one model's static curve shifted by 3 mm): the measurement that separates them is a
+    static test, at the load where they differ most, in units of the static SD floor."""
+    from moonraker_mj.diagnose import Fit, separating_measurement
+
+    d = load_one_wheel(synth_one_wheel(tmp_path / "d", seed=1))
+    problem = OneWheelProblem(d)
+    fits = [Fit(causes=(CATALOGUE["cohesion"],), values={"c": c}, stderr={"c": 1.0}, chi2=0.0, n=1, k=1, bic=0.0,
+                aic=0.0, at_bound=[]) for c in (100.0, 100.0 + 1e-9)]
+    real = problem._model
+    calls = []
+
+    def model(soil, run=None):
+        m = real(soil, run)
+        calls.append(m)
+        if len(calls) == 2:  # the second explanation's wheel sinks 3 mm deeper at rest, 1 mm more per 10 N
+            base = m.static_sinkages
+            m.static_sinkages = lambda W, nodes=400: (base(W, nodes)[0] + 3e-3 + 1e-4 * np.asarray(W), None)
+        return m
+
+    monkeypatch.setattr(problem, "_model", model)
+    sep = separating_measurement(problem, *fits)
+    assert sep["measure"] == "static_sinkage_m (the wheel pushed straight down; not in this dataset)"
+    assert sep["load_N"] == pytest.approx(3.0 * np.median(d.load))  # the largest load tried
+    assert sep["difference_sigma"] == pytest.approx((3e-3 + 1e-4 * sep["load_N"]) / 5e-4, rel=1e-6)
