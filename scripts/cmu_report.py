@@ -306,7 +306,7 @@ def main(argv=None) -> int:
                     help=f"causes left out of the search, comma-separated (default {','.join(EXCLUDED)}: the "
                          "wheel's radius is measured; '' searches the whole catalogue)")
     ap.add_argument("--no-swap", action="store_true",
-                    help="skip the swap refinement after each forward search (diagnose --swap; about half the time)")
+                    help="skip the swap refinement after each forward search (diagnose --swap)")
     args = ap.parse_args(argv)
     try:
         check_range("--max-causes", args.max_causes, 1, MAX_CAUSES_CLI)
