@@ -467,8 +467,8 @@ def cmd_diagnose(args) -> int:
                                                        if k not in ('measure', 'difference_sigma')))
     st = res.get("static_tests")
     if st:
-        print(f"  static tests ({len(st['tests'])}, {st['residuals']} sinkages at {min(st['loads_N']):g}-"
-              f"{max(st['loads_N']):g} N): RMSE {1e3 * st['sinkage_rmse_before_m']:.1f} -> "
+        print(f"  static tests ({len(st['tests'])}, {st['residuals']} sinkages at {min(st['loads_N']):.3g}-"
+              f"{max(st['loads_N']):.3g} N): RMSE {1e3 * st['sinkage_rmse_before_m']:.1f} -> "
               f"{1e3 * st['sinkage_rmse_after_m']:.1f} mm")
     for line in res.get("where", []):
         print(f"  where: {line}")

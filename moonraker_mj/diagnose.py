@@ -43,6 +43,7 @@ from .errors import MoonrakerError
 from .measured import OneWheelDataset, TraverseDataset, load_dataset, load_static_tests, rate_profile
 from .parameters import ParameterSet, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
+from .terramechanics.kernel import H_MAX_FRACTION as K_H_MAX_FRACTION
 from .terramechanics.loading import rig_load_law
 from .terramechanics.kinematics import V_EPS, kinematic_lengths, sliding_share, standstill_factor
 from .terramechanics.options import resolve_options
@@ -64,8 +65,10 @@ SCREEN_REFIT_BIC = 30.0
 BEARING_OK = (0.67, 1.5)
 # regularising speed of a one-wheel diagnosis, as a share of the data's median travel speed
 DATA_V_EPS_SHARE = 1e-3
-# static tests (the wheel pushed straight down) as data: the sinkage SD floor at a load, and the
-# quadrature of the static balance (64 nodes: within 1e-9 m of 400 for n = 0.8–2.2)
+# static tests (the wheel pushed straight down) as data: the loads compared, as shares of the rows'
+# median load (5–49 N for the CMU wheel), the sinkage SD floor at a load, and the quadrature of the
+# static balance (64 nodes: within 1e-9 m of 400 for n = 0.3–2.2)
+STATIC_LOAD_SHARES = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5)
 STATIC_SIGMA_FLOOR_M = 5e-4
 STATIC_NODES = 64
 
@@ -249,22 +252,25 @@ class OneWheelProblem:
     @staticmethod
     def _static_block(data):
         """The static tests as data (the wheel pushed straight down, ``data.static``): each test's
-        sinkage where it first reaches each comparison load, and per load the SD between the tests
-        that reach it, floored at STATIC_SIGMA_FLOOR_M (that value alone where one test does). They
-        test the pressure–sinkage law apart from slip and slip angle; they belong to every fold's
-        training data and to no held-out group. None without static tests."""
+        sinkage where it first reaches each comparison load (STATIC_LOAD_SHARES of the rows' median
+        load; interpolated between its rows, :func:`static_tests.sinkage_at_loads`), and per load
+        the SD between the tests that reach it, floored at STATIC_SIGMA_FLOOR_M (that value alone
+        where one test does). They test the pressure–sinkage law apart from slip and slip angle;
+        they belong to every fold's training data and to no held-out group. None without them."""
         if not data.static:
             return None
-        from .static_tests import STATIC_LOADS_N, sinkage_at_loads
+        from .static_tests import sinkage_at_loads
 
-        z = np.array([sinkage_at_loads(t, STATIC_LOADS_N) for t in data.static])
+        loads = np.array(STATIC_LOAD_SHARES) * float(np.median(data.load))
+        z = np.array([sinkage_at_loads(t, loads) for t in data.static])
         reached = np.any(np.isfinite(z), axis=0)
         if not reached.any():
-            raise MoonrakerError(f"{data.name}: no static test reaches {STATIC_LOADS_N[0]:g} N, the lowest load "
-                                 "the static sinkage is compared at")
+            raise MoonrakerError(f"{data.name}: no static test covers any load compared, "
+                                 f"{', '.join(f'{W:.3g}' for W in loads)} N ({STATIC_LOAD_SHARES[0]:g}–"
+                                 f"{STATIC_LOAD_SHARES[-1]:g} × the rows' median load)")
         z = z[:, reached]
         sd = np.array([np.std(c[np.isfinite(c)], ddof=1) if np.sum(np.isfinite(c)) >= 2 else 0.0 for c in z.T])
-        return {"loads_N": np.array(STATIC_LOADS_N)[reached], "sinkage_m": z,
+        return {"loads_N": loads[reached], "sinkage_m": z,
                 "sigma_m": np.maximum(sd, STATIC_SIGMA_FLOOR_M), "tests": [t.name for t in data.static]}
 
     def _cv_groups(self):
@@ -299,7 +305,12 @@ class OneWheelProblem:
         if W is not None:
             out["load_N"] = W
         if self.static is not None:  # the wheel pushed straight down (NaN: a load the soil does not carry)
-            out["static_sinkage_m"] = m.static_sinkages(self.static["loads_N"], STATIC_NODES)[0]
+            key = (m.params.k, m.params.n, m.wheel.values.r, m.wheel.values.b)  # all it depends on
+            if getattr(self, "_static_key", None) != key:
+                self._static_key = key
+                self._static_pred = m.static_sinkages(self.static["loads_N"], STATIC_NODES)[0]
+            out["static_sinkage_m"] = self._static_pred
+            out["static_sinkage_limit_m"] = m.wheel.values.r * K_H_MAX_FRACTION
         return out
 
     def _model(self, soil: ParameterSet, run=None):
@@ -512,8 +523,12 @@ class OneWheelProblem:
             r = np.where(pred["status"] == 2, FAR_OFF, r)
             parts.append(r if mask is None else r[mask])
         if static and self.static is not None:
+            # a load the soil does not carry: at least as far off as the deepest static sinkage
+            # solved (0.999 r), so that the fit is never drawn to a soil that carries nothing
             z, hs = self.static["sinkage_m"], pred["static_sinkage_m"]
-            r = np.where(np.isfinite(hs), (hs - z) / self.static["sigma_m"], FAR_OFF)
+            carried = np.isfinite(hs)
+            r = (np.where(carried, hs, pred["static_sinkage_limit_m"]) - z) / self.static["sigma_m"]
+            r = np.where(carried, r, np.maximum(r, FAR_OFF))
             parts.append(r[np.isfinite(z)])
         return np.concatenate(parts)
 
@@ -1215,7 +1230,7 @@ def _assembled(held, problem=None):
     assembled = {}
     for test, pred in held:
         for k, v in pred.items():
-            if np.shape(v) != np.shape(test):  # not per row (the static tests): never held out
+            if k.startswith("static_"):  # not per row (the static tests): never held out
                 continue
             arr = assembled.setdefault(k, np.zeros_like(v, dtype=float))
             arr[test] = v[test]
@@ -1253,7 +1268,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     for name, v in (("floor", floor), ("swap", swap)):
         if not isinstance(v, bool):
             raise MoonrakerError(f"{name} = {v!r}: must be true or false")
-    exclude = (exclude,) if isinstance(exclude, str) else tuple(exclude)
+    exclude = () if exclude is None else (exclude,) if isinstance(exclude, str) else tuple(exclude)
     unknown = [n for n in exclude if not isinstance(n, str) or n not in CATALOGUE]
     if unknown:
         raise MoonrakerError(f"exclude: {unknown[0]!r} is not a cause of the catalogue ({', '.join(CATALOGUE)})")
@@ -1286,6 +1301,9 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
                 where = f"{env}={base}" if env else f"--sets-dir {base}"
                 raise MoonrakerError(f"{where}: {base / sub} is a file, not a folder (the fitted files go in it)")
     causes = [c for c in CATALOGUE.values() if problem.applicable(c) and c.name not in exclude]
+    if not causes:
+        raise MoonrakerError(f"{data.name}: no cause left to search: --exclude {','.join(exclude)} leaves out every "
+                             "cause that applies to these data")
     say(f"diagnose {data.name}: {problem.n_rows} {'rows' if problem.kind == 'one_wheel' else 'samples'}, "
         f"{len(causes)} candidate causes, noise {problem.noise_source}")
     base_pred = problem.predict(problem.soil)
@@ -1328,6 +1346,15 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     swaps = []
     if swap and final is not None and not within_noise(final.chi2, final.n - final.k):
         final, swaps = _swap_refine(problem, causes, final, say)
+    # the root: the single the final set's path starts from (`best` for the greedy search), or where
+    # a swap took that cause out, the single of the cause swapped in for it; the swaps' final set
+    # ends the selection path
+    root = selected[0] if selected else None
+    for sw in swaps:
+        if root is not None and sw["out"] == root.causes[0].name:
+            root = next(f for f in singles if f.causes[0].name == sw["in"])
+    if swaps:
+        selected = selected + [final]
     final_pred = None
     if final is not None:
         soil_f, run_f = apply_causes(problem.soil, list(final.causes), final.values)
@@ -1346,14 +1373,12 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         cause, verdict = "unexplained", (f"the residual stays at χ²/dof = {final.reduced_chi2:.1f} whatever the "
                                          "cause: its origin is outside the catalogue")
     else:
-        # the root of the final set's selection path (unless a swap took it out)
-        cause = selected[0].causes[0].name if selected[0].causes[0] in final.causes else final.causes[0].name
+        cause = root.causes[0].name
         verdict = f"{' + '.join(final.names)} explains the data to within noise (χ²/dof = {final.reduced_chi2:.2f})"
     bins_before = problem.bins(base_pred)
     bins_after = problem.bins(final_pred) if final_pred is not None else None
     confounded = []
     if significant and cause not in ("none",):
-        root = selected[0]  # the single the final set's path starts from: `best` for the greedy search
         for f in singles:
             if f is not root and abs(f.bic - root.bic) < DELTA_BIC_CONFOUNDED:
                 confounded.append({"name": f.causes[0].name, "delta_bic": f.bic - root.bic,
@@ -1560,7 +1585,9 @@ def model_family_floor(data, starts=(), options=None, progress=None) -> dict:
     groups, applied = [], set()
     for lev in np.unique(g):
         m = g == lev
-        p = OneWheelProblem(data.subset(m), options)
+        # each group's rows alone: the static tests, data of every fold of a diagnosis, would make
+        # this no longer the group's own floor
+        p = OneWheelProblem(dataclasses.replace(data.subset(m), static=()), options)
         causes = [c for c in CATALOGUE.values() if c.target == "soil" and p.applicable(c)]
         applied.update(c.name for c in causes)
         n_res, k = p.residuals(p.predict(p.soil)).size, sum(len(c.params) for c in causes)
@@ -1835,6 +1862,9 @@ def _data_hash(data) -> str:
     if isinstance(data, OneWheelDataset):
         for a in (data.slip, data.beta, data.load, *data.outputs.values()):
             h.update(np.ascontiguousarray(a, float).tobytes())
+        for t in data.static:  # the static tests fitted with the rows (none: the hash of the rows alone)
+            for a in (t.sinkage, t.load):
+                h.update(np.ascontiguousarray(a, float).tobytes())
     else:
         for r in data.runs:
             for a in (r.t, r.x, r.y, r.yaw):
@@ -2028,7 +2058,7 @@ def write_report(problem, result, base_pred, after, report_dir, held_out=None) -
     if st:
         md += ["## The static tests", "",
                f"{len(st['tests'])} tests of the wheel pushed straight down, {st['residuals']} sinkages at "
-               f"{min(st['loads_N']):g}–{max(st['loads_N']):g} N, fitted with the rows (never held out): static "
+               f"{min(st['loads_N']):.3g}–{max(st['loads_N']):.3g} N, fitted with the rows (never held out): static "
                f"sinkage RMSE {1e3 * st['sinkage_rmse_before_m']:.1f} mm before, "
                f"{1e3 * st['sinkage_rmse_after_m']:.1f} mm after.", "",
                "| load | measured (tests) | model before | model after |", "|---|---|---|---|"]
@@ -2036,7 +2066,7 @@ def write_report(problem, result, base_pred, after, report_dir, held_out=None) -
         for j, W in enumerate(st["loads_N"]):
             z = ", ".join(f"{1e3 * v:.1f}" for v in meas[:, j] if np.isfinite(v))
             mm = lambda v: "–" if v is None or not np.isfinite(v) else f"{1e3 * v:.1f}"  # noqa: E731
-            md.append(f"| {W:g} N | {z} mm | {mm(st['model_sinkage_before_m'][j])} mm | "
+            md.append(f"| {W:.3g} N | {z} mm | {mm(st['model_sinkage_before_m'][j])} mm | "
                       f"{mm(st['model_sinkage_after_m'][j])} mm |")
         md.append("")
     split = result.get("sinkage_split")

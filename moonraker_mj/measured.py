@@ -515,8 +515,9 @@ def load_static_tests(path, wheel) -> tuple:
         for k in dict.fromkeys(ids):  # in the order of the file
             m = np.flatnonzero(ids == k)
             if t is not None and np.any(np.diff(t[m]) <= 0):
-                i = m[1:][np.diff(t[m]) <= 0][0]
-                _fail(path, f"time {t[i]:g} s does not follow the test's previous {t[i - 1]:g} s", row=int(lines[i]),
+                j = int(np.flatnonzero(np.diff(t[m]) <= 0)[0])
+                i, prev = m[j + 1], m[j]
+                _fail(path, f"time {t[i]:g} s does not follow the test's previous {t[prev]:g} s", row=int(lines[i]),
                       col="time_s")
             tests.append(StaticTest(f"{path.stem}/{k:g}", "wheel", None, z[m], F[m]))
         tests = tuple(tests)

@@ -26,13 +26,19 @@ PLATE_POINTS = 40  # points per plate test in the fit (log-spaced in z), so that
 
 
 def sinkage_at_loads(test, loads=STATIC_LOADS_N):
-    """The measured sinkage [m] where the test first reaches each load [N] (NaN beyond its largest):
-    on the loading curve with the load as its running maximum (the sensor's small dips removed)."""
+    """The measured sinkage [m] where the test first reaches each load [N], interpolated linearly
+    between the rows on either side; NaN below the test's first load and beyond its largest. On the
+    loading curve with the load as its running maximum (the sensor's small dips removed)."""
     z, F = test.sinkage, np.maximum.accumulate(test.load)
     out = []
     for W in loads:
         i = int(np.argmax(F >= W))
-        out.append(float(z[i]) if F[i] >= W else math.nan)
+        if F[i] < W or (i == 0 and F[0] > W):
+            out.append(math.nan)
+        elif F[i] == W or i == 0:
+            out.append(float(z[i]))
+        else:
+            out.append(float(z[i - 1] + (z[i] - z[i - 1]) * (W - F[i - 1]) / (F[i] - F[i - 1])))
     return np.array(out)
 
 

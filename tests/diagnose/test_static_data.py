@@ -10,10 +10,10 @@ import pytest
 
 from moonraker_mj import MoonrakerError
 from moonraker_mj.cli import main
-from moonraker_mj.diagnose import CATALOGUE, OneWheelProblem, apply_causes, cross_validate, fit_causes
+from moonraker_mj.diagnose import (CATALOGUE, FAR_OFF, STATIC_LOAD_SHARES, OneWheelProblem, apply_causes,
+                                   cross_validate, diagnose, fit_causes)
 from moonraker_mj.measured import load_one_wheel, load_static_tests, read_cmu_single_wheel
 from moonraker_mj.parameters import load_wheel
-from moonraker_mj.static_tests import STATIC_LOADS_N
 from moonraker_mj.synth import _truth, synth_one_wheel
 from moonraker_mj.terramechanics import WheelSoilModel
 
@@ -22,7 +22,9 @@ from ..conftest import shared_data_or_skip
 WHEEL = load_wheel("pfm2-smooth")
 
 
-LOADS = np.union1d(np.linspace(0.5, 30.0, 40), [W for W in STATIC_LOADS_N if W <= 30.0])  # the compared included
+MEDIAN_LOAD = 16.985  # the synthetic plan's middle load (synth.PLAN_LOAD_N), the rows' median
+COMPARED = np.array(STATIC_LOAD_SHARES) * MEDIAN_LOAD
+LOADS = np.union1d(np.linspace(0.5, 30.0, 40), COMPARED[COMPARED <= 30.0])  # the loads compared among the rows
 
 
 def _static_csv(path, model, loads=LOADS, tests=2, shift=0.0):
@@ -85,22 +87,25 @@ def test_static_residuals_are_training_data_of_every_fold_and_never_held_out(tmp
     m = WheelSoilModel("toyoura", d.wheel)
     P0 = OneWheelProblem(d)
     n0 = P0.residuals(P0.predict(P0.soil)).size
-    reached = [W for W in STATIC_LOADS_N if W <= 30.0]
+    reached = COMPARED[COMPARED <= 30.0].tolist()
     for shift in (0.0, 2e-3):
         f = _static_csv(tmp_path / f"s{shift}.csv", m, shift=shift)  # the second test 0.1 mm deeper
         P = OneWheelProblem(dataclasses.replace(d, static=load_static_tests(f, d.wheel)))
-        assert P.static["loads_N"].tolist() == reached
+        assert np.allclose(P.static["loads_N"], reached, rtol=1e-12)
         assert np.all(P.static["sigma_m"] == 5e-4)  # 0.07 mm between the tests: the floor
         pred = P.predict(P.soil)
         r = P.residuals(pred)
         L = len(reached)
         expect = -np.concatenate([np.full(L, shift), np.full(L, shift + 1e-4)]) / 5e-4  # model − measured
         assert r.size == n0 + 2 * L and np.allclose(r[:n0], P0.residuals(P0.predict(P0.soil)))
-        assert np.allclose(r[n0:], expect, atol=1e-5)
+        assert np.allclose(r[n0:], expect, atol=1e-4)  # loads written to 6 digits: 0.05 µm
         assert P.errors(pred)["static_sinkage_rmse_m"] == pytest.approx(np.sqrt(np.mean((expect * 5e-4) ** 2)),
                                                                         abs=1e-8)
         mask = P.groups[1] == P.groups[1][0]
         assert np.array_equal(P.held_out_residuals(pred, mask), P0.residuals(P0.predict(P0.soil), mask))
+        # a fold's fit (a row mask) sees the static block whole
+        assert np.allclose(P.residuals(pred, mask)[-2 * L:], expect, atol=1e-4)
+        assert P.residuals(pred, mask).size == P0.residuals(P0.predict(P0.soil), mask).size + 2 * L
     causes = [CATALOGUE["sinkage_exponent"]]
     fit = fit_causes(P, causes, max_nfev=10)
     _, chi2, held = cross_validate(P, causes, fit, predictions=True)
@@ -124,7 +129,8 @@ def test_cli_takes_static_tests_and_reports_them(tmp_path, capsys):
     assert main(["diagnose", str(p), "--static-tests", str(tmp_path / "none.csv")]) == 2
     assert "not found" in capsys.readouterr().err
     assert main(["diagnose", str(p), "--static-tests", str(f), "--quiet", "--no-write"]) == 0
-    assert re.search(r"static tests \(2, 12 sinkages at 5-30 N\): RMSE [\d.]+ -> [\d.]+ mm", capsys.readouterr().out)
+    assert re.search(r"static tests \(2, 12 sinkages at 4.25-25.5 N\): RMSE [\d.]+ -> [\d.]+ mm",
+                     capsys.readouterr().out)
 
 
 def test_cmu_static_tests_keep_the_le75_pressure_law_physical():
@@ -174,3 +180,37 @@ def test_the_separating_measurement_can_be_a_static_test(tmp_path, monkeypatch):
     assert sep["measure"] == "static_sinkage_m (the wheel pushed straight down; not in this dataset)"
     assert sep["load_N"] == pytest.approx(3.0 * np.median(d.load))  # the largest load tried
     assert sep["difference_sigma"] == pytest.approx((3e-3 + 1e-4 * sep["load_N"]) / 5e-4, rel=1e-6)
+
+
+def test_a_load_the_soil_does_not_carry_is_never_cheaper_than_one_it_barely_carries(tmp_path):
+    """A load the soil does not carry (NaN static sinkage) is at least FAR_OFF and at least as far
+    off as the deepest static sinkage solved, 0.999 r, so that a fit is never drawn to a soil that
+    carries nothing; the RMSE leaves it out and the JSON lists it."""
+    p = synth_one_wheel(tmp_path / "d", seed=1)
+    f = _static_csv(tmp_path / "s.csv", WheelSoilModel("toyoura", WHEEL))
+    d = load_one_wheel(p)
+    P = OneWheelProblem(dataclasses.replace(d, static=load_static_tests(f, d.wheel)))
+    pred = P.predict(P.soil)
+    limit = pred["static_sinkage_limit_m"]
+    assert limit == pytest.approx(0.999 * d.wheel.values.r)
+    L = P.static["loads_N"].size
+    z, sig = P.static["sinkage_m"], P.static["sigma_m"]
+    barely = dict(pred, static_sinkage_m=np.full(L, limit - 1e-6))  # every load carried at the rim
+    lost = dict(pred, static_sinkage_m=np.where(np.arange(L) >= L - 2, np.nan, limit - 1e-6))
+    r_barely, r_lost = (P.residuals(q)[-z.size:] for q in (barely, lost))
+    gone = np.tile(np.arange(L) >= L - 2, 2)
+    assert np.allclose(r_lost[gone], np.maximum(FAR_OFF, (limit - z.ravel()[gone]) / np.tile(sig, 2)[gone]))
+    assert np.all(r_lost >= r_barely - 1e-9) and float(r_lost @ r_lost) >= float(r_barely @ r_barely)
+    e = P.errors(lost)["static_sinkage_rmse_m"]
+    assert e == pytest.approx(np.sqrt(np.mean((limit - 1e-6 - z[:, :L - 2]) ** 2)))
+
+
+def test_exclude_is_checked_and_cannot_leave_nothing(tmp_path):
+    from moonraker_mj.diagnose import CATALOGUE as C
+
+    p = synth_one_wheel(tmp_path / "d", seed=1)
+    with pytest.raises(MoonrakerError, match="no cause left to search"):
+        diagnose(p, write_set=False, exclude=list(C))
+    with pytest.raises(MoonrakerError, match="'bogus' is not a cause of the catalogue"):
+        diagnose(p, write_set=False, exclude=["bogus"])
+    assert diagnose(p, write_set=False, exclude=None)["search"]["excluded"] == []

@@ -209,10 +209,14 @@ def test_a_wheel_sliding_sideways_with_its_rim_still_is_not_at_rest(wheel):
         assert s == 0.0 and beta == pytest.approx(math.atan2(0.01, v_eps), rel=1e-12), c
         for name in ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "Fx_sigma"):
             assert getattr(side, name) == pytest.approx(getattr(ref, name), rel=1e-9, abs=1e-12), (c, name)
-        # inside the band (|vy| < 3 v_ε) the blend to rest still applies: less rolling resistance
+        # inside the band (|vy| < 3 v_ε) the blend to rest applies by the weight of |vy|: the
+        # smoothstep of u = 1/6 (before the fix the weight was 0 whatever vy: all of it subtracted)
         slow, _, _ = m.at_velocity(0.0, 0.5 * v_eps, 0.0, h=h, v_eps=v_eps)
         ref_slow = m.at_sinkage(0.0, math.atan2(0.5 * v_eps, v_eps), h)
-        assert abs(slow.Fx) < abs(ref_slow.Fx), c
+        u = 1.0 / 6.0
+        w = u * u * (3.0 - 2.0 * u)
+        free = m.at_sinkage(0.0, 0.0, h)
+        assert slow.Fx == pytest.approx(ref_slow.Fx - (1.0 - w) * free.Fx, rel=1e-9, abs=1e-12), c
 
 def test_zero_shear_gives_zero_torque(wheel):
     """Without friction and cohesion there is no shear: My only from grousers, Fy only from

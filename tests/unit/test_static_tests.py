@@ -46,6 +46,16 @@ def test_bekker_plate_fit_recovers_the_law_of_plates_of_three_sizes():
         bekker_plate_fit([_plate(0.03, *truth), _plate(0.03, *truth)])
 
 
+def test_the_sinkage_at_a_load_is_interpolated_within_the_test_only():
+    """Rows at 0, 20, 40, 60 N: the sinkage at 5–50 N is interpolated between the rows on either
+    side; a test that starts at 12 N has none at 5 or 10 N, and none beyond its largest load."""
+    t = StaticTest("box/w", "wheel_smooth", None, np.array([0.0, 4e-3, 8e-3, 12e-3]), np.array([0.0, 20.0, 40.0, 60.0]))
+    assert np.allclose(sinkage_at_loads(t, (5.0, 20.0, 30.0, 50.0)), [1e-3, 4e-3, 6e-3, 10e-3], rtol=1e-12)
+    late = StaticTest("box/w", "wheel_smooth", None, np.array([3e-3, 5e-3, 7e-3]), np.array([12.0, 20.0, 28.0]))
+    z = sinkage_at_loads(late, (5.0, 10.0, 12.0, 16.0, 30.0))
+    assert np.isnan(z[[0, 1, 4]]).all() and np.allclose(z[[2, 3]], [3e-3, 4e-3])
+
+
 def test_a_wheel_test_made_by_the_model_is_its_static_sinkage():
     """A wheel test whose loading curve is the model's own static sinkage is matched to the
     interpolation's precision, with the unloading part of the record ignored; a soil that
