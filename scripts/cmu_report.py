@@ -313,7 +313,8 @@ def main(argv=None) -> int:
         check_range("--beam", args.beam, 1, MAX_BEAM)
         from moonraker_mj.diagnose import CATALOGUE
 
-        for name in (n.strip() for n in args.exclude.split(",") if n.strip()):
+        excluded = tuple(n.strip() for n in args.exclude.split(",") if n.strip())
+        for name in excluded:  # now, not after the first pass's minutes
             if name not in CATALOGUE:
                 raise MoonrakerError(f"--exclude: {name!r} is not a cause of the catalogue ({', '.join(CATALOGUE)})")
         out = check_output_dir(args.out, "--out")
@@ -321,8 +322,7 @@ def main(argv=None) -> int:
     except MoonrakerError as exc:
         print(f"cmu_report: error: {exc}", file=sys.stderr)
         return 2
-    search = {"beam": args.beam, "swap": not args.no_swap,
-              "exclude": tuple(n.strip() for n in args.exclude.split(",") if n.strip())}
+    search = {"beam": args.beam, "swap": not args.no_swap, "exclude": excluded}
     full = run_pass(data, out, "all_slip_angles", args.max_causes, **search)
     le75 = _subset(data, np.degrees(data.beta) <= 75.5)
     sub = run_pass(le75, out, "slip_angle_le_75", args.max_causes, **search)
