@@ -66,7 +66,7 @@ BEARING_OK = (0.67, 1.5)
 # regularising speed of a one-wheel diagnosis, as a share of the data's median travel speed
 DATA_V_EPS_SHARE = 1e-3
 # static tests (the wheel pushed straight down) as data: the loads compared, as shares of the rows'
-# median load (5–49 N for the CMU wheel), the sinkage SD floor at a load, and the quadrature of the
+# median load (5–54 N for the CMU wheel), the sinkage SD floor at a load, and the quadrature of the
 # static balance (64 nodes: within 1e-9 m of 400 for n = 0.3–2.2)
 STATIC_LOAD_SHARES = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5)
 STATIC_SIGMA_FLOOR_M = 5e-4

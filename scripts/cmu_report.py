@@ -17,7 +17,7 @@ A third pass repeats the second with the Hegedus strip law for the side wall ins
 passive segment the set is made for: the evidence for that choice. Two more repeat the first two
 with the slip-angle sinkage term of earlier versions (`slip_angle_sinkage = one_minus_cos`, one
 law for every wheel state) instead of `rolling_sliding`: the evidence for that. Two more repeat the first
-two with the smooth wheel pushed straight down (three static tests, 24 sinkages at 5–50 N) as data of
+two with the smooth wheel pushed straight down (three static tests, 24 sinkages at 5–54 N) as data of
 the fit, so that a pressure–sinkage law those tests contradict cannot buy a lower χ² on the
 driving rows. Last, the force split of the
 ≤ 75° extension over every slip angle: the shear and side-wall factors each row needs at its
