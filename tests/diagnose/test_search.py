@@ -98,6 +98,12 @@ def test_a_swap_takes_out_the_cause_the_greedy_search_committed_to(monkeypatch):
     # from the true pair no swap passes
     again, none = _swap_refine(p, CAUSES, final, said.append)
     assert again is final and none == []
+    # nor is it swapped out: a set holding the rig's load keeps it in every set tried
+    tried.clear()
+    with_rig = real(p, [CATALOGUE["cohesion"], CATALOGUE["rig_load"]])
+    rig_final, rig_made = _swap_refine(p, CAUSES + [CATALOGUE["rig_load"]], with_rig, said.append)
+    assert tried and all("rig_load" in t for t in tried)
+    assert "rig_load" in rig_final.names and all(m["out"] != "rig_load" for m in rig_made)
 
 
 def test_two_parents_reaching_the_same_set_keep_the_beam_full():
