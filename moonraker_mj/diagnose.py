@@ -1255,6 +1255,9 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     ``static_tests``: a file of the wheel pushed straight down (:func:`measured.load_static_tests`)
     to fit with one-wheel data, in place of the dataset's own ``[static]`` file.
     ``beam``: cause sets of each size the forward search keeps (1: greedy; :func:`_forward_search`).
+    ``swap``: then swap causes of the final set for others while that lowers BIC and not the
+    held-out error, where the set is still beyond noise (:func:`_swap_refine`; one-wheel data).
+    ``exclude``: catalogue names left out of the search (causes the data cannot have).
     ``floor``: also the model family's floor (:func:`model_family_floor`, one-wheel data), from the
     data's soil set and the extension, written or not."""
     t0 = time.perf_counter()
@@ -1427,15 +1430,15 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         st = problem.static
         result["static_tests"] = {
             "tests": st["tests"], "loads_N": st["loads_N"].tolist(), "sigma_m": st["sigma_m"].tolist(),
-            "residuals": int(np.isfinite(st["sinkage_m"]).sum()),
-            "sinkage_rmse_before_m": base_err["static_sinkage_rmse_m"],
-            "sinkage_rmse_after_m": (final.error_after if final is not None else base_err)["static_sinkage_rmse_m"],
-            "model_sinkage_before_m": base_pred["static_sinkage_m"].tolist(),
-            "model_sinkage_after_m": (final_pred if final is not None else base_pred)["static_sinkage_m"].tolist()}
-        for when, pr in (("before", base_pred), ("after", final_pred if final is not None else base_pred)):
-            # loads the soil does not carry under the wheel (far off in the fit, out of the RMSE)
-            result["static_tests"][f"loads_not_carried_{when}_N"] = [
-                float(W) for W, h in zip(st["loads_N"], pr["static_sinkage_m"]) if not np.isfinite(h)]
+            "residuals": int(np.isfinite(st["sinkage_m"]).sum())}
+        after = (final_pred, final.error_after) if final is not None else (base_pred, base_err)
+        for when, pr, err in (("before", base_pred, base_err), ("after", *after)):
+            result["static_tests"].update({
+                f"sinkage_rmse_{when}_m": err["static_sinkage_rmse_m"],
+                f"model_sinkage_{when}_m": pr["static_sinkage_m"].tolist(),
+                # loads the soil does not carry under the wheel (far off in the fit, out of the RMSE)
+                f"loads_not_carried_{when}_N": [float(W) for W, h in zip(st["loads_N"], pr["static_sinkage_m"])
+                                                if not np.isfinite(h)]})
     if problem.kind == "one_wheel" and "sinkage_m" in problem.outputs:
         split = {"before": problem.sinkage_split(problem.soil, pred=base_pred)}
         if final is not None:
@@ -2063,9 +2066,9 @@ def write_report(problem, result, base_pred, after, report_dir, held_out=None) -
                f"{1e3 * st['sinkage_rmse_after_m']:.1f} mm after.", "",
                "| load | measured (tests) | model before | model after |", "|---|---|---|---|"]
         meas = problem.static["sinkage_m"]
+        mm = lambda v: "–" if v is None or not np.isfinite(v) else f"{1e3 * v:.1f}"  # noqa: E731
         for j, W in enumerate(st["loads_N"]):
             z = ", ".join(f"{1e3 * v:.1f}" for v in meas[:, j] if np.isfinite(v))
-            mm = lambda v: "–" if v is None or not np.isfinite(v) else f"{1e3 * v:.1f}"  # noqa: E731
             md.append(f"| {W:.3g} N | {z} mm | {mm(st['model_sinkage_before_m'][j])} mm | "
                       f"{mm(st['model_sinkage_after_m'][j])} mm |")
         md.append("")

@@ -468,7 +468,6 @@ def read_cmu_static_tests(path) -> list[StaticTest]:
             for (box, test, ind), (radius, _, z, F) in tests.items()]
 
 
-
 STATIC_COLUMNS = ("test", "load_N", "sinkage_m", "time_s")
 
 

@@ -35,7 +35,7 @@ def sinkage_at_loads(test, loads=STATIC_LOADS_N):
         i = int(np.argmax(F >= W))
         if F[i] < W or (i == 0 and F[0] > W):
             out.append(math.nan)
-        elif F[i] == W or i == 0:
+        elif F[i] == W:  # (i = 0 reaches here only with F[0] = W)
             out.append(float(z[i]))
         else:
             out.append(float(z[i - 1] + (z[i] - z[i - 1]) * (W - F[i - 1]) / (F[i] - F[i - 1])))
@@ -137,13 +137,7 @@ def static_wheel_check(model, tests, indenter="wheel_smooth", loads=STATIC_LOADS
     if not wheels:
         raise MoonrakerError(f"no wheel {indenter!r} pushed down among the static tests "
                              f"(indenters: {', '.join(sorted({t.indenter for t in tests})) or 'none'})")
-    modelled = []
-    for W in loads:
-        try:
-            modelled.append(model.static_sinkage(W)[0])
-        except MoonrakerError:  # beyond what the soil carries under this wheel
-            modelled.append(math.nan)
-    modelled = np.array(modelled)
+    modelled = model.static_sinkages(np.asarray(loads, dtype=float))[0]  # NaN: beyond what the soil carries
     rows, diffs = [], []
     for t in wheels:
         meas = sinkage_at_loads(t, loads)
