@@ -438,7 +438,8 @@ def cmd_diagnose(args) -> int:
     res = diagnose(args.path, max_causes=args.max_causes or 3, write_set=not args.no_write, set_dir=args.sets_dir,
                    report_dir=args.report, progress=say, workers=args.workers, beam=args.beam or 1,
                    floor=args.floor, static_tests=args.static_tests, swap=args.swap,
-                   exclude=[n.strip() for n in args.exclude.split(",") if n.strip()] if args.exclude else ())
+                   exclude=[n.strip() for n in args.exclude.split(",") if n.strip()] if args.exclude else (),
+                   start_from=args.start_from)
     if args.json:
         print(json.dumps(jsonable(res)))
         return 0
@@ -452,6 +453,11 @@ def cmd_diagnose(args) -> int:
                   f"the commanded {m['commanded_rad_s']:.4g} rad/s; left - right {100 * m['left_minus_right_over_mean']:+.1f} %")
     print(f"  baseline: error {b['error']:.4f}, chi2 per point {res['baseline_chi2_per_point']:.2f}")
     print(f"  verdict: {res['verdict']}")
+    sf = res["search"].get("start_from")
+    if sf:
+        print(f"  start set {' + '.join(sf['causes'])}: chi2/dof {sf['chi2_per_dof']:.2f}, held out "
+              f"{sf['held_out_error']:.4f}, " + ("taken (lower BIC than the search's set)" if sf["taken"] else
+                                               "not taken (the search's set has the lower BIC, or it is not significant)"))
     if "residual_correlation" in res:  # traverses: the correlated-noise likelihood's noise, per run
         rc = res["residual_correlation"]
         print(f"  residual lag-1 correlation, fitted noise model / residuals ({rc['of']}; per run): "
@@ -490,9 +496,14 @@ def cmd_diagnose(args) -> int:
         parts = [f"{kind} set {ext[kind]} ({ext[kind + '_path']})" for kind in ("soil", "rover", "wheel") if kind in ext]
         if ext.get("calibration"):
             parts.append("calibration " + ", ".join(f"{k} = {v:.4g}" for k, v in ext["calibration"].items()))
-        if ext.get("rig"):
-            parts.append(f"rig load W0 = {ext['rig']['rig_load_N']:.4g} N, k = {1e-3 * ext['rig']['rig_stiffness']:.4g} "
-                         f"N/mm ({ext['rig_path']})")
+        rig = ext.get("rig") or {}
+        said = []
+        if "rig_load_N" in rig:
+            said.append(f"rig load W0 = {rig['rig_load_N']:.4g} N, k = {1e-3 * rig['rig_stiffness']:.4g} N/mm")
+        if "sinkage_offset" in rig:
+            said.append(f"sinkage gauge offset {1e3 * rig['sinkage_offset']:+.3g} mm")
+        if said:
+            parts.append(", ".join(said) + f" ({ext['rig_path']})")
         print("  extended: " + "; ".join(parts))
     if res.get("report"):
         print(f"  report: {res['report'].get('markdown')}")
@@ -708,6 +719,9 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--static-tests", default=None, metavar="FILE",
                     help="the wheel pushed straight down (test, load_N, sinkage_m; or the CMU static file), fitted "
                          "with one-wheel data: they test the pressure-sinkage law apart from slip and slip angle")
+    dg.add_argument("--start-from", default=None, metavar="DIAGNOSIS_JSON",
+                    help="a previous diagnosis (its --json output or a report's diagnosis.json): its causes are "
+                         "refitted to these data from its values and kept where that lowers BIC")
     dg.add_argument("--no-write", action="store_true", help="do not write the fitted parameter set")
     dg.add_argument("--sets-dir", default=None, help="where fitted sets go (default ~/.moonraker_mj)")
     dg.add_argument("--workers", type=int, default=None)
@@ -717,7 +731,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sy = sub.add_parser("synth", help="write a synthetic dataset with a hidden effect (for testing diagnose)")
     sy.add_argument("--kind", choices=["one-wheel", "traverse"], default="one-wheel")
-    sy.add_argument("--effect", default="none", help="a catalogue cause, fx_offset, sinkage_offset, or none")
+    sy.add_argument("--effect", default="none", help="a catalogue cause, fx_offset or fy_offset (outside the catalogue), or none")
     sy.add_argument("--magnitude", default=None, help="the effect's value(s) in display units (default: typical)")
     sy.add_argument("--soil", default="toyoura")
     sy.add_argument("--wheel", default=None)

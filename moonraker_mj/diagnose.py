@@ -157,6 +157,11 @@ CATALOGUE = {c.name: c for c in (
           "scatters more than the soil feels (empirical, CMU data); for one-wheel data with the load's SD",
           (Param("rig_load_N", "N", 0.01, 1000.0, log=True, display_unit="N"),
            Param("rig_stiffness", "N/m", 0.0, 1.0e4, display=1e-3, display_unit="N/mm")), "setup", ("one_wheel",)),
+    Cause("sinkage_offset", "sinkage gauge offset: the measured sinkage is the true one + z0, a zero error of the "
+          "gauge (the start height above the sand the sinkage is reckoned from was not the assumed one, the CMU data's "
+          "caveat 1); the rows' sinkage only, not that of static tests, which is reckoned from the first contact; "
+          "for one-wheel data with measured sinkage",
+          (Param("sinkage_offset", "m", -0.02, 0.02, display=1e3, display_unit="mm"),), "setup", ("one_wheel",)),
     Cause("rover_weight", "rover mass (all masses and inertias), as a factor",
           (Param("mass_scale", "1", 0.5, 1.6),), "rover", ("traverse",)),
     Cause("slope_offset", "slope different from the recorded one",
@@ -185,7 +190,7 @@ def base_value(pname, soil: ParameterSet, run_defaults=None):
               "grouser_scale": v.grouser_scale, "k_speed": v.k_speed}
     if pname in direct:
         return float(direct[pname])
-    return {"slope_offset": 0.0, "heading_offset": 0.0, "rig_stiffness": 0.0}.get(pname, 1.0)
+    return {"slope_offset": 0.0, "heading_offset": 0.0, "rig_stiffness": 0.0, "sinkage_offset": 0.0}.get(pname, 1.0)
 
 
 def apply_causes(soil: ParameterSet, causes, values: dict) -> tuple[ParameterSet, dict]:
@@ -199,6 +204,12 @@ def apply_causes(soil: ParameterSet, causes, values: dict) -> tuple[ParameterSet
 
 
 # --- the test rig's load ----------------------------------------------------------------------
+def sinkage_offset_of(run) -> float:
+    """The sinkage gauge's zero error z0 [m] in the run overrides (cause ``sinkage_offset``): a
+    row's measured sinkage is its true sinkage + z0. 0 without the cause."""
+    return float((run or {}).get("sinkage_offset", 0.0))
+
+
 def rig_of(run):
     """(W0 [N], k [N/m]) of the rig's load law (:func:`terramechanics.loading.rig_load_law`) in
     the run overrides, or None without the cause ``rig_load``."""
@@ -287,7 +298,8 @@ class OneWheelProblem:
         keeps vy/ω, which eq 10's slip loses at large slip angles), else the slip form. The load
         is each row's measured load, or with the cause ``rig_load`` (run overrides rig_load_N,
         rig_stiffness) the rig's (:func:`rig_load_law`), solved with the sinkage it causes and
-        returned as ``load_N``."""
+        returned as ``load_N``. The sinkage is the gauge's reading: the wheel's + its zero error
+        (cause ``sinkage_offset``)."""
         m = self._model(soil, run)
         rig = rig_of(run)
         if rig is not None:
@@ -300,8 +312,8 @@ class OneWheelProblem:
             W = self._load_at(res.sinkage_m, run)
         else:
             W, res = None, self._evaluate(m, W=self.data.load)
-        out = {"Fx_N": res.Fx, "Fy_N": res.Fy, "sinkage_m": res.sinkage_m, "Mx_Nm": res.Mx, "My_Nm": res.My,
-               "Mz_Nm": res.Mz, "status": res.status}
+        out = {"Fx_N": res.Fx, "Fy_N": res.Fy, "sinkage_m": res.sinkage_m + sinkage_offset_of(run), "Mx_Nm": res.Mx,
+               "My_Nm": res.My, "Mz_Nm": res.Mz, "status": res.status}
         if W is not None:
             out["load_N"] = W
         if self.static is not None:  # the wheel pushed straight down (NaN: a load the soil does not carry)
@@ -346,10 +358,11 @@ class OneWheelProblem:
         output is affine in a modulus factor f (σ ∝ f, τ = (c + σ tanφ)(1 − e^(−j/K)), the side
         wall and bulldozing do not depend on it), so two evaluations give each row's f and
         outputs exactly; f < 0 (the load carried even without the modulus) is floored at 0.
+        The measured sinkage is the gauge's reading less its zero error (cause ``sinkage_offset``).
         Returns (model, h, the uncorrected result, ``at_f(name)`` → the corrected output)."""
         d = self.data
         m = self._model(soil, run)
-        h = np.clip(d.outputs["sinkage_m"], 0.0, m.h_bound)
+        h = np.clip(d.outputs["sinkage_m"] - sinkage_offset_of(run), 0.0, m.h_bound)
         res = self._evaluate(m, h=h)
         res2 = self._evaluate(WheelSoilModel(soil_variant(soil, {"k_scale": 2.0}), m.wheel, self.options), h=h)
         dz = res2.Fz - res.Fz
@@ -379,7 +392,7 @@ class OneWheelProblem:
         d = self.data
         m, h, res, at_f = self._at_measured_sinkage(soil, run)
         ratio = res.Fz / self._load_at(h, run)
-        fixed = {"Fx_N": at_f("Fx"), "Fy_N": at_f("Fy"), "sinkage_m": h}
+        fixed = {"Fx_N": at_f("Fx"), "Fy_N": at_f("Fy"), "sinkage_m": h + sinkage_offset_of(run)}
         pred = self.predict(soil, run) if pred is None else pred
         label, keys = self.groups
         fs = self.force_split(soil, run, at_measured=(m, h, res, at_f))
@@ -426,7 +439,7 @@ class OneWheelProblem:
                 "force_rmse_over_load_at_measured_sinkage": at_meas["force_rmse_over_load"],
                 "force_rmse_over_load": own["force_rmse_over_load"],
                 "model_force_error_at_measured_sinkage": at_meas["model_error"], "model_force_error": own["model_error"],
-                "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] > m.h_bound)), "reading": reading}
+                "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] - sinkage_offset_of(run) > m.h_bound)), "reading": reading}
 
     def force_split(self, soil: ParameterSet, run=None, at_measured=None) -> dict | None:
         r"""Which force law, row by row, where the sinkage is measured: the factors on the model's
@@ -508,7 +521,7 @@ class OneWheelProblem:
                 row["rim_speed_m_s"], row["travel_speed_m_s"] = float(d.rim_speed[i]), float(d.speed[i])
                 row["lateral_speed_share"] = float(vy / math.hypot(vy, d.rim_speed[i])) if vy > 0 else 0.0
             rows.append(row)
-        return {"rows": rows, "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] > m.h_bound))}
+        return {"rows": rows, "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] - sinkage_offset_of(run) > m.h_bound))}
 
     def residuals(self, pred, mask=None, static=True):
         """(prediction − measurement)/σ of the rows (``mask``: some of them), then the rig's
@@ -570,6 +583,8 @@ class OneWheelProblem:
             return "load_N" in self.sigma
         if cause.name == "grouser_effectiveness":
             return self.data.wheel.values.grouser_count > 0
+        if cause.name == "sinkage_offset":
+            return "sinkage_m" in self.outputs
         if cause.name == "speed_dependence":
             return self.data.speed is not None and np.ptp(np.log(np.maximum(self.data.speed, 1e-6))) > 0.3
         return _has_range(cause, self.soil, self.data.wheel)
@@ -1009,6 +1024,7 @@ class Fit:
     cv_error: float | None = None
     cv_chi2: float | None = None
     cv_model_error: float | None = None
+    cv_errors: dict = field(default_factory=dict)  # every held-out error (problem.errors of cv_pred)
     # the held-out predictions, each group's from the fit without it (one-wheel: outputs row by
     # row; traverses: per run), for the report's plots
     cv_pred: object = field(default=None, repr=False)
@@ -1214,6 +1230,15 @@ def _cross_validate_fit(problem, f: Fit) -> None:
     """Cross-validate ``f``'s causes and keep the held-out error, χ² and model error on it."""
     err, chi2, pred = cross_validate(problem, list(f.causes), f, predictions=True)
     f.cv_error, f.cv_chi2, f.cv_model_error, f.cv_pred = err["error"], chi2, err["model_error"], pred
+    f.cv_errors = err
+
+
+def _held_out_chi2(problem, pred) -> float:
+    """The held-out χ² of a prediction made without fitting (the base model's): its residuals
+    group by group, as :func:`cross_validate` sums them."""
+    label, g = problem.groups
+    of = getattr(problem, "held_out_residuals", problem.residuals)
+    return float(sum(r @ r for r in (of(pred, g == lev) for lev in np.unique(g))))
 
 
 def _assembled(held, problem=None):
@@ -1250,7 +1275,8 @@ def _held_out_error(problem, held, assembled):
 
 # --- the procedure ----------------------------------------------------------------------------
 def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_dir=None, report_dir=None,
-             progress=None, workers=None, beam=1, floor=False, static_tests=None, swap=False, exclude=()) -> dict:
+             progress=None, workers=None, beam=1, floor=False, static_tests=None, swap=False, exclude=(),
+             start_from=None) -> dict:
     """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result.
     ``static_tests``: a file of the wheel pushed straight down (:func:`measured.load_static_tests`)
     to fit with one-wheel data, in place of the dataset's own ``[static]`` file.
@@ -1258,6 +1284,10 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     ``swap``: then swap causes of the final set for others while that lowers BIC and not the
     held-out error, where the set is still beyond noise (:func:`_swap_refine`; one-wheel data).
     ``exclude``: catalogue names left out of the search (causes the data cannot have).
+    ``start_from``: a previous diagnosis (its JSON file, or the result itself) whose causes and
+    fitted values are refitted to these data from those values, and kept in place of the forward
+    search's final set where that lowers BIC (:func:`start_set`): a diagnosis continued on more
+    data (static tests added, more trials) need not rediscover its set along another path.
     ``floor``: also the model family's floor (:func:`model_family_floor`, one-wheel data), from the
     data's soil set and the extension, written or not."""
     t0 = time.perf_counter()
@@ -1288,6 +1318,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
                              "(each of its fits would simulate every run many times)")
     problem = OneWheelProblem(data, options) if isinstance(data, OneWheelDataset) else \
         TraverseProblem(data, options, workers=workers)
+    seed = start_set(start_from, problem, exclude) if start_from is not None else None
     label, groups = problem.groups
     n_groups = len(np.unique(groups))
     if n_groups < 2 or problem.n_rows < 5:
@@ -1346,6 +1377,10 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     final = best if significant else None
     if significant and not within_noise(best.chi2, best.n - best.k):
         final, selected = _forward_search(problem, causes, singles, base, max_causes, beam, say)
+    started = None
+    if seed is not None:
+        final, selected, started = _refit_start(problem, seed, singles, base, final, selected, say)
+        significant = significant or started["taken"]
     swaps = []
     if swap and final is not None and not within_noise(final.chi2, final.n - final.k):
         final, swaps = _swap_refine(problem, causes, final, say)
@@ -1387,7 +1422,11 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
                 confounded.append({"name": f.causes[0].name, "delta_bic": f.bic - root.bic,
                                    "separate_by": separating_measurement(problem, root, f)})
     extended = None
-    improves = final is not None and final.cv_error is not None and final.cv_error < base_cv_err["error"]
+    # helps on held-out data: a lower held-out force error, or (a cause that moves no force, such as
+    # the sinkage gauge's offset) the same one with a lower held-out χ²
+    improves = final is not None and final.cv_error is not None and (
+        final.cv_error < base_cv_err["error"]
+        or (final.cv_error <= base_cv_err["error"] and final.cv_chi2 < _held_out_chi2(problem, base_pred)))
     if improves and write_set:  # an extension that does not help on held-out data is not written
         extended = write_extension(problem, final, data, set_dir)
     result = {
@@ -1398,7 +1437,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         "residuals_by_bin_after": bins_after, "where": residual_reading(bins_before, bins_after),
         "cause": cause, "verdict": verdict,
         "search": {"beam": int(beam), "max_causes": int(max_causes), "swap": bool(swap), "swaps": swaps,
-                   "excluded": sorted(exclude)},
+                   "excluded": sorted(exclude), "start_from": started},
         "causes": list(final.names) if final is not None else [],
         "fitted": final.display() if final is not None else {},
         "candidates": [_candidate(f, base) for f in singles],
@@ -1414,6 +1453,10 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
                  "details_after": final.error_after if final is not None else base_err},
         "extended_set": extended,
     }
+    if "sinkage_rmse_m" in base_cv_err:  # one-wheel data with measured sinkage
+        result["gain"]["held_out_sinkage_rmse_before_m"] = base_cv_err["sinkage_rmse_m"]
+        result["gain"]["held_out_sinkage_rmse_after_m"] = (final.cv_errors if final is not None
+                                                            else base_cv_err)["sinkage_rmse_m"]
     if problem.kind == "traverse":
         result["noise_model"] = (
             f"white measurement noise ({problem.noise_source}) plus an AR(1) drift per run and channel "
@@ -1517,6 +1560,66 @@ def _forward_search(problem, causes, singles, base, max_causes, beam, say):
     while parent[key(path[-1])] is not None:
         path.append(parent[key(path[-1])])
     return final, path[::-1]
+
+
+def start_set(start_from, problem, exclude=()) -> tuple[list, dict]:
+    """The causes and SI start values of a previous diagnosis (``start_from``: its JSON file, as
+    ``moonraker diagnose --json`` prints it or a report's ``diagnosis.json``, or the result dict):
+    its ``causes`` and ``fitted`` values (display units, as the JSON has them). Refused, with the
+    file and the name: no causes, a name not in the catalogue, one that does not apply to these
+    data or was excluded, a fitted value missing or not finite."""
+    where = "start_from"
+    if isinstance(start_from, (str, Path)):
+        where = f"--start-from {start_from}"
+        try:
+            doc = json.loads(Path(start_from).read_text())
+        except OSError as exc:
+            raise MoonrakerError(f"{where}: cannot read it ({exc.strerror or exc})") from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise MoonrakerError(f"{where}: not a diagnosis JSON ({exc})") from None
+    else:
+        doc = start_from
+    if not isinstance(doc, dict) or not isinstance(doc.get("causes"), list) or not isinstance(doc.get("fitted"), dict):
+        raise MoonrakerError(f"{where}: not a diagnosis (it needs 'causes', a list, and 'fitted', a table)")
+    if not doc["causes"]:
+        raise MoonrakerError(f"{where}: the diagnosis has no causes to start from (its cause: {doc.get('cause')!r})")
+    causes = []
+    for name in doc["causes"]:
+        if not isinstance(name, str) or name not in CATALOGUE:
+            raise MoonrakerError(f"{where}: cause {name!r} is not in the catalogue ({', '.join(CATALOGUE)})")
+        if name in exclude:
+            raise MoonrakerError(f"{where}: cause {name!r} is excluded (--exclude)")
+        if not problem.applicable(CATALOGUE[name]):
+            raise MoonrakerError(f"{where}: cause {name!r} does not apply to these data ({problem.kind.replace('_', '-')})")
+        causes.append(CATALOGUE[name])
+    values = {}
+    for p in (p for c in causes for p in c.params):
+        v = doc["fitted"].get(p.name)
+        v = v.get("value") if isinstance(v, dict) else v
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise MoonrakerError(f"{where}: fitted value of {p.name} is {v!r}: a finite number is needed")
+        values[p.name] = float(v) / p.display
+    return causes, values
+
+
+def _refit_start(problem, seed, singles, base, final, selected, say):
+    """A previous diagnosis's set (``seed``: causes, SI values) refitted to these data from its
+    values and cross-validated; it replaces the forward search's ``final`` set where it is
+    significant over the base model (the singles' rule) and has the lower BIC. Its selection
+    path is then its best single, then itself. Returns (final, selected, the JSON record)."""
+    causes, values = seed
+    f = fit_causes(problem, causes, start=values)
+    _cross_validate_fit(problem, f)
+    significant = base.bic - f.bic >= DELTA_BIC_SIGNIFICANT and not within_noise(base.chi2, base.n)
+    taken = significant and (final is None or f.bic < final.bic)
+    say(f"  start set {' + '.join(f.names)}: BIC {f.bic:.1f}, χ²/dof {f.reduced_chi2:.2f}, held out {f.cv_error:.4f}"
+        + (f" (the search's set: BIC {final.bic:.1f})" if final is not None else "") + ("; taken" if taken else ""))
+    record = {"causes": list(f.names), "bic": f.bic, "chi2_per_dof": f.reduced_chi2, "held_out_error": f.cv_error,
+              "taken": bool(taken)}
+    if not taken:
+        return final, selected, record
+    first = min((s for s in singles if s.causes[0] in causes), key=lambda s: s.bic)
+    return f, ([first, f] if len(causes) > 1 else [first]), record
 
 
 def _swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
@@ -1789,13 +1892,19 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
     return best
 
 
+# what the rig record of a one-wheel diagnosis holds (causes rig_load, sinkage_offset), SI
+RIG_UNITS = {"rig_load_N": "N", "rig_stiffness": "N/m", "sinkage_offset": "m"}
+RIG_LAWS = ((("rig_load_N", "rig_stiffness"), "W = rig_load_N - rig_stiffness * sinkage (SI)"),
+            (("sinkage_offset",), "measured sinkage = sinkage + sinkage_offset (SI)"))
+
+
 def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
     """The fitted causes as a new soil set (kind fitted) and, for traverses, rover set and calibration."""
     soil_f, run = apply_causes(problem.soil, list(fit.causes), fit.values)
     tag = canonical_hash({"data": _data_hash(data), "fit": fit.values}, n=8)
-    rig = ("rig_load_N", "rig_stiffness")
+    rig = [k for k in RIG_UNITS if k in run]  # the test rig's and its gauges', not a simulation's
     out = {"calibration": {k: (math.degrees(v) if k.endswith("offset") else v) for k, v in run.items()
-                           if k not in ("mass_scale", "radius_scale", *rig)}}
+                           if k not in ("mass_scale", "radius_scale", *RIG_UNITS)}}
     set_dir = Path(set_dir) if set_dir else user_dir()
     if soil_f is not problem.soil:
         name = f"{problem.soil.name}-fit-{tag}"
@@ -1828,11 +1937,12 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
         write_json_atomic(path, {"dataset": data.name, "calibration": out["calibration"],
                                  "stderr": {k: fit.stderr[k] for k in out["calibration"]}})
         out["calibration_path"] = str(path)
-    if "rig_load_N" in run:  # the test rig's, not a simulation's: a record of its own
+    if rig:  # the test rig's, not a simulation's: a record of its own
         path = check_output_dir(set_dir / "rig", "rig load law") / f"{data.name}-rig-fit-{tag}.json"
-        write_json_atomic(path, {"dataset": data.name, "law": "W = rig_load_N - rig_stiffness * sinkage (SI)",
+        law = [text for keys, text in RIG_LAWS if keys[0] in run]
+        write_json_atomic(path, {"dataset": data.name, "law": "; ".join(law),
                                  "rig": {k: run[k] for k in rig}, "stderr": {k: fit.stderr[k] for k in rig},
-                                 "units": {"rig_load_N": "N", "rig_stiffness": "N/m"}})
+                                 "units": {k: RIG_UNITS[k] for k in rig}})
         out["rig"] = {k: run[k] for k in rig}
         out["rig_path"] = str(path)
     return out

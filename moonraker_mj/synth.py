@@ -14,15 +14,16 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_path, check_output_dir, write_text_atomic
-from .diagnose import CATALOGUE, apply_causes, param_range, rig_of
+from .diagnose import CATALOGUE, apply_causes, param_range, rig_of, sinkage_offset_of
 from .errors import MoonrakerError, check_range
 from .parameters import load_soil, load_wheel
 from .terramechanics import WheelSoilModel
 from .terramechanics.loading import rig_load_law
 from .variants import wheel_with_radius
 
-# effects outside the catalogue: a constant force-sensor offset, a zero error of the sinkage gauge
-OUTSIDE_EFFECTS = {"fx_offset": "N", "sinkage_offset": "m"}
+# effects outside the catalogue: constant offsets of the force sensor's two horizontal channels
+# (the sinkage gauge's zero error is the catalogue's cause sinkage_offset)
+OUTSIDE_EFFECTS = {"fx_offset": "N", "fy_offset": "N"}
 
 
 def _truth(soil_name, effect, magnitude, *, kind, wheel=None, load=None):
@@ -126,8 +127,9 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
     fx, fy, h = res.Fx.copy(), res.Fy.copy(), res.sinkage_m.copy()
     if effect == "fx_offset":
         fx = fx + float(np.atleast_1d(magnitude)[0])
-    elif effect == "sinkage_offset":
-        h = h + float(np.atleast_1d(magnitude)[0])
+    elif effect == "fy_offset":
+        fy = fy + float(np.atleast_1d(magnitude)[0])
+    h = h + sinkage_offset_of(run_t)  # the gauge's reading (cause sinkage_offset)
     sdF = noise * W
     cols = {
         "slip_ratio": S, "slip_angle_deg": np.degrees(B), "load_N": W, "travel_speed_m_s": V,
@@ -215,7 +217,7 @@ def default_magnitude(effect):
             "slip_sinkage": 0.6, "rig_load": (20.0, 0.15), "slip_angle_sinkage": 2.8, "sliding_sinkage": 2.7, "skid_sinkage": 1.2, "rim_friction": 28.0, "skid_bulldozing": 12.0, "side_wall_relief": 5.0, "shear_modulus": 2.5, "rear_ratio": 0.9, "max_stress_angle": (0.25, 0.3),
             "side_force_scale": 3.0, "grouser_effectiveness": 0.5, "speed_dependence": 0.2,
             "wheel_radius": 0.8, "rover_weight": 0.8, "slope_offset": 2.0, "heading_offset": 3.0, "wheel_speed_bias": 0.9,
-            "fx_offset": 1.5, "sinkage_offset": 0.004}.get(effect, 0.0)
+            "sinkage_offset": 4.0, "fx_offset": 1.5, "fy_offset": 1.5}.get(effect, 0.0)
 
 
 def truth_value(effect, magnitude, soil="toyoura"):

@@ -19,7 +19,8 @@ with the slip-angle sinkage term of earlier versions (`slip_angle_sinkage = one_
 law for every wheel state) instead of `rolling_sliding`: the evidence for that. Two more repeat the first
 two with the smooth wheel pushed straight down (three static tests, 24 sinkages at 5–54 N) as data of
 the fit, so that a pressure–sinkage law those tests contradict cannot buy a lower χ² on the
-driving rows. Last, the force split of the
+driving rows; each also refits the set of its pass without them (`diagnose --start-from`) and keeps
+it where its BIC is lower than the search's own set. Last, the force split of the
 ≤ 75° extension over every slip angle: the shear and side-wall factors each row needs at its
 measured sinkage (force_split.json, force_split.png), and the model family's floor: each slip angle
 fitted alone with every soil cause free, the best these laws can do in sample. Writes report.md, diagnosis JSON and
@@ -76,11 +77,11 @@ def by_slip_angle(problem, result):
     return rows
 
 
-def run_pass(data, out, label, max_causes, options=None, beam=3, swap=True, exclude=()):
+def run_pass(data, out, label, max_causes, options=None, beam=3, swap=True, exclude=(), start_from=None):
     from moonraker_mj.diagnose import CATALOGUE
 
     res = diagnose(data, options=options, max_causes=max_causes, write_set=True, set_dir=out / "sets", beam=beam,
-                   report_dir=out / label, progress=_say, swap=swap, exclude=exclude)
+                   report_dir=out / label, progress=_say, swap=swap, exclude=exclude, start_from=start_from)
     problem = OneWheelProblem(data, options)
     res["_final_causes"] = [CATALOGUE[n] for n in res["causes"]]
     res["_final_values"] = {k: v["value"] / _display(k) for k, v in res["fitted"].items()}
@@ -346,10 +347,12 @@ def main(argv=None) -> int:
         data_st = None
     statics = {}
     if data_st is not None:
-        for key, label, d in (("all_static", "all_slip_angles_static", data_st),
-                              ("slip_angle_le_75_static", "slip_angle_le_75_static",
-                               _subset(data_st, np.degrees(data_st.beta) <= 75.5))):
-            r = run_pass(d, out, label, args.max_causes, **search)
+        # each starts from its pass without them too (diagnose --start-from): with the static block
+        # the forward search's path can end at a higher BIC than that set refitted
+        for key, label, d, prev in (("all_static", "all_slip_angles_static", data_st, full),
+                                    ("slip_angle_le_75_static", "slip_angle_le_75_static",
+                                     _subset(data_st, np.degrees(data_st.beta) <= 75.5), sub)):
+            r = run_pass(d, out, label, args.max_causes, start_from=prev if prev["causes"] else None, **search)
             statics[key] = (r, held_out_physical(d, r))
     starts = [r["extended_set"]["soil_path"] for r in (sub, full) if r["extended_set"]]
     floor = floor_summary(data, starts, _say)

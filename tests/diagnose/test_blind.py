@@ -44,7 +44,11 @@ DRAWS = {
     # the rig's load (W0 in N, k in N/mm): hidden only by a noisy load reading (PLANS: 10 % of the
     # load, the forces to 1 %), which moves a toyoura wheel's forces by ~2 × their noise
     "rig_load": [((18.0, 24.0), (0.2, 0.4))],
+    # the sinkage gauge's zero error [mm]: 4–10 × the sinkage noise (0.5 mm) on every row
+    "sinkage_offset": [(2.0, 5.0)],
 }
+# effects that move no force: their gain is in the held-out sinkage, the force error stays
+SINKAGE_ONLY = {"sinkage_offset"}
 # the test plan an effect needs to show, where it is not the default (toyoura, pfm2-smooth, 0–30°, 2 %)
 PLANS = {
     "grouser_effectiveness": {"wheel": "pfm2"},
@@ -99,7 +103,11 @@ def test_hidden_effect_found_measured_and_fixed(tmp_path, effect, magnitude):
         size = abs(truth - base_value(p.name, soil, {"rig_load_N": PLAN_LOAD_N}) * p.display)
         assert abs(got - truth) <= max(3 * se, 0.25 * size), (p.name, got, se, truth)
     g = res["gain"]  # the held-out error (noise included) at least halved
-    assert g["held_out_error_after"] <= 0.5 * g["held_out_error_before"], g
+    if effect in SINKAGE_ONLY:
+        assert g["held_out_sinkage_rmse_after_m"] <= 0.5 * g["held_out_sinkage_rmse_before_m"], g
+        assert g["held_out_error_after"] <= g["held_out_error_before"], g
+    else:
+        assert g["held_out_error_after"] <= 0.5 * g["held_out_error_before"], g
 
 
 def test_null_dataset_gives_no_cause(tmp_path):
@@ -153,7 +161,27 @@ def test_a_fitted_rig_load_is_written_as_the_rig_s_not_as_a_calibration(tmp_path
     assert abs(doc["rig"]["rig_stiffness"] - 300.0) <= 3 * doc["stderr"]["rig_stiffness"]
 
 
-@pytest.mark.parametrize("effect, magnitude", [("fx_offset", 1.5), ("sinkage_offset", 0.004)])
+def test_a_fitted_sinkage_offset_is_written_to_the_rig_record_and_written_at_all(tmp_path):
+    """The gauge's zero error moves no force: the extension is written because the held-out χ²
+    falls (the force error stays), to the rig record (SI, m), not to a soil set or calibration;
+    the sinkage split reads the rows' sinkage less the offset."""
+    import json
+
+    path = synth_one_wheel(tmp_path / "d", effect="sinkage_offset", magnitude=3.0, seed=11)
+    res = diagnose(path, set_dir=tmp_path / "sets")
+    ext = res["extended_set"]
+    assert res["cause"] == "sinkage_offset" and ext is not None, res["verdict"]
+    assert "soil" not in ext and "calibration_path" not in ext, ext
+    doc = json.loads(open(ext["rig_path"]).read())
+    assert doc["units"] == {"sinkage_offset": "m"} and "sinkage_offset" in doc["law"]
+    assert abs(doc["rig"]["sinkage_offset"] - 0.003) <= max(3 * doc["stderr"]["sinkage_offset"], 3e-4)
+    after = res["sinkage_split"]["after"]  # at the sinkage less the offset the soil carries the load
+    assert all(0.9 < g["bearing_ratio_median"] < 1.1 for g in after["groups"]), after["groups"]
+    before = res["sinkage_split"]["before"]
+    assert max(abs(g["bearing_ratio_median"] - 1) for g in before["groups"]) > 0.1, before["groups"]
+
+
+@pytest.mark.parametrize("effect, magnitude", [("fx_offset", 1.5), ("fy_offset", 1.5)])
 def test_effect_outside_the_catalogue_is_not_attributed(tmp_path, effect, magnitude):
     res = diagnose(synth_one_wheel(tmp_path / "out", effect=effect, magnitude=magnitude, seed=5), write_set=False)
     assert res["cause"] == "unexplained", res["verdict"]

@@ -230,7 +230,7 @@ def test_diagnose_with_the_floor_reports_it(tmp_path, capsys):
     fl = res["model_family_floor"]
     assert fl["held_out_by"] == "slip angle" and len(fl["groups"]) == 4 and "predictions" not in fl
     assert fl["pooled"]["Fx_rmse_over_load"] < 0.03
-    assert res["search"] == {"beam": 1, "max_causes": 3, "swap": False, "swaps": [], "excluded": []}
+    assert res["search"] == {"beam": 1, "max_causes": 3, "swap": False, "swaps": [], "excluded": [], "start_from": None}
     trav = synth_traverse(tmp_path / "t", effect="none", seed=1, runs=((10.0, 0.0, 0.03),), duration=2.0)
     assert main(["diagnose", str(trav), "--floor", "--no-write", "--quiet"]) == 2
     assert "for one-wheel data" in capsys.readouterr().err
@@ -365,3 +365,92 @@ def test_the_held_out_predictions_are_each_groups_own_fold_and_are_plotted(tmp_p
     held = [(np.array([True, True, False, False, False]), ["a0", "b0"]),
             (np.array([False, False, True, True, True]), ["a1", "b1"])]
     assert _assembled(held, trav) == ["a0", "b1"]
+
+
+@pytest.fixture(scope="module")
+def two_effects(tmp_path_factory):
+    """Synthetic data with two effects hidden: a cohesion of 800 Pa on a soil whose stress peaks
+    further back (a0 = 0.2), diagnosed from toyoura."""
+    import re
+    from importlib.resources import files
+
+    from moonraker_mj.synth import synth_one_wheel
+
+    tmp = tmp_path_factory.mktemp("two_effects")
+    (tmp / "home" / "soil").mkdir(parents=True)
+    text = (files("moonraker_mj.parameters") / "data" / "soil" / "toyoura.toml").read_text()
+    text = re.sub(r'^name = .*$', 'name = "toyoura-a0"', text, flags=re.M)
+    text, n = re.subn(r'^a0 = \{ value = [^,]+,', "a0 = { value = 0.2,", text, flags=re.M)
+    assert n == 1
+    (tmp / "home" / "soil" / "toyoura-a0.toml").write_text(text)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("MOONRAKER_MJ_HOME", str(tmp / "home"))
+        path = synth_one_wheel(tmp / "d", effect="cohesion", magnitude=800.0, soil="toyoura-a0", seed=3)
+    toml = path.with_suffix(".toml")
+    toml.write_text(toml.read_text().replace('set = "toyoura-a0"', 'set = "toyoura"'))  # diagnosed from toyoura
+    greedy = diagnose(path, write_set=False, max_causes=2)
+    return path, greedy
+
+
+def test_the_swap_refinement_end_to_end_on_synthetic_data(two_effects):
+    """With two causes at most the greedy search takes a larger wheel radius for the stress peak
+    and stays beyond noise (`unexplained`); the swap refinement replaces it by the max-stress
+    angle, explains the data to within noise and recovers both effects within 3 standard errors."""
+    path, greedy = two_effects
+    assert greedy["cause"] == "unexplained" and "wheel_radius" in greedy["causes"], greedy["verdict"]
+    res = diagnose(path, write_set=False, max_causes=2, swap=True)
+    assert set(res["causes"]) == {"max_stress_angle", "cohesion"} and res["cause"] != "unexplained", res["verdict"]
+    assert [(s["out"], s["in"]) for s in res["search"]["swaps"]] == [("wheel_radius", "max_stress_angle")]
+    # the swapped set ends the selection path, and the root follows the swap out of wheel_radius
+    assert set(res["selection_path"][-1]["name"].split(" + ")) == set(res["causes"])
+    assert res["cause"] == "max_stress_angle"
+    fitted = res["fitted"]
+    for name, truth in (("a0", 0.2), ("a1", 0.15), ("c", 800.0)):
+        assert abs(fitted[name]["value"] - truth) <= 3 * fitted[name]["stderr"], (name, fitted[name])
+    assert res["gain"]["held_out_error_after"] < greedy["gain"]["held_out_error_after"]
+
+
+def test_a_diagnosis_started_from_a_previous_one_keeps_its_set_where_bic_is_lower(two_effects, tmp_path):
+    """--start-from: the previous diagnosis's set, refitted from its values, replaces the greedy
+    search's set where its BIC is lower (here the true pair, which the greedy search cannot
+    reach), and is recorded in search.start_from; a worse start set is recorded, not taken."""
+    import json
+
+    path, greedy = two_effects
+    good = {"causes": ["max_stress_angle", "cohesion"],
+            "fitted": {"a0": {"value": 0.25}, "a1": {"value": 0.1}, "c": {"value": 600.0}}}
+    f = tmp_path / "previous.json"
+    f.write_text(json.dumps(good))
+    res = diagnose(path, write_set=False, max_causes=2, start_from=f)
+    sf = res["search"]["start_from"]
+    assert sf["taken"] and set(sf["causes"]) == set(res["causes"]) == {"max_stress_angle", "cohesion"}, sf
+    assert res["cause"] in ("max_stress_angle", "cohesion") and "within noise" in res["verdict"], res["verdict"]
+    assert abs(res["fitted"]["c"]["value"] - 800.0) <= 3 * res["fitted"]["c"]["stderr"]
+    assert set(res["selection_path"][-1]["name"].split(" + ")) == set(res["causes"])
+    # a start set worse than the search's (the greedy set itself with one cause fewer) is not taken
+    res2 = diagnose(path, write_set=False, max_causes=2, start_from={"causes": ["wheel_radius"], "fitted": greedy["fitted"]})
+    assert not res2["search"]["start_from"]["taken"] and res2["causes"] == greedy["causes"]
+
+
+@pytest.mark.parametrize("doc, pattern", [
+    ({"causes": [], "fitted": {}}, "no causes to start from"),
+    ({"causes": ["gravity"], "fitted": {}}, "'gravity' is not in the catalogue"),
+    ({"causes": ["rover_weight"], "fitted": {"mass_scale": 1.0}}, "does not apply to these data"),
+    ({"causes": ["cohesion"], "fitted": {"c": {"value": None}}}, "fitted value of c is None"),
+    ({"causes": ["cohesion"], "fitted": {}}, "fitted value of c"),
+    ({"fitted": {}}, "not a diagnosis"),
+    ("missing.json", "cannot read it"),
+    ("bad.json", "not a diagnosis JSON"),
+])
+def test_a_start_set_that_cannot_be_used_is_refused_by_name(tmp_path, doc, pattern):
+    from moonraker_mj.synth import synth_one_wheel
+
+    path = synth_one_wheel(tmp_path / "d", effect="none", seed=1)
+    (tmp_path / "bad.json").write_text("{not json")
+    if isinstance(doc, str):
+        doc = tmp_path / doc
+    with pytest.raises(MoonrakerError, match=pattern):
+        diagnose(path, write_set=False, start_from=doc)
+    with pytest.raises(MoonrakerError, match="excluded"):
+        diagnose(path, write_set=False, start_from={"causes": ["cohesion"], "fitted": {"c": 1.0}},
+                 exclude=["cohesion"])
