@@ -455,9 +455,10 @@ def cmd_diagnose(args) -> int:
     print(f"  verdict: {res['verdict']}")
     sf = res["search"].get("start_from")
     if sf:
+        why = ("taken (lower BIC than the search's set)" if sf["taken"] else
+               "not taken (the search's set has the lower BIC, or it is not significant)")
         print(f"  start set {' + '.join(sf['causes'])}: chi2/dof {sf['chi2_per_dof']:.2f}, held out "
-              f"{sf['held_out_error']:.4f}, " + ("taken (lower BIC than the search's set)" if sf["taken"] else
-                                               "not taken (the search's set has the lower BIC, or it is not significant)"))
+              f"{sf['held_out_error']:.4f}, {why}")
     if "residual_correlation" in res:  # traverses: the correlated-noise likelihood's noise, per run
         rc = res["residual_correlation"]
         print(f"  residual lag-1 correlation, fitted noise model / residuals ({rc['of']}; per run): "
@@ -486,8 +487,10 @@ def cmd_diagnose(args) -> int:
         pooled = fl["pooled"]
         print(f"  floor (each {fl['held_out_by']} fitted alone, every soil cause free; Fx/W / Fy/W): {per}"
               + (f"; pooled {pooled['Fx_rmse_over_load']:.3f}/{pooled['Fy_rmse_over_load']:.3f}" if pooled else ""))
+    sink = (f"; held-out sinkage RMSE {1e3 * g['held_out_sinkage_rmse_before_m']:.2f} -> "
+            f"{1e3 * g['held_out_sinkage_rmse_after_m']:.2f} mm" if "held_out_sinkage_rmse_before_m" in g else "")
     print(f"  gain: error {g['error_before']:.4f} -> {g['error_after']:.4f}; held out by {g['held_out_by']}: "
-          f"{g['held_out_error_before']:.4f} -> {g['held_out_error_after']:.4f}")
+          f"{g['held_out_error_before']:.4f} -> {g['held_out_error_after']:.4f}{sink}")
     for which, split in (res.get("sinkage_split") or {}).items():
         for line in split["reading"]:
             print(f"  sinkage split ({which}): {line}")
@@ -731,7 +734,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sy = sub.add_parser("synth", help="write a synthetic dataset with a hidden effect (for testing diagnose)")
     sy.add_argument("--kind", choices=["one-wheel", "traverse"], default="one-wheel")
-    sy.add_argument("--effect", default="none", help="a catalogue cause, fx_offset or fy_offset (outside the catalogue), or none")
+    sy.add_argument("--effect", default="none",
+                    help="a catalogue cause, fx_offset or fy_offset (outside the catalogue), or none")
     sy.add_argument("--magnitude", default=None, help="the effect's value(s) in display units (default: typical)")
     sy.add_argument("--soil", default="toyoura")
     sy.add_argument("--wheel", default=None)

@@ -390,6 +390,7 @@ class OneWheelProblem:
         if "sinkage_m" not in self.outputs:
             return None
         d = self.data
+        h_read = d.outputs["sinkage_m"]
         m, h, res, at_f = self._at_measured_sinkage(soil, run)
         ratio = res.Fz / self._load_at(h, run)
         fixed = {"Fx_N": at_f("Fx"), "Fy_N": at_f("Fy"), "sinkage_m": h + sinkage_offset_of(run)}
@@ -439,7 +440,8 @@ class OneWheelProblem:
                 "force_rmse_over_load_at_measured_sinkage": at_meas["force_rmse_over_load"],
                 "force_rmse_over_load": own["force_rmse_over_load"],
                 "model_force_error_at_measured_sinkage": at_meas["model_error"], "model_force_error": own["model_error"],
-                "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] - sinkage_offset_of(run) > m.h_bound)), "reading": reading}
+                "rows_beyond_sinkage_range": int(np.sum(h_read - sinkage_offset_of(run) > m.h_bound)),
+                "reading": reading}
 
     def force_split(self, soil: ParameterSet, run=None, at_measured=None) -> dict | None:
         r"""Which force law, row by row, where the sinkage is measured: the factors on the model's
@@ -521,7 +523,8 @@ class OneWheelProblem:
                 row["rim_speed_m_s"], row["travel_speed_m_s"] = float(d.rim_speed[i]), float(d.speed[i])
                 row["lateral_speed_share"] = float(vy / math.hypot(vy, d.rim_speed[i])) if vy > 0 else 0.0
             rows.append(row)
-        return {"rows": rows, "rows_beyond_sinkage_range": int(np.sum(d.outputs["sinkage_m"] - sinkage_offset_of(run) > m.h_bound))}
+        beyond = int(np.sum(d.outputs["sinkage_m"] - sinkage_offset_of(run) > m.h_bound))
+        return {"rows": rows, "rows_beyond_sinkage_range": beyond}
 
     def residuals(self, pred, mask=None, static=True):
         """(prediction − measurement)/σ of the rows (``mask``: some of them), then the rig's
@@ -1233,6 +1236,16 @@ def _cross_validate_fit(problem, f: Fit) -> None:
     f.cv_errors = err
 
 
+def _helps_held_out(f: Fit, error, chi2, strict=True) -> bool:
+    """Whether the cross-validated fit ``f`` helps on held-out data against a reference held-out
+    force error ``error`` and χ² ``chi2``: a lower force error (with ``strict=False``, not a
+    higher one), or, for a cause that moves no force (the sinkage gauge's offset), the same force
+    error with a lower held-out χ²."""
+    if f.cv_error < error or (not strict and f.cv_error <= error):
+        return True
+    return f.cv_error <= error and chi2 is not None and f.cv_chi2 < chi2
+
+
 def _held_out_chi2(problem, pred) -> float:
     """The held-out χ² of a prediction made without fitting (the base model's): its residuals
     group by group, as :func:`cross_validate` sums them."""
@@ -1318,7 +1331,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
                              "(each of its fits would simulate every run many times)")
     problem = OneWheelProblem(data, options) if isinstance(data, OneWheelDataset) else \
         TraverseProblem(data, options, workers=workers)
-    seed = start_set(start_from, problem, exclude) if start_from is not None else None
+    seed = start_set(start_from, problem, exclude, max_causes) if start_from is not None else None
     label, groups = problem.groups
     n_groups = len(np.unique(groups))
     if n_groups < 2 or problem.n_rows < 5:
@@ -1424,9 +1437,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     extended = None
     # helps on held-out data: a lower held-out force error, or (a cause that moves no force, such as
     # the sinkage gauge's offset) the same one with a lower held-out χ²
-    improves = final is not None and final.cv_error is not None and (
-        final.cv_error < base_cv_err["error"]
-        or (final.cv_error <= base_cv_err["error"] and final.cv_chi2 < _held_out_chi2(problem, base_pred)))
+    improves = final is not None and final.cv_error is not None and \
+        _helps_held_out(final, base_cv_err["error"], _held_out_chi2(problem, base_pred))
     if improves and write_set:  # an extension that does not help on held-out data is not written
         extended = write_extension(problem, final, data, set_dir)
     result = {
@@ -1544,7 +1556,7 @@ def _forward_search(problem, causes, singles, base, max_causes, beam, say):
                 tried += 1
                 if f.cv_error is None:
                     _cross_validate_fit(problem, f)
-                if cur.cv_error is None or f.cv_error < cur.cv_error:
+                if cur.cv_error is None or _helps_held_out(f, cur.cv_error, cur.cv_chi2):
                     children[k] = f
                     parent[k] = cur
                     break
@@ -1562,12 +1574,13 @@ def _forward_search(problem, causes, singles, base, max_causes, beam, say):
     return final, path[::-1]
 
 
-def start_set(start_from, problem, exclude=()) -> tuple[list, dict]:
+def start_set(start_from, problem, exclude=(), max_causes=None) -> tuple[list, dict]:
     """The causes and SI start values of a previous diagnosis (``start_from``: its JSON file, as
     ``moonraker diagnose --json`` prints it or a report's ``diagnosis.json``, or the result dict):
     its ``causes`` and ``fitted`` values (display units, as the JSON has them). Refused, with the
-    file and the name: no causes, a name not in the catalogue, one that does not apply to these
-    data or was excluded, a fitted value missing or not finite."""
+    file and the name: no causes, a name not in the catalogue or given twice, one that does not
+    apply to these data or was excluded, more causes than ``max_causes``, a fitted value missing
+    or not finite."""
     where = "start_from"
     if isinstance(start_from, (str, Path)):
         where = f"--start-from {start_from}"
@@ -1583,35 +1596,49 @@ def start_set(start_from, problem, exclude=()) -> tuple[list, dict]:
         raise MoonrakerError(f"{where}: not a diagnosis (it needs 'causes', a list, and 'fitted', a table)")
     if not doc["causes"]:
         raise MoonrakerError(f"{where}: the diagnosis has no causes to start from (its cause: {doc.get('cause')!r})")
+    if max_causes is not None and len(doc["causes"]) > max_causes:
+        raise MoonrakerError(f"{where}: {len(doc['causes'])} causes, more than --max-causes {max_causes}")
     causes = []
     for name in doc["causes"]:
         if not isinstance(name, str) or name not in CATALOGUE:
             raise MoonrakerError(f"{where}: cause {name!r} is not in the catalogue ({', '.join(CATALOGUE)})")
+        if CATALOGUE[name] in causes:
+            raise MoonrakerError(f"{where}: cause {name!r} is given twice")
         if name in exclude:
             raise MoonrakerError(f"{where}: cause {name!r} is excluded (--exclude)")
         if not problem.applicable(CATALOGUE[name]):
-            raise MoonrakerError(f"{where}: cause {name!r} does not apply to these data ({problem.kind.replace('_', '-')})")
+            kind = problem.kind.replace("_", "-")
+            raise MoonrakerError(f"{where}: cause {name!r} does not apply to these data ({kind})")
         causes.append(CATALOGUE[name])
     values = {}
     for p in (p for c in causes for p in c.params):
         v = doc["fitted"].get(p.name)
         v = v.get("value") if isinstance(v, dict) else v
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise MoonrakerError(f"{where}: fitted value of {p.name} is {v!r}: a finite number is needed")
-        values[p.name] = float(v) / p.display
+        try:
+            x = float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
+        except OverflowError:  # an integer too large for a float
+            x = math.nan
+        if not math.isfinite(x):
+            shown = repr(v) if len(repr(v)) <= 40 else repr(v)[:37] + "..."
+            raise MoonrakerError(f"{where}: fitted value of {p.name} is {shown}: a finite number is needed")
+        values[p.name] = x / p.display
     return causes, values
 
 
 def _refit_start(problem, seed, singles, base, final, selected, say):
     """A previous diagnosis's set (``seed``: causes, SI values) refitted to these data from its
     values and cross-validated; it replaces the forward search's ``final`` set where it is
-    significant over the base model (the singles' rule) and has the lower BIC. Its selection
-    path is then its best single, then itself. Returns (final, selected, the JSON record)."""
+    significant over the base model (the singles' rule), has the lower BIC (beyond rounding) and
+    does not raise the held-out error (:func:`_helps_held_out`, as a forward step must lower it).
+    Its selection path is then its best single (which, where no single was significant, is not
+    significant alone), then itself. Returns (final, selected, the JSON record)."""
     causes, values = seed
     f = fit_causes(problem, causes, start=values)
     _cross_validate_fit(problem, f)
     significant = base.bic - f.bic >= DELTA_BIC_SIGNIFICANT and not within_noise(base.chi2, base.n)
-    taken = significant and (final is None or f.bic < final.bic)
+    taken = significant and (final is None or (
+        f.bic < final.bic - 1e-9 * max(abs(final.bic), 1.0)
+        and (final.cv_error is None or _helps_held_out(f, final.cv_error, final.cv_chi2, strict=False))))
     say(f"  start set {' + '.join(f.names)}: BIC {f.bic:.1f}, χ²/dof {f.reduced_chi2:.2f}, held out {f.cv_error:.4f}"
         + (f" (the search's set: BIC {final.bic:.1f})" if final is not None else "") + ("; taken" if taken else ""))
     record = {"causes": list(f.names), "bic": f.bic, "chi2_per_dof": f.reduced_chi2, "held_out_error": f.cv_error,
@@ -1869,7 +1896,7 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
             W = rig_load_law(r.sinkage_m, W0, k)
         else:
             W, r = L, m.at_load(S, B, L)
-        preds.append({"Fx_N": r.Fx, "Fy_N": r.Fy, "sinkage_m": r.sinkage_m, "load_N": W,
+        preds.append({"Fx_N": r.Fx, "Fy_N": r.Fy, "sinkage_m": r.sinkage_m + sinkage_offset_of(run), "load_N": W,
                       "static_sinkage_m": m.static_sinkages(loads, STATIC_NODES)[0]})
     best = None
     outs = [("Fx_N", 0.02 * L), ("Fy_N", 0.02 * L), ("sinkage_m", np.full_like(L, 5e-4))]
@@ -2164,8 +2191,10 @@ def write_report(problem, result, base_pred, after, report_dir, held_out=None) -
         md.append(f"| {c['name']} | {c['delta_bic']:.1f} | {c['chi2_per_dof']:.2f} | {c['error_after']:.4f} | "
                   f"{ho} | {ps} |")
     g = result["gain"]
+    sink = (f" Held-out sinkage RMSE {1e3 * g['held_out_sinkage_rmse_before_m']:.2f} → "
+            f"{1e3 * g['held_out_sinkage_rmse_after_m']:.2f} mm." if "held_out_sinkage_rmse_before_m" in g else "")
     md += ["", f"Gain: error {g['error_before']:.4f} → {g['error_after']:.4f}; held out ({g['held_out_by']}) "
-           f"{g['held_out_error_before']:.4f} → {g['held_out_error_after']:.4f}.", ""]
+           f"{g['held_out_error_before']:.4f} → {g['held_out_error_after']:.4f}.{sink}", ""]
     md += _where_markdown(result)
     st = result.get("static_tests")
     if st:

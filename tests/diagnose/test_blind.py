@@ -168,7 +168,8 @@ def test_a_fitted_sinkage_offset_is_written_to_the_rig_record_and_written_at_all
     import json
 
     path = synth_one_wheel(tmp_path / "d", effect="sinkage_offset", magnitude=3.0, seed=11)
-    res = diagnose(path, set_dir=tmp_path / "sets")
+    res = diagnose(path, set_dir=tmp_path / "sets", report_dir=tmp_path / "rep")
+    assert "Held-out sinkage RMSE" in (tmp_path / "rep" / "report.md").read_text()
     ext = res["extended_set"]
     assert res["cause"] == "sinkage_offset" and ext is not None, res["verdict"]
     assert "soil" not in ext and "calibration_path" not in ext, ext
@@ -179,6 +180,18 @@ def test_a_fitted_sinkage_offset_is_written_to_the_rig_record_and_written_at_all
     assert all(0.9 < g["bearing_ratio_median"] < 1.1 for g in after["groups"]), after["groups"]
     before = res["sinkage_split"]["before"]
     assert max(abs(g["bearing_ratio_median"] - 1) for g in before["groups"]) > 0.1, before["groups"]
+
+
+def test_the_separating_measurement_sees_the_gauge_offset(tmp_path):
+    """Two fits that differ only by the gauge's offset differ in every row's sinkage reading."""
+    from moonraker_mj.diagnose import CATALOGUE, OneWheelProblem, fit_causes, separating_measurement
+    from moonraker_mj.measured import load_dataset
+
+    path = synth_one_wheel(tmp_path / "d", effect="sinkage_offset", magnitude=3.0, seed=11)
+    p = OneWheelProblem(load_dataset(path))
+    with_offset, without = fit_causes(p, [CATALOGUE["sinkage_offset"]]), fit_causes(p, [])
+    sep = separating_measurement(p, with_offset, without)
+    assert sep["measure"] == "sinkage_m" and sep["difference_sigma"] > 4, sep
 
 
 @pytest.mark.parametrize("effect, magnitude", [("fx_offset", 1.5), ("fy_offset", 1.5)])

@@ -1,6 +1,8 @@
 """The forward search over cause sets: a beam of cause sets per size finds the pair that a greedy
 search, committed to the best single cause, cannot reach; sets reached twice are kept once."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -432,7 +434,45 @@ def test_a_diagnosis_started_from_a_previous_one_keeps_its_set_where_bic_is_lowe
     assert not res2["search"]["start_from"]["taken"] and res2["causes"] == greedy["causes"]
 
 
+def test_a_start_set_round_trips_a_diagnosis_json_and_a_tie_is_not_taken(two_effects, tmp_path):
+    """The --json output of a diagnosis, as a start set on the same data: the same set refitted
+    from its own values ties the search's (BIC equal to rounding) and is not taken, and more
+    causes than --max-causes are refused."""
+    import json
+
+    from moonraker_mj._io import jsonable
+
+    path, greedy = two_effects
+    f = tmp_path / "greedy.json"
+    f.write_text(json.dumps(jsonable(greedy)))
+    res = diagnose(path, write_set=False, max_causes=2, start_from=f)
+    sf = res["search"]["start_from"]
+    assert sf["causes"] == greedy["causes"] and not sf["taken"], sf
+    assert [c["name"] for c in res["selection_path"]] == [c["name"] for c in greedy["selection_path"]]
+    with pytest.raises(MoonrakerError, match="2 causes, more than --max-causes 1"):
+        diagnose(path, write_set=False, max_causes=1, start_from=f)
+
+
+def test_a_start_set_s_values_are_read_in_the_json_s_display_units(tmp_path):
+    """Degrees, millimetres and N/mm in a diagnosis JSON become SI start values."""
+    from moonraker_mj.diagnose import OneWheelProblem, start_set
+    from moonraker_mj.measured import load_dataset
+    from moonraker_mj.synth import synth_one_wheel
+
+    path = synth_one_wheel(tmp_path / "d", effect="none", seed=1, load_noise=0.05)
+    p = OneWheelProblem(load_dataset(path))
+    doc = {"causes": ["friction_angle", "sinkage_offset", "rig_load"],
+           "fitted": {"phi": {"value": 30.0, "unit": "deg"}, "sinkage_offset": {"value": 3.0, "unit": "mm"},
+                      "rig_load_N": {"value": 17.0, "unit": "N"}, "rig_stiffness": {"value": 0.3, "unit": "N/mm"}}}
+    causes, values = start_set(doc, p)
+    assert [c.name for c in causes] == doc["causes"]
+    assert values == pytest.approx({"phi": math.radians(30.0), "sinkage_offset": 0.003, "rig_load_N": 17.0,
+                                    "rig_stiffness": 300.0})
+
+
 @pytest.mark.parametrize("doc, pattern", [
+    ({"causes": ["cohesion", "cohesion"], "fitted": {"c": 1.0}}, "'cohesion' is given twice"),
+    ({"causes": ["cohesion"], "fitted": {"c": 10 ** 400}}, "fitted value of c is 1000.*: a finite number"),
     ({"causes": [], "fitted": {}}, "no causes to start from"),
     ({"causes": ["gravity"], "fitted": {}}, "'gravity' is not in the catalogue"),
     ({"causes": ["rover_weight"], "fitted": {"mass_scale": 1.0}}, "does not apply to these data"),
@@ -454,3 +494,22 @@ def test_a_start_set_that_cannot_be_used_is_refused_by_name(tmp_path, doc, patte
     with pytest.raises(MoonrakerError, match="excluded"):
         diagnose(path, write_set=False, start_from={"causes": ["cohesion"], "fitted": {"c": 1.0}},
                  exclude=["cohesion"])
+
+
+def test_start_from_on_the_command_line(tmp_path, capsys):
+    """`moonraker diagnose --start-from`: a missing file is one line and status 2; a start set on
+    data without an effect is refitted, reported and not taken."""
+    import json
+
+    from moonraker_mj.cli import main
+    from moonraker_mj.synth import synth_one_wheel
+
+    path = synth_one_wheel(tmp_path / "d", effect="none", seed=2)
+    assert main(["diagnose", str(path), "--no-write", "--quiet", "--start-from", str(tmp_path / "nope.json")]) == 2
+    err = capsys.readouterr().err
+    assert "--start-from" in err and "cannot read it" in err and "Traceback" not in err
+    prev = tmp_path / "prev.json"
+    prev.write_text(json.dumps({"causes": ["cohesion"], "fitted": {"c": {"value": 300.0, "unit": "Pa"}}}))
+    assert main(["diagnose", str(path), "--no-write", "--quiet", "--start-from", str(prev)]) == 0
+    out = capsys.readouterr().out
+    assert "start set cohesion:" in out and "not taken" in out and "no discrepancy beyond noise" in out

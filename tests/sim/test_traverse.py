@@ -85,7 +85,6 @@ def test_table_mode_against_direct_mode():
     assert abs(t["drift_angle_deg"] - d["drift_angle_deg"]) < 0.02  # issue: 0.2; measured 0.004
     # its speed (issue target 10× real time) is measured by scripts/bench.py, not timed here: on a
     # shared machine a test run beside other work measured 9.7× for the ~20× it runs at alone
-    assert d["rtf"] > 0.0
 
 
 def test_flat_ground_no_drift_and_mirrored_heading():
