@@ -16,7 +16,8 @@
    * the best explains the data to within noise (χ² within 3σ of its distribution): that cause; candidates within
      ΔBIC < 6 of it are reported as ``confounded_with``, with the measurement that would
      separate them (where their fitted predictions differ most, in σ);
-   * otherwise causes are added while each improves BIC by 10 and the held-out error (greedily, or
+   * otherwise causes are added while each improves BIC by 10 and the held-out error (or, moving no
+     force, keeps the force error and lowers the held-out χ²: :func:`_helps_held_out`) (greedily, or
      keeping the ``beam`` best cause sets of each size: :func:`_forward_search`); if even that leaves
      χ² beyond noise, the verdict is ``unexplained`` (outside the catalogue).
 3. **Extension.** The selected causes with their fitted values become a new parameter set

@@ -513,3 +513,20 @@ def test_start_from_on_the_command_line(tmp_path, capsys):
     assert main(["diagnose", str(path), "--no-write", "--quiet", "--start-from", str(prev)]) == 0
     out = capsys.readouterr().out
     assert "start set cohesion:" in out and "not taken" in out and "no discrepancy beyond noise" in out
+
+
+def test_the_held_out_rule_for_a_step_a_start_set_and_an_extension():
+    """A lower held-out force error helps; an equal one helps only with a lower held-out χ² (a
+    cause that moves no force), or with strict=False (a start set or a swap: not raising it)."""
+    from moonraker_mj.diagnose import Fit, _helps_held_out
+
+    def fit(err, chi2):
+        return Fit(causes=(), values={}, stderr={}, chi2=0.0, n=1, k=0, bic=0.0, aic=0.0, at_bound=[],
+                   cv_error=err, cv_chi2=chi2)
+
+    assert _helps_held_out(fit(0.09, 500.0), 0.10, 400.0)
+    assert not _helps_held_out(fit(0.11, 100.0), 0.10, 400.0)          # a lower χ² does not buy a higher error
+    assert _helps_held_out(fit(0.10, 300.0), 0.10, 400.0)              # equal force error, lower χ²
+    assert not _helps_held_out(fit(0.10, 500.0), 0.10, 400.0)
+    assert _helps_held_out(fit(0.10, 500.0), 0.10, 400.0, strict=False)
+    assert not _helps_held_out(fit(0.10, 300.0), 0.10, None)           # no reference χ²: the error decides
