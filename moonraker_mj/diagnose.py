@@ -1394,6 +1394,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     started = None
     if seed is not None:
         final, selected, started = _refit_start(problem, seed, singles, base, final, selected, say)
+        started["source"] = str(start_from) if isinstance(start_from, (str, Path)) else None
         significant = significant or started["taken"]
     swaps = []
     if swap and final is not None and not within_noise(final.chi2, final.n - final.k):

@@ -426,6 +426,7 @@ def test_a_diagnosis_started_from_a_previous_one_keeps_its_set_where_bic_is_lowe
     res = diagnose(path, write_set=False, max_causes=2, start_from=f)
     sf = res["search"]["start_from"]
     assert sf["taken"] and set(sf["causes"]) == set(res["causes"]) == {"max_stress_angle", "cohesion"}, sf
+    assert sf["source"] == str(f)
     assert res["cause"] in ("max_stress_angle", "cohesion") and "within noise" in res["verdict"], res["verdict"]
     assert abs(res["fitted"]["c"]["value"] - 800.0) <= 3 * res["fitted"]["c"]["stderr"]
     assert set(res["selection_path"][-1]["name"].split(" + ")) == set(res["causes"])
