@@ -44,8 +44,8 @@ DRAWS = {
     # the rig's load (W0 in N, k in N/mm): hidden only by a noisy load reading (PLANS: 10 % of the
     # load, the forces to 1 %), which moves a toyoura wheel's forces by ~2 × their noise
     "rig_load": [((18.0, 24.0), (0.2, 0.4))],
-    # the sinkage gauge's zero error [mm]: 4–10 × the sinkage noise (0.5 mm) on every row
-    "sinkage_offset": [(2.0, 5.0)],
+    # the sinkage gauge's zero error [mm]: 4–10 × the sinkage noise (0.5 mm) on every row, either way
+    "sinkage_offset": [(2.0, 5.0), (-5.0, -2.0)],
 }
 # effects that move no force: their gain is in the held-out sinkage, the force error stays
 SINKAGE_ONLY = {"sinkage_offset"}
