@@ -361,9 +361,8 @@ class OneWheelProblem:
         outputs exactly; f < 0 (the load carried even without the modulus) is floored at 0.
         The measured sinkage is the gauge's reading less its zero error (cause ``sinkage_offset``).
         Returns (model, h, the uncorrected result, ``at_f(name)`` → the corrected output)."""
-        d = self.data
         m = self._model(soil, run)
-        h = np.clip(d.outputs["sinkage_m"] - sinkage_offset_of(run), 0.0, m.h_bound)
+        h = np.clip(self._wheel_sinkage(run), 0.0, m.h_bound)
         res = self._evaluate(m, h=h)
         res2 = self._evaluate(WheelSoilModel(soil_variant(soil, {"k_scale": 2.0}), m.wheel, self.options), h=h)
         dz = res2.Fz - res.Fz
@@ -375,6 +374,11 @@ class OneWheelProblem:
             return a + (f - 1.0) * (b - a)
 
         return m, h, res, at_f
+
+    def _wheel_sinkage(self, run=None):
+        """The rows' measured sinkage as the wheel's: the gauge's reading less its zero error
+        (cause ``sinkage_offset``)."""
+        return self.data.outputs["sinkage_m"] - sinkage_offset_of(run)
 
     def _load_at(self, h, run=None):
         """The load at sinkage h: the rig's (cause ``rig_load``) or else each row's reading."""
@@ -390,8 +394,6 @@ class OneWheelProblem:
         carries the measured load. None without measured sinkage."""
         if "sinkage_m" not in self.outputs:
             return None
-        d = self.data
-        h_read = d.outputs["sinkage_m"]
         m, h, res, at_f = self._at_measured_sinkage(soil, run)
         ratio = res.Fz / self._load_at(h, run)
         fixed = {"Fx_N": at_f("Fx"), "Fy_N": at_f("Fy"), "sinkage_m": h + sinkage_offset_of(run)}
@@ -441,7 +443,7 @@ class OneWheelProblem:
                 "force_rmse_over_load_at_measured_sinkage": at_meas["force_rmse_over_load"],
                 "force_rmse_over_load": own["force_rmse_over_load"],
                 "model_force_error_at_measured_sinkage": at_meas["model_error"], "model_force_error": own["model_error"],
-                "rows_beyond_sinkage_range": int(np.sum(h_read - sinkage_offset_of(run) > m.h_bound)),
+                "rows_beyond_sinkage_range": int(np.sum(self._wheel_sinkage(run) > m.h_bound)),
                 "reading": reading}
 
     def force_split(self, soil: ParameterSet, run=None, at_measured=None) -> dict | None:
@@ -524,8 +526,7 @@ class OneWheelProblem:
                 row["rim_speed_m_s"], row["travel_speed_m_s"] = float(d.rim_speed[i]), float(d.speed[i])
                 row["lateral_speed_share"] = float(vy / math.hypot(vy, d.rim_speed[i])) if vy > 0 else 0.0
             rows.append(row)
-        beyond = int(np.sum(d.outputs["sinkage_m"] - sinkage_offset_of(run) > m.h_bound))
-        return {"rows": rows, "rows_beyond_sinkage_range": beyond}
+        return {"rows": rows, "rows_beyond_sinkage_range": int(np.sum(self._wheel_sinkage(run) > m.h_bound))}
 
     def residuals(self, pred, mask=None, static=True):
         """(prediction − measurement)/σ of the rows (``mask``: some of them), then the rig's
