@@ -126,6 +126,11 @@ CATALOGUE = {c.name: c for c in (
           "(empirical, CMU data)", (Param("n_beta", "1", -1.0, 3.0),), "soil"),
     Cause("shear_modulus", "shear deformation moduli kx, ky (or K), as a factor",
           (Param("kshear_scale", "1", 0.02, 50.0, log=True),), "soil"),
+    Cause("shear_softening", "strain softening: the shear strength falls from its peak to a residual share K_r over "
+          "a shear displacement j_s (a dense sand sheared far past its peak; Wong's hump)",
+          (Param("shear_residual_ratio", "1", 0.1, 1.0), Param("shear_softening_length", "m", 1e-3, 0.5, log=True,
+                                                               display=1e3, display_unit="mm")), "soil",
+          ("one_wheel",)),
     Cause("rim_friction", "rim–soil interface friction angle δ (a smooth rim slides on the sand below φ)",
           (Param("delta", "rad", 5 * DEG, 45 * DEG, display=1 / DEG, display_unit="deg"),), "soil"),
     Cause("rear_ratio", "rear/front sinkage ratio κ", (Param("kappa", "1", 0.02, 2.0),), "soil"),
@@ -152,6 +157,10 @@ CATALOGUE = {c.name: c for c in (
     Cause("side_wall_relief", "side-wall relief: a driven rim carries the soil beside it back, and the side wall's "
           "longitudinal part fades as exp(−k_r u), u = (rω − v_x)/|v| the rim's forward slip speed over the travel "
           "speed (empirical, CMU data)", (Param("side_wall_relief", "1", 0.0, 10.0),), "soil", ("one_wheel",)),
+    Cause("side_face_shear", "side-face shear: the wheel's side face that pushes the side wall also carries the "
+          "rim's interface strength c + p tanδ, against its sliding in its own plane (the travel plus the spin), as a "
+          "factor: a driven rim's face is pushed forward, a braked one's held back (CMU data)",
+          (Param("side_face_shear", "1", 0.0, 5.0),), "soil", ("one_wheel",)),
     Cause("rig_load", "test-rig load: the load the soil carries is the rig's, W = W0 − k h, falling with the "
           "sinkage h (a counterweight, spring or cable taking up weight as the wheel sinks), not each row's "
           "measured load, which becomes data with its SD: a passively loaded wheel whose load reading "
@@ -187,7 +196,8 @@ def base_value(pname, soil: ParameterSet, run_defaults=None):
     direct = {"c": v.c, "phi": v.phi, "n": v.n, "n1": v.n1, "n_beta": v.n_beta, "n_beta_s": v.n_beta_s, "n_w": v.n_w,
               "delta": v.rim_friction_angle, "kappa": v.kappa, "a0": v.a0, "a1": v.a1,
               "bulldozing_scale": v.bulldozing_scale, "front_wall_scale": v.front_wall_scale,
-              "side_wall_relief": v.side_wall_relief,
+              "side_wall_relief": v.side_wall_relief, "side_face_shear": v.side_face_shear,
+              "shear_residual_ratio": v.shear_residual_ratio, "shear_softening_length": v.shear_softening_length,
               "grouser_scale": v.grouser_scale, "k_speed": v.k_speed}
     if pname in direct:
         return float(direct[pname])

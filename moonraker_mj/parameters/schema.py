@@ -116,6 +116,11 @@ class SoilParameters:
     n_w: float = _f("n_w", "1", "skid sinkage: exponent + n_w w, w the sliding share 1 − rω/|v|: a braked or locked "
                     "wheel sinks deeper than a driven one at the same |s| (empirical, CMU data; default 0)",
                     -3.0, 3.0, required=False)
+    shear_residual_ratio: float = _f("K_r", "1", "strain softening: the residual share of the shear strength a dense "
+                                     "sand keeps sheared far past its peak (Wong's hump; default 1: off)", 0.01, 1.0,
+                                     required=False)
+    shear_softening_length: float = _f("j_s", "m", "strain softening: the shear displacement over which the strength "
+                                       "falls to its residual (default 0.05 m)", 1e-4, 10.0, required=False)
     bulldozing_scale: float = _f("", "1", "scale of the side-wall bulldozing force (default 1)", 0.0, 50.0, required=False)
     front_wall_scale: float = _f("", "1", "skid bulldozing: scale of the Rankine passive force of the rim's front "
                                  "face, mobilised by the sliding share (empirical, CMU data; default 0: off)",
@@ -123,6 +128,9 @@ class SoilParameters:
     side_wall_relief: float = _f("k_r", "1", "side-wall relief: the side wall's longitudinal part × exp(−k_r u), u = "
                                  "(rω − v_x)/|v| > 0 the rim's forward slip speed over the travel speed (empirical, "
                                  "CMU data; default 0: off)", 0.0, 50.0, required=False)
+    side_face_shear: float = _f("", "1", "side-face shear: scale of the shear the leading side face carries, the rim's "
+                                "interface strength c + p tanδ under the side wall's push p, against the face's sliding "
+                                "in its plane (CMU data; default 0: off)", 0.0, 10.0, required=False)
     grouser_scale: float = _f("", "1", "grouser effectiveness, scale of the grouser forces (default 1)", 0.0, 10.0, required=False)
     k_speed: float = _f("k_v", "1", "lateral rate sensitivity: Fy × (1 + k_v ln(v/v_ref)) (default 0)", -1.0, 1.0, required=False)
     v_ref: float = _f("v_ref", "m/s", "reference speed of k_v (default 0.03 m/s)", 1e-4, 10.0, required=False)
@@ -144,7 +152,8 @@ class SoilParameters:
         if self.X_c is None:
             object.__setattr__(self, "X_c", math.pi / 4 - self.phi / 2)
         for k, default in (("n1", 0.0), ("n_beta", 0.0), ("n_beta_s", 0.0), ("n_w", 0.0), ("bulldozing_scale", 1.0), ("front_wall_scale", 0.0),
-                           ("side_wall_relief", 0.0), ("grouser_scale", 1.0),
+                           ("side_wall_relief", 0.0), ("side_face_shear", 0.0), ("grouser_scale", 1.0),
+                           ("shear_residual_ratio", 1.0), ("shear_softening_length", 0.05),
                            ("k_speed", 0.0), ("v_ref", 0.03)):
             if getattr(self, k) is None:
                 object.__setattr__(self, k, default)

@@ -121,6 +121,61 @@ def side_wall_relief(u, k_r):
     return np.exp(-k_r * np.maximum(u, 0.0))
 
 
+def side_face_shear(N_f, F_s, h, r, c, delta, gamma, N_phi, mu, mu_y, nodes, weights):
+    r"""Shear of the soil on the wheel's leading side face (deriv.; CMU data): the face that pushes
+    the side wall carries, besides the wall's normal push N_f, a shear stress of the rim's
+    interface strength that opposes the face's sliding in its own plane,
+
+    .. math:: \boldsymbol\tau = -(c + p\tan\delta)\,\frac{(u_x, u_z)}{|\mathbf u|},\qquad
+              \mathbf u/\omega = (\mu + z',\ \mu_y,\ -x')
+
+    over the submerged circular segment of the face (x', z' about the axle, the soil surface at
+    z' = h − r), with p(d) = (N_φ γ d + 2c√N_φ) N_f / F_s the Rankine passive pressure
+    (F_s its integral, :func:`passive_side_wall_force` at the same h) rescaled to carry N_f, d = h − r − z' the
+    depth. The face's velocity u relative to the soil is the wheel's travel (v_x, v_y) plus its
+    spin ω about the axle; its normal part v_y is the push (carried by p), so it mobilises no
+    traction of its own but takes its share of the direction, as the rim's lateral slip does in
+    the isotropic shear (so a face that slides in its plane slower than it pushes carries
+    proportionally less). A driven rim (rω > v_x) slides the face's lower part backward and is
+    pushed forward; a braked or locked one slides it forward and is held back, and so is a freely
+    rolling one (μ = r: every point of the face turns forward about the rim's lowest, the
+    instantaneous centre; about 3/4 of the locked drag on a face buried to its axle). The vertical
+    part cancels over the segment (symmetric in x').
+    μ = v_x/ω, μ_y = |v_y|/ω are the kinematic lengths (:mod:`.shear`); nodes, weights a
+    Gauss–Legendre rule on [−1, 1], used in z' on [−r, min(h − r, r)] and in x' on [0, √(r² − z'²)]
+    (the integrand is even in x'). Scalar inputs (it is a quadrature; compiled into the kernel).
+
+    Returns (ΔF_x [N], ΔM_y [N m]), soil on wheel, moment about the axle; zero for N_f ≤ 0.
+    """
+    h = min(max(h, 0.0), 2.0 * r)
+    if not (N_f > 0.0 and h > 0.0):
+        return 0.0, 0.0
+    if not F_s > 0.0:
+        return 0.0, 0.0
+    scale = N_f / F_s
+    tan_d = np.tan(delta)
+    z_s = h - r
+    z_hi = min(z_s, r)
+    hz = 0.5 * (z_hi + r)
+    mz = 0.5 * (z_hi - r)
+    fx = 0.0
+    my = 0.0
+    for i in range(nodes.shape[0]):
+        z = mz + hz * nodes[i]
+        a = np.sqrt(max(r * r - z * z, 0.0))
+        p = scale * (N_phi * gamma * (z_s - z) + 2.0 * c * np.sqrt(N_phi))
+        tau = c + p * tan_d
+        ux = mu + z
+        for j in range(nodes.shape[0]):
+            x = 0.5 * a * (1.0 + nodes[j])
+            wgt = 2.0 * hz * weights[i] * 0.5 * a * weights[j]  # both halves of the even integrand
+            nrm = np.sqrt(ux * ux + mu_y * mu_y + x * x)
+            if nrm > 0.0:
+                fx -= wgt * tau * ux / nrm
+                my -= wgt * tau * (z * ux + x * x) / nrm
+    return fx, my
+
+
 def bulldozing_jfr07(F_s, beta, beta0):
     r"""JFR 2007 / J05 form: the full bulldozing force laterally, no longitudinal part,
     :math:`F_{by} = -F_s\tanh(\beta/\beta_0)`, where the tanh (β0 [rad]) smooths the

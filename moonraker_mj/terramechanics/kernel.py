@@ -44,6 +44,7 @@ wong_reece_front_depth = _jit(_ps.wong_reece_front_depth)
 wong_reece_rear_depth = _jit(_ps.wong_reece_rear_depth)
 mohr_coulomb_shear_strength = _jit(_sh.mohr_coulomb_shear_strength)
 janosi_hanamoto_shear = _jit(_sh.janosi_hanamoto_shear)
+strain_softening = _jit(_sh.strain_softening)
 longitudinal_shear_displacement = _jit(_sh.longitudinal_shear_displacement)
 lateral_shear_displacement = _jit(_sh.lateral_shear_displacement)
 ishigami_shear_modulus = _jit(_sh.ishigami_shear_modulus)
@@ -55,6 +56,7 @@ bulldozing_thesis_eq26 = _jit(_bd.bulldozing_thesis_eq26)
 rankine_front_wall_force = _jit(_bd.rankine_front_wall_force)
 skid_bulldozing = _jit(_bd.skid_bulldozing)
 side_wall_relief = _jit(_bd.side_wall_relief)
+side_face_shear = _jit(_bd.side_face_shear)
 sutoh_grouser_force = _jit(_gr.sutoh_grouser_force)
 sutoh_grouser_moment = _jit(_gr.sutoh_grouser_moment)
 kinematic_lengths = _jit(_km.kinematic_lengths)
@@ -121,6 +123,9 @@ class KernelParams(NamedTuple):
     fs_scale: float   # side-wall bulldozing scale (1: as modelled)
     fw_scale: float   # skid bulldozing: scale of the front wall's passive force (0: off)
     k_relief: float   # side-wall relief: rate k_r of the x part's fade with the rim's slip speed (0: off)
+    face_shear: float  # side-face shear: scale of the leading side face's interface strength (0: off)
+    k_res: float      # strain softening: residual share K_r of the shear strength (1: off)
+    j_soft: float     # its softening length j_s [m]
     g_scale: float    # grouser effectiveness (1: as modelled)
     k_speed: float    # lateral rate sensitivity k_v (0: rate independent)
     v_ref: float      # its reference speed [m/s]
@@ -279,9 +284,15 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
             if P.shear == 0:
                 tx = janosi_hanamoto_shear(tmax, jx, kx)
                 ty = -janosi_hanamoto_shear(tmax, jy, ky)
+                if P.k_res != 1.0:
+                    tx *= strain_softening(jx, P.k_res, P.j_soft)
+                    ty *= strain_softening(jy, P.k_res, P.j_soft)
             else:
                 # isotropic: magnitude from |j|, direction along the slip velocity
-                tau = janosi_hanamoto_shear(tmax, math.sqrt(jx * jx + jy * jy), kx)
+                jt = math.sqrt(jx * jx + jy * jy)
+                tau = janosi_hanamoto_shear(tmax, jt, kx)
+                if P.k_res != 1.0:
+                    tau *= strain_softening(jt, P.k_res, P.j_soft)
                 vsx = P.r - mu * cth
                 vsy = muy
                 nrm = math.sqrt(vsx * vsx + vsy * vsy)
@@ -350,6 +361,7 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
         fbx, fby = bulldozing_jfr07(fs_tot, ab, P.beta0)
     elif P.bulldozing == 2:
         fbx, fby = bulldozing_thesis_eq26(fs_tot, ab)
+    fby_wall = fby  # the side wall's push on the face, without the skid wall's
     if P.k_relief != 0.0:
         # side-wall relief: the x part fades as a driven rim carries the soil back
         fbx *= side_wall_relief(rim_excess_speed_ratio(mu, muy, P.r_e), P.k_relief)
@@ -372,6 +384,13 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
         mz += fby * P.r * math.sin(thm)
     else:
         mz = fy * P.r * math.sin(thm)
+    if P.face_shear != 0.0 and fby_wall != 0.0:
+        # side-face shear: the face pushing the side wall (at y = +b/2 for β ≥ 0) slides in its plane
+        f_rankine = passive_side_wall_force(h, P.r, P.c, P.gamma, P.N_phi)
+        dfx, dmy = side_face_shear(abs(fby_wall), f_rankine, h, P.r, P.c, P.delta, P.gamma, P.N_phi, mu, muy, P.gl_x, P.gl_w)
+        fx += P.face_shear * dfx
+        my += P.face_shear * dmy
+        mz -= 0.5 * P.b * P.face_shear * dfx
     out[I_FX] = fx
     out[I_FY] = fy
     out[I_MX] = mx

@@ -28,6 +28,22 @@ def janosi_hanamoto_shear(tau_max, j, k):
     return tau_max * np.sign(j) * (1.0 - np.exp(-np.abs(j) / k))
 
 
+def strain_softening(j, K_r, j_s):
+    r"""Strain softening of a dense sand sheared past its peak: the share of the mobilised shear
+    stress that remains after a shear displacement j,
+
+    .. math:: f(j) = K_r + (1 - K_r)\,e^{-|j|/j_s}
+
+    multiplying the Janosi–Hanamoto stress (:func:`janosi_hanamoto_shear`): the peak strength
+    c + σ tanφ falls toward the residual (critical-state) strength K_r (c + σ tanφ) over the
+    softening length j_s [m]. It is the hump of Wong's shear–displacement curve for dense soils
+    (Wong & Preston-Thomas 1983; Wong, *Theory of Ground Vehicles*, 4th ed., §2.5) written as a
+    factor on the Janosi–Hanamoto curve, so that K_r = 1 (the default) is that curve unchanged.
+    A wheel at high slip, or a braked or locked one, shears its soil far past the peak. j [m];
+    returns the factor [-]."""
+    return K_r + (1.0 - K_r) * np.exp(-np.abs(j) / j_s)
+
+
 def longitudinal_shear_displacement(theta, theta_f, r, mu):
     r"""Longitudinal shear displacement of the soil at angle θ [m]:
 

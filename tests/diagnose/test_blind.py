@@ -41,6 +41,12 @@ DRAWS = {
     # load: it is hidden in data like the CMU rig's (its sand and wheel, slip angles to 60°) from a
     # testbed with 1 % force noise (PLANS), where it can halve the held-out error
     "side_wall_relief": [(3.0, 8.0)],
+    # the side face's shear is the side wall's push × tanδ at most, so like the relief it is hidden in
+    # data like the CMU rig's (slip angles to 60°, 1 % force noise; PLANS)
+    "side_face_shear": [(0.7, 1.5)],
+    # residual share K_r and softening length j_s [mm]: a driven wheel at high slip shears its soil by
+    # several j_s, so its thrust falls by about (1 − K_r)
+    "shear_softening": [((0.45, 0.7), (20.0, 40.0))],
     # the rig's load (W0 in N, k in N/mm): hidden only by a noisy load reading (PLANS: 10 % of the
     # load, the forces to 1 %), which moves a toyoura wheel's forces by ~2 × their noise
     "rig_load": [((18.0, 24.0), (0.2, 0.4))],
@@ -54,6 +60,8 @@ PLANS = {
     "grouser_effectiveness": {"wheel": "pfm2"},
     "side_wall_relief": {"soil": "cmu-lab-sand", "wheel": "cmu-k10-smooth", "slip_angles_deg": (0, 15, 30, 45, 60),
                          "noise": 0.01},
+    "side_face_shear": {"soil": "cmu-lab-sand", "wheel": "cmu-k10-smooth", "slip_angles_deg": (0, 15, 30, 45, 60),
+                        "noise": 0.01},
     "rig_load": {"noise": 0.01, "load_noise": 0.1},
 }
 ONE_WHEEL = [c for c in CATALOGUE.values() if "one_wheel" in c.applies]

@@ -439,6 +439,80 @@ def test_side_wall_relief_fades_only_the_driven_wheels_longitudinal_side_wall():
         soil_variant(base, {"side_wall_relief": -1.0})
 
 
+def test_side_face_shear_acts_in_the_face_plane_only():
+    """The leading side face's shear adds the law's ΔFx and ΔMy (written out here from the side
+    wall's push |F_by| = F_s sin²β of the Ishigami combination), and −(b/2) ΔFx to Mz; the sinkage
+    balance (Fz), Fy and Mx are untouched. A driven wheel is pushed forward, a freely rolling,
+    braked or locked one held back; nothing at β = 0; Fx even and Mz odd in β; a wheel driven
+    backward gets the mirrored change."""
+    from moonraker_mj.terramechanics import bulldozing as bd
+    from moonraker_mj.terramechanics import kinematics as km
+    from moonraker_mj.variants import soil_variant
+
+    base = load_soil("cmu-lab-sand")
+    k = 0.8
+    m0 = WheelSoilModel(base, "cmu-k10-smooth")
+    m1 = WheelSoilModel(soil_variant(base, {"side_face_shear": k}), "cmu-k10-smooth")
+    P = m0.params
+    h = 0.03
+    a, b = m0.at_sinkage(0.5, 0.0, h), m1.at_sinkage(0.5, 0.0, h)
+    assert all(float(getattr(b, o)) == float(getattr(a, o)) for o in ("Fx", "Fy", "Fz", "Mx", "My", "Mz"))
+    dfx = {}
+    for s in (0.6, 0.0, -0.5, -1.0):
+        bt = math.radians(45.0)
+        a, b = m0.at_sinkage(s, bt, h), m1.at_sinkage(s, bt, h)
+        mu, muy = km.kinematic_lengths(s, bt, P.r_e)
+        N_f = float(a.Fs) * math.sin(bt) ** 2
+        fx, my = bd.side_face_shear(N_f, bd.passive_side_wall_force(h, P.r, P.c, P.gamma, P.N_phi), h, P.r, P.c,
+                                    P.delta, P.gamma, P.N_phi, float(mu), float(muy), P.gl_x, P.gl_w)
+        dfx[s] = float(b.Fx - a.Fx)
+        assert dfx[s] == pytest.approx(k * fx, rel=1e-9)
+        assert float(b.My - a.My) == pytest.approx(k * my, rel=1e-9)
+        assert float(b.Mz - a.Mz) == pytest.approx(-0.5 * m0.wheel.values.b * k * fx, rel=1e-9)
+        for o in ("Fy", "Fz", "Mx"):
+            assert float(getattr(b, o)) == pytest.approx(float(getattr(a, o)), rel=1e-12, abs=1e-12), o
+        am, bm = m0.at_sinkage(s, -bt, h), m1.at_sinkage(s, -bt, h)
+        assert float(bm.Fx - am.Fx) == pytest.approx(dfx[s], rel=1e-9)
+        assert float(bm.Mz - am.Mz) == pytest.approx(-float(b.Mz - a.Mz), rel=1e-9)
+    assert dfx[0.6] > 0.0 > dfx[0.0] and dfx[-1.0] < dfx[0.0]
+    # the sinkage solved at a load is the same (the face's vertical shear cancels)
+    a, b = m0.at_load(0.6, math.radians(45.0), 20.0), m1.at_load(0.6, math.radians(45.0), 20.0)
+    assert float(b.sinkage_m) == pytest.approx(float(a.sinkage_m), rel=1e-12)
+    vx, vy, om = 0.01 * math.cos(math.radians(60.0)), 0.01 * math.sin(math.radians(60.0)), 0.5
+    fwd = [float(m.at_velocity(vx, vy, om, h=h)[0].Fx) for m in (m0, m1)]
+    back = [float(m.at_velocity(-vx, vy, -om, h=h)[0].Fx) for m in (m0, m1)]
+    assert fwd[1] - fwd[0] > 0.0 and back[1] - back[0] == pytest.approx(-(fwd[1] - fwd[0]), rel=1e-9)
+    with pytest.raises(MoonrakerError, match="side_face_shear"):
+        soil_variant(base, {"side_face_shear": -1.0})
+
+
+def test_strain_softening_lowers_the_shear_far_past_its_peak():
+    """K_r = 1 is the Janosi–Hanamoto model exactly; below it the shear of a wheel at high slip
+    (shear displacements of several j_s) falls toward K_r of its peak, clearly more than that of a
+    wheel near free rolling, whose soil is sheared little."""
+    from moonraker_mj.variants import soil_variant
+
+    base = load_soil("toyoura")
+    m0 = WheelSoilModel(base, "pfm2-smooth")
+    same = WheelSoilModel(soil_variant(base, {"shear_residual_ratio": 1.0, "shear_softening_length": 0.01}),
+                          "pfm2-smooth")
+    soft = WheelSoilModel(soil_variant(base, {"shear_residual_ratio": 0.5, "shear_softening_length": 0.01}),
+                          "pfm2-smooth")
+    h = 0.015
+    for s, bt in ((0.0, 0.0), (0.7, 0.3), (-0.6, 0.2)):
+        a, b = m0.at_sinkage(s, bt, h), same.at_sinkage(s, bt, h)
+        assert all(float(getattr(b, o)) == float(getattr(a, o)) for o in ("Fx", "Fy", "Fz", "My"))
+    hi0, hi1 = m0.at_sinkage(0.8, 0.0, h), soft.at_sinkage(0.8, 0.0, h)
+    lo0, lo1 = m0.at_sinkage(0.02, 0.0, h), soft.at_sinkage(0.02, 0.0, h)
+    # the shear's part of the drawbar pull, Fx less the normal stresses' part
+    thrust = [float(r.Fx - r.Fx_sigma) for r in (hi0, hi1, lo0, lo1)]
+    assert 0.5 * thrust[0] < thrust[1] < 0.8 * thrust[0]
+    assert thrust[1] / thrust[0] < thrust[3] / thrust[2] - 0.1  # softened more than at low slip
+    assert abs(float(hi1.My)) < abs(float(hi0.My))
+    with pytest.raises(MoonrakerError, match="shear_residual_ratio"):
+        soil_variant(base, {"shear_residual_ratio": 1.5})
+
+
 def test_buried_side_wall_force_grows_with_sinkage():
     """Both side-wall laws stay positive and rising when the wheel sinks past its axle."""
     h = np.linspace(0.3, 1.5, 25) * 0.058

@@ -292,3 +292,47 @@ def test_the_rig_load_law_and_the_sinkage_solved_under_it():
             m.at_load(0.0, 0.0, W0, load_stiffness=bad)
     with pytest.raises(MoonrakerError, match="load_stiffness needs the load"):
         m.at_velocity(0.01, 0.0, 0.1, h=0.02, load_stiffness=k)
+
+
+def test_side_face_shear_against_closed_forms():
+    """The face's shear on simple stress fields, integrated by hand: uniform shear strength τ (no
+    friction, δ → 0, so τ = c) over the half-buried face (h = r) and the buried one (h = 2r)."""
+    x, w = np.polynomial.legendre.leggauss(40)
+    r, c, gamma, N_phi = 0.05, 800.0, 15000.0, 3.0
+    tiny = 1e-12
+    F_half = bd.passive_side_wall_force(r, r, c, gamma, N_phi)
+    F_full = bd.passive_side_wall_force(2 * r, r, c, gamma, N_phi)
+    # spinning in place (μ = μ_y = 0), τ = c: the lower half slides backward and is pushed forward
+    # by ∫(−z'/ρ) dA = r², against the spin by ∫ρ dA = π r³/3
+    fx, my = bd.side_face_shear(F_half, F_half, r, r, c, tiny, gamma, N_phi, 0.0, 0.0, x, w)
+    assert fx == pytest.approx(c * r * r, rel=2e-3)
+    assert my == pytest.approx(-c * math.pi * r ** 3 / 3.0, rel=2e-3)
+    # the whole face spinning: no net push, the torque doubles
+    fx, my = bd.side_face_shear(F_full, F_full, 2 * r, r, c, tiny, gamma, N_phi, 0.0, 0.0, x, w)
+    assert fx == pytest.approx(0.0, abs=1e-3 * c * r * r)
+    assert my == pytest.approx(-2.0 * c * math.pi * r ** 3 / 3.0, rel=2e-3)
+    # locked, sliding forward (μ → ∞): the full strength backward, c A + tanδ N_f, whatever the spin
+    d = math.radians(25.0)
+    for N_f in (F_half, 3.0 * F_half):
+        fx, _ = bd.side_face_shear(N_f, F_half, r, r, c, d, gamma, N_phi, 1e30 * r, 0.0, x, w)
+        assert fx == pytest.approx(-(c * math.pi * r * r / 2.0 + math.tan(d) * N_f), rel=2e-5)  # the rule on the arc
+    # the push (μ_y) takes its share of the direction: sliding forward at μ while pushing at μ_y = μ
+    # leaves 1/√2 of the locked value (μ ≫ r, so the spin's part is negligible)
+    fx_push, _ = bd.side_face_shear(F_half, F_half, r, r, c, d, gamma, N_phi, 1e6 * r, 1e6 * r, x, w)
+    fx_slide, _ = bd.side_face_shear(F_half, F_half, r, r, c, d, gamma, N_phi, 1e6 * r, 0.0, x, w)
+    assert fx_push == pytest.approx(fx_slide / math.sqrt(2.0), rel=1e-5)
+    # rolling freely (μ = r) every point of the face but the rim's lowest turns about that point
+    # with a forward velocity (r + z', −x'): held back, less than when locked
+    fx_free, _ = bd.side_face_shear(F_half, F_half, r, r, c, d, gamma, N_phi, r, 0.0, x, w)
+    assert fx_slide < fx_free < 0.5 * fx_slide
+    # no push, no contact: nothing
+    assert bd.side_face_shear(0.0, F_half, r, r, c, d, gamma, N_phi, 0.0, 0.0, x, w) == (0.0, 0.0)
+    assert bd.side_face_shear(F_half, F_half, 0.0, r, c, d, gamma, N_phi, 0.0, 0.0, x, w) == (0.0, 0.0)
+
+
+def test_strain_softening():
+    j = np.array([-0.3, -0.02, 0.0, 0.02, 0.3, np.inf])
+    f = sh.strain_softening(j, 0.6, 0.02)
+    assert np.allclose(f, [0.6 + 0.4 * math.exp(-15), 0.6 + 0.4 / math.e, 1.0, 0.6 + 0.4 / math.e,
+                           0.6 + 0.4 * math.exp(-15), 0.6])
+    assert np.all(sh.strain_softening(j, 1.0, 0.02) == 1.0)  # K_r = 1: Janosi–Hanamoto unchanged
