@@ -403,6 +403,16 @@ def test_skid_bulldozing_acts_on_the_sliding_wheel_against_its_travel():
         soil_variant(base, {"front_wall_scale": -1.0})
 
 
+def _driven_change_mirrors(m0, m1, speed, beta_deg, omega, h):
+    """Velocity form at sinkage h: a driven wheel travelling at ``speed`` and slip angle
+    ``beta_deg`` gains drawbar pull from m0 to m1, and the same wheel driven backward the mirrored
+    change."""
+    vx, vy = speed * math.cos(math.radians(beta_deg)), speed * math.sin(math.radians(beta_deg))
+    fwd = [float(m.at_velocity(vx, vy, omega, h=h)[0].Fx) for m in (m0, m1)]
+    back = [float(m.at_velocity(-vx, vy, -omega, h=h)[0].Fx) for m in (m0, m1)]
+    assert fwd[1] - fwd[0] > 0.0 and back[1] - back[0] == pytest.approx(-(fwd[1] - fwd[0]), rel=1e-9)
+
+
 def test_side_wall_relief_fades_only_the_driven_wheels_longitudinal_side_wall():
     """The relief multiplies the side wall's x part, −F_s|sin β| cos β, by exp(−k_r u) with
     u = cos β s/(1 − s) for a driven wheel, written out here; a braked, locked or freely rolling
@@ -430,11 +440,7 @@ def test_side_wall_relief_fades_only_the_driven_wheels_longitudinal_side_wall():
             assert float(getattr(b, o)) == pytest.approx(float(getattr(a, o)), rel=1e-12, abs=1e-12), o
         am, bm = m0.at_sinkage(s, -bt, h), m1.at_sinkage(s, -bt, h)
         assert float(bm.Fx - am.Fx) == pytest.approx(float(b.Fx - a.Fx), rel=1e-9)
-    # velocity form: driven forward and the same wheel driven backward
-    vx, vy, om = 0.02 * math.cos(math.radians(30.0)), 0.02 * math.sin(math.radians(30.0)), 0.8
-    fwd = [float(m.at_velocity(vx, vy, om, h=h)[0].Fx) for m in (m0, m1)]
-    back = [float(m.at_velocity(-vx, vy, -om, h=h)[0].Fx) for m in (m0, m1)]
-    assert fwd[1] - fwd[0] > 0.0 and back[1] - back[0] == pytest.approx(-(fwd[1] - fwd[0]), rel=1e-9)
+    _driven_change_mirrors(m0, m1, 0.02, 30.0, 0.8, h)
     with pytest.raises(MoonrakerError, match="side_wall_relief"):
         soil_variant(base, {"side_wall_relief": -1.0})
 
@@ -478,10 +484,7 @@ def test_side_face_shear_acts_in_the_face_plane_only():
     # the sinkage solved at a load is the same (the face's vertical shear cancels)
     a, b = m0.at_load(0.6, math.radians(45.0), 20.0), m1.at_load(0.6, math.radians(45.0), 20.0)
     assert float(b.sinkage_m) == pytest.approx(float(a.sinkage_m), rel=1e-12)
-    vx, vy, om = 0.01 * math.cos(math.radians(60.0)), 0.01 * math.sin(math.radians(60.0)), 0.5
-    fwd = [float(m.at_velocity(vx, vy, om, h=h)[0].Fx) for m in (m0, m1)]
-    back = [float(m.at_velocity(-vx, vy, -om, h=h)[0].Fx) for m in (m0, m1)]
-    assert fwd[1] - fwd[0] > 0.0 and back[1] - back[0] == pytest.approx(-(fwd[1] - fwd[0]), rel=1e-9)
+    _driven_change_mirrors(m0, m1, 0.01, 60.0, 0.5, h)
     with pytest.raises(MoonrakerError, match="side_face_shear"):
         soil_variant(base, {"side_face_shear": -1.0})
 
