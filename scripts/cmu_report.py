@@ -12,7 +12,8 @@ the final set for others while that lowers BIC and not the held-out error (`diag
 with `--no-swap`). The wheel's radius is measured, so the cause `wheel_radius` is left out
 (`--exclude`). A second pass keeps the slip angles up to 75°, where
 the wheel still rolls: at 90° it slides along its axle without rolling, buried 62–75 mm deep on
-its 58 mm radius, a regime (ploughing with the side wall of a buried disc) outside the catalogue.
+its 58 mm radius, a regime (ploughing with the side wall of a buried disc) the catalogue covers
+only in part (the side face's shear, `side_face_shear`, gives part of its drawbar pull).
 A third pass repeats the second with the Hegedus strip law for the side wall instead of the
 passive segment the set is made for: the evidence for that choice. Two more repeat the first two
 with the slip-angle sinkage term of earlier versions (`slip_angle_sinkage = one_minus_cos`, one
