@@ -121,8 +121,8 @@ CATALOGUE = {c.name: c for c in (
     Cause("sinkage_exponent", "pressure–sinkage exponent n", (Param("n", "1", 0.3, 2.6),), "soil"),
     Cause("slip_sinkage", "slip-dependent sinkage: exponent n + n1 s_t, s_t the total slip (Ding et al. 2011)",
           (Param("n1", "1", -1.5, 3.0),), "soil"),
-    Cause("slip_angle_sinkage", "slip-angle sinkage: exponent n + n_β (1 − cos β), or n_β (1 − w)(1 − cos β)² "
-          "under slip_angle_sinkage = rolling_sliding: a wheel travelling at a slip angle sinks deeper "
+    Cause("slip_angle_sinkage", "slip-angle sinkage: exponent n + n_β (1 − cos β), or n_β (1 − w)(1 − cos β)^p "
+          "under slip_angle_sinkage = rolling_sliding (p: slip_angle_power): a wheel travelling at a slip angle sinks deeper "
           "(empirical, CMU data)", (Param("n_beta", "1", -1.0, 3.0),), "soil"),
     Cause("shear_modulus", "shear deformation moduli kx, ky (or K), as a factor",
           (Param("kshear_scale", "1", 0.02, 50.0, log=True),), "soil"),

@@ -17,7 +17,9 @@ only in part (the side face's shear, `side_face_shear`, gives part of its drawba
 A third pass repeats the second with the Hegedus strip law for the side wall instead of the
 passive segment the set is made for: the evidence for that choice. Two more repeat the first two
 with the slip-angle sinkage term of earlier versions (`slip_angle_sinkage = one_minus_cos`, one
-law for every wheel state) instead of `rolling_sliding`: the evidence for that. Two more repeat the first
+law for every wheel state) instead of `rolling_sliding`: the evidence for that. Two more repeat them
+with the rolling term's power of earlier versions, (1 − w)(1 − cos β)² (`slip_angle_power = 2`), instead
+of the 3 the set is made for: the evidence for that. Two more repeat the first
 two with the smooth wheel pushed straight down (three static tests, 24 sinkages at 5–54 N) as data of
 the fit, so that a pressure–sinkage law those tests contradict cannot buy a lower χ² on the
 driving rows; each also refits the set of its pass without them (`diagnose --start-from`) and keeps
@@ -339,6 +341,11 @@ def main(argv=None) -> int:
     sub_old = run_pass(le75, out, "slip_angle_le_75_one_minus_cos", args.max_causes, old_law, **search)
     ho_full_old = held_out_physical(data, full_old, old_law)
     ho_sub_old = held_out_physical(le75, sub_old, old_law)
+    # the rolling term's power of earlier versions, (1 − w)(1 − cos β)², against the set's 3
+    square = {**OneWheelProblem(data).options, "slip_angle_power": 2}
+    full_sq = run_pass(data, out, "all_slip_angles_power_2", args.max_causes, square, **search)
+    sub_sq = run_pass(le75, out, "slip_angle_le_75_power_2", args.max_causes, square, **search)
+    ho_full_sq, ho_sub_sq = held_out_physical(data, full_sq, square), held_out_physical(le75, sub_sq, square)
     # the smooth wheel pushed straight down as data too: a pressure–sinkage law the static tests
     # contradict can no longer buy a lower χ² on the driving rows
     try:
@@ -370,6 +377,8 @@ def main(argv=None) -> int:
         "slip_angle_le_75_hegedus_strips": _pass_summary(alt, ho_alt),
         "all_one_minus_cos": _pass_summary(full_old, ho_full_old),
         "slip_angle_le_75_one_minus_cos": _pass_summary(sub_old, ho_sub_old),
+        "all_power_2": _pass_summary(full_sq, ho_full_sq),
+        "slip_angle_le_75_power_2": _pass_summary(sub_sq, ho_sub_sq),
         **{k: {**_pass_summary(r, ho), "static_tests": r.get("static_tests")} for k, (r, ho) in statics.items()},
         "by_slip_angle": full["by_slip_angle"],
         "model_family_floor": floor,
@@ -410,6 +419,9 @@ def _markdown(s) -> str:
           line("≤ 75°, Hegedus side-wall strips", s["slip_angle_le_75_hegedus_strips"]),
           line("all, slip-angle term one_minus_cos", s["all_one_minus_cos"]),
           line("≤ 75°, slip-angle term one_minus_cos", s["slip_angle_le_75_one_minus_cos"]),
+          *[line(what, s[key]) for key, what in (("all_power_2", "all, rolling term (1 − cos β)²"),
+                                                 ("slip_angle_le_75_power_2", "≤ 75°, rolling term (1 − cos β)²"))
+            if key in s],
           *[line(what, s[key]) for key, what in (("all_static", "all, static tests as data"),
                                                  ("slip_angle_le_75_static", "≤ 75°, static tests as data"))
             if key in s], "",

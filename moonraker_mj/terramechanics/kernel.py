@@ -157,6 +157,7 @@ class KernelParams(NamedTuple):
     lever: int
     buried: int       # sinkage_limit: 0 rim (h < 0.999 r), 1 buried (h < 1.5 r)
     sas: int          # slip_angle_sinkage: 0 one_minus_cos, 1 rolling_sliding
+    sas_p: float      # its power p of (1 − w)(1 − cos β)^p (option slip_angle_power)
     h_max: float      # largest sinkage solved for [m]
     k_load: float     # the load falls with the sinkage, W − k_load h (a test rig's, :func:`loading.rig_load_law`) [N/m]; 0: constant
     gl_x: np.ndarray  # Gauss–Legendre nodes on [-1, 1]
@@ -178,7 +179,7 @@ def _pressure_law(P, mu, muy, ab):
     """(k, n) of the pressure–sinkage law: with the slip-sinkage submodel n = n0 + n1 s_t
     (Ding et al. 2011, with the total slip s_t of :func:`kinematics.total_slip`), the slip-angle
     sinkage n_β (1 − cos β) (:func:`pressure_sinkage.lateral_travel_share`) or, under the option
-    slip_angle_sinkage = rolling_sliding, n_β (1 − w)(1 − cos β)²
+    slip_angle_sinkage = rolling_sliding, n_β (1 − w)(1 − cos β)^p
     (:func:`pressure_sinkage.rolling_travel_share`), the sliding sinkage n_βs w sin|β|
     (:func:`pressure_sinkage.sliding_travel_share`), the skid sinkage n_w w
     (:func:`pressure_sinkage.skid_share`), w the sliding share, and for Reece
@@ -193,7 +194,7 @@ def _pressure_law(P, mu, muy, ab):
     if P.n_beta_s != 0.0 or P.n_w != 0.0 or (P.n_beta != 0.0 and P.sas == 1):
         w = sliding_share(mu, muy, P.r_e)
         if P.sas == 1:
-            n += P.n_beta * rolling_travel_share(ab, w)
+            n += P.n_beta * rolling_travel_share(ab, w, P.sas_p)
         n += P.n_beta_s * sliding_travel_share(ab, w) + P.n_w * skid_share(w)
     n = max(n, 0.05)
     if P.k_num > 0.0:

@@ -169,7 +169,8 @@ class WheelSoilModel:
             side_wall=K.CODES["side_wall"][o["side_wall"]],
             grousers=K.CODES["grousers"][o["grousers"]], lever=K.CODES["grouser_lever"][o["grouser_lever"]],
             buried=K.CODES["sinkage_limit"][o["sinkage_limit"]],
-            sas=K.CODES["slip_angle_sinkage"][o["slip_angle_sinkage"]], h_max=self.h_max_fraction * w.r, k_load=0.0,
+            sas=K.CODES["slip_angle_sinkage"][o["slip_angle_sinkage"]],
+            sas_p=float(o["slip_angle_power"]), h_max=self.h_max_fraction * w.r, k_load=0.0,
             gl_x=np.ascontiguousarray(x), gl_w=np.ascontiguousarray(wt),
         )
 

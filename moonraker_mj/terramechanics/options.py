@@ -52,13 +52,16 @@ OPTIONS: dict[str, dict[str, str]] = {
     },
     "slip_angle_sinkage": {
         "one_minus_cos": "exponent + n_β (1 − cos β), every wheel state alike",
-        "rolling_sliding": "exponent + n_β (1 − w)(1 − cos β)², fading as the wheel slides (w = 1 − rω/|v|)",
+        "rolling_sliding": "exponent + n_β (1 − w)(1 − cos β)^p (p: slip_angle_power, default 2), fading as the "
+                           "wheel slides (w = 1 − rω/|v|)",
     },
 }
 
 # numeric options: name -> (default, lo, hi, description)
 NUMERIC_OPTIONS: dict[str, tuple[float, float, float, str]] = {
     "nodes": (20, 4, 2000, "Gauss–Legendre nodes per segment [θr, θm], [θm, θf]"),
+    "slip_angle_power": (2, 1, 6, "the power p of the rolling slip-angle sinkage term (1 − w)(1 − cos β)^p "
+                                  "under slip_angle_sinkage = rolling_sliding"),
 }
 
 PRESETS: dict[str, dict] = {
@@ -75,6 +78,7 @@ PRESETS: dict[str, dict] = {
         "sinkage_limit": "rim",
         "slip_angle_sinkage": "one_minus_cos",
         "nodes": 20,
+        "slip_angle_power": 2,
     },
     # The thesis's own modelling choices, with its errors corrected (signs, ρ → γ, Fy in eq 29).
     "thesis": {
@@ -89,6 +93,7 @@ PRESETS: dict[str, dict] = {
         "sinkage_limit": "rim",
         "slip_angle_sinkage": "one_minus_cos",
         "nodes": 20,
+        "slip_angle_power": 2,
     },
     # Ishigami's 2012 Terradyn variant: isotropic shear and κ(s).
     "terradyn2012": {
@@ -103,6 +108,7 @@ PRESETS: dict[str, dict] = {
         "sinkage_limit": "rim",
         "slip_angle_sinkage": "one_minus_cos",
         "nodes": 20,
+        "slip_angle_power": 2,
     },
 }
 PRESETS["bekker"] = {**PRESETS["b0"], "pressure": "bekker"}

@@ -110,18 +110,20 @@ def lateral_travel_share(beta):
     return 1.0 - np.cos(beta)
 
 
-def rolling_travel_share(beta, w):
-    r"""Slip-angle sinkage of the wheel whose rim turns, :math:`(1 - w)(1 - \cos\beta)^2` ∈ [0, 1],
+def rolling_travel_share(beta, w, p=2.0):
+    r"""Slip-angle sinkage of the wheel whose rim turns, :math:`(1 - w)(1 - \cos\beta)^p` ∈ [0, 1],
     w the sliding share (:func:`kinematics.sliding_share`): the term of the exponent under the
     option ``slip_angle_sinkage = rolling_sliding``, :math:`n_{eff} = n + n_1 s_t + n_\beta
-    (1 - w)(1 - \cos\beta)^2 + n_{\beta s} w \sin|\beta|` (deriv.).
+    (1 - w)(1 - \cos\beta)^p + n_{\beta s} w \sin|\beta|` (deriv.), p the option
+    ``slip_angle_power`` (default 2; the CMU sand is made for 3: a steeper growth between 60° and
+    75° predicts the 75° sinkage from the other slip angles, README, real data).
 
     Empirical, from the CMU smooth-wheel data (Pavlov & Johnson): at the measured sinkage the soil
     under a driven wheel (s > 0) is too stiff by a factor that grows slowly up to β = 45° and fast
     beyond (1.0–1.4 at 45°, 2.5–3.6 at 75°), while a locked wheel's grows as sin β (1.4 at 15°, 1.8
     at 75°); 1 − cos β, one law for both, fits neither (README, real data).
     """
-    return (1.0 - w) * (1.0 - np.cos(beta)) ** 2
+    return (1.0 - w) * (1.0 - np.cos(beta)) ** p
 
 
 def sliding_travel_share(beta, w):

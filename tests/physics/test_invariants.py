@@ -516,6 +516,36 @@ def test_strain_softening_lowers_the_shear_far_past_its_peak():
         soil_variant(base, {"shear_residual_ratio": 1.5})
 
 
+def test_slip_angle_power_shapes_only_the_rolling_slip_angle_term():
+    """Option slip_angle_power p: the rolling term n_β (1 − w)(1 − cos β)^p. p = 2 is the default;
+    p = 3 changes nothing at β = 0, nothing without n_β, and at 60° (1 − cos β = 1/2) adds half the
+    exponent p = 2 adds, so the rolling wheel sinks less; an invalid power is refused by name."""
+    from moonraker_mj.terramechanics.options import resolve_options
+    from moonraker_mj.variants import soil_variant
+
+    soil = soil_variant(load_soil("cmu-lab-sand"), {"n_beta": 0.5})
+    opts = {**WheelSoilModel(soil, "cmu-k10-smooth").options}
+    assert opts["slip_angle_power"] == 3  # the CMU sand is made for it
+    two, three = ({**opts, "slip_angle_power": p} for p in (2, 3))
+    m2, m3 = WheelSoilModel(soil, "cmu-k10-smooth", two), WheelSoilModel(soil, "cmu-k10-smooth", three)
+    assert resolve_options()["slip_angle_power"] == 2
+    for s in (0.0, 0.5):
+        assert float(m3.at_load(s, 0.0, 20.0).sinkage_m) == float(m2.at_load(s, 0.0, 20.0).sinkage_m)
+        assert float(m3.at_load(s, math.radians(60.0), 20.0).sinkage_m) < \
+            float(m2.at_load(s, math.radians(60.0), 20.0).sinkage_m)
+    plain = load_soil("cmu-lab-sand")
+    a = WheelSoilModel(plain, "cmu-k10-smooth", two).at_load(0.5, math.radians(60.0), 20.0)
+    b = WheelSoilModel(plain, "cmu-k10-smooth", three).at_load(0.5, math.radians(60.0), 20.0)
+    assert float(a.sinkage_m) == float(b.sinkage_m) and float(a.Fy) == float(b.Fy)
+    # at a given sinkage the smaller exponent gain carries more load
+    h = 0.03
+    free = (0.0, math.radians(60.0))  # free rolling at 60°: w = 1 − cos β = 1/2
+    fz = {p: float(WheelSoilModel(soil, "cmu-k10-smooth", o).at_sinkage(*free, h).Fz) for p, o in ((2, two), (3, three))}
+    assert fz[3] > fz[2]  # a smaller exponent gain: stiffer at h < 1 m
+    with pytest.raises(MoonrakerError, match="slip_angle_power"):
+        resolve_options(slip_angle_power=7)
+
+
 def test_buried_side_wall_force_grows_with_sinkage():
     """Both side-wall laws stay positive and rising when the wheel sinks past its axle."""
     h = np.linspace(0.3, 1.5, 25) * 0.058

@@ -224,6 +224,8 @@ def test_rolling_and_sliding_travel_shares():
     b = np.radians([0.0, 60.0, 90.0])
     assert np.allclose(ps.rolling_travel_share(b, 0.0), [0.0, 0.25, 1.0])
     assert np.allclose(ps.rolling_travel_share(b, 1.0), 0.0)            # a sliding wheel: no rolling term
+    assert np.allclose(ps.rolling_travel_share(b, 0.0, 3.0), [0.0, 0.125, 1.0])  # option slip_angle_power
+    assert np.allclose(ps.rolling_travel_share(b, 0.5, 3.0), [0.0, 0.0625, 0.5])
     assert np.allclose(ps.sliding_travel_share(b, 1.0), [0.0, math.sin(b[1]), 1.0])
     assert np.allclose(ps.sliding_travel_share(b, 0.0), 0.0)
     assert np.allclose(ps.sliding_travel_share(-b, 0.5), ps.sliding_travel_share(b, 0.5))
