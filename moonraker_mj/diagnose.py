@@ -127,7 +127,8 @@ CATALOGUE = {c.name: c for c in (
     Cause("shear_modulus", "shear deformation moduli kx, ky (or K), as a factor",
           (Param("kshear_scale", "1", 0.02, 50.0, log=True),), "soil"),
     Cause("shear_softening", "strain softening: the shear strength falls from its peak to a residual share K_r over "
-          "a shear displacement j_s (a dense sand sheared far past its peak; Wong's hump)",
+          "a shear displacement j_s, as a factor on the Janosi–Hanamoto stress (a dense sand sheared far past its "
+          "peak; Wong's hump; CMU data)",
           (Param("shear_residual_ratio", "1", 0.1, 1.0), Param("shear_softening_length", "m", 1e-3, 0.5, log=True,
                                                                display=1e3, display_unit="mm")), "soil",
           ("one_wheel",)),
@@ -159,7 +160,7 @@ CATALOGUE = {c.name: c for c in (
           "speed (empirical, CMU data)", (Param("side_wall_relief", "1", 0.0, 10.0),), "soil", ("one_wheel",)),
     Cause("side_face_shear", "side-face shear: the wheel's side face that pushes the side wall also carries the "
           "rim's interface strength c + p tanδ, against its sliding in its own plane (the travel plus the spin), as a "
-          "factor: a driven rim's face is pushed forward, a braked one's held back (CMU data)",
+          "factor: a driven rim's face is pushed forward, a freely rolling, braked or locked one's held back (CMU data)",
           (Param("side_face_shear", "1", 0.0, 5.0),), "soil", ("one_wheel",)),
     Cause("rig_load", "test-rig load: the load the soil carries is the rig's, W = W0 − k h, falling with the "
           "sinkage h (a counterweight, spring or cable taking up weight as the wheel sinks), not each row's "

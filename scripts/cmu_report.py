@@ -107,16 +107,18 @@ def _display(name):
 
 def held_out_physical(problem_data, res, options=None):
     """Slip-angle-out held-out errors of the selected causes, per output (refit per fold), and
-    per slip angle the held-out Fx/W, Fy/W and the predicted against the measured mean sinkage."""
-    from moonraker_mj.diagnose import CATALOGUE, cross_validate, fit_causes
+    per slip angle the held-out Fx/W, Fy/W and the predicted against the measured mean sinkage.
+    The fit starts from the diagnosis's own fitted values, so that the errors are those of the
+    extension it wrote (a fit from the base values can end at another optimum)."""
+    from moonraker_mj.diagnose import cross_validate, fit_causes, start_set
 
     problem = OneWheelProblem(problem_data, options)
-    causes = [CATALOGUE[n] for n in res["causes"]]
-    if not causes:
+    if not res["causes"]:
         pred = problem.predict(problem.soil)
         err = problem.errors(pred)
     else:
-        fit = fit_causes(problem, causes, max_nfev=120)
+        causes, start = start_set(res, problem)
+        fit = fit_causes(problem, causes, start=start, max_nfev=120)
         err, _, pred = cross_validate(problem, causes, fit, predictions=True)
     b = np.round(np.degrees(problem.data.beta))
     err["by_slip_angle"] = []
