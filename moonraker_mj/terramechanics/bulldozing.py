@@ -148,9 +148,7 @@ def side_face_shear(N_f, F_s, h, r, c, delta, gamma, N_phi, mu, mu_y, nodes, wei
     Returns (ΔF_x [N], ΔM_y [N m]), soil on wheel, moment about the axle; zero for N_f ≤ 0.
     """
     h = min(max(h, 0.0), 2.0 * r)
-    if not (N_f > 0.0 and h > 0.0):
-        return 0.0, 0.0
-    if not F_s > 0.0:
+    if not (N_f > 0.0 and h > 0.0 and F_s > 0.0):
         return 0.0, 0.0
     scale = N_f / F_s
     tan_d = np.tan(delta)
