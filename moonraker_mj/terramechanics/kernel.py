@@ -214,6 +214,31 @@ def _grouser_terms(P, sig, s_plus, th):
 
 
 @nb.njit(cache=True)
+def _segment_ends(P, thr, thm, thf, mu):
+    """Ends of the quadrature segments over the contact [θr, θf], in increasing order.
+
+    Always split at θm, where σ has its kink. For the isotropic shear of a skidding rim
+    (μ = v_x/ω > r) also at ±θ*, cos θ* = r/μ, inside (θr, θf): there the slip velocity's
+    forward part r − μ cosθ changes sign and the shear stress turns round, a jump of 2τ at
+    β = 0 (a steep turn for small β). A Gauss–Legendre rule across that jump is off by up to a
+    node's weight × 2τ, and the error jumps whenever a parameter moves a node across θ*
+    (0.2–0.3 N, about 1 % of the load, on the CMU wheel at s ≈ 0).
+    """
+    ends = np.empty(5)
+    ends[0] = thr
+    ends[1] = thm
+    k = 2
+    if P.shear != 0 and mu > P.r:
+        ts = math.acos(P.r / mu)
+        for t in (-ts, ts):
+            if thr + 1e-9 < t < thf - 1e-9 and abs(t - thm) > 1e-9:
+                ends[k] = t
+                k += 1
+    ends[k] = thf
+    return np.sort(ends[: k + 1])
+
+
+@nb.njit(cache=True)
 def _evaluate(P, s, ab, mu, muy, h, out, full):
     """All outputs at slip s, |slip angle| ab, rim sinkage h (spec §4 steps 3–7).
 
@@ -268,9 +293,10 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
     gz = 0.0
     gm = 0.0
     nn = P.gl_x.shape[0]
-    for seg in range(2):
-        lo = thr if seg == 0 else thm
-        hi = thm if seg == 0 else thf
+    ends = _segment_ends(P, thr, thm, thf, mu)
+    for seg in range(ends.shape[0] - 1):
+        lo = ends[seg]
+        hi = ends[seg + 1]
         half = 0.5 * (hi - lo)
         mid = 0.5 * (hi + lo)
         for i in range(nn):
