@@ -426,7 +426,7 @@ def cmd_sensitivity(args) -> int:
 
 
 def cmd_diagnose(args) -> int:
-    from .diagnose import MAX_BEAM, MAX_CAUSES_CLI, diagnose
+    from .diagnose import MAX_BEAM, MAX_CAUSES_CLI, diagnose, rough_warning
 
     say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     if args.max_causes is not None:
@@ -467,6 +467,9 @@ def cmd_diagnose(args) -> int:
     if res["fitted"]:
         print("  fitted: " + ", ".join(f"{k} = {v['value']:.5g} ± {v['stderr']:.2g}"
                                        + ("" if v["unit"] == "1" else f" {v['unit']}") for k, v in res["fitted"].items()))
+    rough = rough_warning(res.get("stderr_check"))
+    if rough:
+        print(f"  warning: {rough}")
     for c in res["confounded_with"]:
         sep = c["separate_by"]
         print(f"  not separable from {c['name']} (dBIC {c['delta_bic']:.1f}); separate them by measuring "

@@ -1120,6 +1120,76 @@ def _from_u(p: Param, u):
     return math.exp(u) if p.log else u
 
 
+def _z_space(problem, causes):
+    """The causes' parameters and the fit's coordinates z = (u − lo)/(hi − lo) ∈ [0, 1], u the
+    parameter (its log for a log parameter) and [lo, hi] its range for this problem, so that a
+    finite-difference step is a fixed share of each parameter's range (a cohesion step must be
+    pascals, not micro-pascals). Returns (params, lo, span, z_of(values), values_of(z))."""
+    params = [p for c in causes for p in c.params]
+    loads = getattr(getattr(problem, "data", None), "load", None)  # one-wheel data: what the rig's law scales with
+    load = float(np.median(loads)) if loads is not None else None
+    ranges = [param_range(p, problem.soil, getattr(problem.data, "wheel", None), load) for p in params]
+    lo = np.array([_to_u(p, a if not p.log else max(a, 1e-12)) for p, (a, _) in zip(params, ranges)])
+    span = np.array([_to_u(p, b) for p, (_, b) in zip(params, ranges)]) - lo
+
+    def z_of(values):
+        u = np.array([_to_u(p, max(values[p.name], 1e-12) if p.log else values[p.name]) for p in params])
+        return (u - lo) / span
+
+    def values_of(z):
+        return {p.name: _from_u(p, lo_i + zi * s) for p, zi, lo_i, s in zip(params, z, lo, span)}
+
+    return params, lo, span, z_of, values_of
+
+
+FD_STEP_ONE_WHEEL = 1e-5  # fit_causes's finite-difference step in z for one-wheel data (a share of the range)
+ROUGH_STEP_RATIO = 10.0   # smoothness_check: the second step, × the fit's
+ROUGH_TOLERANCE = 0.25    # ... and the relative disagreement of the two derivatives that flags a parameter
+
+
+def smoothness_check(problem, fit: Fit) -> dict:
+    """Whether the standard errors of a one-wheel fit rest on a smooth model: each parameter's
+    derivative of the residuals, by finite differences with the fit's step and with
+    ROUGH_STEP_RATIO × it (one-sided, away from the upper bound), at the fitted values. Where the
+    two disagree by more than ROUGH_TOLERANCE (relative norm), the model is not smooth there on
+    the scale of the step (a jump, a kink, a bisection's tolerance) and the linearised standard
+    error means little. Returns {"steps": [h, ratio h], "disagreement": {name: d}, "rough": [names]}
+    (steps as shares of each parameter's range)."""
+    h = FD_STEP_ONE_WHEEL
+    steps = [h, ROUGH_STEP_RATIO * h]
+    params, _, _, z_of, values_of = _z_space(problem, fit.causes)
+    if not params:
+        return {"steps": steps, "disagreement": {}, "rough": []}
+
+    def fun(z):
+        soil, run = apply_causes(problem.soil, list(fit.causes), values_of(z))
+        return problem.residuals(problem.predict(soil, run))
+
+    z = z_of(fit.values)
+    f0 = fun(z)
+    dis = {}
+    for i, p in enumerate(params):
+        cols = []
+        for step in steps:
+            step = step if z[i] + step <= 1.0 else -step
+            zi = z.copy()
+            zi[i] += step
+            cols.append((fun(zi) - f0) / step)
+        scale = max(np.linalg.norm(cols[0]), np.linalg.norm(cols[1]))
+        dis[p.name] = float(np.linalg.norm(cols[0] - cols[1]) / scale) if scale > 0.0 else 0.0
+    return {"steps": steps, "disagreement": dis, "rough": [k for k, d in dis.items() if d > ROUGH_TOLERANCE]}
+
+
+def rough_warning(check) -> str:
+    """One sentence on the parameters :func:`smoothness_check` flags ('' when none)."""
+    if not check or not check["rough"]:
+        return ""
+    d = check["disagreement"]
+    return ("the model is not smooth at the fitted " + ", ".join(check["rough"]) + " (finite-difference "
+            "derivatives with steps of " + " and ".join(f"{s:g}" for s in check["steps"]) + " of the range disagree by "
+            + ", ".join(f"{100 * d[k]:.0f} %" for k in check["rough"]) + "): their standard errors mean little")
+
+
 def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8) -> Fit:
     """Bounded least squares of the noise-normalised residuals over the causes' parameters.
 
@@ -1134,25 +1204,13 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
     χ² kept in the fit is always the independent-sample one (the test of the stated noise)."""
     from scipy.optimize import least_squares
 
-    params = [p for c in causes for p in c.params]
+    params, lo, span, z_of, values_of = _z_space(problem, causes)
     x0 = {p.name: base_value(p.name, problem.soil, getattr(problem, "start_values", None)) for p in params}
     if start:
         x0.update({k: v for k, v in start.items() if k in x0})
-    loads = getattr(getattr(problem, "data", None), "load", None)  # one-wheel data: what the rig's law scales with
-    load = float(np.median(loads)) if loads is not None else None
-    ranges = [param_range(p, problem.soil, getattr(problem.data, "wheel", None), load) for p in params]
-    lo = np.array([_to_u(p, a if not p.log else max(a, 1e-12)) for p, (a, _) in zip(params, ranges)])
-    hi = np.array([_to_u(p, b) for p, (_, b) in zip(params, ranges)])
-    span = hi - lo
-    u0 = np.array([_to_u(p, max(x0[p.name], 1e-12) if p.log else x0[p.name]) for p in params])
-    # optimise in z = (u - lo)/(hi - lo) in [0, 1], so finite-difference steps are a fixed share of
-    # each parameter's range (a cohesion step must be pascals, not micro-pascals)
     # (a start on a bound stalls the trust-region steps, which scale with the distance to it)
-    z0 = np.clip((u0 - lo) / span, 0.01, 0.99)
+    z0 = np.clip(z_of(x0), 0.01, 0.99)
     rows = None if mask is None else mask
-
-    def values_of(z):
-        return {p.name: _from_u(p, lo_i + zi * s) for p, zi, lo_i, s in zip(params, z, lo, span)}
 
     def fun(z):
         soil, run = apply_causes(problem.soil, causes, values_of(z))
@@ -1165,7 +1223,7 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
         noise = problem.noise_fit(r) if correlated else None
         m2 = noise["m2ll"] if noise else chi2
         return Fit((), {}, {}, chi2, r.size, 0, m2, m2, [], noise=noise, bic_independent=chi2)
-    h = 2e-3 if problem.kind == "traverse" else 1e-5  # absolute step in z (a share of the range)
+    h = 2e-3 if problem.kind == "traverse" else FD_STEP_ONE_WHEEL  # absolute step in z (a share of the range)
     cache = {}
 
     def fun_cached(z):
@@ -1427,6 +1485,9 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         final.error_after = problem.errors(final_pred)
         if final.cv_error is None:
             _cross_validate_fit(problem, final)
+    # one-wheel data: whether the final set's standard errors rest on a smooth model (cheap there;
+    # a traverse's simulations would cost a fit's worth)
+    stderr_check = smoothness_check(problem, final) if final is not None and problem.kind == "one_wheel" else None
     # verdict
     if final is None and within_noise(base.chi2, base.n):
         cause, verdict = "none", "no discrepancy beyond noise"
@@ -1466,6 +1527,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
                    "excluded": sorted(exclude), "start_from": started},
         "causes": list(final.names) if final is not None else [],
         "fitted": final.display() if final is not None else {},
+        "stderr_check": stderr_check,
         "candidates": [_candidate(f, base) for f in singles],
         "selection_path": [_candidate(f, base) for f in selected],
         "confounded_with": confounded,
@@ -2209,6 +2271,9 @@ def write_report(problem, result, base_pred, after, report_dir, held_out=None) -
             f"{1e3 * g['held_out_sinkage_rmse_after_m']:.2f} mm." if "held_out_sinkage_rmse_before_m" in g else "")
     md += ["", f"Gain: error {g['error_before']:.4f} → {g['error_after']:.4f}; held out ({g['held_out_by']}) "
            f"{g['held_out_error_before']:.4f} → {g['held_out_error_after']:.4f}.{sink}", ""]
+    rough = rough_warning(result.get("stderr_check"))
+    if rough:
+        md += [f"**Standard errors:** {rough}", ""]
     md += _where_markdown(result)
     st = result.get("static_tests")
     if st:

@@ -274,6 +274,39 @@ def test_a_parameter_the_data_cannot_set_has_no_finite_standard_error(tmp_path):
     assert 0 < alone.stderr["delta"] < math.inf
 
 
+class StairProblem(LinearProblem):
+    """A LinearProblem whose output also steps by ``jump`` G3 at every ``tread`` pascals of
+    cohesion: a model that is not smooth in c on the scale of the fit's finite differences."""
+
+    def __init__(self, directions, target, tread, jump):
+        super().__init__(directions, target)
+        self.tread, self.jump = tread, jump
+
+    def predict(self, soil, run=None):
+        y = super().predict(soil, run)["y"]
+        return {"y": y + self.jump * np.floor(soil.values.c / self.tread) * G3}
+
+
+def test_a_standard_error_on_a_model_that_is_not_smooth_is_flagged():
+    """The fit's step in c is 10⁻⁵ of its 20 kPa range, 0.2 Pa; at c = 1000.3 Pa on 1 Pa treads it
+    crosses no tread, ten times it crosses two: the derivatives disagree and c is flagged, φ (smooth)
+    is not; without the stairs nothing is."""
+    from moonraker_mj.diagnose import Fit, rough_warning, smoothness_check
+
+    causes = (CATALOGUE["cohesion"], CATALOGUE["friction_angle"])
+    directions = {"c": (100.0, G1), "phi": (0.01, G2)}
+    soil = load_soil("toyoura")
+    fit = Fit(causes, {"c": 1000.3, "phi": soil.values.phi + 0.02}, {"c": 1.0, "phi": 1e-3}, 0.0, 60, 2, 0.0, 0.0, [])
+    stairs = smoothness_check(StairProblem(directions, G1 + G2, tread=1.0, jump=1e-2), fit)
+    assert stairs["rough"] == ["c"] and stairs["disagreement"]["phi"] < 1e-3
+    assert stairs["steps"] == [1e-5, 1e-4]
+    text = rough_warning(stairs)
+    assert "fitted c " in text and "standard errors mean little" in text
+    smooth = smoothness_check(LinearProblem(directions, G1 + G2), fit)
+    assert smooth["rough"] == [] and max(smooth["disagreement"].values()) < 1e-3
+    assert rough_warning(smooth) == "" and rough_warning(None) == ""
+
+
 def test_a_report_with_an_undetermined_parameter_is_strict_json(tmp_path):
     """At β = 0 alone the slip-angle and side-wall causes move nothing (infinite standard
     errors): the report's diagnosis.json must still be strict JSON, with null for them."""
@@ -288,6 +321,7 @@ def test_a_report_with_an_undetermined_parameter_is_strict_json(tmp_path):
     side = {c["name"]: c for c in data["candidates"]}["side_wall_relief"]
     assert side["stderr"]["side_wall_relief"] is None
     assert res["candidates"][0]["stderr"] == data["candidates"][0]["stderr"]  # the finite ones as they were
+    assert data["stderr_check"]["rough"] == [] and set(data["stderr_check"]["disagreement"]) == set(data["fitted"])
 
 
 def test_the_interpolation_reference_is_exact_where_the_data_are_lines_in_the_slip_angle(tmp_path):
