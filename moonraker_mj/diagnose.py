@@ -1124,7 +1124,7 @@ def _z_space(problem, causes):
     """The causes' parameters and the fit's coordinates z = (u − lo)/(hi − lo) ∈ [0, 1], u the
     parameter (its log for a log parameter) and [lo, hi] its range for this problem, so that a
     finite-difference step is a fixed share of each parameter's range (a cohesion step must be
-    pascals, not micro-pascals). Returns (params, lo, span, z_of(values), values_of(z))."""
+    pascals, not micro-pascals). Returns (params, span, z_of(values), values_of(z))."""
     params = [p for c in causes for p in c.params]
     loads = getattr(getattr(problem, "data", None), "load", None)  # one-wheel data: what the rig's law scales with
     load = float(np.median(loads)) if loads is not None else None
@@ -1139,7 +1139,7 @@ def _z_space(problem, causes):
     def values_of(z):
         return {p.name: _from_u(p, lo_i + zi * s) for p, zi, lo_i, s in zip(params, z, lo, span)}
 
-    return params, lo, span, z_of, values_of
+    return params, span, z_of, values_of
 
 
 FD_STEP_ONE_WHEEL = 1e-5  # fit_causes's finite-difference step in z for one-wheel data (a share of the range)
@@ -1157,7 +1157,7 @@ def smoothness_check(problem, fit: Fit) -> dict:
     (steps as shares of each parameter's range)."""
     h = FD_STEP_ONE_WHEEL
     steps = [h, ROUGH_STEP_RATIO * h]
-    params, _, _, z_of, values_of = _z_space(problem, fit.causes)
+    params, _, z_of, values_of = _z_space(problem, fit.causes)
     if not params:
         return {"steps": steps, "disagreement": {}, "rough": []}
 
@@ -1204,7 +1204,7 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
     χ² kept in the fit is always the independent-sample one (the test of the stated noise)."""
     from scipy.optimize import least_squares
 
-    params, lo, span, z_of, values_of = _z_space(problem, causes)
+    params, span, z_of, values_of = _z_space(problem, causes)
     x0 = {p.name: base_value(p.name, problem.soil, getattr(problem, "start_values", None)) for p in params}
     if start:
         x0.update({k: v for k, v in start.items() if k in x0})
