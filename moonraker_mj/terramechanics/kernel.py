@@ -214,28 +214,52 @@ def _grouser_terms(P, sig, s_plus, th):
 
 
 @nb.njit(cache=True)
-def _segment_ends(P, thr, thm, thf, mu):
-    """Ends of the quadrature segments over the contact [θr, θf], in increasing order.
+def _jx_root(P, thf, mu, a, b, rising):
+    """The zero of j_x(θ) = r(θf − θ) − μ(sinθf − sinθ) in (a, b), where j_x is monotone
+    (rising or falling in θ), by bisection; NaN where it has none there."""
+    ga = longitudinal_shear_displacement(a, thf, P.r, mu)
+    gb = longitudinal_shear_displacement(b, thf, P.r, mu)
+    if not (b > a and ((ga < 0.0 < gb) if rising else (gb < 0.0 < ga))):
+        return math.nan
+    for _ in range(44):  # (b − a) < π: to 2⁻⁴⁴ π, 2 × 10⁻¹³ rad
+        m = 0.5 * (a + b)
+        if (longitudinal_shear_displacement(m, thf, P.r, mu) < 0.0) == rising:
+            a = m
+        else:
+            b = m
+    return 0.5 * (a + b)
 
-    Always split at θm, where σ has its kink. For the isotropic shear of a skidding rim
-    (μ = v_x/ω > r) also at ±θ*, cos θ* = r/μ, inside (θr, θf): there the slip velocity's
-    forward part r − μ cosθ changes sign and the shear stress turns round, a jump of 2τ at
-    β = 0 (a steep turn for small β). A Gauss–Legendre rule across that jump is off by up to a
-    node's weight × 2τ, and the error jumps whenever a parameter moves a node across θ*
-    (0.2–0.3 N, about 1 % of the load, on the CMU wheel at s ≈ 0).
+
+@nb.njit(cache=True)
+def _breakpoints(P, thr, thf, mu):
+    """Angles inside (θr, θf), besides θm, where the integrand turns sharply (NaN where absent);
+    the quadrature is split at each.
+
+    A skidding rim (μ = v_x/ω > r) has a slip velocity r − μ cosθ = −ω⁻¹ dj_x/dθ that changes
+    sign at ±θ*, cos θ* = r/μ. The isotropic shear's direction follows it and turns round there
+    (a jump of 2τ at β = 0, a steep turn at small β). j_x itself, monotone between ±θ* and
+    beyond them, can cross zero inside a deep contact, once in (−θ*, θ*) and once below −θ*:
+    there the anisotropic τ_x changes sign over a length k_x/μ-scaled by the slip (for a locked
+    wheel sunk past its axle, at θ = π − θf, a jump of 2τ) and the isotropic |j| has a V. The
+    Hegedus strips of a wheel sunk past its axle stop at ±π/2. A Gauss–Legendre rule across such
+    a point is off by up to a node's weight × the jump, and its error jumps whenever a parameter
+    moves a node across it (0.2–0.3 N, about 1 % of the load, at θ* on the CMU wheel near free
+    rolling).
     """
-    ends = np.empty(5)
-    ends[0] = thr
-    ends[1] = thm
-    k = 2
-    if P.shear != 0 and mu > P.r:
+    nan = math.nan
+    ts_lo, ts_hi, r_a, r_b = nan, nan, nan, nan
+    if mu > P.r:
         ts = math.acos(P.r / mu)
-        for t in (-ts, ts):
-            if thr + 1e-9 < t < thf - 1e-9 and abs(t - thm) > 1e-9:
-                ends[k] = t
-                k += 1
-    ends[k] = thf
-    return np.sort(ends[: k + 1])
+        if P.shear != 0:
+            ts_lo, ts_hi = -ts, ts
+        if thf > ts:  # j_x > 0 on (θ*, θf): falls below 0 toward −θ*?
+            r_a = _jx_root(P, thf, mu, max(-ts, thr), ts, True)
+        if thr < -ts:  # and back above 0 toward θr?
+            r_b = _jx_root(P, thf, mu, thr, -ts, False)
+    strips = P.buried != 0 and P.side_wall == 0 and P.bulldozing != 3
+    h_lo = -0.5 * math.pi if strips else nan
+    h_hi = 0.5 * math.pi if strips else nan
+    return (ts_lo, ts_hi, r_a, r_b, h_lo, h_hi)
 
 
 @nb.njit(cache=True)
@@ -268,7 +292,7 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
     if thf - thr < 1e-9:
         out[I_STATUS] = NO_CONTACT
         return
-    # step 4: shear moduli, stresses on Gauss–Legendre nodes split at θm
+    # step 4: shear moduli, stresses on Gauss–Legendre nodes of the contact's segments
     kp, npw = _pressure_law(P, mu, muy, ab)
     if P.shear == 0:
         kx = ishigami_shear_modulus(ab, P.kx0, P.kx1, P.kx2, P.beta_clip)
@@ -293,10 +317,18 @@ def _evaluate(P, s, ab, mu, muy, h, out, full):
     gz = 0.0
     gm = 0.0
     nn = P.gl_x.shape[0]
-    ends = _segment_ends(P, thr, thm, thf, mu)
-    for seg in range(ends.shape[0] - 1):
-        lo = ends[seg]
-        hi = ends[seg + 1]
+    # segments: [θr, θf] split at θm, where σ has its kink, and at the breakpoints inside it
+    # (each next end the least of them above the last; no array, _evaluate is the inner loop)
+    cuts = _breakpoints(P, thr, thf, mu)
+    hi = thr
+    while hi < thf:
+        lo = hi
+        hi = thf
+        if lo + 1e-12 < thm < hi:
+            hi = thm
+        for t in cuts:
+            if lo + 1e-12 < t < hi - 1e-12:
+                hi = t
         half = 0.5 * (hi - lo)
         mid = 0.5 * (hi + lo)
         for i in range(nn):

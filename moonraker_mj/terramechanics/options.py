@@ -59,7 +59,8 @@ OPTIONS: dict[str, dict[str, str]] = {
 
 # numeric options: name -> (default, lo, hi, description)
 NUMERIC_OPTIONS: dict[str, tuple[float, float, float, str]] = {
-    "nodes": (20, 4, 2000, "Gauss–Legendre nodes per segment [θr, θm], [θm, θf]"),
+    "nodes": (20, 4, 2000, "Gauss–Legendre nodes per segment of the contact (split at θm and where the "
+                            "shear turns sharply)"),
     "slip_angle_power": (2, 1, 6, "the power p of the rolling slip-angle sinkage term (1 − w)(1 − cos β)^p "
                                   "under slip_angle_sinkage = rolling_sliding"),
 }

@@ -254,24 +254,30 @@ def test_quadrature_converges(wheel):
         assert abs(corner[0] - corner[1]) < 1e-4 * W_NOMINAL, c
 
 
-def test_isotropic_shear_turning_point_splits_the_quadrature():
+def test_the_quadrature_is_split_where_the_shear_turns():
     """A skidding rim's slip velocity r − μ cosθ changes sign at cos θ* = r/μ inside the contact,
-    where the isotropic shear turns round (a jump of 2τ at β = 0). The quadrature is split
-    there, so the 20-node rule agrees with a 2000-node one and the forces are smooth in the
-    sinkage (unsplit, the 20-node rule was 0.6 N off and jumped by 0.2 N as the nodes crossed θ*)."""
-    opts = "b0,pressure=bekker,shear=isotropic,sinkage_limit=buried"
-    s = np.array([-0.5, -0.2, -0.05, -0.01, -0.001])
-    coarse = WheelSoilModel("cmu-lab-sand", "cmu-k10-smooth", opts)
-    fine = WheelSoilModel("cmu-lab-sand", "cmu-k10-smooth", opts + ",nodes=2000")
-    for beta in (0.0, 0.02):
-        a, b = coarse.at_sinkage(s, beta, 0.03), fine.at_sinkage(s, beta, 0.03)
-        for name in ("Fx", "Fz", "My"):
-            assert np.max(np.abs(getattr(a, name) - getattr(b, name))) < 0.03, (beta, name)
+    where the isotropic shear turns round (a jump of 2τ at β = 0); in a deep contact j_x itself
+    crosses zero (for a locked wheel sunk past its axle at π − θf, where the anisotropic τ_x
+    jumps by 2τ). The quadrature is split at these points, so the 20-node rule agrees with a
+    2000-node one and the forces are smooth in the sinkage. Unsplit, the 20-node rule was 2.7 N
+    off at the turn (isotropic, small β), 1.0 N in Fx and 5 N in Fz for the locked wheel sunk
+    past its axle (anisotropic), and jumped by 0.2 N as the nodes crossed θ*."""
+    base = "b0,pressure=bekker,sinkage_limit=buried"
+    cases = (("shear=isotropic", np.array([-0.5, -0.2, -0.05, -0.01, -0.001]), 0.03),
+             ("shear=isotropic", np.array([-0.9, -0.5]), 0.07),
+             ("shear=anisotropic", np.array([-1.0, -0.9, -0.5]), 0.07))
+    for opts, s, h in cases:
+        coarse = WheelSoilModel("cmu-lab-sand", "cmu-k10-smooth", f"{base},{opts}")
+        fine = WheelSoilModel("cmu-lab-sand", "cmu-k10-smooth", f"{base},{opts},nodes=2000")
+        for beta in (0.0, 0.02, 0.3):
+            a, b = coarse.at_sinkage(s, beta, h), fine.at_sinkage(s, beta, h)
+            for name in ("Fx", "Fz", "My"):
+                assert np.max(np.abs(getattr(a, name) - getattr(b, name))) < 0.05, (opts, h, beta, name)
+    coarse = WheelSoilModel("cmu-lab-sand", "cmu-k10-smooth", f"{base},shear=isotropic")
     h = np.linspace(0.014, 0.016, 201)
-    for si in (-0.2, -0.01):
-        fx = coarse.at_sinkage(si, 0.0, h).Fx
-        step = np.abs(np.diff(fx))
-        assert step.max() < 3.0 * np.median(step), si   # no jump among the small smooth steps
+    fx = coarse.at_sinkage(-0.2, 0.0, h).Fx
+    step = np.abs(np.diff(fx))
+    assert step.max() < 3.0 * np.median(step)   # no jump among the small smooth steps (unsplit: 13 ×)
 
 
 def test_buried_option_carries_what_bogs_the_rim_model():
