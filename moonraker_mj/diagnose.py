@@ -1153,8 +1153,9 @@ def smoothness_check(problem, fit: Fit) -> dict:
     ROUGH_STEP_RATIO × it (one-sided, away from the upper bound), at the fitted values. Where the
     two disagree by more than ROUGH_TOLERANCE (relative norm), the model is not smooth there on
     the scale of the step (a jump, a kink, a bisection's tolerance) and the linearised standard
-    error means little. Returns {"steps": [h, ratio h], "disagreement": {name: d}, "rough": [names]}
-    (steps as shares of each parameter's range)."""
+    error means little; so it does where a derivative is not finite (d = ∞). Returns
+    {"steps": [h, ratio h], "disagreement": {name: d}, "rough": [names]} (steps as shares of each
+    parameter's range)."""
     h = FD_STEP_ONE_WHEEL
     steps = [h, ROUGH_STEP_RATIO * h]
     params, _, z_of, values_of = _z_space(problem, fit.causes)
@@ -1175,8 +1176,11 @@ def smoothness_check(problem, fit: Fit) -> dict:
             zi = z.copy()
             zi[i] += step
             cols.append((fun(zi) - f0) / step)
-        scale = max(np.linalg.norm(cols[0]), np.linalg.norm(cols[1]))
-        dis[p.name] = float(np.linalg.norm(cols[0] - cols[1]) / scale) if scale > 0.0 else 0.0
+        diff, scale = np.linalg.norm(cols[0] - cols[1]), max(np.linalg.norm(cols[0]), np.linalg.norm(cols[1]))
+        if not (math.isfinite(diff) and math.isfinite(scale)):
+            dis[p.name] = math.inf  # a non-finite derivative: flagged (null in JSON)
+        else:
+            dis[p.name] = float(diff / scale) if scale > 0.0 else 0.0
     return {"steps": steps, "disagreement": dis, "rough": [k for k, d in dis.items() if d > ROUGH_TOLERANCE]}
 
 
@@ -1187,7 +1191,8 @@ def rough_warning(check) -> str:
     d = check["disagreement"]
     return ("the model is not smooth at the fitted " + ", ".join(check["rough"]) + " (finite-difference "
             "derivatives with steps of " + " and ".join(f"{s:g}" for s in check["steps"]) + " of the range disagree by "
-            + ", ".join(f"{100 * d[k]:.0f} %" for k in check["rough"]) + "): their standard errors mean little")
+            + ", ".join(f"{100 * d[k]:.0f} %" if math.isfinite(d[k]) else "a non-finite value" for k in check["rough"])
+            + "): their standard errors mean little")
 
 
 def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8) -> Fit:

@@ -305,6 +305,11 @@ def test_a_standard_error_on_a_model_that_is_not_smooth_is_flagged():
     smooth = smoothness_check(LinearProblem(directions, G1 + G2), fit)
     assert smooth["rough"] == [] and max(smooth["disagreement"].values()) < 1e-3
     assert rough_warning(smooth) == "" and rough_warning(None) == ""
+    broken = StairProblem(directions, G1 + G2, tread=1.0, jump=0.0)
+    broken.predict = lambda soil, run=None: {"y": np.full(60, np.nan if soil.values.c > 1000.31 else 0.0)}
+    nan = smoothness_check(broken, fit)  # a non-finite derivative is flagged, not taken as smooth
+    assert nan["rough"] == ["c"] and nan["disagreement"]["c"] == math.inf
+    assert "a non-finite value" in rough_warning(nan)
 
 
 def test_a_report_with_an_undetermined_parameter_is_strict_json(tmp_path):
