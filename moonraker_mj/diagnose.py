@@ -81,7 +81,7 @@ def within_noise(chi2, dof) -> bool:
 
 
 MAX_CAUSES = 3
-MAX_CAUSES_CLI = 10  # the most causes `moonraker diagnose --max-causes` and cmu_report.py combine (run time)
+MAX_CAUSES_CLI = 12  # the most causes `moonraker diagnose --max-causes` and cmu_report.py combine (run time)
 MAX_BEAM = 8        # the most cause sets of each size the forward search keeps (`--beam`)
 SWAP_ROUNDS = 3     # the most swaps the refinement after the forward search makes (`--swap`)
 DEG = math.pi / 180.0

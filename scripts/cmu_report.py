@@ -1,7 +1,7 @@
 """Real data: the CMU smooth-wheel slip-ratio × slip-angle data through `moonraker diagnose`.
 
     python scripts/cmu_report.py [--data ../shared/data/cmu-3d-terramechanics] [--out out/cmu_report]
-                                 [--max-causes 10] [--beam 3] [--no-swap] [--exclude wheel_radius]
+                                 [--max-causes 12] [--beam 3] [--no-swap] [--exclude wheel_radius]
 
 What the base model (the authors' soil values, `cmu-lab-sand`) gets wrong, which causes the
 catalogue finds, the fitted extension, and the gain with slip-angle-out cross-validation,
