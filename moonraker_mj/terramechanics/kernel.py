@@ -239,8 +239,8 @@ def _breakpoints(P, thr, thf, mu):
     sign at ±θ*, cos θ* = r/μ. The isotropic shear's direction follows it and turns round there
     (a jump of 2τ at β = 0, a steep turn at small β). j_x itself, monotone between ±θ* and
     beyond them, can cross zero inside a deep contact, once in (−θ*, θ*) and once below −θ*:
-    there the anisotropic τ_x changes sign over a length k_x/μ-scaled by the slip (for a locked
-    wheel sunk past its axle, at θ = π − θf, a jump of 2τ) and the isotropic |j| has a V. The
+    there the anisotropic τ_x changes sign steeply (for a locked wheel sunk past its axle, at
+    θ = π − θf, it jumps by 2τ) and the isotropic |j| has a V. The
     Hegedus strips of a wheel sunk past its axle stop at ±π/2. A Gauss–Legendre rule across such
     a point is off by up to a node's weight × the jump, and its error jumps whenever a parameter
     moves a node across it (0.2–0.3 N, about 1 % of the load, at θ* on the CMU wheel near free

@@ -115,7 +115,9 @@ def test_untraversable_slope_is_reported_not_solved():
 def test_a_negative_slope_is_the_mirror_image():
     pos, neg = (solve_attitude(a, BASE, distance=D, tol_deg=TOL) for a in (10, -10))
     assert neg.gamma0_deg == pytest.approx(-pos.gamma0_deg, abs=1e-6) and neg.iterations == pos.iterations
-    assert [v for _, v in neg.history] == pytest.approx([v for _, v in pos.history])  # down-slope positive
+    # down-slope positive; equal to a nanometre (the side slips near γ0 are 10⁻⁸ m, where the
+    # two mirrored runs' round-off, 10⁻¹² m, exceeds approx's default relative tolerance)
+    assert [v for _, v in neg.history] == pytest.approx([v for _, v in pos.history], rel=1e-6, abs=1e-9)
 
 
 def test_a_slope_where_heading_zero_slides_away_is_solved_nose_up():
