@@ -1142,6 +1142,14 @@ def _z_space(problem, causes):
     return params, span, z_of, values_of
 
 
+def _fd_column(fun, z, f0, i, h):
+    """d fun / d z_i by a one-sided difference of step h, taken away from the upper bound z = 1."""
+    step = h if z[i] + h <= 1.0 else -h
+    zi = z.copy()
+    zi[i] += step
+    return (fun(zi) - f0) / step
+
+
 FD_STEP_ONE_WHEEL = 1e-5  # fit_causes's finite-difference step in z for one-wheel data (a share of the range)
 ROUGH_STEP_RATIO = 10.0   # smoothness_check: the second step, × the fit's
 ROUGH_TOLERANCE = 0.25    # ... and the relative disagreement of the two derivatives that flags a parameter
@@ -1170,12 +1178,7 @@ def smoothness_check(problem, fit: Fit) -> dict:
     f0 = fun(z)
     dis = {}
     for i, p in enumerate(params):
-        cols = []
-        for step in steps:
-            step = step if z[i] + step <= 1.0 else -step
-            zi = z.copy()
-            zi[i] += step
-            cols.append((fun(zi) - f0) / step)
+        cols = [_fd_column(fun, z, f0, i, step) for step in steps]
         diff, scale = np.linalg.norm(cols[0] - cols[1]), max(np.linalg.norm(cols[0]), np.linalg.norm(cols[1]))
         if not (math.isfinite(diff) and math.isfinite(scale)):
             dis[p.name] = math.inf  # a non-finite derivative: flagged (null in JSON)
@@ -1242,10 +1245,7 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
         f0 = fun_cached(z)
         J = np.empty((f0.size, z.size))
         for i in range(z.size):
-            step = h if z[i] + h <= 1.0 else -h  # one-sided, away from the upper bound
-            zi = z.copy()
-            zi[i] += step
-            J[:, i] = (fun(zi) - f0) / step
+            J[:, i] = _fd_column(fun, z, f0, i, h)
         return J
 
     sol = least_squares(fun_cached, z0, jac=jac, bounds=(np.zeros(len(params)), np.ones(len(params))),
