@@ -216,23 +216,26 @@ def test_the_model_family_floor_of_data_the_model_made_is_the_noise(tmp_path):
 
 
 def test_diagnose_with_the_floor_reports_it(tmp_path, capsys):
-    """`moonraker diagnose --floor`: the floor per slip angle in the result JSON, the report and
-    the printed summary (one run); refused for a traverse."""
+    """`moonraker diagnose --floor`: the floor per held-out group in the result JSON, the report
+    and the printed summary (one run); refused for a traverse. With two slip angles the folds are
+    the three loads."""
     import json
 
     from moonraker_mj.cli import main
     from moonraker_mj.synth import synth_one_wheel, synth_traverse
 
-    path = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=4)
+    # two slip angles and one cause: the wiring is what is tested here (the floor itself above)
+    path = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=4, slip_angles_deg=(0.0, 16.0))
     rep = tmp_path / "rep"
-    assert main(["diagnose", str(path), "--floor", "--no-write", "--quiet", "--report", str(rep)]) == 0
-    assert "floor (each slip angle fitted alone" in capsys.readouterr().out
+    assert main(["diagnose", str(path), "--floor", "--max-causes", "1", "--no-write", "--quiet",
+                 "--report", str(rep)]) == 0
+    assert "floor (each load fitted alone" in capsys.readouterr().out
     assert "## The model family's floor" in (rep / "report.md").read_text()
     res = json.loads(next(rep.glob("*.json")).read_text())
     fl = res["model_family_floor"]
-    assert fl["held_out_by"] == "slip angle" and len(fl["groups"]) == 4 and "predictions" not in fl
+    assert fl["held_out_by"] == "load" and len(fl["groups"]) == 3 and "predictions" not in fl
     assert fl["pooled"]["Fx_rmse_over_load"] < 0.03
-    assert res["search"] == {"beam": 1, "max_causes": 3, "swap": False, "swaps": [], "excluded": [], "start_from": None}
+    assert res["search"] == {"beam": 1, "max_causes": 1, "swap": False, "swaps": [], "excluded": [], "start_from": None}
     trav = synth_traverse(tmp_path / "t", effect="none", seed=1, runs=((10.0, 0.0, 0.03),), duration=2.0)
     assert main(["diagnose", str(trav), "--floor", "--no-write", "--quiet"]) == 2
     assert "for one-wheel data" in capsys.readouterr().err
