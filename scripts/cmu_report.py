@@ -2,6 +2,7 @@
 
     python scripts/cmu_report.py [--data ../shared/data/cmu-3d-terramechanics] [--out out/cmu_report]
                                  [--max-causes 12] [--beam 3] [--no-swap] [--exclude wheel_radius]
+                                 [--jobs 2]
 
 What the base model (the authors' soil values, `cmu-lab-sand`) gets wrong, which causes the
 catalogue finds, the fitted extension, and the gain with slip-angle-out cross-validation,
@@ -26,7 +27,10 @@ driving rows; each also refits the set of its pass without them (`diagnose --sta
 it where its BIC is lower than the search's own set. Last, the force split of the
 ≤ 75° extension over every slip angle: the shear and side-wall factors each row needs at its
 measured sinkage (force_split.json, force_split.png), and the model family's floor: each slip angle
-fitted alone with every soil cause free, the best these laws can do in sample. Writes report.md, diagnosis JSON and
+fitted alone with every soil cause free, the best these laws can do in sample. The passes over every
+slip angle and those up to 75° are two chains that run side by side in two processes (`--jobs 2`,
+the default on two cores or more; progress lines marked [all] and [le75]; `--jobs 1` one after the
+other, with the same results). Writes report.md, diagnosis JSON and
 plots; prints one JSON summary. The data: github.com/robomechanics/3d-terramechanics (MIT,
 Catherine Pavlov and Aaron M. Johnson), never copied into this repository.
 """
@@ -35,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -53,11 +58,17 @@ DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "cmu-3d
 EXCLUDED = ("wheel_radius",)
 
 
+_PREFIX = ""  # a chain's label in front of its progress lines when the chains run side by side
+
+
 def _say(m):
-    print(m, file=sys.stderr, flush=True)
+    print(f"{_PREFIX}{m}", file=sys.stderr, flush=True)
 
 
 def _subset(d, keep):
+    """The rows up to 75° (``keep`` None) or those of ``keep``, named as the ≤ 75° passes are."""
+    if keep is None:
+        keep = np.degrees(d.beta) <= 75.5
     return d.subset(keep, name=d.name + "_beta_le_75")
 
 
@@ -238,7 +249,7 @@ def interpolation_summary(data) -> dict:
     from moonraker_mj.diagnose import INTERPOLATION_METHODS, interpolation_reference
 
     out = {}
-    for key, d in (("all", data), ("slip_angle_le_75", _subset(data, np.degrees(data.beta) <= 75.5))):
+    for key, d in (("all", data), ("slip_angle_le_75", _subset(data, None))):
         out[key] = {}
         for method in INTERPOLATION_METHODS:
             ref = interpolation_reference(d, d.groups["cmd_Vry_mm_s"], method)
@@ -301,6 +312,92 @@ def _pass_summary(res, held_out) -> dict:
             "extended_set": res["extended_set"], "where": res["where"]}
 
 
+def _static_data(data_dir):
+    """The driving data with the smooth wheel pushed straight down as data too, or None."""
+    try:
+        return read_cmu_single_wheel(data_dir, static=True)
+    except MoonrakerError as exc:
+        _say(f"static tests as data: skipped ({exc})")
+        return None
+
+
+def _chain_all(data_dir, out, search, max_causes, prefix=""):
+    """The passes over every slip angle, in order (the static pass starts from the first)."""
+    global _PREFIX
+    _PREFIX = prefix
+    out = Path(out)
+    data = read_cmu_single_wheel(data_dir)
+    r = {"full": run_pass(data, out, "all_slip_angles", max_causes, **search)}
+    r["ho_full"] = held_out_physical(data, r["full"])
+    # the slip-angle term of earlier versions, one law for every wheel state, for comparison
+    old_law = {**OneWheelProblem(data).options, "slip_angle_sinkage": "one_minus_cos"}
+    r["full_old"] = run_pass(data, out, "all_slip_angles_one_minus_cos", max_causes, old_law, **search)
+    r["ho_full_old"] = held_out_physical(data, r["full_old"], old_law)
+    # the rolling term's power of earlier versions, (1 − w)(1 − cos β)², against the set's 3
+    square = {**OneWheelProblem(data).options, "slip_angle_power": 2}
+    r["full_sq"] = run_pass(data, out, "all_slip_angles_power_2", max_causes, square, **search)
+    r["ho_full_sq"] = held_out_physical(data, r["full_sq"], square)
+    # the smooth wheel pushed straight down as data too: a pressure–sinkage law the static tests
+    # contradict can no longer buy a lower χ² on the driving rows. It starts from the pass without
+    # them too (diagnose --start-from): with the static block the forward search's path can end at
+    # a higher BIC than that set refitted
+    data_st = _static_data(data_dir)
+    if data_st is not None:
+        st = run_pass(data_st, out, "all_slip_angles_static", max_causes,
+                      start_from=r["full"] if r["full"]["causes"] else None, **search)
+        r["all_static"] = (st, held_out_physical(data_st, st))
+    return r
+
+
+def _chain_le75(data_dir, out, search, max_causes, prefix=""):
+    """The passes up to 75°, in order (the static pass starts from the first)."""
+    global _PREFIX
+    _PREFIX = prefix
+    out = Path(out)
+    le75 = _subset(read_cmu_single_wheel(data_dir), None)
+    r = {"sub": run_pass(le75, out, "slip_angle_le_75", max_causes, **search)}
+    # the side-wall law the set is made for (passive_segment) against the strip law
+    strips = {**OneWheelProblem(le75).options, "side_wall": "hegedus_strips"}
+    r["alt"] = run_pass(le75, out, "slip_angle_le_75_hegedus_strips", max_causes, strips, **search)
+    r["ho_sub"], r["ho_alt"] = held_out_physical(le75, r["sub"]), held_out_physical(le75, r["alt"], strips)
+    old_law = {**OneWheelProblem(le75).options, "slip_angle_sinkage": "one_minus_cos"}
+    r["sub_old"] = run_pass(le75, out, "slip_angle_le_75_one_minus_cos", max_causes, old_law, **search)
+    r["ho_sub_old"] = held_out_physical(le75, r["sub_old"], old_law)
+    square = {**OneWheelProblem(le75).options, "slip_angle_power": 2}
+    r["sub_sq"] = run_pass(le75, out, "slip_angle_le_75_power_2", max_causes, square, **search)
+    r["ho_sub_sq"] = held_out_physical(le75, r["sub_sq"], square)
+    data_st = _static_data(data_dir)
+    if data_st is not None:
+        d = _subset(data_st, None)
+        st = run_pass(d, out, "slip_angle_le_75_static", max_causes,
+                      start_from=r["sub"] if r["sub"]["causes"] else None, **search)
+        r["slip_angle_le_75_static"] = (st, held_out_physical(d, st))
+    return r
+
+
+def _worker_init():
+    # the chains' fits evaluate 54–63 rows at a time: one thread per process, the processes in parallel
+    import numba
+
+    numba.set_num_threads(1)
+
+
+def run_chains(data_dir, out, search, max_causes, jobs):
+    """The two chains of passes (every slip angle; up to 75°), one after the other or, with
+    ``jobs`` = 2, side by side in two processes (the same passes in the same order within each
+    chain, so the same results)."""
+    chains = (("all", _chain_all), ("le75", _chain_le75))
+    if jobs == 1:
+        return {name: f(data_dir, out, search, max_causes) for name, f in chains}
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_worker_init) as ex:
+        futures = {name: ex.submit(f, data_dir, str(out), search, max_causes, f"[{name}] ") for name, f in chains}
+        return {name: fut.result() for name, fut in futures.items()}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=str(DEFAULT_DATA))
@@ -313,9 +410,13 @@ def main(argv=None) -> int:
                          "wheel's radius is measured; '' searches the whole catalogue)")
     ap.add_argument("--no-swap", action="store_true",
                     help="skip the swap refinement after each forward search (diagnose --swap)")
+    ap.add_argument("--jobs", type=int, default=2 if (os.cpu_count() or 1) >= 2 else 1,
+                    help="1: the passes one after the other; 2 (the default on two cores or more): the "
+                         "every-slip-angle and the up-to-75° passes side by side, in two processes")
     args = ap.parse_args(argv)
     try:
         check_range("--max-causes", args.max_causes, 1, MAX_CAUSES_CLI)
+        check_range("--jobs", args.jobs, 1, 2)
         check_range("--beam", args.beam, 1, MAX_BEAM)
         from moonraker_mj.diagnose import CATALOGUE
 
@@ -323,47 +424,19 @@ def main(argv=None) -> int:
         for name in excluded:  # now, not after the first pass's minutes
             if name not in CATALOGUE:
                 raise MoonrakerError(f"--exclude: {name!r} is not a cause of the catalogue ({', '.join(CATALOGUE)})")
-        out = check_output_dir(args.out, "--out")
         data = read_cmu_single_wheel(args.data)
+        out = check_output_dir(args.out, "--out")
     except MoonrakerError as exc:
         print(f"cmu_report: error: {exc}", file=sys.stderr)
         return 2
     search = {"beam": args.beam, "swap": not args.no_swap, "exclude": excluded}
-    full = run_pass(data, out, "all_slip_angles", args.max_causes, **search)
-    le75 = _subset(data, np.degrees(data.beta) <= 75.5)
-    sub = run_pass(le75, out, "slip_angle_le_75", args.max_causes, **search)
-    # the side-wall law the set is made for (passive_segment) against the strip law
-    strips = {**OneWheelProblem(data).options, "side_wall": "hegedus_strips"}
-    alt = run_pass(le75, out, "slip_angle_le_75_hegedus_strips", args.max_causes, strips, **search)
-    ho_full, ho_sub = held_out_physical(data, full), held_out_physical(le75, sub)
-    ho_alt = held_out_physical(le75, alt, strips)
-    # the slip-angle term of earlier versions, one law for every wheel state, for comparison
-    old_law = {**OneWheelProblem(data).options, "slip_angle_sinkage": "one_minus_cos"}
-    full_old = run_pass(data, out, "all_slip_angles_one_minus_cos", args.max_causes, old_law, **search)
-    sub_old = run_pass(le75, out, "slip_angle_le_75_one_minus_cos", args.max_causes, old_law, **search)
-    ho_full_old = held_out_physical(data, full_old, old_law)
-    ho_sub_old = held_out_physical(le75, sub_old, old_law)
-    # the rolling term's power of earlier versions, (1 − w)(1 − cos β)², against the set's 3
-    square = {**OneWheelProblem(data).options, "slip_angle_power": 2}
-    full_sq = run_pass(data, out, "all_slip_angles_power_2", args.max_causes, square, **search)
-    sub_sq = run_pass(le75, out, "slip_angle_le_75_power_2", args.max_causes, square, **search)
-    ho_full_sq, ho_sub_sq = held_out_physical(data, full_sq, square), held_out_physical(le75, sub_sq, square)
-    # the smooth wheel pushed straight down as data too: a pressure–sinkage law the static tests
-    # contradict can no longer buy a lower χ² on the driving rows
-    try:
-        data_st = read_cmu_single_wheel(args.data, static=True)
-    except MoonrakerError as exc:
-        _say(f"static tests as data: skipped ({exc})")
-        data_st = None
-    statics = {}
-    if data_st is not None:
-        # each starts from its pass without them too (diagnose --start-from): with the static block
-        # the forward search's path can end at a higher BIC than that set refitted
-        for key, label, d, prev in (("all_static", "all_slip_angles_static", data_st, full),
-                                    ("slip_angle_le_75_static", "slip_angle_le_75_static",
-                                     _subset(data_st, np.degrees(data_st.beta) <= 75.5), sub)):
-            r = run_pass(d, out, label, args.max_causes, start_from=prev if prev["causes"] else None, **search)
-            statics[key] = (r, held_out_physical(d, r))
+    ch = run_chains(args.data, out, search, args.max_causes, args.jobs)
+    a, b = ch["all"], ch["le75"]
+    full, ho_full, full_old, ho_full_old, full_sq, ho_full_sq = (
+        a[k] for k in ("full", "ho_full", "full_old", "ho_full_old", "full_sq", "ho_full_sq"))
+    sub, alt, ho_sub, ho_alt, sub_old, ho_sub_old, sub_sq, ho_sub_sq = (
+        b[k] for k in ("sub", "alt", "ho_sub", "ho_alt", "sub_old", "ho_sub_old", "sub_sq", "ho_sub_sq"))
+    statics = {k: c[k] for c, k in ((a, "all_static"), (b, "slip_angle_le_75_static")) if k in c}
     starts = [r["extended_set"]["soil_path"] for r in (sub, full) if r["extended_set"]]
     floor = floor_summary(data, starts, _say)
     reference = interpolation_summary(data)
