@@ -437,7 +437,7 @@ def cmd_diagnose(args) -> int:
         check_range("--beam", args.beam, 1, MAX_BEAM)
     res = diagnose(args.path, max_causes=args.max_causes or 3, write_set=not args.no_write, set_dir=args.sets_dir,
                    report_dir=args.report, progress=say, workers=args.workers, beam=args.beam or 1,
-                   floor=args.floor, static_tests=args.static_tests, swap=args.swap,
+                   floor=args.floor, static_tests=args.static_tests, swap=args.swap, prune=args.prune,
                    exclude=[n.strip() for n in args.exclude.split(",") if n.strip()] if args.exclude else (),
                    start_from=args.start_from)
     if args.json:
@@ -719,6 +719,9 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--swap", action="store_true",
                     help="after the forward search, swap causes of the final set for others while that lowers "
                          "BIC and not the held-out error (one-wheel data)")
+    dg.add_argument("--prune", action="store_true",
+                    help="last, drop each cause of the final set without which the rest, refitted, is not "
+                         "significantly worse (ΔBIC) or predicts held-out data no worse (one-wheel data)")
     dg.add_argument("--floor", action="store_true",
                     help="also the model family's floor (one-wheel data): each held-out group fitted alone with "
                          "every soil cause free, the best the laws can do; says whether an error target is in reach")

@@ -84,6 +84,7 @@ MAX_CAUSES = 3
 MAX_CAUSES_CLI = 12  # the most causes `moonraker diagnose --max-causes` and cmu_report.py combine (run time)
 MAX_BEAM = 8        # the most cause sets of each size the forward search keeps (`--beam`)
 SWAP_ROUNDS = 3     # the most swaps the refinement after the forward search makes (`--swap`)
+PRUNE_ROUNDS = 4    # the most causes the backward check after the search drops (`--prune`)
 DEG = math.pi / 180.0
 FAR_OFF = 50.0                  # the residual (in σ) of a sample the simulation did not reach
 PREDICTIONS_KEPT = 48           # traverse predictions a problem keeps for reuse (the most recent)
@@ -1365,13 +1366,15 @@ def _held_out_error(problem, held, assembled):
 # --- the procedure ----------------------------------------------------------------------------
 def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_dir=None, report_dir=None,
              progress=None, workers=None, beam=1, floor=False, static_tests=None, swap=False, exclude=(),
-             start_from=None) -> dict:
+             start_from=None, prune=False) -> dict:
     """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result.
     ``static_tests``: a file of the wheel pushed straight down (:func:`measured.load_static_tests`)
     to fit with one-wheel data, in place of the dataset's own ``[static]`` file.
     ``beam``: cause sets of each size the forward search keeps (1: greedy; :func:`_forward_search`).
     ``swap``: then swap causes of the final set for others while that lowers BIC and not the
     held-out error, where the set is still beyond noise (:func:`_swap_refine`; one-wheel data).
+    ``prune``: last, drop each cause of the final set that, dropped, leaves a set not
+    significantly worse (ΔBIC) or no worse held out (:func:`_prune`; one-wheel data).
     ``exclude``: catalogue names left out of the search (causes the data cannot have).
     ``start_from``: a previous diagnosis (its JSON file, or the result itself) whose causes and
     fitted values are refitted to these data from those values, and kept in place of the forward
@@ -1387,7 +1390,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
             or not 1 <= max_causes <= len(CATALOGUE):
         raise MoonrakerError(f"max_causes = {max_causes!r}: the largest number of combined causes must be a whole "
                              f"number in [1, {len(CATALOGUE)}]")
-    for name, v in (("floor", floor), ("swap", swap)):
+    for name, v in (("floor", floor), ("swap", swap), ("prune", prune)):
         if not isinstance(v, bool):
             raise MoonrakerError(f"{name} = {v!r}: must be true or false")
     exclude = () if exclude is None else (exclude,) if isinstance(exclude, str) else tuple(exclude)
@@ -1402,9 +1405,10 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         data = dataclasses.replace(data, static=load_static_tests(static_tests, data.wheel))
     if floor and not isinstance(data, OneWheelDataset):
         raise MoonrakerError(f"{data.name}: the model family's floor (--floor) is for one-wheel data, not traverses")
-    if swap and not isinstance(data, OneWheelDataset):
-        raise MoonrakerError(f"{data.name}: the swap refinement (--swap) is for one-wheel data, not traverses "
-                             "(each of its fits would simulate every run many times)")
+    for name, flag, v in (("swap refinement", "--swap", swap), ("backward check", "--prune", prune)):
+        if v and not isinstance(data, OneWheelDataset):
+            raise MoonrakerError(f"{data.name}: the {name} ({flag}) is for one-wheel data, not traverses "
+                                 "(each of its fits would simulate every run many times)")
     problem = OneWheelProblem(data, options) if isinstance(data, OneWheelDataset) else \
         TraverseProblem(data, options, workers=workers)
     seed = start_set(start_from, problem, exclude, max_causes) if start_from is not None else None
@@ -1483,6 +1487,14 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
             root = next(f for f in singles if f.causes[0].name == sw["in"])
     if swaps:
         selected = selected + [final]
+    pruned = []
+    if prune and final is not None:
+        final, pruned = _prune(problem, final, say)
+    if pruned:
+        selected = selected + [final]
+        # the cause named is the root's; where the check dropped it, the strongest single of the set left
+        if root is not None and root.causes[0] not in final.causes:
+            root = min((f for f in singles if f.causes[0] in final.causes), key=lambda f: f.bic)
     final_pred = None
     if final is not None:
         soil_f, run_f = apply_causes(problem.soil, list(final.causes), final.values)
@@ -1529,7 +1541,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         "residuals_by_bin_after": bins_after, "where": residual_reading(bins_before, bins_after),
         "cause": cause, "verdict": verdict,
         "search": {"beam": int(beam), "max_causes": int(max_causes), "swap": bool(swap), "swaps": swaps,
-                   "excluded": sorted(exclude), "start_from": started},
+                   "prune": bool(prune), "pruned": pruned, "excluded": sorted(exclude), "start_from": started},
         "causes": list(final.names) if final is not None else [],
         "fitted": final.display() if final is not None else {},
         "stderr_check": stderr_check,
@@ -1771,6 +1783,45 @@ def _swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
         say(f"  swap {c_out.name} → {c_in.name}: ΔBIC {cur.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}, "
             f"held out {cur.cv_error:.4f} → {f.cv_error:.4f}")
         made.append({"out": c_out.name, "in": c_in.name, "delta_bic": cur.bic - f.bic, "held_out_error": f.cv_error})
+        cur = f
+    return cur, made
+
+
+def _prune(problem, final, say, rounds=PRUNE_ROUNDS):
+    """Backward check of the final set: each cause dropped in turn, the others refitted from the
+    set's values. A cause stays on the terms the forward search took it on: without it the set is
+    worse by ΔBIC ≥ DELTA_BIC_SIGNIFICANT and predicts held-out data worse (:func:`_helps_held_out`).
+    The search checked each cause only against the set it joined; causes taken after it can carry
+    its part, and then it only adds parameters the data do not set. Of the causes that fail, the
+    one whose removal leaves the lowest held-out error is dropped, and the smaller set is checked
+    again (at most ``rounds`` drops). ``rig_load``, which brings residuals of its own (the
+    readings), is not dropped, so that the sets compared are scored on the same residuals; a single
+    cause is not (the search's significance test is its own). Returns (final fit, the drops:
+    ``out``, ``delta_bic`` (BIC without it − with it), ``held_out_error`` without it and
+    ``held_out_error_before``)."""
+    own = {"rig_load"}
+    cur, made = final, []
+    for _ in range(rounds):
+        if len(cur.causes) < 2:
+            break
+        if cur.cv_error is None:
+            _cross_validate_fit(problem, cur)
+        weak = []
+        for c in cur.causes:
+            if c.name in own:
+                continue
+            start = {k: v for k, v in cur.values.items() if k not in {p.name for p in c.params}}
+            f = fit_causes(problem, [x for x in cur.causes if x is not c], start=start)
+            _cross_validate_fit(problem, f)
+            if f.bic - cur.bic >= DELTA_BIC_SIGNIFICANT and _helps_held_out(cur, f.cv_error, f.cv_chi2):
+                continue  # significant and it helps held out: it stays
+            weak.append((f, c))
+        if not weak:
+            break
+        f, c = min(weak, key=lambda t: (t[0].cv_error, t[0].bic))
+        say(f"  drop {c.name}: ΔBIC {f.bic - cur.bic:+.1f} without it, held out {cur.cv_error:.4f} → {f.cv_error:.4f}")
+        made.append({"out": c.name, "delta_bic": f.bic - cur.bic, "held_out_error": f.cv_error,
+                     "held_out_error_before": cur.cv_error})
         cur = f
     return cur, made
 
@@ -2276,6 +2327,16 @@ def write_report(problem, result, base_pred, after, report_dir, held_out=None) -
             f"{1e3 * g['held_out_sinkage_rmse_after_m']:.2f} mm." if "held_out_sinkage_rmse_before_m" in g else "")
     md += ["", f"Gain: error {g['error_before']:.4f} → {g['error_after']:.4f}; held out ({g['held_out_by']}) "
            f"{g['held_out_error_before']:.4f} → {g['held_out_error_after']:.4f}.{sink}", ""]
+    search = result.get("search", {})
+    steps = [f"swapped `{w['out']}` → `{w['in']}` (ΔBIC {w['delta_bic']:+.1f}, held out {w['held_out_error']:.4f})"
+             for w in search.get("swaps", [])]
+    steps += [f"dropped `{d['out']}` (ΔBIC {d['delta_bic']:+.1f} without it, held out {d['held_out_error_before']:.4f} "
+              f"→ {d['held_out_error']:.4f})" for d in search.get("pruned", [])]
+    if search.get("prune") and not search.get("pruned") and len(result["causes"]) > 1:
+        steps.append("the backward check kept every cause (each, dropped, leaves a significantly worse set that "
+                     "predicts held-out data worse)")
+    if steps:
+        md += ["After the forward search: " + "; ".join(steps) + ".", ""]
     rough = rough_warning(result.get("stderr_check"))
     if rough:
         md += [f"**Standard errors:** {rough}", ""]

@@ -1,8 +1,8 @@
 """Real data: the CMU smooth-wheel slip-ratio × slip-angle data through `moonraker diagnose`.
 
     python scripts/cmu_report.py [--data ../shared/data/cmu-3d-terramechanics] [--out out/cmu_report]
-                                 [--max-causes 12] [--beam 3] [--no-swap] [--exclude wheel_radius]
-                                 [--jobs 2]
+                                 [--max-causes 12] [--beam 3] [--no-swap] [--no-prune]
+                                 [--exclude wheel_radius] [--jobs 2]
 
 What the base model (the authors' soil values, `cmu-lab-sand`) gets wrong, which causes the
 catalogue finds, the fitted extension, and the gain with slip-angle-out cross-validation,
@@ -10,7 +10,9 @@ against the targets of the issue (held-out RMSE of Fx/W and Fy/W within three ti
 between-trial noise, sinkage within 5 mm). The search keeps the three best cause sets of each
 size (`--beam 3`; `moonraker diagnose` is greedy unless given `--beam`), and then swaps causes of
 the final set for others while that lowers BIC and not the held-out error (`diagnose --swap`; skip
-with `--no-swap`). The wheel's radius is measured, so the cause `wheel_radius` is left out
+with `--no-swap`), and last drops each cause the rest of the set has made superfluous: without it
+the set, refitted, is not significantly worse or predicts held-out data no worse (`diagnose
+--prune`; skip with `--no-prune`). The wheel's radius is measured, so the cause `wheel_radius` is left out
 (`--exclude`). A second pass keeps the slip angles up to 75°, where
 the wheel still rolls: at 90° it slides along its axle without rolling, buried 62–75 mm deep on
 its 58 mm radius, a regime (ploughing with the side wall of a buried disc) the catalogue covers
@@ -91,11 +93,13 @@ def by_slip_angle(problem, result):
     return rows
 
 
-def run_pass(data, out, label, max_causes, options=None, beam=3, swap=True, exclude=(), start_from=None):
+def run_pass(data, out, label, max_causes, options=None, beam=3, swap=True, prune=True, exclude=(),
+             start_from=None):
     from moonraker_mj.diagnose import CATALOGUE
 
     res = diagnose(data, options=options, max_causes=max_causes, write_set=True, set_dir=out / "sets", beam=beam,
-                   report_dir=out / label, progress=_say, swap=swap, exclude=exclude, start_from=start_from)
+                   report_dir=out / label, progress=_say, swap=swap, prune=prune, exclude=exclude,
+                   start_from=start_from)
     problem = OneWheelProblem(data, options)
     res["_final_causes"] = [CATALOGUE[n] for n in res["causes"]]
     res["_final_values"] = {k: v["value"] / _display(k) for k, v in res["fitted"].items()}
@@ -309,7 +313,8 @@ def static_summary(data_dir, data, sets) -> dict | None:
 def _pass_summary(res, held_out) -> dict:
     return {"verdict": res["verdict"], "causes": res["causes"], "fitted": res["fitted"],
             "baseline": res["baseline_error"], "held_out": held_out, "gain": res["gain"],
-            "extended_set": res["extended_set"], "where": res["where"]}
+            "extended_set": res["extended_set"], "where": res["where"],
+            "swaps": res["search"]["swaps"], "pruned": res["search"]["pruned"]}
 
 
 def _static_data(data_dir):
@@ -410,6 +415,9 @@ def main(argv=None) -> int:
                          "wheel's radius is measured; '' searches the whole catalogue)")
     ap.add_argument("--no-swap", action="store_true",
                     help="skip the swap refinement after each forward search (diagnose --swap)")
+    ap.add_argument("--no-prune", action="store_true",
+                    help="skip the backward check after it (diagnose --prune): each cause dropped in turn, kept "
+                         "only where the set without it is significantly worse and predicts held-out data worse")
     ap.add_argument("--jobs", type=int, default=2 if (os.cpu_count() or 1) >= 2 else 1,
                     help="1: the passes one after the other; 2 (the default on two cores or more): the "
                          "every-slip-angle and the up-to-75° passes side by side, in two processes")
@@ -429,7 +437,7 @@ def main(argv=None) -> int:
     except MoonrakerError as exc:
         print(f"cmu_report: error: {exc}", file=sys.stderr)
         return 2
-    search = {"beam": args.beam, "swap": not args.no_swap, "exclude": excluded}
+    search = {"beam": args.beam, "swap": not args.no_swap, "prune": not args.no_prune, "exclude": excluded}
     ch = run_chains(args.data, out, search, args.max_causes, args.jobs)
     a, b = ch["all"], ch["le75"]
     full, ho_full, full_old, ho_full_old, full_sq, ho_full_sq = (
@@ -483,7 +491,8 @@ def _markdown(s) -> str:
                 f"{1e3 * d['baseline']['sinkage_rmse_m']:.1f} mm | {ho['Fx_rmse_over_load']:.3f} "
                 f"({ok(ho['Fx_rmse_over_load'], t)}) / {ho['Fy_rmse_over_load']:.3f} ({ok(ho['Fy_rmse_over_load'], t)})"
                 f" / {1e3 * ho['sinkage_rmse_m']:.1f} mm ({ok(ho['sinkage_rmse_m'], 0.005)}) | "
-                f"{', '.join(d['causes']) or 'none'} |")
+                f"{', '.join(d['causes']) or 'none'}"
+                + "".join(f"; dropped {p['out']}" for p in d.get("pruned", [])) + " |")
 
     md = ["# CMU smooth wheel: diagnosis of the base model", "",
           f"{s['rows']} conditions (3-trial means), between-trial noise {s['noise_force_over_load']:.3f} of the load "

@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from moonraker_mj.diagnose import CATALOGUE, _cross_validate_fit, _forward_search, _swap_refine, diagnose, fit_causes
+from moonraker_mj.diagnose import (CATALOGUE, _cross_validate_fit, _forward_search, _prune, _swap_refine, diagnose,
+                                   fit_causes)
 from moonraker_mj.errors import MoonrakerError
 from moonraker_mj.parameters import load_soil
 
@@ -106,6 +107,50 @@ def test_a_swap_takes_out_the_cause_the_greedy_search_committed_to(monkeypatch):
     rig_final, rig_made = _swap_refine(p, CAUSES + [CATALOGUE["rig_load"]], with_rig, said.append)
     assert tried and all("rig_load" in t for t in tried)
     assert "rig_load" in rig_final.names and all(m["out"] != "rig_load" for m in rig_made)
+
+
+def test_the_backward_check_drops_a_cause_the_later_ones_made_superfluous(monkeypatch):
+    """Cohesion moves the output along G1 + G2, the friction angle along G1, the exponent along
+    G3; the truth is G1 + G2 + G3. In the set of all three the friction angle adds nothing once
+    cohesion is there: the check drops it (BIC lower without it, held out no worse) and keeps the
+    other two, each of which, dropped, leaves a far worse set. A single cause, and the rig's load
+    (residuals of its own), are never dropped."""
+    import moonraker_mj.diagnose as D
+
+    p = LinearProblem({"c": (1000.0, G1 + G2), "phi": (0.1, G1), "n": (0.3, G3)}, G1 + G2 + G3)
+    three = fit_causes(p, CAUSES)
+    said = []
+    final, made = _prune(p, three, said.append)
+    assert set(final.names) == {"cohesion", "sinkage_exponent"}
+    assert [m["out"] for m in made] == ["friction_angle"] and made[0]["delta_bic"] < 0
+    assert made[0]["held_out_error"] <= made[0]["held_out_error_before"] + 1e-9
+    assert made[0]["held_out_error"] == final.cv_error
+    assert len(said) == 1 and said[0].startswith("  drop friction_angle: ")
+    assert final.values["c"] == pytest.approx(p.base["c"] + 1000.0, rel=1e-3)
+    again, none = _prune(p, final, said.append)  # the pair is kept
+    assert none == [] and set(again.names) == set(final.names)
+    single = fit_causes(p, CAUSES[:1])
+    assert _prune(p, single, said.append) == (single, [])
+    tried, real = [], D.fit_causes
+
+    def spy(problem, causes, **kw):
+        tried.append({c.name for c in causes})
+        return real(problem, causes, **kw)
+
+    monkeypatch.setattr(D, "fit_causes", spy)
+    with_rig = real(p, [CATALOGUE["cohesion"], CATALOGUE["sinkage_exponent"], CATALOGUE["rig_load"]])
+    rig_final, rig_made = _prune(p, with_rig, said.append)
+    assert tried and all("rig_load" in t for t in tried) and "rig_load" in rig_final.names
+
+
+def test_the_backward_check_is_refused_where_it_does_not_apply(tmp_path):
+    from moonraker_mj.synth import synth_traverse
+
+    with pytest.raises(MoonrakerError, match="prune = 'yes': must be true or false"):
+        diagnose(tmp_path / "not-there", write_set=False, prune="yes")
+    trav = synth_traverse(tmp_path / "t", effect="none", seed=1, runs=((10.0, 0.0, 0.03),), duration=2.0)
+    with pytest.raises(MoonrakerError, match=r"backward check \(--prune\) is for one-wheel data"):
+        diagnose(trav, write_set=False, prune=True)
 
 
 def test_two_parents_reaching_the_same_set_keep_the_beam_full():
@@ -227,7 +272,7 @@ def test_diagnose_with_the_floor_reports_it(tmp_path, capsys):
     # two slip angles and one cause: the wiring is what is tested here (the floor itself above)
     path = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=4, slip_angles_deg=(0.0, 16.0))
     rep = tmp_path / "rep"
-    assert main(["diagnose", str(path), "--floor", "--max-causes", "1", "--no-write", "--quiet",
+    assert main(["diagnose", str(path), "--floor", "--max-causes", "1", "--prune", "--no-write", "--quiet",
                  "--report", str(rep)]) == 0
     assert "floor (each load fitted alone" in capsys.readouterr().out
     assert "## The model family's floor" in (rep / "report.md").read_text()
@@ -235,7 +280,8 @@ def test_diagnose_with_the_floor_reports_it(tmp_path, capsys):
     fl = res["model_family_floor"]
     assert fl["held_out_by"] == "load" and len(fl["groups"]) == 3 and "predictions" not in fl
     assert fl["pooled"]["Fx_rmse_over_load"] < 0.03
-    assert res["search"] == {"beam": 1, "max_causes": 1, "swap": False, "swaps": [], "excluded": [], "start_from": None}
+    assert res["search"] == {"beam": 1, "max_causes": 1, "swap": False, "swaps": [], "prune": True, "pruned": [],
+                             "excluded": [], "start_from": None}
     trav = synth_traverse(tmp_path / "t", effect="none", seed=1, runs=((10.0, 0.0, 0.03),), duration=2.0)
     assert main(["diagnose", str(trav), "--floor", "--no-write", "--quiet"]) == 2
     assert "for one-wheel data" in capsys.readouterr().err
@@ -442,9 +488,12 @@ def test_the_swap_refinement_end_to_end_on_synthetic_data(two_effects):
     angle, explains the data to within noise and recovers both effects within 3 standard errors."""
     path, greedy = two_effects
     assert greedy["cause"] == "unexplained" and "wheel_radius" in greedy["causes"], greedy["verdict"]
-    res = diagnose(path, write_set=False, max_causes=2, swap=True)
+    res = diagnose(path, write_set=False, max_causes=2, swap=True, prune=True, report_dir=path.parent / "rep")
     assert set(res["causes"]) == {"max_stress_angle", "cohesion"} and res["cause"] != "unexplained", res["verdict"]
     assert [(s["out"], s["in"]) for s in res["search"]["swaps"]] == [("wheel_radius", "max_stress_angle")]
+    assert res["search"]["prune"] and res["search"]["pruned"] == []  # the backward check keeps the true pair
+    md = (path.parent / "rep" / "report.md").read_text()
+    assert "swapped `wheel_radius` → `max_stress_angle`" in md and "the backward check kept every cause" in md
     # the swapped set ends the selection path, and the root follows the swap out of wheel_radius
     assert set(res["selection_path"][-1]["name"].split(" + ")) == set(res["causes"])
     assert res["cause"] == "max_stress_angle"
