@@ -1792,33 +1792,39 @@ def _prune(problem, final, say, rounds=PRUNE_ROUNDS):
     set's values. A cause stays on the terms the forward search took it on: without it the set is
     worse by ΔBIC ≥ DELTA_BIC_SIGNIFICANT and predicts held-out data worse (:func:`_helps_held_out`).
     The search checked each cause only against the set it joined; causes taken after it can carry
-    its part, and then it only adds parameters the data do not set. Of the causes that fail, the
-    one whose removal leaves the lowest held-out error is dropped, and the smaller set is checked
-    again (at most ``rounds`` drops). ``rig_load``, which brings residuals of its own (the
-    readings), is not dropped, so that the sets compared are scored on the same residuals; a single
-    cause is not (the search's significance test is its own). Returns (final fit, the drops:
-    ``out``, ``delta_bic`` (BIC without it − with it), ``held_out_error`` without it and
-    ``held_out_error_before``)."""
+    its part, and then it only adds parameters the data do not set. A cause that is not
+    significant goes first (the one whose removal leaves the lowest BIC; no cross-validation is
+    needed for it), else of those that do not help held out the one whose removal leaves the
+    lowest held-out error; the smaller set is checked again (at most ``rounds`` drops).
+    ``rig_load``, which brings residuals of its own (the readings), is not dropped, so that the
+    sets compared are scored on the same residuals; a single cause is not (the search's
+    significance test is its own). Returns (final fit, the drops: ``out``, ``delta_bic`` (BIC
+    without it − with it), ``held_out_error`` without it and ``held_out_error_before``)."""
     own = {"rig_load"}
     cur, made = final, []
     for _ in range(rounds):
         if len(cur.causes) < 2:
             break
+        without = []
+        for c in cur.causes:
+            if c.name not in own:
+                start = {k: v for k, v in cur.values.items() if k not in {p.name for p in c.params}}
+                without.append((fit_causes(problem, [x for x in cur.causes if x is not c], start=start), c))
+        weak = [t for t in without if t[0].bic - cur.bic < DELTA_BIC_SIGNIFICANT]
+        if weak:
+            f, c = min(weak, key=lambda t: t[0].bic)
+            _cross_validate_fit(problem, f)
+        else:
+            if cur.cv_error is None:
+                _cross_validate_fit(problem, cur)
+            for f, _ in without:
+                _cross_validate_fit(problem, f)
+            weak = [t for t in without if not _helps_held_out(cur, t[0].cv_error, t[0].cv_chi2)]
+            if not weak:
+                break
+            f, c = min(weak, key=lambda t: (t[0].cv_error, t[0].bic))
         if cur.cv_error is None:
             _cross_validate_fit(problem, cur)
-        weak = []
-        for c in cur.causes:
-            if c.name in own:
-                continue
-            start = {k: v for k, v in cur.values.items() if k not in {p.name for p in c.params}}
-            f = fit_causes(problem, [x for x in cur.causes if x is not c], start=start)
-            _cross_validate_fit(problem, f)
-            if f.bic - cur.bic >= DELTA_BIC_SIGNIFICANT and _helps_held_out(cur, f.cv_error, f.cv_chi2):
-                continue  # significant and it helps held out: it stays
-            weak.append((f, c))
-        if not weak:
-            break
-        f, c = min(weak, key=lambda t: (t[0].cv_error, t[0].bic))
         say(f"  drop {c.name}: ΔBIC {f.bic - cur.bic:+.1f} without it, held out {cur.cv_error:.4f} → {f.cv_error:.4f}")
         made.append({"out": c.name, "delta_bic": f.bic - cur.bic, "held_out_error": f.cv_error,
                      "held_out_error_before": cur.cv_error})
