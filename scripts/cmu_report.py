@@ -326,57 +326,40 @@ def _static_data(data_dir):
         return None
 
 
-def _chain_all(data_dir, out, search, max_causes, prefix=""):
-    """The passes over every slip angle, in order (the static pass starts from the first)."""
+def _chain(which, data_dir, out, search, max_causes, prefix=""):
+    """The passes over every slip angle (``which`` "all") or up to 75° ("le75"), in order: the
+    set's own options, then (up to 75°) the Hegedus strips, the slip-angle laws of earlier
+    versions and the static tests as data. Returns {suffix of the pass's label: (result,
+    held-out errors)}."""
     global _PREFIX
     _PREFIX = prefix
     out = Path(out)
     data = read_cmu_single_wheel(data_dir)
-    r = {"full": run_pass(data, out, "all_slip_angles", max_causes, **search)}
-    r["ho_full"] = held_out_physical(data, r["full"])
-    # the slip-angle term of earlier versions, one law for every wheel state, for comparison
-    old_law = {**OneWheelProblem(data).options, "slip_angle_sinkage": "one_minus_cos"}
-    r["full_old"] = run_pass(data, out, "all_slip_angles_one_minus_cos", max_causes, old_law, **search)
-    r["ho_full_old"] = held_out_physical(data, r["full_old"], old_law)
-    # the rolling term's power of earlier versions, (1 − w)(1 − cos β)², against the set's 3
-    square = {**OneWheelProblem(data).options, "slip_angle_power": 2}
-    r["full_sq"] = run_pass(data, out, "all_slip_angles_power_2", max_causes, square, **search)
-    r["ho_full_sq"] = held_out_physical(data, r["full_sq"], square)
+    stem = "all_slip_angles"
+    if which == "le75":
+        data, stem = _subset(data, None), "slip_angle_le_75"
+    opts = OneWheelProblem(data).options
+    variants = [("", None)]
+    if which == "le75":  # the side-wall law the set is made for (passive_segment) against the strip law
+        variants.append(("_hegedus_strips", {**opts, "side_wall": "hegedus_strips"}))
+    # the slip-angle term of earlier versions, one law for every wheel state, and the rolling
+    # term's power of earlier versions, (1 − w)(1 − cos β)², against the set's 3
+    variants += [("_one_minus_cos", {**opts, "slip_angle_sinkage": "one_minus_cos"}),
+                 ("_power_2", {**opts, "slip_angle_power": 2})]
+    r = {}
+    for suffix, options in variants:
+        res = run_pass(data, out, stem + suffix, max_causes, options, **search)
+        r[suffix] = (res, held_out_physical(data, res, options))
     # the smooth wheel pushed straight down as data too: a pressure–sinkage law the static tests
     # contradict can no longer buy a lower χ² on the driving rows. It starts from the pass without
     # them too (diagnose --start-from): with the static block the forward search's path can end at
     # a higher BIC than that set refitted
     data_st = _static_data(data_dir)
     if data_st is not None:
-        st = run_pass(data_st, out, "all_slip_angles_static", max_causes,
-                      start_from=r["full"] if r["full"]["causes"] else None, **search)
-        r["all_static"] = (st, held_out_physical(data_st, st))
-    return r
-
-
-def _chain_le75(data_dir, out, search, max_causes, prefix=""):
-    """The passes up to 75°, in order (the static pass starts from the first)."""
-    global _PREFIX
-    _PREFIX = prefix
-    out = Path(out)
-    le75 = _subset(read_cmu_single_wheel(data_dir), None)
-    r = {"sub": run_pass(le75, out, "slip_angle_le_75", max_causes, **search)}
-    # the side-wall law the set is made for (passive_segment) against the strip law
-    strips = {**OneWheelProblem(le75).options, "side_wall": "hegedus_strips"}
-    r["alt"] = run_pass(le75, out, "slip_angle_le_75_hegedus_strips", max_causes, strips, **search)
-    r["ho_sub"], r["ho_alt"] = held_out_physical(le75, r["sub"]), held_out_physical(le75, r["alt"], strips)
-    old_law = {**OneWheelProblem(le75).options, "slip_angle_sinkage": "one_minus_cos"}
-    r["sub_old"] = run_pass(le75, out, "slip_angle_le_75_one_minus_cos", max_causes, old_law, **search)
-    r["ho_sub_old"] = held_out_physical(le75, r["sub_old"], old_law)
-    square = {**OneWheelProblem(le75).options, "slip_angle_power": 2}
-    r["sub_sq"] = run_pass(le75, out, "slip_angle_le_75_power_2", max_causes, square, **search)
-    r["ho_sub_sq"] = held_out_physical(le75, r["sub_sq"], square)
-    data_st = _static_data(data_dir)
-    if data_st is not None:
-        d = _subset(data_st, None)
-        st = run_pass(d, out, "slip_angle_le_75_static", max_causes,
-                      start_from=r["sub"] if r["sub"]["causes"] else None, **search)
-        r["slip_angle_le_75_static"] = (st, held_out_physical(d, st))
+        d = data_st if which == "all" else _subset(data_st, None)
+        first = r[""][0]
+        st = run_pass(d, out, stem + "_static", max_causes, start_from=first if first["causes"] else None, **search)
+        r["_static"] = (st, held_out_physical(d, st))
     return r
 
 
@@ -391,15 +374,16 @@ def run_chains(data_dir, out, search, max_causes, jobs):
     """The two chains of passes (every slip angle; up to 75°), one after the other or, with
     ``jobs`` = 2, side by side in two processes (the same passes in the same order within each
     chain, so the same results)."""
-    chains = (("all", _chain_all), ("le75", _chain_le75))
+    chains = ("all", "le75")
     if jobs == 1:
-        return {name: f(data_dir, out, search, max_causes) for name, f in chains}
+        return {name: _chain(name, data_dir, out, search, max_causes) for name in chains}
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_worker_init) as ex:
-        futures = {name: ex.submit(f, data_dir, str(out), search, max_causes, f"[{name}] ") for name, f in chains}
+        futures = {name: ex.submit(_chain, name, data_dir, str(out), search, max_causes, f"[{name}] ")
+                   for name in chains}
         return {name: fut.result() for name, fut in futures.items()}
 
 
@@ -440,11 +424,10 @@ def main(argv=None) -> int:
     search = {"beam": args.beam, "swap": not args.no_swap, "prune": not args.no_prune, "exclude": excluded}
     ch = run_chains(args.data, out, search, args.max_causes, args.jobs)
     a, b = ch["all"], ch["le75"]
-    full, ho_full, full_old, ho_full_old, full_sq, ho_full_sq = (
-        a[k] for k in ("full", "ho_full", "full_old", "ho_full_old", "full_sq", "ho_full_sq"))
-    sub, alt, ho_sub, ho_alt, sub_old, ho_sub_old, sub_sq, ho_sub_sq = (
-        b[k] for k in ("sub", "alt", "ho_sub", "ho_alt", "sub_old", "ho_sub_old", "sub_sq", "ho_sub_sq"))
-    statics = {k: c[k] for c, k in ((a, "all_static"), (b, "slip_angle_le_75_static")) if k in c}
+    (full, ho_full), (full_old, ho_full_old), (full_sq, ho_full_sq) = a[""], a["_one_minus_cos"], a["_power_2"]
+    (sub, ho_sub), (alt, ho_alt) = b[""], b["_hegedus_strips"]
+    (sub_old, ho_sub_old), (sub_sq, ho_sub_sq) = b["_one_minus_cos"], b["_power_2"]
+    statics = {k: c["_static"] for c, k in ((a, "all_static"), (b, "slip_angle_le_75_static")) if "_static" in c}
     starts = [r["extended_set"]["soil_path"] for r in (sub, full) if r["extended_set"]]
     floor = floor_summary(data, starts, _say)
     reference = interpolation_summary(data)
