@@ -475,7 +475,7 @@ def _markdown(s) -> str:
                 f"({ok(ho['Fx_rmse_over_load'], t)}) / {ho['Fy_rmse_over_load']:.3f} ({ok(ho['Fy_rmse_over_load'], t)})"
                 f" / {1e3 * ho['sinkage_rmse_m']:.1f} mm ({ok(ho['sinkage_rmse_m'], 0.005)}) | "
                 f"{', '.join(d['causes']) or 'none'}"
-                + "".join(f"; dropped {p['out']}" for p in d.get("pruned", [])) + " |")
+                + (f" (dropped: {', '.join(p['out'] for p in d['pruned'])})" if d.get("pruned") else "") + " |")
 
     md = ["# CMU smooth wheel: diagnosis of the base model", "",
           f"{s['rows']} conditions (3-trial means), between-trial noise {s['noise_force_over_load']:.3f} of the load "
