@@ -378,13 +378,24 @@ def run_chains(data_dir, out, search, max_causes, jobs):
     if jobs == 1:
         return {name: _chain(name, data_dir, out, search, max_causes) for name in chains}
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
+    import signal
 
-    with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn"),
-                             initializer=_worker_init) as ex:
-        futures = {name: ex.submit(_chain, name, data_dir, str(out), search, max_causes, f"[{name}] ")
-                   for name in chains}
-        return {name: fut.result() for name, fut in futures.items()}
+    # stopped (Ctrl-C, or a kill of this process), the two workers are stopped with it rather than
+    # left writing into the output folder
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
+    pool = multiprocessing.get_context("spawn").Pool(2, initializer=_worker_init)
+    try:
+        jobs_ = {name: pool.apply_async(_chain, (name, data_dir, str(out), search, max_causes, f"[{name}] "))
+                 for name in chains}
+        result = {name: j.get() for name, j in jobs_.items()}
+        pool.close()
+        return result
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+        signal.signal(signal.SIGTERM, previous)
 
 
 def main(argv=None) -> int:
@@ -422,7 +433,11 @@ def main(argv=None) -> int:
         print(f"cmu_report: error: {exc}", file=sys.stderr)
         return 2
     search = {"beam": args.beam, "swap": not args.no_swap, "prune": not args.no_prune, "exclude": excluded}
-    ch = run_chains(args.data, out, search, args.max_causes, args.jobs)
+    try:
+        ch = run_chains(args.data, out, search, args.max_causes, args.jobs)
+    except KeyboardInterrupt:
+        print(f"cmu_report: interrupted; the passes that had finished are in {out}", file=sys.stderr)
+        return 130
     a, b = ch["all"], ch["le75"]
     (full, ho_full), (full_old, ho_full_old), (full_sq, ho_full_sq) = a[""], a["_one_minus_cos"], a["_power_2"]
     (sub, ho_sub), (alt, ho_alt) = b[""], b["_hegedus_strips"]
