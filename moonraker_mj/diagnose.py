@@ -1810,21 +1810,19 @@ def _prune(problem, final, say, rounds=PRUNE_ROUNDS):
             if c.name not in own:
                 start = {k: v for k, v in cur.values.items() if k not in {p.name for p in c.params}}
                 without.append((fit_causes(problem, [x for x in cur.causes if x is not c], start=start), c))
+        if cur.cv_error is None:
+            _cross_validate_fit(problem, cur)
         weak = [t for t in without if t[0].bic - cur.bic < DELTA_BIC_SIGNIFICANT]
         if weak:
             f, c = min(weak, key=lambda t: t[0].bic)
             _cross_validate_fit(problem, f)
         else:
-            if cur.cv_error is None:
-                _cross_validate_fit(problem, cur)
             for f, _ in without:
                 _cross_validate_fit(problem, f)
             weak = [t for t in without if not _helps_held_out(cur, t[0].cv_error, t[0].cv_chi2)]
             if not weak:
                 break
             f, c = min(weak, key=lambda t: (t[0].cv_error, t[0].bic))
-        if cur.cv_error is None:
-            _cross_validate_fit(problem, cur)
         say(f"  drop {c.name}: ΔBIC {f.bic - cur.bic:+.1f} without it, held out {cur.cv_error:.4f} → {f.cv_error:.4f}")
         made.append({"out": c.name, "delta_bic": f.bic - cur.bic, "held_out_error": f.cv_error,
                      "held_out_error_before": cur.cv_error})

@@ -385,9 +385,9 @@ def run_chains(data_dir, out, search, max_causes, jobs):
     previous = signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
     pool = multiprocessing.get_context("spawn").Pool(2, initializer=_worker_init)
     try:
-        jobs_ = {name: pool.apply_async(_chain, (name, data_dir, str(out), search, max_causes, f"[{name}] "))
-                 for name in chains}
-        result = {name: j.get() for name, j in jobs_.items()}
+        pending = {name: pool.apply_async(_chain, (name, data_dir, str(out), search, max_causes, f"[{name}] "))
+                   for name in chains}
+        result = {name: job.get() for name, job in pending.items()}
         pool.close()
         return result
     except BaseException:
