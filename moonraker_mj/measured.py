@@ -129,6 +129,23 @@ def _named(path, meta, table, key, loader, what):
     return v
 
 
+ONE_WHEEL_TABLES = ("wheel", "soil", "model", "source", "static")
+TRAVERSE_TABLES = ("rover", "soil", "model", "source", "run")
+
+
+def _check_tables(path, meta, tables) -> None:
+    """Refuse a table or key the reader does not know (a misspelt ``[modle]`` or a ``[soil]
+    cohesion = 500`` would otherwise be dropped without a word). ``[source]`` is free text: any keys."""
+    _known_keys(path, "", meta, tables, what="table")
+    for table, keys in (("soil", ("set",)), ("rover", ("set",)), ("model", ("preset",))):
+        if isinstance(meta.get(table), dict):
+            hint = " (a dataset names its starting set; values belong in a set file)" if table in ("soil", "rover") else ""
+            try:
+                _known_keys(path, f"[{table}]", meta[table], keys)
+            except MoonrakerError as e:
+                raise MoonrakerError(str(e) + hint) from None
+
+
 def _model_preset(path, meta):
     """The optional ``[model] preset`` (a preset or option string), checked now."""
     from .terramechanics.options import resolve_options
@@ -197,6 +214,7 @@ def load_one_wheel(path) -> OneWheelDataset:
         meta = tomllib.loads(toml_path.read_text(encoding="utf-8-sig"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise MoonrakerError(f"{toml_path}: not valid TOML ({e})") from None
+    _check_tables(toml_path, meta, ONE_WHEEL_TABLES)
     wheel = _wheel_from_toml(toml_path, meta)
     soil = _named(toml_path, meta, "soil", "set", load_soil, "the soil set to start from")
     model = _model_preset(toml_path, meta)
@@ -303,6 +321,21 @@ def _check_one_wheel(path, slip, beta_deg, load, outputs, sd, wheel, speed=None,
     for k in ("Fx_N", "Fy_N", "Fz_N"):
         if k in outputs:
             bad(np.abs(outputs[k]) > 20 * load, k, "force over 20 times the load: units clearly off")
+    slipping = (np.abs(slip) > 0.05) | (np.abs(beta_deg) > 2.0)
+    fmax = np.maximum(np.abs(outputs.get("Fx_N", 0.0 * load)), np.abs(outputs.get("Fy_N", 0.0 * load)))
+    if np.count_nonzero(slipping) >= 3 and np.all(fmax[slipping] < 0.002 * load[slipping]):
+        _fail(path, "Fx and Fy under 0.2 % of the load in every row where the wheel slips: units clearly off (kN?)",
+              col=names.get("Fx_N", "Fx_N"))
+    if "Fy_N" in outputs:
+        # the format's Fy is the soil's force on the wheel: it opposes the sliding, < 0 for β > 0
+        side = np.abs(beta_deg) >= 5.0
+        wrong = side & (outputs["Fy_N"] * np.sign(beta_deg) > 0)
+        if np.count_nonzero(side) >= 3 and np.count_nonzero(wrong) >= 0.8 * np.count_nonzero(side):
+            i = int(np.argmax(wrong))
+            _fail(path, f"Fy has the sign of the slip angle in {np.count_nonzero(wrong)} of the {np.count_nonzero(side)} "
+                  "rows with |slip angle| >= 5 deg: the format's Fy is the soil's force on the wheel, < 0 for "
+                  "slip angle > 0 (it opposes the sliding); flip the column's sign",
+                  row=int(lines[i]) if lines is not None else i + 2, col=names.get("Fy_N", "Fy_N"))
     for k in ("Mx_Nm", "My_Nm", "Mz_Nm"):
         if k in outputs:
             bad(np.abs(outputs[k]) > 20 * load * r, k,
@@ -539,6 +572,7 @@ def load_traverse(path) -> TraverseDataset:
         meta = tomllib.loads(man.read_text(encoding="utf-8-sig"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise MoonrakerError(f"{man}: not valid TOML ({e})") from None
+    _check_tables(man, meta, TRAVERSE_TABLES)
     rover = _named(man, meta, "rover", "set", load_rover, "the rover set of the runs")
     rim_radius = _rover_slip_radius(rover)
     soil = _named(man, meta, "soil", "set", load_soil, "the soil set to start from")
@@ -576,6 +610,8 @@ def load_traverse(path) -> TraverseDataset:
         if f.resolve() in files:
             raise MoonrakerError(f"{where}: file {rm['file']!r} is already the file of an earlier run")
         files.add(f.resolve())
+        if not f.is_file():
+            raise MoonrakerError(f"{where}: file {rm['file']!r} not found in {man.parent}")
         header, data, lines = _read_csv(f)
         if len(data) < 2:
             _fail(f, f"needs at least two samples, has {len(data)}")

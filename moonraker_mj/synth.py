@@ -78,19 +78,21 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
                     noise=0.02, sinkage_noise=5e-4, load=PLAN_LOAD_N, slip_angles_deg=SLIP_ANGLES_DEG,
                     load_noise=None) -> Path:
     """Write ``out.csv`` + ``out.toml``: 8 slips × the slip angles (default 0, 8, 16, 30°) × 3
-    loads, two travel speeds. ``load_noise`` (a share of the load; default 0, and
-    :data:`RIG_LOAD_NOISE` for the effect ``rig_load``) adds noise to the written load and writes
+    loads, two travel speeds. ``load_noise`` (a share of the load; default 0 for every effect; the
+    effect ``rig_load`` needs it, e.g. :data:`RIG_LOAD_NOISE`) adds noise to the written load and writes
     its SD (``load_N_sd``): the truth carries the true load. Under ``rig_load`` the true load is
     the rig's (:func:`moonraker_mj.terramechanics.loading.rig_load_law`) at the sinkage it causes, in place of
     the plan's three load levels, and only the noisy reading shows it."""
     check_range("--noise", noise, 0.0, 0.5)
     check_range("sinkage_noise", sinkage_noise, 0.0, 0.05, unit="m")
-    if load_noise is None:
-        load_noise = RIG_LOAD_NOISE if effect == "rig_load" else 0.0
+    # one default for every effect: a default that depended on the effect would name it, by the
+    # load_N_sd column it adds
+    load_noise = 0.0 if load_noise is None else load_noise
     check_range("--load-noise", load_noise, 0.0, 0.5)
     if effect == "rig_load" and load_noise == 0.0:
-        raise MoonrakerError("--effect rig_load: give --load-noise > 0 (with an exact load reading the rig's "
-                             "load law changes nothing the diagnosis could see)")
+        raise MoonrakerError(f"--effect rig_load: give --load-noise > 0, e.g. {RIG_LOAD_NOISE:g} (with an exact load "
+                             "reading the rig's load law changes nothing the diagnosis could see; the default is 0 "
+                             "for every effect, so that the written columns do not give the effect away)")
     try:
         angles = [float(a) for a in np.atleast_1d(np.asarray(slip_angles_deg, dtype=float))]
     except (TypeError, ValueError):
@@ -216,8 +218,8 @@ def default_magnitude(effect):
     return {"cohesion": 800.0, "friction_angle": 33.0, "pressure_sinkage_modulus": 0.4, "sinkage_exponent": 1.45,
             "slip_sinkage": 0.6, "rig_load": (20.0, 0.15), "slip_angle_sinkage": 2.8, "sliding_sinkage": 2.7, "skid_sinkage": 1.2, "rim_friction": 28.0, "skid_bulldozing": 12.0, "side_wall_relief": 5.0,
             "side_face_shear": 1.0, "shear_softening": (0.6, 30.0), "shear_modulus": 2.5, "rear_ratio": 0.9, "max_stress_angle": (0.25, 0.3),
-            "side_force_scale": 3.0, "grouser_effectiveness": 0.5, "speed_dependence": 0.2,
-            "wheel_radius": 0.8, "rover_weight": 0.8, "slope_offset": 2.0, "heading_offset": 3.0, "wheel_speed_bias": 0.9,
+            "side_force_scale": 3.5, "grouser_effectiveness": 0.5, "speed_dependence": 0.2,
+            "wheel_radius": 0.6, "rover_weight": 0.8, "slope_offset": 2.0, "heading_offset": 3.0, "wheel_speed_bias": 0.9,
             "sinkage_offset": 4.0, "fx_offset": 1.5, "fy_offset": 1.5}.get(effect, 0.0)
 
 

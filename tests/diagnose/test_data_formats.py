@@ -72,6 +72,21 @@ def test_bad_one_wheel_data(tmp_path, change, pattern):
         load_one_wheel(_one_wheel(tmp_path, CSV.replace(*change)))
 
 
+def test_forces_in_the_wrong_unit_or_sign(tmp_path):
+    """Forces in kN, or a side force with the sign of the slip angle (another convention), are
+    refused with the file, row and column; a dataset of only a few side-slipping rows is not judged."""
+    csv = CSV + "0.3,20,17.0,-0.4,-3.1,0.0152\n"
+    assert load_one_wheel(_one_wheel(tmp_path, csv)).outputs["Fy_N"][3] == -3.1
+    flipped = csv.replace(",-2.2,", ",2.2,").replace(",-1.7,", ",1.7,").replace(",-3.1,", ",3.1,")
+    with pytest.raises(MoonrakerError, match=r"d.csv, row 3, column 'Fy_N': Fy has the sign of the slip angle in 3 of "
+                                             r"the 3 rows.*flip the column's sign"):
+        load_one_wheel(_one_wheel(tmp_path, flipped))
+    kilo = "\n".join([csv.splitlines()[0]] + [",".join(
+        f[:3] + [f"{float(f[3]) / 1e3:g}", f"{float(f[4]) / 1e3:g}", f[5]]) for f in (ln.split(",") for ln in csv.splitlines()[1:])]) + "\n"
+    with pytest.raises(MoonrakerError, match=r"column 'Fx_N': Fx and Fy under 0.2 % of the load.*\(kN\?\)"):
+        load_one_wheel(_one_wheel(tmp_path, kilo))
+
+
 def test_angles_in_radians_and_wheel_problems(tmp_path):
     rad = CSV.replace(",10,", ",0.17,")
     with pytest.raises(MoonrakerError, match="look like radians"):
@@ -170,8 +185,11 @@ def test_cli_synth_and_diagnose(tmp_path, capsys):
 
 def test_cli_synth_load_noise(tmp_path, capsys):
     """`--load-noise`: the written load scatters about the truth's and carries its SD; the rig's
-    load law is hidden with 5 % by default and refused without any (it would change nothing)."""
-    assert main(["synth", "--effect", "rig_load", "--out", str(tmp_path / "r")]) == 0
+    load law needs it (without, it would change nothing), and no effect has a default of its own
+    (the load_N_sd column would give it away)."""
+    assert main(["synth", "--effect", "rig_load", "--out", str(tmp_path / "r")]) == 2
+    assert "give --load-noise > 0, e.g. 0.05" in capsys.readouterr().err
+    assert main(["synth", "--effect", "rig_load", "--load-noise", "0.05", "--out", str(tmp_path / "r")]) == 0
     d = load_one_wheel(tmp_path / "r.csv")
     assert np.allclose(d.sd["load_N"], 0.05 * d.load, rtol=0.5)
     assert main(["synth", "--load-noise", "0.1", "--out", str(tmp_path / "n")]) == 0
@@ -343,6 +361,19 @@ def test_unknown_keys_and_a_file_used_twice_are_refused(tmp_path):
         load_one_wheel(_one_wheel(tmp_path, toml=TOML.replace("grouser_count = 0", "grouser_count = 0\nradius = 1")))
     with pytest.raises(MoonrakerError, match=r"\[\[run\]\] #1: unknown key 'slope'; did you mean 'slope_deg'"):
         load_traverse(_traverse(tmp_path, manifest=MANIFEST + "slope = 3\n"))
+    # a misspelt table or a value where a set name belongs is refused, not dropped
+    with pytest.raises(MoonrakerError, match=r"d.toml: unknown table 'modle'; did you mean 'model'"):
+        load_one_wheel(_one_wheel(tmp_path, toml=TOML + '[modle]\npreset = "thesis"\n'))
+    with pytest.raises(MoonrakerError, match=r"\[soil\]: unknown key 'cohesion'.*values belong in a set file"):
+        load_one_wheel(_one_wheel(tmp_path, toml=TOML.replace('set = "toyoura"', 'set = "toyoura"\ncohesion = 500')))
+    with pytest.raises(MoonrakerError, match=r"manifest.toml: unknown table 'rovers'; did you mean 'rover'"):
+        load_traverse(_traverse(tmp_path, manifest=MANIFEST.replace("[rover]", '[rovers]\nset = "x"\n[rover]')))
+    with pytest.raises(MoonrakerError, match=r"\[model\]: unknown key 'presets'"):
+        load_traverse(_traverse(tmp_path, manifest='[model]\npresets = "b0"\n' + MANIFEST))
+    # [source] is free text: any keys
+    assert load_one_wheel(_one_wheel(tmp_path, toml=TOML + 'lab = "CMU"\n')).source == "test"
+    with pytest.raises(MoonrakerError, match=r"manifest.toml \[\[run\]\] #1: file 'r9.csv' not found in "):
+        load_traverse(_traverse(tmp_path, manifest=MANIFEST.replace("r1.csv", "r9.csv")))
     twice = MANIFEST + MANIFEST[MANIFEST.index("[[run]]"):]
     with pytest.raises(MoonrakerError, match=r"\[\[run\]\] #2: file 'r1.csv' is already the file of an earlier run"):
         load_traverse(_traverse(tmp_path, manifest=twice))
