@@ -69,6 +69,7 @@ def _gravity_kw(args):
 
 # --- wheel -------------------------------------------------------------------------------
 def cmd_wheel(args) -> int:
+    from .parameters import outside_domain
     from .terramechanics import WheelSoilModel
 
     if args.load is None and args.sinkage is None:
@@ -87,6 +88,11 @@ def cmd_wheel(args) -> int:
     d.update({"slip_ratio": args.slip, "slip_angle_deg": args.slip_angle,
               "load_N": args.load, "soil": model.soil.name, "wheel": model.wheel.name,
               "options": model.options, "slip_radius_m": model.slip_radius})
+    # a fitted set used beyond the range of its data: said, on stderr and in the JSON
+    d["beyond_fitted_domain"] = outside_domain(model.soil, slip_ratio=args.slip, slip_angle=beta, load=args.load,
+                                               sinkage=float(res.sinkage_m))
+    for w in d["beyond_fitted_domain"]:
+        print(f"  warning: {w}", file=sys.stderr)
     if args.json:
         print(json.dumps(d))
         return 0
@@ -108,6 +114,7 @@ def cmd_table(args) -> int:
     import time
 
     from .forcetable import get_table
+    from .parameters import load_soil, outside_domain
 
     if args.dir:
         from ._io import check_output_dir
@@ -118,10 +125,14 @@ def cmd_table(args) -> int:
                                    directory=args.dir, rebuild=args.rebuild, progress=not args.quiet,
                                    **_gravity_kw(args))
     err = table.meta.get("interpolation_error", {}).get("error", {})
+    g = table.grid
+    # a table covers every slip state; of a fitted set, it says which part its data does not
+    beyond = outside_domain(load_soil(args.soil), slip_ratio=g.slip_ratio, slip_angle=g.slip_angle_rad,
+                            load=g.load_N[g.load_N > 0])
     d = {"path": str(path), "table_id": table.table_id, "points": table.grid.points,
          "build_s": table.meta["build_s"] if built else 0.0, "cached": not built,
          "wall_s": time.perf_counter() - t0, "shape": list(table.grid.shape),
-         "max_interpolation_error": {k: v["max"] for k, v in err.items()}}
+         "max_interpolation_error": {k: v["max"] for k, v in err.items()}, "beyond_fitted_domain": beyond}
     if args.json:
         print(json.dumps(d))
     else:
@@ -130,6 +141,8 @@ def cmd_table(args) -> int:
         if err:
             worst = max(err, key=lambda k: err[k]["max"])
             print(f"  interpolation error on the traverse region: max {100 * err[worst]['max']:.3f} % ({worst})")
+        for w in beyond:
+            print(f"  note: {w}")
     return 0
 
 
@@ -194,6 +207,8 @@ def cmd_run(args) -> int:
     if s.get("clipped_lookups"):
         print(f"  warning: {s['clipped_lookups']} force-table lookups were outside the table and clipped "
               "(use --direct, or a table whose range covers this run)", file=sys.stderr)
+    for w in s.get("beyond_fitted_domain", []):
+        print(f"  warning: {w}", file=sys.stderr)
     for k, v in written.items():
         print(f"  wrote {v}")
     return 0
@@ -501,7 +516,8 @@ def cmd_diagnose(args) -> int:
     if ext:
         parts = [f"{kind} set {ext[kind]} ({ext[kind + '_path']})" for kind in ("soil", "rover", "wheel") if kind in ext]
         if ext.get("calibration"):
-            parts.append("calibration " + ", ".join(f"{k} = {v:.4g}" for k, v in ext["calibration"].items()))
+            parts.append("calibration " + ", ".join(f"{k} = {v:.4g}" for k, v in ext["calibration"].items())
+                         + f" (--calibration {ext['calibration_name'] if not args.sets_dir else ext['calibration_path']})")
         rig = ext.get("rig") or {}
         said = []
         if "rig_load_N" in rig:
@@ -551,6 +567,16 @@ def cmd_replay(args) -> int:
 
 
 # --- sets --------------------------------------------------------------------------------
+def _fit_listing(fit: dict) -> dict:
+    """A set's fit record as ``moonraker sets`` shows it: the domain back in its file's units."""
+    from .parameters import DOMAIN_KEYS
+
+    out = {k: v for k, v in fit.items() if k != "domain"}
+    out["domain"] = {DOMAIN_KEYS[k][0]: [float(f"{lo / DOMAIN_KEYS[k][2]:.10g}"), float(f"{hi / DOMAIN_KEYS[k][2]:.10g}")]
+                     for k, (lo, hi) in fit.get("domain", {}).items()}
+    return out
+
+
 def cmd_sets(args) -> int:
     from .parameters import available_sets, builtin_dir, load_set, user_dir
 
@@ -566,7 +592,10 @@ def cmd_sets(args) -> int:
                 reason = reason.removeprefix(f"{path}: ")
                 invalid.append({"kind": k, "name": name, "path": str(path), "error": reason})
                 continue
-            listing[k].append({"name": name, "kind": s.meta.kind, "title": s.meta.title, "path": str(path)})
+            item = {"name": name, "kind": s.meta.kind, "title": s.meta.title, "path": str(path)}
+            if s.meta.fit:  # a fitted set's record: the verdict on its fit and its data's range (file units)
+                item["fit"] = _fit_listing(s.meta.fit)
+            listing[k].append(item)
         for path in sorted(user_dir(k).glob("*.toml")):
             if (builtin_dir(k) / path.name).is_file():
                 invalid.append({"kind": k, "name": path.stem, "path": str(path),
@@ -578,6 +607,12 @@ def cmd_sets(args) -> int:
             print(f"{k}:")
             for it in items:
                 print(f"  {it['name']:20s} {it['kind']:10s} {it['title']}")
+                fit = it.get("fit")
+                if fit:
+                    parts = [f"{fit['verdict']}" + (f" (χ²/dof {fit['chi2_per_dof']:.3g})" if "chi2_per_dof" in fit else "")
+                             ] if "verdict" in fit else []
+                    parts += [f"{k} {lo:.4g} to {hi:.4g}" for k, (lo, hi) in fit.get("domain", {}).items()]
+                    print(f"  {'':20s} {'':10s} fit: {'; '.join(parts)}")
             for it in invalid:
                 if it["kind"] == k:
                     print(f"  BAD  {it['path']}: {it['error']}")
@@ -682,7 +717,7 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--speed", type=float, default=0.03, help="desired speed [m/s]")
         _add_model_args(q, wheel_default=None)
         _add_rover_args(q)
-        q.add_argument("--workers", type=int, default=None)
+        q.add_argument("--workers", type=int, default=None, help="threads simulating the runs (default: one per CPU)")
         q.add_argument("--quiet", action="store_true")
         q.add_argument("--json", action="store_true")
 
@@ -733,7 +768,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "refitted to these data from its values and kept where that lowers BIC")
     dg.add_argument("--no-write", action="store_true", help="do not write the fitted parameter set")
     dg.add_argument("--sets-dir", default=None, help="where fitted sets go (default ~/.moonraker_mj)")
-    dg.add_argument("--workers", type=int, default=None)
+    dg.add_argument("--workers", type=int, default=None,
+                    help="traverses: threads simulating the runs (default: one per CPU); one-wheel data: unused")
     dg.add_argument("--quiet", action="store_true")
     dg.add_argument("--json", action="store_true")
     dg.set_defaults(func=cmd_diagnose)
@@ -753,7 +789,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="one-wheel: the test plan's slip angles in degrees, e.g. 0,15,30,45,60 (default 0,8,16,30)")
     sy.add_argument("--load-noise", type=float, default=None,
                     help="one-wheel: noise of the load reading as a fraction of the load, written with its SD "
-                         "(default 0; 0.05 for --effect rig_load)")
+                         "(default 0 for every effect; --effect rig_load needs it, e.g. 0.05)")
     sy.add_argument("--out", required=True, help="NAME (one-wheel: writes NAME.csv, NAME.toml) or a folder")
     sy.add_argument("--json", action="store_true")
     sy.set_defaults(func=cmd_synth)

@@ -1532,7 +1532,12 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     improves = final is not None and final.cv_error is not None and \
         _helps_held_out(final, base_cv_err["error"], _held_out_chi2(problem, base_pred))
     if improves and write_set:  # an extension that does not help on held-out data is not written
-        extended = write_extension(problem, final, data, set_dir)
+        # the sets carry the verdict and the data's range: an unexplained residual makes them the
+        # catalogue's best approximation, not an explanation, and beyond the range they extrapolate
+        record = {"verdict": "unexplained" if cause == "unexplained" else "explained", "summary": verdict,
+                  "chi2_per_dof": final.reduced_chi2, "held_out_error": final.cv_error,
+                  "held_out_error_before": base_cv_err["error"], "domain": fit_domain(data)}
+        extended = write_extension(problem, final, data, set_dir, record=record)
     result = {
         "dataset": data.name, "kind": problem.kind, "rows": problem.n_rows, "noise": problem.noise_source,
         "soil": problem.soil.name, "options": problem.options,
@@ -2061,8 +2066,51 @@ RIG_LAWS = ((("rig_load_N", "rig_stiffness"), "W = rig_load_N - rig_stiffness * 
             (("sinkage_offset",), "measured sinkage = sinkage + sinkage_offset (SI)"))
 
 
-def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
-    """The fitted causes as a new soil set (kind fitted) and, for traverses, rover set and calibration."""
+def fit_domain(data) -> dict:
+    """The range of the data a fit rests on, as a fitted set records it (``[fit.domain]``, the keys
+    of :data:`moonraker_mj.parameters.DOMAIN_KEYS`, in their units): one-wheel data the slip ratio,
+    |slip angle|, load and (where measured) sinkage of the rows; traverses the runs' slopes and
+    (where given) speeds. Ten significant digits."""
+    def span(v):
+        v = np.asarray(v, float)
+        v = v[np.isfinite(v)]
+        return [float(f"{v.min():.10g}"), float(f"{v.max():.10g}")] if v.size else None
+
+    if isinstance(data, OneWheelDataset):
+        dom = {"slip_ratio": span(data.slip), "slip_angle_deg": span(np.degrees(np.abs(data.beta))),
+               "load_N": span(data.load), "sinkage_m": span(data.outputs["sinkage_m"]) if "sinkage_m" in data.outputs else None}
+    else:
+        speeds = [r.speed for r in data.runs if r.speed is not None]
+        dom = {"slope_deg": span([r.slope_deg for r in data.runs]), "speed_m_s": span(speeds) if speeds else None}
+    return {k: v for k, v in dom.items() if v is not None}
+
+
+def _fit_toml(record) -> list[str]:
+    """The ``[fit]`` table of a fitted set (:func:`moonraker_mj.parameters.parse_fit_record`)."""
+    if not record:
+        return []
+    lines = ["", "# the fit this set comes from: how well it explains its data, and the data's range (beyond it the",
+             "# fitted laws extrapolate; moonraker wheel, table and run say so)", "[fit]"]
+    for k in ("verdict", "summary"):
+        if k in record:
+            lines.append(f"{k} = {json.dumps(record[k], ensure_ascii=False)}")
+    for k in ("chi2_per_dof", "held_out_error", "held_out_error_before"):
+        if record.get(k) is not None and math.isfinite(record[k]):
+            lines.append(f"{k} = {record[k]!r}")
+    if record.get("domain"):
+        lines += ["", "[fit.domain]"] + [f"{k} = {_toml_value(v)}" for k, v in record["domain"].items()]
+    return lines
+
+
+def _fit_json(record) -> dict:
+    """The verdict of the fit, for the calibration and rig-law files."""
+    return {"fit": {k: record[k] for k in ("verdict", "summary") if k in record}} if record else {}
+
+
+def write_extension(problem, fit: Fit, data, set_dir=None, record=None) -> dict:
+    """The fitted causes as a new soil set (kind fitted) and, for traverses, rover set and
+    calibration; each set with the fit's ``record`` (:func:`_fit_toml`: verdict, errors, the data's
+    range) where given."""
     soil_f, run = apply_causes(problem.soil, list(fit.causes), fit.values)
     tag = canonical_hash({"data": _data_hash(data), "fit": fit.values}, n=8)
     rig = [k for k in RIG_UNITS if k in run]  # the test rig's and its gauges', not a simulation's
@@ -2072,7 +2120,7 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
     if soil_f is not problem.soil:
         name = f"{problem.soil.name}-fit-{tag}"
         path = check_output_dir(set_dir / "soil", "fitted set") / f"{name}.toml"
-        write_text_atomic(path, _soil_toml(problem.soil, soil_f, name, fit, data, problem.options))
+        write_text_atomic(path, _soil_toml(problem.soil, soil_f, name, fit, data, problem.options, record))
         out["soil"] = name
         out["soil_path"] = str(path)
         cov = _soil_covariance(fit)
@@ -2085,27 +2133,32 @@ def write_extension(problem, fit: Fit, data, set_dir=None) -> dict:
     if "mass_scale" in run and problem.kind == "traverse":
         name = f"{problem.rover.name}-fit-{tag}"
         path = check_output_dir(set_dir / "rover", "fitted set") / f"{name}.toml"
-        write_text_atomic(path, _rover_toml(problem.rover, run["mass_scale"], name, fit, data))
+        write_text_atomic(path, _rover_toml(problem.rover, run["mass_scale"], name, fit, data, record))
         out["rover"] = name
         out["rover_path"] = str(path)
     if "radius_scale" in run and problem.kind == "one_wheel":
         w = problem.data.wheel
         name = f"{data.name}-wheel-fit-{tag}"
         path = check_output_dir(set_dir / "wheel", "fitted set") / f"{name}.toml"
-        write_text_atomic(path, _wheel_toml(w, run["radius_scale"], fit.stderr["radius_scale"], name, data))
+        write_text_atomic(path, _wheel_toml(w, run["radius_scale"], fit.stderr["radius_scale"], name, data, record))
         out["wheel"] = name
         out["wheel_path"] = str(path)
     if out["calibration"]:
         path = check_output_dir(set_dir / "calibration", "calibration") / f"{data.name}-fit-{tag}.json"
+        # the standard errors in the values' units (offsets in degrees, as the values)
         write_json_atomic(path, {"dataset": data.name, "calibration": out["calibration"],
-                                 "stderr": {k: fit.stderr[k] for k in out["calibration"]}})
+                                 "stderr": {k: (math.degrees(fit.stderr[k]) if k.endswith("offset") else fit.stderr[k])
+                                            for k in out["calibration"]},
+                                 "units": {k: ("deg" if k.endswith("offset") else "1") for k in out["calibration"]},
+                                 **_fit_json(record)})
         out["calibration_path"] = str(path)
+        out["calibration_name"] = path.stem  # --calibration NAME finds it in the user's folder
     if rig:  # the test rig's, not a simulation's: a record of its own
         path = check_output_dir(set_dir / "rig", "rig load law") / f"{data.name}-rig-fit-{tag}.json"
         law = [text for keys, text in RIG_LAWS if keys[0] in run]
         write_json_atomic(path, {"dataset": data.name, "law": "; ".join(law),
                                  "rig": {k: run[k] for k in rig}, "stderr": {k: fit.stderr[k] for k in rig},
-                                 "units": {k: RIG_UNITS[k] for k in rig}})
+                                 "units": {k: RIG_UNITS[k] for k in rig}, **_fit_json(record)})
         out["rig"] = {k: run[k] for k in rig}
         out["rig_path"] = str(path)
     return out
@@ -2156,14 +2209,21 @@ def _toml_value(v):
     return repr(float(v))
 
 
-def _soil_toml(base: ParameterSet, fitted: ParameterSet, name, fit: Fit, data, options) -> str:
+def _fitted_title(title, record) -> str:
+    """A fitted set's title: its base's + (fitted), and (fitted; residual unexplained) where the
+    fit is the catalogue's best approximation of data it does not explain."""
+    tag = "fitted; residual unexplained" if (record or {}).get("verdict") == "unexplained" else "fitted"
+    return f"{title} ({tag})" if title else f"({tag})"
+
+
+def _soil_toml(base: ParameterSet, fitted: ParameterSet, name, fit: Fit, data, options, record=None) -> str:
     from .terramechanics.options import resolve_options
 
     lines = [f"# Fitted by moonraker diagnose from {data.name}; the literature set {base.name!r} is unchanged.",
-             f"name = {json.dumps(name)}", f"title = {json.dumps(base.meta.title + ' (fitted)')}",
+             f"name = {json.dumps(name)}", f"title = {json.dumps(_fitted_title(base.meta.title, record))}",
              'kind = "fitted"',
              f"source = {json.dumps(f'moonraker diagnose: causes {list(fit.names)} fitted to {data.path}')}",
-             f"fitted_from = {json.dumps([str(data.path), _data_hash(data)])}",
+             f"fitted_from = {json.dumps([str(Path(data.path).resolve()), _data_hash(data)])}",
              f"notes = {json.dumps('fitted values ± standard error: ' + ', '.join(f'{k} = {v:.6g} ± {fit.stderr[k]:.2g}' for k, v in fit.values.items()))}",
              "", "# the model options of the fit: the fitted values hold with these", "[made_for]"]
     for k, v in resolve_options(options).items():
@@ -2174,14 +2234,15 @@ def _soil_toml(base: ParameterSet, fitted: ParameterSet, name, fit: Fit, data, o
             continue
         unit = _si_unit("soil", k)
         lines.append(f"{k} = {{ value = {_toml_value(v)}, unit = {json.dumps(unit)} }}")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + _fit_toml(record)) + "\n"
 
 
-def _rover_toml(base: ParameterSet, scale, name, fit: Fit, data) -> str:
+def _rover_toml(base: ParameterSet, scale, name, fit: Fit, data, record=None) -> str:
     from .sim.run import scaled_rover
 
     v = scaled_rover(base, scale).values
-    lines = [f"name = {json.dumps(name)}", 'kind = "fitted"',
+    lines = [f"name = {json.dumps(name)}", f"title = {json.dumps(_fitted_title(base.meta.title, record))}",
+             'kind = "fitted"',
              f"source = {json.dumps(f'moonraker diagnose: rover_weight fitted to {data.path} (x{scale:.4f})')}",
              "", "[values]", f"wheel_set = {json.dumps(v.wheel_set)}",
              f"body_mass = {v.body_mass!r}", f"body_inertia = {_toml_value(list(v.body_inertia))}",
@@ -2189,19 +2250,20 @@ def _rover_toml(base: ParameterSet, scale, name, fit: Fit, data) -> str:
              f"wheel_positions = {_toml_value([list(p) for p in v.wheel_positions])}"]
     if v.body_size:
         lines.append(f"body_size = {_toml_value(list(v.body_size))}")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + _fit_toml(record)) + "\n"
 
 
-def _wheel_toml(wheel: ParameterSet, scale, se, name, data) -> str:
+def _wheel_toml(wheel: ParameterSet, scale, se, name, data, record=None) -> str:
     v = wheel.values
     r = v.r * scale
     lines = [f"# Fitted by moonraker diagnose from {data.name}: the data fit a wheel of radius {r:.5g} m "
              f"(± {v.r * se:.2g} m), not the {v.r:g} m of its [wheel] table.",
              f"name = {json.dumps(name)}", 'kind = "fitted"',
+             f"title = {json.dumps(_fitted_title(wheel.meta.title or f'wheel of {data.name}', record))}",
              f"source = {json.dumps(f'moonraker diagnose: wheel_radius fitted to {data.path} (x{scale:.4f} ± {se:.2g})')}",
              "", "[values]", f"r = {r!r}", f"b = {v.b!r}", f"grouser_count = {v.grouser_count}",
              f"grouser_height = {v.grouser_height!r}"]
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + _fit_toml(record)) + "\n"
 
 
 def _si_unit(kind, key):
@@ -2277,7 +2339,8 @@ def write_report(problem, result, base_pred, after, report_dir, held_out=None) -
                     o = np.argsort(xall[m])
                     x = xall[m][o]
                     col = colors[j % len(colors)]
-                    lab = "" if L is None else f" {L:.0f} N"
+                    # a level's label: the mean of its rows' loads (the level is rounded to 0.1 × the median)
+                    lab = "" if L is None else f" {np.mean(d.load[lev == L]):.3g} N"
                     ax.errorbar(x, d.outputs[k][m][o], yerr=problem.sigma[k][m][o], fmt="o", ms=3,
                                 color=col, label="measured" + lab)
                     ax.plot(x, base_pred[k][m][o], "--", color=col, lw=1, label="before" + lab if j == 0 else None)

@@ -46,7 +46,24 @@ __all__ = [
     "available_sets",
     "user_dir",
     "builtin_dir",
+    "parse_fit_record",
+    "outside_domain",
 ]
+
+# The range of the data a fitted set was fitted on ([fit.domain] of its file: key = [min, max],
+# the key with its unit): SI name (as :func:`outside_domain` takes the values) → file key, label,
+# factor to SI, unit shown. The slip angle is |β| (the laws are symmetric in it); beyond these
+# ranges the fitted laws extrapolate.
+DOMAIN_KEYS = {
+    "slip_ratio": ("slip_ratio", "slip ratio", 1.0, ""),
+    "slip_angle": ("slip_angle_deg", "slip angle |β|", math.pi / 180.0, "deg"),
+    "load": ("load_N", "load", 1.0, "N"),
+    "sinkage": ("sinkage_m", "sinkage", 1.0, "m"),
+    "slope": ("slope_deg", "slope", math.pi / 180.0, "deg"),
+    "speed": ("speed_m_s", "travel speed", 1.0, "m/s"),
+}
+_DOMAIN_FILE_KEYS = {v[0]: k for k, v in DOMAIN_KEYS.items()}
+FIT_VERDICTS = ("explained", "unexplained")
 
 _BUILTIN = Path(__file__).parent / "data"
 
@@ -194,7 +211,86 @@ def _parse_meta(doc, path, default_name) -> SetMeta:
         notes=str(doc.get("notes", "")),
         path=path,
         fitted_from=tuple(doc.get("fitted_from", ())),
+        fit=parse_fit_record(doc["fit"], path) if "fit" in doc else {},
     )
+
+
+def parse_fit_record(raw, path) -> dict:
+    """A fitted set's ``[fit]`` table, checked: ``verdict`` (explained: the fit explains the data
+    to within noise; unexplained: its residual stays beyond noise, so the set is the catalogue's
+    best approximation, not an explanation), ``summary`` (the diagnosis's words),
+    ``chi2_per_dof``, ``held_out_error`` / ``held_out_error_before`` (force RMSE over the load,
+    or the traverse metric), and ``[fit.domain]``: the range of the data, ``key = [min, max]``
+    with the keys of :data:`DOMAIN_KEYS`. Returns the same with the domain in SI."""
+    where = f"{path}: [fit]"
+    if not isinstance(raw, dict):
+        raise MoonrakerError(f"{where} must be a table")
+    known = ("verdict", "summary", "chi2_per_dof", "held_out_error", "held_out_error_before", "domain")
+    for k in raw:
+        if k not in known:
+            raise MoonrakerError(f"{where}: unknown key {k!r}; known: {', '.join(known)}")
+    out = {}
+    if "verdict" in raw:
+        if raw["verdict"] not in FIT_VERDICTS:
+            raise MoonrakerError(f"{where}: verdict = {raw['verdict']!r}; valid: {', '.join(FIT_VERDICTS)}")
+        out["verdict"] = raw["verdict"]
+    if "summary" in raw:
+        out["summary"] = str(raw["summary"])
+    for k in ("chi2_per_dof", "held_out_error", "held_out_error_before"):
+        if k in raw:
+            v = raw[k]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+                raise MoonrakerError(f"{where}: {k} = {v!r} must be a finite number >= 0")
+            out[k] = float(v)
+    dom = raw.get("domain", {})
+    if not isinstance(dom, dict):
+        raise MoonrakerError(f"{where}: domain must be a table of key = [min, max]")
+    out["domain"] = {}
+    for k, v in dom.items():
+        if k not in _DOMAIN_FILE_KEYS:
+            raise MoonrakerError(f"{where}.domain: unknown key {k!r}; known: {', '.join(_DOMAIN_FILE_KEYS)}")
+        ok = isinstance(v, list) and len(v) == 2 and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)
+        if not ok or v[0] > v[1]:
+            raise MoonrakerError(f"{where}.domain: {k} = {v!r} must be [min, max], two finite numbers, min <= max")
+        name = _DOMAIN_FILE_KEYS[k]
+        f = DOMAIN_KEYS[name][2]
+        out["domain"][name] = (float(v[0]) * f, float(v[1]) * f)
+    return out
+
+
+def outside_domain(pset: "ParameterSet", min_share: float = 0.0, **values) -> list[str]:
+    """Where ``values`` (SI, arrays or numbers, under the SI names of :data:`DOMAIN_KEYS`: slip_ratio,
+    slip_angle [rad], load [N], sinkage [m], slope [rad], speed [m/s]; None is skipped) reach beyond the range of the data ``pset`` was fitted on: one sentence per quantity,
+    naming the set, the range asked and the range fitted. Empty for a set without a recorded
+    domain (literature sets) and within it (to 0.5 % of its span); a quantity of which less than
+    ``min_share`` of the values lie beyond (a run's start transient) is not reported."""
+    import numpy as np
+
+    dom = pset.meta.fit.get("domain", {})
+    out = []
+    for k, v in values.items():
+        if k not in DOMAIN_KEYS:
+            raise ValueError(f"outside_domain: unknown quantity {k!r}; known: {', '.join(DOMAIN_KEYS)}")
+        if v is None or k not in dom:
+            continue
+        v = np.abs(np.asarray(v, float)) if k == "slip_angle" else np.asarray(v, float)
+        v = v[np.isfinite(v)]
+        if not v.size:
+            continue
+        lo, hi = dom[k]
+        tol = 0.005 * (hi - lo) + 1e-12
+        beyond = (v < lo - tol) | (v > hi + tol)
+        if not np.any(beyond) or np.mean(beyond) < min_share:
+            continue
+        _, label, f, unit = DOMAIN_KEYS[k]
+        u = f" {unit}" if unit else ""
+        share = (f" ({max(100 * np.mean(beyond), 1):.0f} % of them)" if np.mean(beyond) >= 0.005 else " (under 1 % of them)"
+                 ) if v.size > 1 else ""
+        asked = f"{v.min() / f:.4g}–{v.max() / f:.4g}" if v.size > 1 else f"{v[0] / f:.4g}"
+        out.append(f"{pset.kind} set {pset.meta.name!r}: {label} {asked}{u}{share} is beyond the "
+                   f"{lo / f:.4g}–{hi / f:.4g}{u} of the data it was fitted on; there its laws extrapolate")
+    return out
 
 
 def _parse_value(path, key, raw, spec):

@@ -71,6 +71,9 @@ class SetMeta:
     notes: str = ""
     path: str = ""  # file it was loaded from
     fitted_from: tuple = ()
+    # a fitted set's record of its fit ([fit] table, :func:`moonraker_mj.parameters.parse_fit_record`):
+    # the verdict on it and the range of the data it was fitted on (``domain``, SI)
+    fit: dict = field(default_factory=dict)
 
 
 KINDS = ("literature", "measured", "fitted")

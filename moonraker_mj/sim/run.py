@@ -270,15 +270,22 @@ def setup_overrides(run: dict) -> dict:
 
 def load_calibration(path) -> dict:
     """RunConfig overrides from a setup calibration (JSON written by ``moonraker diagnose``):
-    ``{"calibration": {"slope_offset": deg, "heading_offset": deg, "wheel_rate_scale": factor}}``."""
+    ``{"calibration": {"slope_offset": deg, "heading_offset": deg, "wheel_rate_scale": factor}}``.
+    ``path`` is a file, or a name without suffix or folder (``ds-fit-14df5abf``, as the diagnosis
+    reports it): the calibration of that name in the user's folder (``MOONRAKER_MJ_HOME``)."""
     import json
     from pathlib import Path
 
     p = Path(path)
+    if not p.suffix and p.name == str(path):  # a name, as `moonraker diagnose` reports it
+        from ..parameters import user_dir
+
+        p = user_dir("calibration") / f"{path}.json"
     try:
         doc = json.loads(p.read_text())
     except FileNotFoundError:
-        raise MoonrakerError(f"--calibration {path}: no such file") from None
+        where = f" (nor {p}, where `moonraker diagnose` writes calibrations)" if p != Path(path) else ""
+        raise MoonrakerError(f"--calibration {path}: no such file{where}") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
         raise MoonrakerError(f"--calibration {path}: not a readable JSON file ({e})") from None
     cal = doc.get("calibration") if isinstance(doc, dict) else None
@@ -421,6 +428,7 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
     res = RunResult(cfg, cols, data, {})
     res.summary = summarize(res, status=CP.STATUS_NAMES[status], steps=done, wall_s=wall, st=st,
                             mass=rover.values.total_mass * cfg.mass_scale)
+    res.summary["beyond_fitted_domain"] = beyond_fitted_domain(res, model.soil, rover)
     res.meta = {
         "code_version": __version__,
         "config": dataclasses.asdict(cfg),
@@ -449,6 +457,27 @@ def side_slip_at(res: RunResult, distance: float) -> float:
     if prog[-1] < distance - 1e-3:
         return float("nan")
     return float(-down_slope(res.config) * (np.interp(distance, prog, y) - y[0]))
+
+
+def beyond_fitted_domain(res: RunResult, soil, rover) -> list[str]:
+    """Where a run took a fitted soil or rover set beyond the range of the data it was fitted on
+    (:func:`moonraker_mj.parameters.outside_domain`): the wheels' recorded slip, slip angle and
+    load, the true slope and the commanded speed; a wheel quantity only where at least 1 % of the
+    samples lie beyond (not the start's transient alone). Empty for literature sets."""
+    from ..parameters import outside_domain
+
+    cfg = res.config
+    slope = math.radians(abs(cfg.slope_deg + cfg.slope_offset_deg))
+    out = []
+    if soil.meta.fit.get("domain") and len(res.data):
+        wheels = range(1, 5)
+        out += outside_domain(soil, slip_ratio=np.concatenate([res.wheel("slip", i) for i in wheels]),
+                              slip_angle=np.concatenate([res.wheel("slip_angle_rad", i) for i in wheels]),
+                              load=np.concatenate([res.wheel("load_N", i) for i in wheels]), min_share=0.01)
+        out += outside_domain(soil, slope=slope, speed=cfg.speed)
+    if rover.meta.fit.get("domain"):
+        out += outside_domain(rover, slope=slope, speed=cfg.speed)
+    return out
 
 
 def summarize(res: RunResult, *, status: str, steps: int, wall_s: float, st: np.ndarray, mass: float) -> dict:

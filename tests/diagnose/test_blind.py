@@ -6,7 +6,9 @@ within 3 standard errors or 25 % of the effect, and cut the held-out error at le
 null dataset must give ``none``; effects outside the catalogue must not be attributed confidently.
 """
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -395,7 +397,10 @@ def test_hidden_effect_in_traverses(tmp_path, monkeypatch, effect, magnitude):
     cfg = RunConfig(slope_deg=20, heading_deg=10, speed=0.06, duration=15.0, record_hz=5.0,
                     rover=ext.get("rover", "moonraker"))
     if "calibration_path" in ext:
-        cfg = with_calibration(cfg, load_calibration(ext["calibration_path"]))
+        cal = json.loads(Path(ext["calibration_path"]).read_text())
+        # value and standard error in the same (display) units
+        assert cal["stderr"][pname] == pytest.approx(got["stderr"], rel=1e-9), (cal, got)
+        cfg = with_calibration(cfg, load_calibration(ext["calibration_name"]))  # by name, as reported
     sim = simulate(cfg)
     import csv
 

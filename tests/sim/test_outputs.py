@@ -226,6 +226,20 @@ def test_a_rover_set_with_other_masses_drives_the_model(tmp_path, capsys):
     assert "must be a finite number" in capsys.readouterr().err
 
 
+def test_calibration_by_name(tmp_path, monkeypatch, capsys):
+    """A calibration is found by the name the diagnosis reports, in the user's folder."""
+    from moonraker_mj.sim.run import load_calibration
+
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path))
+    (tmp_path / "calibration").mkdir()
+    (tmp_path / "calibration" / "ds-fit-1234abcd.json").write_text(
+        json.dumps({"calibration": {"slope_offset": 2.0}, "stderr": {"slope_offset": 0.05}}))
+    assert load_calibration("ds-fit-1234abcd") == {"slope_offset_deg": 2.0}
+    assert main(["run", "--calibration", "ds-fit-00000000", "--duration", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "ds-fit-00000000: no such file" in err and str(tmp_path / "calibration") in err
+
+
 def test_attitude_curve_file_mistakes(tmp_path, capsys):
     f = tmp_path / "c.json"
     f.write_text("[1, 2, 3]")
