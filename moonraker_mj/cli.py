@@ -532,6 +532,9 @@ def cmd_diagnose(args) -> int:
     return 0
 
 
+SYNTH_VISIBLE_CHI2 = 30.0  # an effect adding less to the base model's χ² is hard to find (synth.effect_size)
+
+
 def cmd_synth(args) -> int:
     from .synth import SLIP_ANGLES_DEG, default_magnitude, synth_one_wheel, synth_traverse
 
@@ -544,9 +547,16 @@ def cmd_synth(args) -> int:
         if args.wheel_rates:
             raise MoonrakerError("--wheel-rates applies to traverse data (--kind traverse)")
         angles = SLIP_ANGLES_DEG if args.slip_angles is None else _float_list("--slip-angles", args.slip_angles)
+        info = {}
         path = synth_one_wheel(args.out, effect=args.effect, magnitude=mag, soil=args.soil,
                                wheel=args.wheel or "pfm2-smooth", seed=args.seed, noise=args.noise,
-                               slip_angles_deg=angles, load_noise=args.load_noise)
+                               slip_angles_deg=angles, load_noise=args.load_noise, info=info)
+        size = info["effect_size"]
+        if args.effect not in (None, "none") and not size["chi2"] >= SYNTH_VISIBLE_CHI2:
+            print(f"  warning: on this plan the hidden effect adds only {size['chi2']:.3g} to the base model's χ² "
+                  f"(forces {size['force_rms_sigma']:.2g} σ, sinkage {size['sinkage_rms_sigma']:.2g} σ RMS): a "
+                  "diagnosis will hardly see it; a larger --magnitude, more slip angles (--slip-angles "
+                  "0,15,30,45,60), less --noise or another --soil and --wheel show it more", file=sys.stderr)
     else:
         if args.wheel:
             raise MoonrakerError("--wheel applies to one-wheel data; a traverse uses the rover's wheels")
@@ -556,7 +566,8 @@ def cmd_synth(args) -> int:
             raise MoonrakerError("--load-noise applies to one-wheel data; a traverse's loads follow from its rover")
         path = synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed,
                               wheel_rates=args.wheel_rates)
-    print(json.dumps({"path": str(path), "kind": args.kind}) if args.json else f"wrote {path}")
+    extra = {"effect_size": info["effect_size"]} if args.kind == "one-wheel" else {}
+    print(json.dumps({"path": str(path), "kind": args.kind, **extra}) if args.json else f"wrote {path}")
     return 0
 
 

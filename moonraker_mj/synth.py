@@ -76,7 +76,7 @@ PLAN_LOAD_N = 16.985  # the one-wheel plan's middle load: a quarter of Moonraker
 
 def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="pfm2-smooth", seed=0,
                     noise=0.02, sinkage_noise=5e-4, load=PLAN_LOAD_N, slip_angles_deg=SLIP_ANGLES_DEG,
-                    load_noise=None) -> Path:
+                    load_noise=None, info=None) -> Path:
     """Write ``out.csv`` + ``out.toml``: 8 slips × the slip angles (default 0, 8, 16, 30°) × 3
     loads, two travel speeds. ``load_noise`` (a share of the load; default 0 for every effect; the
     effect ``rig_load`` needs it, e.g. :data:`RIG_LOAD_NOISE`) adds noise to the written load and writes
@@ -153,7 +153,26 @@ def synth_one_wheel(out, *, effect=None, magnitude=0.0, soil="toyoura", wheel="p
             f"grouser_height_m = {v.grouser_height!r}\n\n[soil]\nset = \"{soil}\"\n\n"
             f"[source]\ntext = \"synthetic one-wheel data (moonraker synth, seed {seed})\"\n")
     write_text_atomic(out.with_suffix(".toml"), toml)
+    if info is not None:  # how visible the effect is (for the caller to say, never in the files)
+        info["effect_size"] = effect_size(soil, w, S, B, cols["load_N"], fx, fy, h, sdF, sinkage_noise)
     return out.with_suffix(".csv")
+
+
+def effect_size(soil, wheel, S, B, W_read, fx, fy, h, sdF, sd_h) -> dict:
+    """The hidden effect's size on the plan, against the data's own soil set at the loads the file
+    states (what a diagnosis starts from): ``force_rms_sigma`` and ``sinkage_rms_sigma``, the RMS
+    over the rows of truth − base model in units of the noise, and ``chi2``, the sum of their
+    squares: what the effect adds to the base model's χ². A cause must lower χ² by about ln(n) + 10
+    per parameter to be taken, so an effect much below some 30 is hard to find (rows the base model
+    cannot carry are left out)."""
+    base = WheelSoilModel(load_soil(soil), wheel, _options(soil)).at_load(S, B, W_read)
+    ok = base.status == 0
+    if not np.any(ok):
+        return {"force_rms_sigma": float("nan"), "sinkage_rms_sigma": float("nan"), "chi2": float("nan")}
+    zf = np.concatenate([(fx - base.Fx)[ok] / sdF[ok], (fy - base.Fy)[ok] / sdF[ok]])
+    zh = (h - base.sinkage_m)[ok] / sd_h if sd_h > 0 else np.zeros(1)
+    return {"force_rms_sigma": float(np.sqrt(np.mean(zf ** 2))), "sinkage_rms_sigma": float(np.sqrt(np.mean(zh ** 2))),
+            "chi2": float(np.sum(zf ** 2) + np.sum(zh ** 2))}
 
 
 def _options(soil_name):

@@ -183,6 +183,26 @@ def test_cli_synth_and_diagnose(tmp_path, capsys):
     assert main(["synth", "--effect", "gravity_waves", "--out", str(tmp_path / "x")]) == 2
 
 
+def test_synth_says_when_the_hidden_effect_is_too_small_to_see(tmp_path, capsys):
+    """What the effect adds to the base model's χ² on the plan, in the JSON (never in the files), and
+    a warning where it is too small for a diagnosis to find (the side-face shear on the default
+    0–30° plan) and none where it is plain."""
+    import json
+
+    assert main(["synth", "--effect", "side_face_shear", "--out", str(tmp_path / "f"), "--json"]) == 0
+    out = capsys.readouterr()
+    size = json.loads(out.out)["effect_size"]
+    assert size["chi2"] < 30 and "hardly see it" in out.err and "--slip-angles 0,15,30,45,60" in out.err
+    assert "effect_size" not in (tmp_path / "f.csv").read_text() + (tmp_path / "f.toml").read_text()
+    assert main(["synth", "--effect", "cohesion", "--out", str(tmp_path / "c"), "--json"]) == 0
+    out = capsys.readouterr()
+    size = json.loads(out.out)["effect_size"]
+    assert size["chi2"] > 300 and size["force_rms_sigma"] > 3 and "warning" not in out.err
+    assert main(["synth", "--out", str(tmp_path / "n"), "--json"]) == 0  # no effect: nothing to warn of
+    out = capsys.readouterr()
+    assert json.loads(out.out)["effect_size"]["chi2"] == 0.0 and "warning" not in out.err
+
+
 def test_cli_synth_load_noise(tmp_path, capsys):
     """`--load-noise`: the written load scatters about the truth's and carries its SD; the rig's
     load law needs it (without, it would change nothing), and no effect has a default of its own
