@@ -69,7 +69,7 @@ def _gravity_kw(args):
 
 # --- wheel -------------------------------------------------------------------------------
 def cmd_wheel(args) -> int:
-    from .parameters import outside_domain
+    from .parameters import outside_domain_of
     from .terramechanics import WheelSoilModel
 
     if args.load is None and args.sinkage is None:
@@ -89,8 +89,9 @@ def cmd_wheel(args) -> int:
               "load_N": args.load, "soil": model.soil.name, "wheel": model.wheel.name,
               "options": model.options, "slip_radius_m": model.slip_radius})
     # a fitted set used beyond the range of its data: said, on stderr and in the JSON
-    d["beyond_fitted_domain"] = outside_domain(model.soil, slip_ratio=args.slip, slip_angle=beta, load=args.load,
-                                               sinkage=float(res.sinkage_m))
+    d["beyond_fitted_domain"] = outside_domain_of(
+        [model.soil, model.wheel], slip_ratio=args.slip, slip_angle=beta,
+        load=args.load if args.load is not None else float(res.Fz), sinkage=float(res.sinkage_m))
     for w in d["beyond_fitted_domain"]:
         print(f"  warning: {w}", file=sys.stderr)
     if args.json:
@@ -114,7 +115,7 @@ def cmd_table(args) -> int:
     import time
 
     from .forcetable import get_table
-    from .parameters import load_soil, outside_domain
+    from .parameters import load_soil, load_wheel, outside_domain_of
 
     if args.dir:
         from ._io import check_output_dir
@@ -127,8 +128,8 @@ def cmd_table(args) -> int:
     err = table.meta.get("interpolation_error", {}).get("error", {})
     g = table.grid
     # a table covers every slip state; of a fitted set, it says which part its data does not
-    beyond = outside_domain(load_soil(args.soil), slip_ratio=g.slip_ratio, slip_angle=g.slip_angle_rad,
-                            load=g.load_N[g.load_N > 0])
+    beyond = outside_domain_of([load_soil(args.soil), load_wheel(args.wheel)], slip_ratio=g.slip_ratio,
+                               slip_angle=g.slip_angle_rad, load=g.load_N[g.load_N > 0])
     d = {"path": str(path), "table_id": table.table_id, "points": table.grid.points,
          "build_s": table.meta["build_s"] if built else 0.0, "cached": not built,
          "wall_s": time.perf_counter() - t0, "shape": list(table.grid.shape),
@@ -141,8 +142,8 @@ def cmd_table(args) -> int:
         if err:
             worst = max(err, key=lambda k: err[k]["max"])
             print(f"  interpolation error on the traverse region: max {100 * err[worst]['max']:.3f} % ({worst})")
-        for w in beyond:
-            print(f"  note: {w}")
+    for w in beyond:
+        print(f"  note: {w}", file=sys.stderr)
     return 0
 
 
@@ -552,7 +553,7 @@ def cmd_synth(args) -> int:
                                wheel=args.wheel or "pfm2-smooth", seed=args.seed, noise=args.noise,
                                slip_angles_deg=angles, load_noise=args.load_noise, info=info)
         size = info["effect_size"]
-        if args.effect not in (None, "none") and not size["chi2"] >= SYNTH_VISIBLE_CHI2:
+        if args.effect not in (None, "none") and size["chi2"] is not None and size["chi2"] < SYNTH_VISIBLE_CHI2:
             print(f"  warning: on this plan the hidden effect adds only {size['chi2']:.3g} to the base model's χ² "
                   f"(forces {size['force_rms_sigma']:.2g} σ, sinkage {size['sinkage_rms_sigma']:.2g} σ RMS): a "
                   "diagnosis will hardly see it; a larger --magnitude, more slip angles (--slip-angles "
@@ -580,12 +581,9 @@ def cmd_replay(args) -> int:
 # --- sets --------------------------------------------------------------------------------
 def _fit_listing(fit: dict) -> dict:
     """A set's fit record as ``moonraker sets`` shows it: the domain back in its file's units."""
-    from .parameters import DOMAIN_KEYS
+    from .parameters import domain_to_file
 
-    out = {k: v for k, v in fit.items() if k != "domain"}
-    out["domain"] = {DOMAIN_KEYS[k][0]: [float(f"{lo / DOMAIN_KEYS[k][2]:.10g}"), float(f"{hi / DOMAIN_KEYS[k][2]:.10g}")]
-                     for k, (lo, hi) in fit.get("domain", {}).items()}
-    return out
+    return {**{k: v for k, v in fit.items() if k != "domain"}, "domain": domain_to_file(fit.get("domain", {}))}
 
 
 def cmd_sets(args) -> int:
@@ -623,7 +621,8 @@ def cmd_sets(args) -> int:
                     parts = [f"{fit['verdict']}" + (f" (χ²/dof {fit['chi2_per_dof']:.3g})" if "chi2_per_dof" in fit else "")
                              ] if "verdict" in fit else []
                     parts += [f"{k} {lo:.4g} to {hi:.4g}" for k, (lo, hi) in fit.get("domain", {}).items()]
-                    print(f"  {'':20s} {'':10s} fit: {'; '.join(parts)}")
+                    if parts:  # an empty [fit] table says nothing
+                        print(f"  {'':20s} {'':10s} fit: {'; '.join(parts)}")
             for it in invalid:
                 if it["kind"] == k:
                     print(f"  BAD  {it['path']}: {it['error']}")

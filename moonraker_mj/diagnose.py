@@ -42,7 +42,7 @@ import numpy as np
 from ._io import canonical_hash, check_output_dir, write_json_atomic, write_text_atomic
 from .errors import MoonrakerError
 from .measured import OneWheelDataset, TraverseDataset, load_dataset, load_static_tests, rate_profile
-from .parameters import ParameterSet, load_rover, load_soil, user_dir
+from .parameters import ParameterSet, domain_to_file, load_rover, load_soil, user_dir
 from .terramechanics import WheelSoilModel
 from .terramechanics.kernel import H_MAX_FRACTION as K_H_MAX_FRACTION
 from .terramechanics.loading import rig_load_law
@@ -185,6 +185,10 @@ CATALOGUE = {c.name: c for c in (
     Cause("wheel_speed_bias", "wheel rates different from the commanded ones, as a factor",
           (Param("wheel_rate_scale", "1", 0.6, 1.4),), "setup", ("traverse",)),
 )}
+
+
+# every cause's parameters by name (display factor and unit: what files and the JSON show)
+PARAMS = {p.name: p for c in CATALOGUE.values() for p in c.params}
 
 
 # --- applying causes -------------------------------------------------------------------------
@@ -1536,7 +1540,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         # catalogue's best approximation, not an explanation, and beyond the range they extrapolate
         record = {"verdict": "unexplained" if cause == "unexplained" else "explained", "summary": verdict,
                   "chi2_per_dof": final.reduced_chi2, "held_out_error": final.cv_error,
-                  "held_out_error_before": base_cv_err["error"], "domain": fit_domain(data)}
+                  "held_out_error_before": base_cv_err["error"],
+                  "domain": fit_domain(data, apply_causes(problem.soil, list(final.causes), final.values)[1])}
         extended = write_extension(problem, final, data, set_dir, record=record)
     result = {
         "dataset": data.name, "kind": problem.kind, "rows": problem.n_rows, "noise": problem.noise_source,
@@ -2066,22 +2071,24 @@ RIG_LAWS = ((("rig_load_N", "rig_stiffness"), "W = rig_load_N - rig_stiffness * 
             (("sinkage_offset",), "measured sinkage = sinkage + sinkage_offset (SI)"))
 
 
-def fit_domain(data) -> dict:
-    """The range of the data a fit rests on, as a fitted set records it (``[fit.domain]``, the keys
-    of :data:`moonraker_mj.parameters.DOMAIN_KEYS`, in their units): one-wheel data the slip ratio,
-    |slip angle|, load and (where measured) sinkage of the rows; traverses the runs' slopes and
-    (where given) speeds. Ten significant digits."""
+def fit_domain(data, run=None) -> dict:
+    """The range of the data a fit rests on (SI, the names of
+    :data:`moonraker_mj.parameters.DOMAIN_KEYS`): one-wheel data the slip ratio, |slip angle|,
+    load and (where measured) sinkage of the rows; traverses the runs' true slopes (|recorded +
+    the fitted slope offset| of ``run``, as a simulation is judged) and (where given) speeds."""
     def span(v):
         v = np.asarray(v, float)
         v = v[np.isfinite(v)]
-        return [float(f"{v.min():.10g}"), float(f"{v.max():.10g}")] if v.size else None
+        return (float(v.min()), float(v.max())) if v.size else None
 
     if isinstance(data, OneWheelDataset):
-        dom = {"slip_ratio": span(data.slip), "slip_angle_deg": span(np.degrees(np.abs(data.beta))),
-               "load_N": span(data.load), "sinkage_m": span(data.outputs["sinkage_m"]) if "sinkage_m" in data.outputs else None}
+        dom = {"slip_ratio": span(data.slip), "slip_angle": span(np.abs(data.beta)), "load": span(data.load),
+               "sinkage": span(data.outputs["sinkage_m"]) if "sinkage_m" in data.outputs else None}
     else:
+        off = float((run or {}).get("slope_offset", 0.0))
         speeds = [r.speed for r in data.runs if r.speed is not None]
-        dom = {"slope_deg": span([r.slope_deg for r in data.runs]), "speed_m_s": span(speeds) if speeds else None}
+        dom = {"slope": span([abs(math.radians(r.slope_deg) + off) for r in data.runs]),
+               "speed": span(speeds) if speeds else None}
     return {k: v for k, v in dom.items() if v is not None}
 
 
@@ -2098,7 +2105,7 @@ def _fit_toml(record) -> list[str]:
         if record.get(k) is not None and math.isfinite(record[k]):
             lines.append(f"{k} = {record[k]!r}")
     if record.get("domain"):
-        lines += ["", "[fit.domain]"] + [f"{k} = {_toml_value(v)}" for k, v in record["domain"].items()]
+        lines += ["", "[fit.domain]"] + [f"{k} = {_toml_value(v)}" for k, v in domain_to_file(record["domain"]).items()]
     return lines
 
 
@@ -2114,7 +2121,7 @@ def write_extension(problem, fit: Fit, data, set_dir=None, record=None) -> dict:
     soil_f, run = apply_causes(problem.soil, list(fit.causes), fit.values)
     tag = canonical_hash({"data": _data_hash(data), "fit": fit.values}, n=8)
     rig = [k for k in RIG_UNITS if k in run]  # the test rig's and its gauges', not a simulation's
-    out = {"calibration": {k: (math.degrees(v) if k.endswith("offset") else v) for k, v in run.items()
+    out = {"calibration": {k: v * PARAMS[k].display for k, v in run.items()
                            if k not in ("mass_scale", "radius_scale", *RIG_UNITS)}}
     set_dir = Path(set_dir) if set_dir else user_dir()
     if soil_f is not problem.soil:
@@ -2145,11 +2152,10 @@ def write_extension(problem, fit: Fit, data, set_dir=None, record=None) -> dict:
         out["wheel_path"] = str(path)
     if out["calibration"]:
         path = check_output_dir(set_dir / "calibration", "calibration") / f"{data.name}-fit-{tag}.json"
-        # the standard errors in the values' units (offsets in degrees, as the values)
+        # the standard errors in the values' (display) units: offsets in degrees
         write_json_atomic(path, {"dataset": data.name, "calibration": out["calibration"],
-                                 "stderr": {k: (math.degrees(fit.stderr[k]) if k.endswith("offset") else fit.stderr[k])
-                                            for k in out["calibration"]},
-                                 "units": {k: ("deg" if k.endswith("offset") else "1") for k in out["calibration"]},
+                                 "stderr": {k: fit.stderr[k] * PARAMS[k].display for k in out["calibration"]},
+                                 "units": {k: PARAMS[k].display_unit or PARAMS[k].unit for k in out["calibration"]},
                                  **_fit_json(record)})
         out["calibration_path"] = str(path)
         out["calibration_name"] = path.stem  # --calibration NAME finds it in the user's folder

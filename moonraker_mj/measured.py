@@ -324,8 +324,8 @@ def _check_one_wheel(path, slip, beta_deg, load, outputs, sd, wheel, speed=None,
     slipping = (np.abs(slip) > 0.05) | (np.abs(beta_deg) > 2.0)
     fmax = np.maximum(np.abs(outputs.get("Fx_N", 0.0 * load)), np.abs(outputs.get("Fy_N", 0.0 * load)))
     if np.count_nonzero(slipping) >= 3 and np.all(fmax[slipping] < 0.002 * load[slipping]):
-        _fail(path, "Fx and Fy under 0.2 % of the load in every row where the wheel slips: units clearly off (kN?)",
-              col=names.get("Fx_N", "Fx_N"))
+        _fail(path, f"Fx and Fy under 0.2 % of the load in every row where the wheel slips (largest |F|/W = "
+              f"{np.max(fmax[slipping] / load[slipping]):.2g}): units clearly off (kN?)", col=names.get("Fx_N", "Fx_N"))
     if "Fy_N" in outputs:
         # the format's Fy is the soil's force on the wheel: it opposes the sliding, < 0 for β > 0
         side = np.abs(beta_deg) >= 5.0

@@ -164,13 +164,13 @@ def effect_size(soil, wheel, S, B, W_read, fx, fy, h, sdF, sd_h) -> dict:
     over the rows of truth − base model in units of the noise, and ``chi2``, the sum of their
     squares: what the effect adds to the base model's χ². A cause must lower χ² by about ln(n) + 10
     per parameter to be taken, so an effect much below some 30 is hard to find (rows the base model
-    cannot carry are left out)."""
+    cannot carry are left out). None for noiseless data (``--noise 0``)."""
     base = WheelSoilModel(load_soil(soil), wheel, _options(soil)).at_load(S, B, W_read)
     ok = base.status == 0
-    if not np.any(ok):
-        return {"force_rms_sigma": float("nan"), "sinkage_rms_sigma": float("nan"), "chi2": float("nan")}
+    if not np.any(ok) or not (np.all(sdF > 0) and sd_h > 0):  # noiseless data: no σ to count in
+        return {"force_rms_sigma": None, "sinkage_rms_sigma": None, "chi2": None}
     zf = np.concatenate([(fx - base.Fx)[ok] / sdF[ok], (fy - base.Fy)[ok] / sdF[ok]])
-    zh = (h - base.sinkage_m)[ok] / sd_h if sd_h > 0 else np.zeros(1)
+    zh = (h - base.sinkage_m)[ok] / sd_h
     return {"force_rms_sigma": float(np.sqrt(np.mean(zf ** 2))), "sinkage_rms_sigma": float(np.sqrt(np.mean(zh ** 2))),
             "chi2": float(np.sum(zf ** 2) + np.sum(zh ** 2))}
 

@@ -48,21 +48,35 @@ __all__ = [
     "builtin_dir",
     "parse_fit_record",
     "outside_domain",
+    "domain_to_file",
+    "outside_domain_of",
 ]
 
 # The range of the data a fitted set was fitted on ([fit.domain] of its file: key = [min, max],
 # the key with its unit): SI name (as :func:`outside_domain` takes the values) → file key, label,
-# factor to SI, unit shown. The slip angle is |β| (the laws are symmetric in it); beyond these
-# ranges the fitted laws extrapolate.
+# factor to SI, unit shown, and the absolute margin within which a value still counts as inside
+# (SI; besides 0.5 % of the span, so that data at one slope or one slip angle is not judged to the
+# last digit). The slip angle and the slope are magnitudes (the laws are symmetric in them);
+# beyond these ranges the fitted laws extrapolate.
 DOMAIN_KEYS = {
-    "slip_ratio": ("slip_ratio", "slip ratio", 1.0, ""),
-    "slip_angle": ("slip_angle_deg", "slip angle |β|", math.pi / 180.0, "deg"),
-    "load": ("load_N", "load", 1.0, "N"),
-    "sinkage": ("sinkage_m", "sinkage", 1.0, "m"),
-    "slope": ("slope_deg", "slope", math.pi / 180.0, "deg"),
-    "speed": ("speed_m_s", "travel speed", 1.0, "m/s"),
+    "slip_ratio": ("slip_ratio", "slip ratio", 1.0, "", 0.005),
+    "slip_angle": ("slip_angle_deg", "slip angle |β|", math.pi / 180.0, "deg", 0.5 * math.pi / 180.0),
+    "load": ("load_N", "load", 1.0, "N", 0.1),
+    "sinkage": ("sinkage_m", "sinkage", 1.0, "m", 5e-4),
+    "slope": ("slope_deg", "slope |α|", math.pi / 180.0, "deg", 0.5 * math.pi / 180.0),
+    "speed": ("speed_m_s", "travel speed", 1.0, "m/s", 1e-3),
 }
 _DOMAIN_FILE_KEYS = {v[0]: k for k, v in DOMAIN_KEYS.items()}
+
+
+def domain_to_file(domain: dict) -> dict:
+    """A domain in SI (:data:`DOMAIN_KEYS` names) as its file writes it: file keys, file units,
+    ten significant digits (the inverse of :func:`parse_fit_record`'s)."""
+    out = {}
+    for k, (lo, hi) in domain.items():
+        key, _, f, _, _ = DOMAIN_KEYS[k]
+        out[key] = [float(f"{lo / f:.10g}"), float(f"{hi / f:.10g}")]
+    return out
 FIT_VERDICTS = ("explained", "unexplained")
 
 _BUILTIN = Path(__file__).parent / "data"
@@ -255,7 +269,21 @@ def parse_fit_record(raw, path) -> dict:
             raise MoonrakerError(f"{where}.domain: {k} = {v!r} must be [min, max], two finite numbers, min <= max")
         name = _DOMAIN_FILE_KEYS[k]
         f = DOMAIN_KEYS[name][2]
+        if name in ("slip_angle", "slope") and v[0] < 0:
+            raise MoonrakerError(f"{where}.domain: {k} = {v!r}: a magnitude, min >= 0")
         out["domain"][name] = (float(v[0]) * f, float(v[1]) * f)
+    return out
+
+
+def outside_domain_of(sets, min_share: float = 0.0, **values) -> list[str]:
+    """:func:`outside_domain` of several sets (a fitted soil and the wheel or rover set fitted with
+    it), each quantity said once: by the first set that records it."""
+    out, said = [], set()
+    for s in sets:
+        for k, v in values.items():
+            if k not in said and k in s.meta.fit.get("domain", {}):
+                said.add(k)
+                out += outside_domain(s, min_share, **{k: v})
     return out
 
 
@@ -263,7 +291,8 @@ def outside_domain(pset: "ParameterSet", min_share: float = 0.0, **values) -> li
     """Where ``values`` (SI, arrays or numbers, under the SI names of :data:`DOMAIN_KEYS`: slip_ratio,
     slip_angle [rad], load [N], sinkage [m], slope [rad], speed [m/s]; None is skipped) reach beyond the range of the data ``pset`` was fitted on: one sentence per quantity,
     naming the set, the range asked and the range fitted. Empty for a set without a recorded
-    domain (literature sets) and within it (to 0.5 % of its span); a quantity of which less than
+    domain (literature sets) and within it (to 0.5 % of its span plus the quantity's margin in
+    :data:`DOMAIN_KEYS`); a quantity of which less than
     ``min_share`` of the values lie beyond (a run's start transient) is not reported."""
     import numpy as np
 
@@ -274,16 +303,16 @@ def outside_domain(pset: "ParameterSet", min_share: float = 0.0, **values) -> li
             raise ValueError(f"outside_domain: unknown quantity {k!r}; known: {', '.join(DOMAIN_KEYS)}")
         if v is None or k not in dom:
             continue
-        v = np.abs(np.asarray(v, float)) if k == "slip_angle" else np.asarray(v, float)
+        v = np.abs(np.asarray(v, float)) if k in ("slip_angle", "slope") else np.asarray(v, float)
         v = v[np.isfinite(v)]
         if not v.size:
             continue
         lo, hi = dom[k]
-        tol = 0.005 * (hi - lo) + 1e-12
+        tol = 0.005 * (hi - lo) + DOMAIN_KEYS[k][4]
         beyond = (v < lo - tol) | (v > hi + tol)
         if not np.any(beyond) or np.mean(beyond) < min_share:
             continue
-        _, label, f, unit = DOMAIN_KEYS[k]
+        _, label, f, unit, _ = DOMAIN_KEYS[k]
         u = f" {unit}" if unit else ""
         share = (f" ({max(100 * np.mean(beyond), 1):.0f} % of them)" if np.mean(beyond) >= 0.005 else " (under 1 % of them)"
                  ) if v.size > 1 else ""

@@ -271,13 +271,14 @@ def setup_overrides(run: dict) -> dict:
 def load_calibration(path) -> dict:
     """RunConfig overrides from a setup calibration (JSON written by ``moonraker diagnose``):
     ``{"calibration": {"slope_offset": deg, "heading_offset": deg, "wheel_rate_scale": factor}}``.
-    ``path`` is a file, or a name without suffix or folder (``ds-fit-14df5abf``, as the diagnosis
-    reports it): the calibration of that name in the user's folder (``MOONRAKER_MJ_HOME``)."""
+    ``path`` is a file, or (where no such file exists) a name without folder or ``.json``
+    (``ds-fit-14df5abf``, as the diagnosis reports it): the calibration of that name in the user's
+    folder (``MOONRAKER_MJ_HOME``)."""
     import json
     from pathlib import Path
 
     p = Path(path)
-    if not p.suffix and p.name == str(path):  # a name, as `moonraker diagnose` reports it
+    if not p.is_file() and p.name == str(path) and p.suffix != ".json":  # a name, as `moonraker diagnose` reports it
         from ..parameters import user_dir
 
         p = user_dir("calibration") / f"{path}.json"
@@ -428,7 +429,7 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
     res = RunResult(cfg, cols, data, {})
     res.summary = summarize(res, status=CP.STATUS_NAMES[status], steps=done, wall_s=wall, st=st,
                             mass=rover.values.total_mass * cfg.mass_scale)
-    res.summary["beyond_fitted_domain"] = beyond_fitted_domain(res, model.soil, rover)
+    res.summary["beyond_fitted_domain"] = beyond_fitted_domain(res, model.soil, rover, model.wheel)
     res.meta = {
         "code_version": __version__,
         "config": dataclasses.asdict(cfg),
@@ -459,25 +460,28 @@ def side_slip_at(res: RunResult, distance: float) -> float:
     return float(-down_slope(res.config) * (np.interp(distance, prog, y) - y[0]))
 
 
-def beyond_fitted_domain(res: RunResult, soil, rover) -> list[str]:
-    """Where a run took a fitted soil or rover set beyond the range of the data it was fitted on
-    (:func:`moonraker_mj.parameters.outside_domain`): the wheels' recorded slip, slip angle and
-    load, the true slope and the commanded speed; a wheel quantity only where at least 1 % of the
-    samples lie beyond (not the start's transient alone). Empty for literature sets."""
-    from ..parameters import outside_domain
+def beyond_fitted_domain(res: RunResult, soil, rover, wheel=None) -> list[str]:
+    """Where a run took a fitted soil, wheel or rover set beyond the range of the data it was
+    fitted on (:func:`moonraker_mj.parameters.outside_domain_of`): the wheels' recorded slip, slip
+    angle and load (wheels in contact; a quantity only where at least 1 % of the samples lie
+    beyond, not the start's transient alone), the true slope and the commanded speed. Empty for
+    literature sets."""
+    from ..parameters import outside_domain_of
 
     cfg = res.config
-    slope = math.radians(abs(cfg.slope_deg + cfg.slope_offset_deg))
+    sets = [s for s in (soil, wheel, rover) if s is not None and s.meta.fit.get("domain")]
+    if not sets:
+        return []
     out = []
-    if soil.meta.fit.get("domain") and len(res.data):
+    if len(res.data):
         wheels = range(1, 5)
-        out += outside_domain(soil, slip_ratio=np.concatenate([res.wheel("slip", i) for i in wheels]),
-                              slip_angle=np.concatenate([res.wheel("slip_angle_rad", i) for i in wheels]),
-                              load=np.concatenate([res.wheel("load_N", i) for i in wheels]), min_share=0.01)
-        out += outside_domain(soil, slope=slope, speed=cfg.speed)
-    if rover.meta.fit.get("domain"):
-        out += outside_domain(rover, slope=slope, speed=cfg.speed)
-    return out
+        load = np.concatenate([res.wheel("load_N", i) for i in wheels])
+        touch = load > 0.0
+        out += outside_domain_of(
+            sets, min_share=0.01, load=load[touch],
+            slip_ratio=np.concatenate([res.wheel("slip", i) for i in wheels])[touch],
+            slip_angle=np.concatenate([res.wheel("slip_angle_rad", i) for i in wheels])[touch])
+    return out + outside_domain_of(sets, slope=math.radians(cfg.slope_deg + cfg.slope_offset_deg), speed=cfg.speed)
 
 
 def summarize(res: RunResult, *, status: str, steps: int, wall_s: float, st: np.ndarray, mass: float) -> dict:

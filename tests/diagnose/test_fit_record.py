@@ -8,8 +8,8 @@ import pytest
 
 from moonraker_mj import MoonrakerError
 from moonraker_mj.cli import main
-from moonraker_mj.diagnose import _fit_toml, _fitted_title
-from moonraker_mj.parameters import load_soil, outside_domain, parse_fit_record
+from moonraker_mj.diagnose import _fit_toml, _fitted_title, fit_domain
+from moonraker_mj.parameters import load_soil, outside_domain, outside_domain_of
 from moonraker_mj.synth import synth_one_wheel
 
 
@@ -55,13 +55,14 @@ def test_an_unexplained_fit_is_written_as_such_with_its_domain(tmp_path, monkeyp
 def test_the_fit_record_round_trips_and_is_checked(tmp_path):
     record = {"verdict": "explained", "summary": "cohesion explains the data to within noise (χ²/dof = 1.02)",
               "chi2_per_dof": 1.02, "held_out_error": 0.021, "held_out_error_before": 0.09,
-              "domain": {"slip_ratio": [-0.2, 0.6], "slip_angle_deg": [0.0, 15.0], "load_N": [10.0, 30.0]}}
+              "domain": {"slip_ratio": (-0.2, 0.6), "slip_angle": (0.0, math.radians(15.0)), "load": (10.0, 30.0)}}
     base = (tmp_path / "b.toml")
     base.write_text('name = "b"\nkind = "fitted"\n[values]\n' + "".join(
         f"{k} = {v}\n" for k, v in {"c": 0, "phi": 0.6, "n": 1.0, "rho": 1500, "a0": 0.4, "a1": 0.15, "kappa": 1,
                                     "k_x0": 0.02, "k_y0": 0.02, "k_c": 0, "k_phi": 1e6}.items()))
     text = base.read_text() + "\n".join(_fit_toml(record)) + "\n"
     base.write_text(text)
+    assert "slip_angle_deg = [0.0, 15.0]" in text  # the file in its own units
     fit = load_soil(str(base)).meta.fit
     assert fit["verdict"] == "explained" and fit["chi2_per_dof"] == 1.02
     assert fit["domain"]["slip_angle"] == pytest.approx((0.0, math.radians(15.0)))
@@ -73,13 +74,49 @@ def test_the_fit_record_round_trips_and_is_checked(tmp_path):
     assert "load 12–35 N (50 % of them) is beyond the 10–30 N" in w
     assert outside_domain(s, slope=0.3) == []  # no slope recorded: nothing to compare
     assert outside_domain(load_soil("toyoura"), slip_angle=1.5) == []  # a literature set has no domain
+    # the margin: data at one slip angle is not judged to the last digit
+    assert outside_domain(s, slip_angle=math.radians(15.4)) == [] and outside_domain(s, slip_angle=math.radians(16))
+    assert outside_domain_of([s, s], load=40.0) == outside_domain(s, load=40.0)  # said once
     with pytest.raises(ValueError, match="unknown quantity 'slip'"):
         outside_domain(s, slip=0.2)
     for bad, pattern in [('verdict = "maybe"', r"\[fit\]: verdict = 'maybe'; valid: explained, unexplained"),
                          ('chi2_per_dof = -1', r"chi2_per_dof = -1 must be a finite number >= 0"),
                          ("[fit.domain]\nload_N = [30.0, 10.0]", r"\[fit\].domain: load_N = \[30.0, 10.0\] must be \[min, max\]"),
                          ("[fit.domain]\nslip = [0, 1]", r"\[fit\].domain: unknown key 'slip'"),
-                         ("colour = 1", r"\[fit\]: unknown key 'colour'")]:
+                         ("colour = 1", r"\[fit\]: unknown key 'colour'"),
+                         ("[fit.domain]\nslip_angle_deg = [-5.0, 10.0]", r"slip_angle_deg = \[-5.0, 10.0\]: a magnitude")]:
         base.write_text(text.split("[fit]")[0] + "[fit]\n" + bad + "\n")
         with pytest.raises(MoonrakerError, match=pattern):
             load_soil(str(base))
+
+
+def test_a_traverse_domain_is_the_true_slope_and_a_table_says_what_it_covers_beyond(tmp_path, monkeypatch, capsys):
+    from moonraker_mj.measured import TraverseDataset, TraverseRun
+
+    runs = [TraverseRun(file=f"r{i}.csv", t=None, x=None, y=None, yaw=None, slope_deg=a, heading_deg=0.0, speed=v,
+                        wheel_rate=None) for i, (a, v) in enumerate([(-20.0, 0.03), (-5.0, 0.06)])]
+    data = TraverseDataset(name="t", path=str(tmp_path), runs=runs, rover="moonraker", soil="toyoura", model=None)
+    dom = fit_domain(data, {"slope_offset": math.radians(-2.0)})  # true slopes −22° and −7°
+    assert dom["slope"] == pytest.approx((math.radians(7.0), math.radians(22.0))) and dom["speed"] == (0.03, 0.06)
+    # a table of a fitted set: what it covers beyond the data, on stderr (the JSON too)
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
+    (tmp_path / "home" / "soil").mkdir(parents=True)
+    src = load_soil("toyoura").meta.path
+    text = open(src).read().replace('name = "toyoura"', 'name = "toyoura-fit-00000000"').replace(
+        'kind = "literature"', 'kind = "fitted"')
+    rec = {"verdict": "explained", "domain": {"slip_ratio": (0.0, 0.5), "slip_angle": (0.0, math.radians(20))}}
+    (tmp_path / "home" / "soil" / "toyoura-fit-00000000.toml").write_text(text + "\n".join(_fit_toml(rec)) + "\n")
+    assert main(["table", "--soil", "toyoura-fit-00000000", "--wheel", "pfm2-smooth", "--quiet", "--json"]) == 0
+    out = capsys.readouterr()
+    beyond = json.loads(out.out)["beyond_fitted_domain"]
+    assert len(beyond) == 2 and "slip angle |β| 0–90 deg" in beyond[1] and beyond[1] in out.err
+    # an empty [fit] table lists no fit line
+    (tmp_path / "home" / "soil" / "toyoura-fit-00000000.toml").write_text(text + "\n[fit]\n")
+    assert main(["sets", "--kind", "soil"]) == 0
+    assert "fit:" not in capsys.readouterr().out
+
+
+def test_synth_with_no_force_noise_has_no_effect_size(tmp_path, capsys):
+    assert main(["synth", "--effect", "cohesion", "--noise", "0", "--out", str(tmp_path / "z"), "--json"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["effect_size"]["chi2"] is None and "warning" not in out.err

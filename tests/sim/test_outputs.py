@@ -235,6 +235,12 @@ def test_calibration_by_name(tmp_path, monkeypatch, capsys):
     (tmp_path / "calibration" / "ds-fit-1234abcd.json").write_text(
         json.dumps({"calibration": {"slope_offset": 2.0}, "stderr": {"slope_offset": 0.05}}))
     assert load_calibration("ds-fit-1234abcd") == {"slope_offset_deg": 2.0}
+    # a dataset name with a dot is still a name; a file of that name here is taken first
+    (tmp_path / "calibration" / "trav_2024.06-fit-1234abcd.json").write_text(json.dumps({"calibration": {"slope_offset": 1.0}}))
+    assert load_calibration("trav_2024.06-fit-1234abcd") == {"slope_offset_deg": 1.0}
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mycal").write_text(json.dumps({"calibration": {"heading_offset": 3.0}}))
+    assert load_calibration("mycal") == {"heading_offset_deg": 3.0}
     assert main(["run", "--calibration", "ds-fit-00000000", "--duration", "1"]) == 2
     err = capsys.readouterr().err
     assert "ds-fit-00000000: no such file" in err and str(tmp_path / "calibration") in err
