@@ -77,6 +77,8 @@ def domain_to_file(domain: dict) -> dict:
         key, _, f, _, _ = DOMAIN_KEYS[k]
         out[key] = [float(f"{lo / f:.10g}"), float(f"{hi / f:.10g}")]
     return out
+
+
 FIT_VERDICTS = ("explained", "unexplained")
 
 _BUILTIN = Path(__file__).parent / "data"
@@ -278,6 +280,9 @@ def parse_fit_record(raw, path) -> dict:
 def outside_domain_of(sets, min_share: float = 0.0, **values) -> list[str]:
     """:func:`outside_domain` of several sets (a fitted soil and the wheel or rover set fitted with
     it), each quantity said once: by the first set that records it."""
+    unknown = [k for k in values if k not in DOMAIN_KEYS]
+    if unknown:
+        raise ValueError(f"outside_domain_of: unknown quantity {unknown[0]!r}; known: {', '.join(DOMAIN_KEYS)}")
     out, said = [], set()
     for s in sets:
         for k, v in values.items():
@@ -288,12 +293,13 @@ def outside_domain_of(sets, min_share: float = 0.0, **values) -> list[str]:
 
 
 def outside_domain(pset: "ParameterSet", min_share: float = 0.0, **values) -> list[str]:
-    """Where ``values`` (SI, arrays or numbers, under the SI names of :data:`DOMAIN_KEYS`: slip_ratio,
-    slip_angle [rad], load [N], sinkage [m], slope [rad], speed [m/s]; None is skipped) reach beyond the range of the data ``pset`` was fitted on: one sentence per quantity,
-    naming the set, the range asked and the range fitted. Empty for a set without a recorded
-    domain (literature sets) and within it (to 0.5 % of its span plus the quantity's margin in
-    :data:`DOMAIN_KEYS`); a quantity of which less than
-    ``min_share`` of the values lie beyond (a run's start transient) is not reported."""
+    """Where ``values`` (SI, arrays or numbers, under the SI names of :data:`DOMAIN_KEYS`:
+    slip_ratio, slip_angle [rad], load [N], sinkage [m], slope [rad], speed [m/s]; None is
+    skipped) reach beyond the range of the data ``pset`` was fitted on: one sentence per
+    quantity, naming the set, the range asked and the range fitted. Empty for a set without a
+    recorded domain (literature sets) and within it (to 0.5 % of its span plus the quantity's
+    margin in :data:`DOMAIN_KEYS`); a quantity of which less than ``min_share`` of the values lie
+    beyond (a run's start transient) is not reported."""
     import numpy as np
 
     dom = pset.meta.fit.get("domain", {})
