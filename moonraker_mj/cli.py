@@ -67,6 +67,12 @@ def _gravity_kw(args):
     return {} if args.gravity is None else {"gravity": args.gravity}
 
 
+def _warn(lines, word="warning") -> None:
+    """Say each line on stderr, as ``  warning: …`` (or another word)."""
+    for w in lines:
+        print(f"  {word}: {w}", file=sys.stderr)
+
+
 # --- wheel -------------------------------------------------------------------------------
 def cmd_wheel(args) -> int:
     from .parameters import outside_domain_of
@@ -92,8 +98,7 @@ def cmd_wheel(args) -> int:
     d["beyond_fitted_domain"] = outside_domain_of(
         [model.soil, model.wheel], slip_ratio=args.slip, slip_angle=beta,
         load=args.load if args.load is not None else float(res.Fz), sinkage=float(res.sinkage_m))
-    for w in d["beyond_fitted_domain"]:
-        print(f"  warning: {w}", file=sys.stderr)
+    _warn(d["beyond_fitted_domain"])
     if args.json:
         print(json.dumps(d))
         return 0
@@ -142,8 +147,7 @@ def cmd_table(args) -> int:
         if err:
             worst = max(err, key=lambda k: err[k]["max"])
             print(f"  interpolation error on the traverse region: max {100 * err[worst]['max']:.3f} % ({worst})")
-    for w in beyond:
-        print(f"  note: {w}", file=sys.stderr)
+    _warn(beyond, "note")
     return 0
 
 
@@ -208,8 +212,7 @@ def cmd_run(args) -> int:
     if s.get("clipped_lookups"):
         print(f"  warning: {s['clipped_lookups']} force-table lookups were outside the table and clipped "
               "(use --direct, or a table whose range covers this run)", file=sys.stderr)
-    for w in s.get("beyond_fitted_domain", []):
-        print(f"  warning: {w}", file=sys.stderr)
+    _warn(s.get("beyond_fitted_domain", []))
     for k, v in written.items():
         print(f"  wrote {v}")
     return 0
@@ -397,8 +400,7 @@ def cmd_uncertainty(args) -> int:
         print(f"  sampling: {res.get('redrawn_samples', 0)} covariance draws redrawn into range"
               + (f"; normal mass cut by the valid ranges: {trunc}" if trunc else ""))
     print(f"  runs: {res['status_counts']}; wall {res['wall_s']:.1f} s" + (f"; wrote {res['plot']}" if "plot" in res else ""))
-    for w in res["warnings"]:
-        print(f"  warning: {w}", file=sys.stderr)
+    _warn(res["warnings"])
     return 0
 
 
@@ -436,8 +438,7 @@ def cmd_sensitivity(args) -> int:
               f"(no elasticity: {d['elasticity_reason']})")
         print(f"  {p:12s} span {d['span_m']:.3f} m over its range, {el}{failed}")
     print(f"  wrote {len(res['plots'])} PNG file{'s' if len(res['plots']) != 1 else ''} and sensitivity.json to {args.out}")
-    for w in res["warnings"]:
-        print(f"  warning: {w}", file=sys.stderr)
+    _warn(res["warnings"])
     return 0
 
 

@@ -1541,7 +1541,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
         record = {"verdict": "unexplained" if cause == "unexplained" else "explained", "summary": verdict,
                   "chi2_per_dof": final.reduced_chi2, "held_out_error": final.cv_error,
                   "held_out_error_before": base_cv_err["error"],
-                  "domain": fit_domain(data, apply_causes(problem.soil, list(final.causes), final.values)[1])}
+                  "domain": fit_domain(data, run_f)}
         extended = write_extension(problem, final, data, set_dir, record=record)
     result = {
         "dataset": data.name, "kind": problem.kind, "rows": problem.n_rows, "noise": problem.noise_source,

@@ -194,6 +194,7 @@ def test_synth_says_when_the_hidden_effect_is_too_small_to_see(tmp_path, capsys)
     size = json.loads(out.out)["effect_size"]
     assert size["chi2"] < 30 and "hardly see it" in out.err and "--slip-angles 0,15,30,45,60" in out.err
     assert "effect_size" not in (tmp_path / "f.csv").read_text() + (tmp_path / "f.toml").read_text()
+    assert "side_face_shear" not in (tmp_path / "f.csv").read_text() + (tmp_path / "f.toml").read_text()
     assert main(["synth", "--effect", "cohesion", "--out", str(tmp_path / "c"), "--json"]) == 0
     out = capsys.readouterr()
     size = json.loads(out.out)["effect_size"]
