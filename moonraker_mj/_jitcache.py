@@ -1,10 +1,13 @@
-"""Guard numba's on-disk cache against stale dependencies.
+"""How the project compiles with numba: the on-disk cache's guard and the per-step compile options.
 
 numba keys a cached function on its own source file only. A compiled function that calls
 functions from *other* files (the wheel kernel calls the laws; the simulation loop calls
 the kernel and the table lookup) would keep its old machine code after only those files
 changed. ``guard`` stores a digest of every source a module's compiled code depends on
 next to numba's cache files and removes that module's cache entries when it changes.
+
+:func:`step_jit` compiles the functions a simulation step runs (docs/performance.md), and
+:func:`default_jit` the compiled functions those call into (the wheel–soil kernel and its laws).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import hashlib
 from pathlib import Path
 
 import numba
+from numba.core.cpu import CPUTargetOptions
 
 
 def guard(module_file: str, dispatchers, sources) -> None:
@@ -43,3 +47,41 @@ def guard_module(module_name: str, module_file: str, namespace: dict, sources) -
     dispatchers = [v for v in namespace.values() if hasattr(v, "_cache") and hasattr(v, "py_func")
                    and v.py_func.__module__ == module_name]
     guard(module_file, dispatchers, sources)
+
+
+# numba's switch for its reference counting (a target option of its own, numba >= 0.4x)
+_HAS_NRT_OPTION = hasattr(CPUTargetOptions, "_nrt")
+_NO_REFCOUNT = {"_nrt": False} if _HAS_NRT_OPTION else {}
+_REFCOUNT = {"_nrt": True} if _HAS_NRT_OPTION else {}
+
+
+def step_jit(fn=None, **options):
+    """``numba.njit(cache=True)`` for a function on the simulation's per-step path, without numba's
+    reference counting and with NumPy's error model.
+
+    numba increments and decrements the reference count of every array a compiled function takes,
+    at each call, on both sides of the call: atomic operations that cost the N-wheel loop about
+    2.5 µs a step (half of MuJoCo's own step on Moonraker). Such a function cannot allocate (numba
+    refuses to compile ``np.zeros`` in it), so the arrays it uses live in its caller. NumPy's error
+    model gives inf or NaN on a division by zero, where Python's raises: no raise path in every
+    division (the loop's finite checks stop a run on a non-finite wrench or state)."""
+    opts = {"cache": True, "error_model": "numpy", **_NO_REFCOUNT, **options}
+
+    def wrap(f):
+        return numba.njit(**opts)(f)
+    return wrap(fn) if fn is not None else wrap
+
+
+def default_jit(fn=None, **options):
+    """``numba.njit(cache=True)`` with numba's defaults set explicitly (reference counting, Python's
+    error model), for a compiled function that a :func:`step_jit` function may call.
+
+    numba compiles a callee with the flags its caller left unset taken from the caller, and caches
+    it under its signature alone: without this, the kernel's laws would compile with or without
+    reference counting and raise or not on a division by zero depending on which caller compiled
+    them first (and the kernel's allocations would not compile under a step function)."""
+    opts = {"cache": True, "error_model": "python", **_REFCOUNT, **options}
+
+    def wrap(f):
+        return numba.njit(**opts)(f)
+    return wrap(fn) if fn is not None else wrap

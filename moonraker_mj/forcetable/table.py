@@ -18,6 +18,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
+from .._jitcache import step_jit
 from .._io import atomic_path, canonical_hash, write_json_atomic
 from ..errors import MoonrakerError
 from .grid import TableGrid
@@ -31,7 +32,7 @@ T_FX, T_FY, T_MX, T_MY, T_MZ, T_H = range(len(TABLE_OUTPUTS))
 ODD_MASK = np.array([name in ODD_IN_BETA for name in TABLE_OUTPUTS])
 
 
-@nb.njit(cache=True)
+@step_jit
 def _cell(ax, x):
     """(index i, fraction t, clamped) with ax[i] ≤ x ≤ ax[i+1]; x outside the axis is clamped."""
     clamped = x < ax[0] or x > ax[-1]
@@ -41,7 +42,7 @@ def _cell(ax, x):
     return i, (x - ax[i]) / (ax[i + 1] - ax[i]), clamped
 
 
-@nb.njit(cache=True)
+@step_jit
 def lookup_point(s_ax, b_ax, w_ax, vals, odd, s, beta, W, out):
     """Trilinear interpolation at (s, β, W); values outside the axes are clamped.
 

@@ -23,11 +23,15 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from .._jitcache import guard_module
+from .._jitcache import guard_module, step_jit
 from ..forcetable.table import lookup_point
 from ..terramechanics import kernel as K
 
-MODE_TABLE, MODE_DIRECT = 0, 1
+# The mode travels as None (table) or MODE_DIRECT. numba compiles a function once per argument type
+# and drops the branch of ``mode is not None`` when the mode is None, so a table-mode run compiles
+# none of the direct mode's code (the sinkage solve and the contact integrals, most of a first run's
+# compile time). An integer mode (0: table) works too, with both modes compiled.
+MODE_TABLE, MODE_DIRECT = None, 1
 
 # --- per-wheel integer indices (rows of ``wi``) --------------------------------------------
 WI_BODY, WI_JOINT, WI_DOF, WI_QPOS, WI_SENSOR, WI_ACT, WI_LEFT, WI_SET = range(8)
@@ -73,13 +77,13 @@ def _generate_params_at():
     src = f"def params_at(row, gl_x, gl_w):\n    return K.KernelParams({', '.join(args)})\n"
     ns = {"K": K}
     exec(src, ns)  # noqa: S102 - the source is built from KernelParams's field names only
-    return nb.njit(ns["params_at"])
+    return step_jit(ns["params_at"], cache=False)  # generated source: nothing to cache it by
 
 
 params_at = _generate_params_at()
 
 
-@nb.njit(cache=True)
+@step_jit
 def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev, v_eps, out, tab, free):
     """Soil wrench on one wheel in its contact frame: out = (Fx, Fy, Mx, My, Mz, h).
 
@@ -88,7 +92,7 @@ def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev,
     """
     clipped = 0
     bogged = False
-    if mode == MODE_DIRECT:
+    if mode is not None and mode == MODE_DIRECT:
         s, beta = K.point_velocity(P, vx, vy, omega, W, h_prev, v_eps, tab)
         out[0] = tab[K.I_FX]
         out[1] = tab[K.I_FY]
@@ -126,23 +130,20 @@ def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev,
     return s, beta, clipped, bogged
 
 
-@nb.njit(cache=True)
+@step_jit
 def slip_damping(mode, P, s_ax, b_ax, w_ax, vals, odd, s, beta, W, h, tab):
     """(∂Fx/∂s, ∂Fy/∂β) at the current wheel state, by a one-sided difference away from
     the nearer bound (table lookups, or the kernel at the current sinkage)."""
     ds = 0.01 if s < 0.99 else -0.01
     db = 0.01 if abs(beta) < 1.5 else -0.01
     sb = beta if beta >= 0.0 else -beta
-    if mode == MODE_DIRECT:
-        ab, mu, muy = K.slip_kinematics(P, s, sb)
-        K.evaluate_contact(P, s, ab, mu, muy, h, tab, True)
+    if mode is not None and mode == MODE_DIRECT:
+        K.point_at_sinkage(P, s, sb, h, tab)
         fx0 = tab[K.I_FX]
         fy0 = tab[K.I_FY]
-        ab, mu, muy = K.slip_kinematics(P, s + ds, sb)
-        K.evaluate_contact(P, s + ds, ab, mu, muy, h, tab, True)
+        K.point_at_sinkage(P, s + ds, sb, h, tab)
         fx1 = tab[K.I_FX]
-        ab, mu, muy = K.slip_kinematics(P, s, sb + db)
-        K.evaluate_contact(P, s, ab, mu, muy, h, tab, True)
+        K.point_at_sinkage(P, s, sb + db, h, tab)
         fy1 = tab[K.I_FY]
     else:
         lookup_point(s_ax, b_ax, w_ax, vals, odd, s, sb, W, tab)
@@ -155,7 +156,7 @@ def slip_damping(mode, P, s_ax, b_ax, w_ax, vals, odd, s, beta, W, h, tab):
     return abs((fx1 - fx0) / ds), abs((fy1 - fy0) / db)
 
 
-@nb.njit(cache=True)
+@step_jit
 def soil_at(codes, geo, x, y):
     """The soil code of the raster ``codes`` (rows along y from y0, columns along x from x0, cells
     dx × dy: ``geo`` = x0, y0, dx, dy, default) at (x, y); the default outside it."""
@@ -166,7 +167,7 @@ def soil_at(codes, geo, x, y):
     return int(geo[4])
 
 
-@nb.njit(cache=True)
+@step_jit
 def contact_frame(ax, ay, az, nx, ny, nz):
     """(x_c, y_c) of the contact frame, x_c = normalize(a × n), y_c = n × x_c; (nrm, …) with
     nrm < 1e-6 when the axle stands along the normal (a wheel on its side)."""
@@ -182,7 +183,7 @@ def contact_frame(ax, ay, az, nx, ny, nz):
     return nrm, xcx, xcy, xcz, ny * xcz - nz * xcy, nz * xcx - nx * xcz, nx * xcy - ny * xcx
 
 
-@nb.njit(cache=True)
+@step_jit
 def ground_contact(sensordata, adr, ws_i):
     """(W, nx, ny, nz, px, py, pz) of a wheel from its net-force contact sensor: W = |F|, the ground's
     normal n = −F/W (the sensor's force points from the wheel into the ground), the contact point;
@@ -203,7 +204,7 @@ def ground_contact(sensordata, adr, ws_i):
     return W, ws_i[WS_NX], ws_i[WS_NY], ws_i[WS_NZ]
 
 
-@nb.njit(cache=True)
+@step_jit
 def add_slip_damping(dmp, ck, depth, ex, ey, ez, nx, ny, nz, ax, ay, az, b, root, root_dof, wdof, chain,
                      xpos, xmat, xaxis, xanchor, jnt_type, jnt_dofadr, jrow):
     """Linearly implicit slip force: the slip damping ck along e at the point ``depth`` below the
@@ -252,7 +253,7 @@ def add_slip_damping(dmp, ck, depth, ex, ey, ez, nx, ny, nz, ax, ay, az, b, root
     dmp[wdof] += ck * abs(jrow[6 + nc]) * rs
 
 
-@nb.njit(cache=True)
+@step_jit
 def wheel_velocity(cvel, xpos, c0, b, xcx, xcy, xcz, ycx, ycy, ycz, ax, ay, az):
     """(vx, vy, ω): the wheel centre's velocity along x_c and y_c (from ``cvel`` at the centre, as
     ``mj_objectVelocity(mjOBJ_XBODY)``) and its spin relative to the ground, ω_world · a."""
@@ -268,7 +269,7 @@ def wheel_velocity(cvel, xpos, c0, b, xcx, xcy, xcz, ycx, ycy, ycz, ax, ay, az):
     return (vxw * xcx + vyw * xcy + vzw * xcz, vxw * ycx + vyw * ycy + vzw * ycz, wx * ax + wy * ay + wz * az)
 
 
-@nb.njit(cache=True)
+@step_jit
 def record_wheel(r, o, s, beta, W, wr, om, ws_i):
     """A wheel's soil columns of a record row from column ``o`` on: slip, slip angle, load, the
     wrench and sinkage, ω, the contact point, the ground's normal and the soil code."""
@@ -287,7 +288,7 @@ def record_wheel(r, o, s, beta, W, wr, om, ws_i):
     r[o + W_SOIL] = ws_i[WS_SOIL]
 
 
-@nb.njit(cache=True)
+@step_jit
 def implicit_slip(dmp, cx, cy, r_e, frame, b, root, root_dof, wdof, chain, xpos, xmat, xaxis, xanchor, jnt_type,
                   jnt_dofadr, jrow):
     """The slip damping of one wheel into ``dmp`` (:func:`add_slip_damping`), as implicit dof damping
@@ -301,7 +302,7 @@ def implicit_slip(dmp, cx, cy, r_e, frame, b, root, root_dof, wdof, chain, xpos,
                      xpos, xmat, xaxis, xanchor, jnt_type, jnt_dofadr, jrow)
 
 
-@nb.njit(cache=True)
+@step_jit
 def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com, sensordata, xfrc,
               jnt_type, jnt_dofadr, root, root_dof, wi, wf, ws, chain, mode, PF, GLX, GLW, s_ax, b_ax, w_ax, vals, odd,
               model_of, codes, soil_geo, v_eps, implicit, update_d, dmp, st_clip_bogged, work):
@@ -383,7 +384,7 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
     return True, sum_s, sum_b, jump, wmax
 
 
-@nb.njit(cache=True)
+@step_jit
 def cancel_damping(cdofs, wheel_dof, torque_input, dof_damping, model_damping, qvel, qfrc):
     """Cancel the damping the coupling added (dof_damping − the model's own) explicitly, as mj_step1
     applied it: the root's, the passive chain's and the wheels' dofs (``cdofs``; the wheels', under
@@ -397,7 +398,7 @@ def cancel_damping(cdofs, wheel_dof, torque_input, dof_damping, model_damping, q
             qfrc[d] = f
 
 
-@nb.njit(cache=True)
+@step_jit
 def set_damping(cdofs, base_damping, dmp, dof_damping):
     """The damping MuJoCo integrates implicitly in the next mj_step2: base (the model's own, plus
     the wheels' hinge damping under torque input) + the slip damping of this step."""
@@ -406,7 +407,7 @@ def set_damping(cdofs, base_damping, dmp, dof_damping):
         dof_damping[d] = base_damping[d] + dmp[d]
 
 
-@nb.njit(cache=True)
+@step_jit
 def couple(k, xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com, sensordata, qvel, xfrc, qfrc, dof_damping,
            jnt_type, jnt_dofadr, root, root_dof, wi, wf, ws, chain, cdofs, wheel_dof, model_damping, base_damping,
            mode, PF, GLX, GLW, s_ax, b_ax, w_ax, vals, odd, model_of, codes, soil_geo, v_eps, implicit, impl_every,

@@ -13,7 +13,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from .._jitcache import guard_module
+from .._jitcache import guard_module, step_jit
 from . import _mujoco_c as C
 from .coupling import (NB_COLS, NW_COLS, W_CMD, W_P, W_PX, W_QW, W_TAU, WF_KV, WF_OMEGA0, WF_RE, WI_ACT, WI_BODY,
                        WI_DOF, WI_LEFT, WS_CMD, WS_E, WS_S, WS_SF, cancel_damping, set_damping, soil_step)
@@ -41,12 +41,12 @@ CHATTER_SLIP_STEP = 0.05   # mean |Δs| per step that no physical transient reac
 CHATTER_STEPS = 200        # ... sustained this many steps: a numerical limit cycle
 
 
-@nb.njit(cache=True)
+@step_jit
 def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@nb.njit(cache=True, nogil=True)
+@step_jit(nogil=True)
 def _profile_rate(prof, t, i, st):
     """Wheel i's rate in the profile at time t: linear between rows, held beyond the ends.
     st[ST_PROF] keeps the row reached, so a run walks the profile once."""
@@ -65,7 +65,7 @@ def _profile_rate(prof, t, i, st):
     return prof[j, 1 + i] + u * (prof[j + 1, 1 + i] - prof[j, 1 + i])
 
 
-@nb.njit(cache=True)
+@step_jit
 def horizon_attitude(xmat, root, qvel, root_dof, cp):
     """(γ, v_long): yaw from x_h toward y_h of the chassis's forward axis, and the speed along it."""
     R0 = xmat[root, 0]
@@ -78,7 +78,7 @@ def horizon_attitude(xmat, root, qvel, root_dof, cp):
     return math.atan2(fy, fx), vxh * fx + vyh * fy
 
 
-@nb.njit(cache=True)
+@step_jit
 def wheel_commands(k, t, gamma, cp, st, wi, wf, ws, prof, qvel, cmd):
     """Velocity input: the wheel-rate commands of the law (open loop, eq 57, feedback), heading
     hold, a turn manoeuvre, then the motor's acceleration limit; into ``cmd``."""
@@ -135,7 +135,7 @@ def wheel_commands(k, t, gamma, cp, st, wi, wf, ws, prof, qvel, cmd):
         ws[i, WS_CMD] = cmd[i]
 
 
-@nb.njit(cache=True)
+@step_jit
 def apply_controls(k, vlong, cp, st, wi, wf, qvel, ctrl, qfrc, cmd, tau):
     """Commands into the actuators (velocity input) or the speed law's torques into qfrc (torque
     input: thesis eq 56, PD on the longitudinal velocity plus an optional integral term)."""
@@ -162,7 +162,7 @@ def apply_controls(k, vlong, cp, st, wi, wf, qvel, ctrl, qfrc, cmd, tau):
             qfrc[wi[i, WI_DOF]] = t_i
 
 
-@nb.njit(cache=True)
+@step_jit
 def record_step(r, t, gamma, qpos, qvel, xpos, xquat, root_qpos, root_dof, wi, cmd, tau, links, link_qpos):
     """The body's and the wheels' columns of one record row (the soil's are written by soil_step),
     then the links' poses and joint positions."""
@@ -195,7 +195,7 @@ def record_step(r, t, gamma, qpos, qvel, xpos, xquat, root_qpos, root_dof, wi, c
         r[o + j] = qpos[link_qpos[j]]
 
 
-@nb.njit(cache=True)
+@step_jit
 def run_checks(qpos, qvel, xmat, root, root_qpos, root_dof, cp, st, n, sum_s, sum_b, jump, turning):
     """The status after a step: finite and bounded, not tipped over (60° from z_h), not sunk, not
     chattering, stalled or sliding away (each for a while), not off the ground, not arrived."""
@@ -242,19 +242,36 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
 
     Returns (status, steps done, records written). ``st`` and ``ws`` carry the state between calls.
     Runs without the GIL, so independent simulations advance in parallel threads
-    (:mod:`moonraker_mj.batch`).
+    (:mod:`moonraker_mj.batch`). Allocates the loop's work arrays, then :func:`step_loop` steps
+    (compiled without reference counting: it cannot allocate).
     """
-    dt = cp[CP_DT]
-    v_eps = cp[CP_VEPS]
     n = wi.shape[0]
     work = np.zeros((4, max(7 + chain.shape[1], 64)))
     cmd = np.zeros(n)
     tau = np.zeros(n)
     dmp = np.zeros(dof_damping.shape[0])  # per-step implicit slip damping, per dof
     cb = np.zeros(2)  # clipped lookups, bogged
+    return step_loop(mp, dp, n_steps, rec_every, t0, rec, xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com,
+                     sensordata, qpos, qvel, ctrl, xfrc, qfrc, dof_damping, jnt_type, jnt_dofadr, root, root_qpos,
+                     root_dof, wi, wf, ws, chain, cdofs, wheel_dof, model_damping, base_damping, links, link_qpos, mode,
+                     PF, GLX, GLW, s_ax, b_ax, w_ax, vals, odd, model_of, codes, soil_geo, cp, st, prof,
+                     work, cmd, tau, dmp, cb)
+
+
+@step_jit(nogil=True)
+def step_loop(mp, dp, n_steps, rec_every, t0, rec,
+              xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com, sensordata, qpos, qvel, ctrl, xfrc, qfrc,
+              dof_damping, jnt_type, jnt_dofadr, root, root_qpos, root_dof, wi, wf, ws, chain, cdofs, wheel_dof,
+              model_damping, base_damping, links, link_qpos, mode, PF, GLX, GLW, s_ax, b_ax, w_ax, vals, odd,
+              model_of, codes, soil_geo, cp, st, prof, work, cmd, tau, dmp, cb):
+    """The steps of :func:`simulate_loop`, with its work arrays (``work``: the soil step's; ``cmd``,
+    ``tau``: per wheel; ``dmp``: per dof; ``cb``: clipped lookups and bogged, from ``st``)."""
+    dt = cp[CP_DT]
+    v_eps = cp[CP_VEPS]
+    n = wi.shape[0]
     cb[0] = st[ST_CLIP]
     cb[1] = st[ST_BOGGED]
-    n_rec = 0
+    n_rec = np.int64(0)  # not the literal 0: numba would compile soil_step once more for a literal record index
     status = OK
     steps = 0
     impl_every = max(1, int(cp[CP_IMPL_EVERY]))

@@ -8,8 +8,7 @@ simulator's loop. numba caches each against its own source file.
 
 from __future__ import annotations
 
-import numba as nb
-
+from .._jitcache import default_jit
 from . import bulldozing as _bd
 from . import grousers as _gr
 from . import kinematics as _km
@@ -19,8 +18,9 @@ from . import shear as _sh
 
 
 def _jit(f):
-    """``f`` compiled (cached on disk; called, not inlined, so each law compiles once)."""
-    return nb.njit(cache=True, inline="never")(f)
+    """``f`` compiled (cached on disk; called, not inlined, so each law compiles once; with numba's
+    default flags whoever calls it first, :func:`moonraker_mj._jitcache.default_jit`)."""
+    return default_jit(inline="never")(f)
 
 
 # the laws, compiled

@@ -19,7 +19,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from .._jitcache import guard_module
+from .._jitcache import default_jit, guard_module
 from .compiled import (
     kinematic_lengths, lateral_rate_factor, needs_mirror, over_spin_weight, rig_load_law, slip_angle, slip_ratio,
     standstill_factor)
@@ -29,7 +29,7 @@ from .contact import (  # noqa: F401  (the codes, layout and flags: re-exported 
     evaluate_contact)
 
 
-@nb.njit(cache=True)
+@default_jit
 def _flip(out, lateral, longitudinal):
     """Lateral symmetry (Fy, Mx, Mz, Fu odd in β) and reverse mirror (Fx, My, Mz odd in x)."""
     if lateral:
@@ -42,7 +42,7 @@ def _flip(out, lateral, longitudinal):
             out[i] = -out[i]
 
 
-@nb.njit(cache=True)
+@default_jit
 def slip_kinematics(P, s, beta):
     """(|β|, μ, μ_y) of a forward-rolling wheel at slip s, slip angle β (table axes)."""
     ab = abs(beta)
@@ -50,7 +50,7 @@ def slip_kinematics(P, s, beta):
     return ab, mu, muy
 
 
-@nb.njit(cache=True)
+@default_jit
 def velocity_kinematics(P, vx, vy, omega, v_eps):
     """Slip variables and kinematic lengths from wheel-frame velocities (spec §4 steps 0–1).
 
@@ -80,13 +80,13 @@ def velocity_kinematics(P, vx, vy, omega, v_eps):
     return mirror, vy < 0.0, s, ab, mu, muy, wgt, q
 
 
-@nb.njit(cache=True)
+@default_jit
 def _fz(P, s, ab, mu, muy, h, work):
     evaluate_contact(P, s, ab, mu, muy, h, work, False)
     return work[I_FZ]
 
 
-@nb.njit(cache=True)
+@default_jit
 def _load(W, k_load, h):
     """The load at sinkage h: W, or with k_load > 0 the rig's W − k_load h (W its load at zero
     sinkage; :func:`loading.rig_load_law`)."""
@@ -95,7 +95,7 @@ def _load(W, k_load, h):
     return rig_load_law(h, W, k_load)
 
 
-@nb.njit(cache=True)
+@default_jit
 def solve_sinkage(P, s, ab, mu, muy, W, k_load, h_guess, work):
     """Rim sinkage h with Fz(h) + Fzg(h) = W(h) (spec §4 step 2), and a status flag. W(h) is the
     load W, or with k_load > 0 a test rig's load falling with the sinkage (:func:`_load`), solved
@@ -176,12 +176,12 @@ def solve_sinkage(P, s, ab, mu, muy, W, k_load, h_guess, work):
     return math.exp(0.5 * (x_lo + x_hi)), OK
 
 
-@nb.njit(cache=True)
+@default_jit
 def _at_load(P, s, ab, mu, muy, W, h_guess, out):
     _at_load_k(P, s, ab, mu, muy, W, P.k_load, h_guess, out)
 
 
-@nb.njit(cache=True)
+@default_jit
 def _at_load_k(P, s, ab, mu, muy, W, k_load, h_guess, out):
     h, status = solve_sinkage(P, s, ab, mu, muy, W, k_load, h_guess, out)
     if status == NO_CONTACT:
@@ -193,7 +193,7 @@ def _at_load_k(P, s, ab, mu, muy, W, k_load, h_guess, out):
     out[I_STATUS] = status
 
 
-@nb.njit(cache=True)
+@default_jit
 def point_at_load(P, s, beta, W, h_guess, out):
     """Slip form: solve the sinkage for load W, then evaluate everything there."""
     ab, mu, muy = slip_kinematics(P, s, beta)
@@ -201,7 +201,7 @@ def point_at_load(P, s, beta, W, h_guess, out):
     _flip(out, beta < 0.0, False)
 
 
-@nb.njit(cache=True)
+@default_jit
 def point_at_sinkage(P, s, beta, h, out):
     """Slip form at a given sinkage."""
     ab, mu, muy = slip_kinematics(P, s, beta)
@@ -209,7 +209,7 @@ def point_at_sinkage(P, s, beta, h, out):
     _flip(out, beta < 0.0, False)
 
 
-@nb.njit(cache=True)
+@default_jit
 def apply_rate_factor(P, out, speed, v_eps, i_fy, i_mx, i_mz, i_fu):
     """Multiply the lateral outputs by :func:`kinematics.lateral_rate_factor`."""
     f = lateral_rate_factor(speed, P.v_ref, P.k_speed, v_eps)
@@ -220,7 +220,7 @@ def apply_rate_factor(P, out, speed, v_eps, i_fy, i_mx, i_mz, i_fu):
         out[i_fu] *= f
 
 
-@nb.njit(cache=True)
+@default_jit
 def _slip_state(P, s, ab, W, h, out):
     """Slip form at (s, |β|): at load W (h = first guess) or, if W < 0, at sinkage h."""
     _, mu, muy = slip_kinematics(P, s, ab)
@@ -230,7 +230,7 @@ def _slip_state(P, s, ab, W, h, out):
         evaluate_contact(P, s, ab, mu, muy, h, out, True)
 
 
-@nb.njit(cache=True)
+@default_jit
 def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
     """Velocity form (direct simulation): load W (h = initial guess) or, if W < 0, sinkage h.
 
@@ -270,20 +270,20 @@ def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
     return (1.0 if q > 0.0 else s), (ab if not lat else -ab)
 
 
-@nb.njit(cache=True, parallel=True)
+@default_jit(parallel=True)
 def many_at_load(P, s, beta, W, h_guess, out):
     """``point_at_load`` over 1-D arrays (threads over points)."""
     for i in nb.prange(s.shape[0]):
         point_at_load(P, s[i], beta[i], W[i], h_guess[i], out[i])
 
 
-@nb.njit(cache=True, parallel=True)
+@default_jit(parallel=True)
 def many_at_sinkage(P, s, beta, h, out):
     for i in nb.prange(s.shape[0]):
         point_at_sinkage(P, s[i], beta[i], h[i], out[i])
 
 
-@nb.njit(cache=True, parallel=True)
+@default_jit(parallel=True)
 def many_velocity(P, vx, vy, omega, W, h, v_eps, out, slip):
     for i in nb.prange(vx.shape[0]):
         s, b = point_velocity(P, vx[i], vy[i], omega[i], W[i], h[i], v_eps, out[i])
