@@ -138,22 +138,34 @@ def slip_damping(mode, P, s_ax, b_ax, w_ax, vals, odd, s, beta, W, h, tab):
     db = 0.01 if abs(beta) < 1.5 else -0.01
     sb = beta if beta >= 0.0 else -beta
     if mode is not None and mode == MODE_DIRECT:
-        K.point_at_sinkage(P, s, sb, h, tab)
-        fx0 = tab[K.I_FX]
-        fy0 = tab[K.I_FY]
-        K.point_at_sinkage(P, s + ds, sb, h, tab)
-        fx1 = tab[K.I_FX]
-        K.point_at_sinkage(P, s, sb + db, h, tab)
-        fy1 = tab[K.I_FY]
-    else:
-        lookup_point(s_ax, b_ax, w_ax, vals, odd, s, sb, W, tab)
-        fx0 = tab[0]
-        fy0 = tab[1]
-        lookup_point(s_ax, b_ax, w_ax, vals, odd, s + ds, sb, W, tab)
-        fx1 = tab[0]
-        lookup_point(s_ax, b_ax, w_ax, vals, odd, s, sb + db, W, tab)
-        fy1 = tab[1]
+        fx0, fy0, fx1, fy1 = kernel_slip_forces(P, s, sb, h, ds, db, tab)
+    else:  # the lookups in a function of their own: inlined here, LLVM made them 3x slower
+        fx0, fy0, fx1, fy1 = table_slip_forces(s_ax, b_ax, w_ax, vals, odd, s, sb, W, ds, db, tab)
     return abs((fx1 - fx0) / ds), abs((fy1 - fy0) / db)
+
+
+@step_jit
+def table_slip_forces(s_ax, b_ax, w_ax, vals, odd, s, sb, W, ds, db, tab):
+    """(Fx, Fy) at (s, |β|), Fx at s + ds and Fy at |β| + db, from the table at load W."""
+    lookup_point(s_ax, b_ax, w_ax, vals, odd, s, sb, W, tab)
+    fx0 = tab[0]
+    fy0 = tab[1]
+    lookup_point(s_ax, b_ax, w_ax, vals, odd, s + ds, sb, W, tab)
+    fx1 = tab[0]
+    lookup_point(s_ax, b_ax, w_ax, vals, odd, s, sb + db, W, tab)
+    return fx0, fy0, fx1, tab[1]
+
+
+@step_jit
+def kernel_slip_forces(P, s, sb, h, ds, db, tab):
+    """:func:`table_slip_forces` from the kernel at sinkage h."""
+    K.point_at_sinkage(P, s, sb, h, tab)
+    fx0 = tab[K.I_FX]
+    fy0 = tab[K.I_FY]
+    K.point_at_sinkage(P, s + ds, sb, h, tab)
+    fx1 = tab[K.I_FX]
+    K.point_at_sinkage(P, s, sb + db, h, tab)
+    return fx0, fy0, fx1, tab[K.I_FY]
 
 
 @step_jit

@@ -19,7 +19,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from .._jitcache import default_jit, guard_module
+from .._jitcache import default_jit, guard_module, step_jit
 from .compiled import (
     kinematic_lengths, lateral_rate_factor, needs_mirror, over_spin_weight, rig_load_law, slip_angle, slip_ratio,
     standstill_factor)
@@ -50,7 +50,7 @@ def slip_kinematics(P, s, beta):
     return ab, mu, muy
 
 
-@default_jit
+@step_jit
 def velocity_kinematics(P, vx, vy, omega, v_eps):
     """Slip variables and kinematic lengths from wheel-frame velocities (spec §4 steps 0–1).
 
@@ -209,7 +209,7 @@ def point_at_sinkage(P, s, beta, h, out):
     _flip(out, beta < 0.0, False)
 
 
-@default_jit
+@step_jit
 def apply_rate_factor(P, out, speed, v_eps, i_fy, i_mx, i_mz, i_fu):
     """Multiply the lateral outputs by :func:`kinematics.lateral_rate_factor`."""
     f = lateral_rate_factor(speed, P.v_ref, P.k_speed, v_eps)
