@@ -34,11 +34,20 @@ ODD_MASK = np.array([name in ODD_IN_BETA for name in TABLE_OUTPUTS])
 
 @step_jit
 def _cell(ax, x):
-    """(index i, fraction t, clamped) with ax[i] ≤ x ≤ ax[i+1]; x outside the axis is clamped."""
+    """(index i, fraction t, clamped) with ax[i] ≤ x ≤ ax[i+1]; x outside the axis is clamped.
+
+    The bisection is ``np.searchsorted(ax, x, side="right") - 1`` written out: the same index, and
+    numba compiles none of searchsorted's generic machinery into the simulation loop."""
     clamped = x < ax[0] or x > ax[-1]
     x = min(max(x, ax[0]), ax[-1])
-    i = np.searchsorted(ax, x, side="right") - 1
-    i = min(max(i, 0), ax.shape[0] - 2)
+    lo, hi = 0, ax.shape[0]
+    while lo < hi:  # lo = the number of axis values ≤ x
+        mid = (lo + hi) // 2
+        if ax[mid] <= x:
+            lo = mid + 1
+        else:
+            hi = mid
+    i = min(max(lo - 1, 0), ax.shape[0] - 2)
     return i, (x - ax[i]) / (ax[i + 1] - ax[i]), clamped
 
 

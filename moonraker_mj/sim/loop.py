@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numba as nb
 import numpy as np
 
 from .._jitcache import guard_module, step_jit
@@ -229,43 +228,30 @@ def run_checks(qpos, qvel, xmat, root, root_qpos, root_dof, cp, st, n, sum_s, su
     return OK
 
 
-@nb.njit(cache=True, nogil=True)
+def loop_work(n_wheels: int, chain_depth: int, nv: int) -> tuple:
+    """The work arrays of :func:`simulate_loop` (it cannot allocate): the soil step's rows, the
+    commands and torques per wheel, the implicit slip damping per dof, clipped lookups and bogged."""
+    return (np.zeros((4, max(7 + chain_depth, 64))), np.zeros(n_wheels), np.zeros(n_wheels), np.zeros(nv),
+            np.zeros(2))
+
+
+@step_jit(nogil=True)
 def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
                   xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com, sensordata, qpos, qvel, ctrl, xfrc, qfrc,
                   dof_damping, jnt_type, jnt_dofadr, root, root_qpos, root_dof, wi, wf, ws, chain, cdofs, wheel_dof,
                   model_damping, base_damping, links, link_qpos, mode, PF, GLX, GLW, s_ax, b_ax, w_ax, vals, odd,
-                  model_of, codes, soil_geo, cp, st, prof):
+                  model_of, codes, soil_geo, cp, st, prof, work, cmd, tau, dmp, cb):
     """Advance ``n_steps`` steps of dt, recording every ``rec_every`` steps into ``rec``.
 
     ``prof`` is a wheel-rate profile, rows (t, ω1, …, ωN) [s, rad/s] with t increasing, that the
     open-loop law follows as a factor on each wheel's WF_OMEGA0 (measured rates replayed); no rows: none.
+    The last five arguments are :func:`loop_work`'s.
 
     Returns (status, steps done, records written). ``st`` and ``ws`` carry the state between calls.
     Runs without the GIL, so independent simulations advance in parallel threads
-    (:mod:`moonraker_mj.batch`). Allocates the loop's work arrays, then :func:`step_loop` steps
-    (compiled without reference counting: it cannot allocate).
+    (:mod:`moonraker_mj.batch`). Compiled without reference counting (:func:`step_jit`), called
+    from Python: no compiled wrapper to build (a level of the call tree costs ~1.5 s of compile).
     """
-    n = wi.shape[0]
-    work = np.zeros((4, max(7 + chain.shape[1], 64)))
-    cmd = np.zeros(n)
-    tau = np.zeros(n)
-    dmp = np.zeros(dof_damping.shape[0])  # per-step implicit slip damping, per dof
-    cb = np.zeros(2)  # clipped lookups, bogged
-    return step_loop(mp, dp, n_steps, rec_every, t0, rec, xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com,
-                     sensordata, qpos, qvel, ctrl, xfrc, qfrc, dof_damping, jnt_type, jnt_dofadr, root, root_qpos,
-                     root_dof, wi, wf, ws, chain, cdofs, wheel_dof, model_damping, base_damping, links, link_qpos, mode,
-                     PF, GLX, GLW, s_ax, b_ax, w_ax, vals, odd, model_of, codes, soil_geo, cp, st, prof,
-                     work, cmd, tau, dmp, cb)
-
-
-@step_jit(nogil=True)
-def step_loop(mp, dp, n_steps, rec_every, t0, rec,
-              xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com, sensordata, qpos, qvel, ctrl, xfrc, qfrc,
-              dof_damping, jnt_type, jnt_dofadr, root, root_qpos, root_dof, wi, wf, ws, chain, cdofs, wheel_dof,
-              model_damping, base_damping, links, link_qpos, mode, PF, GLX, GLW, s_ax, b_ax, w_ax, vals, odd,
-              model_of, codes, soil_geo, cp, st, prof, work, cmd, tau, dmp, cb):
-    """The steps of :func:`simulate_loop`, with its work arrays (``work``: the soil step's; ``cmd``,
-    ``tau``: per wheel; ``dmp``: per dof; ``cb``: clipped lookups and bogged, from ``st``)."""
     dt = cp[CP_DT]
     v_eps = cp[CP_VEPS]
     n = wi.shape[0]

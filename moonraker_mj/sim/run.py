@@ -358,7 +358,8 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
             m._address, d._address, n, rec_every, t0, out,
             d.xpos, d.xquat, d.xmat, d.xaxis, d.xanchor, d.cvel, d.subtree_com, d.sensordata, d.qpos, d.qvel, d.ctrl,
             d.xfrc_applied, d.qfrc_applied, m.dof_damping, m.jnt_type, m.jnt_dofadr,
-            scene.root_body, scene.root_qpos, scene.root_dof, wi, wf, ws, chain, *before, mode, *after, cp, st, prof)
+            scene.root_body, scene.root_qpos, scene.root_dof, wi, wf, ws, chain, *before, mode, *after, cp, st, prof,
+            *L.loop_work(scene.n_wheels, chain.shape[1], m.nv))
 
     advance(0, 0.0, rec)  # load (or, the first time, compile) the loop before timing: no state change
     bar = Progress(n_steps, f"traverse {cfg.slope_deg:g} deg", enabled=progress)
