@@ -18,8 +18,8 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from .._jitcache import step_jit
 from .._io import atomic_path, canonical_hash, write_json_atomic
+from .._jitcache import step_jit
 from ..errors import MoonrakerError
 from .grid import TableGrid
 

@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numba as nb
 import numpy as np
 
 from .._jitcache import guard_module, step_jit
