@@ -14,14 +14,13 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_path, check_output_dir, write_text_atomic
-from .diagnose.catalogue import CATALOGUE, apply_causes, param_range, rig_of, sinkage_offset_of
+from .diagnose.catalogue import CATALOGUE, apply_causes, param_range, rig_of, sinkage_offset_of, wheel_of
 from .diagnose.problems import options_for
 from .errors import MoonrakerError, check_range
 from .parameters import load_soil, load_wheel
 from .sim import RunConfig, setup_overrides, simulate
 from .terramechanics import WheelSoilModel
 from .terramechanics.loading import rig_load_law
-from .variants import wheel_with_radius
 
 # effects outside the catalogue: constant offsets of the force sensor's two horizontal channels
 # (the sinkage gauge's zero error is the catalogue's cause sinkage_offset)
@@ -88,18 +87,19 @@ def _checked_angles(slip_angles_deg) -> list[float]:
 def _truth_at(soil, soil_t, run_t, w, S, B, W, V):
     """The truth model (``soil_t``, run overrides ``run_t``; options of the set ``soil``) at the
     plan's rows: slip S, slip angle B, load W, travel speed V. Returns (its result, the true load):
-    with a wrong wheel radius the model's wheel is the true one, with the rig's load law the load
-    is the rig's at the sinkage it causes, with a speed dependence the velocity form is used."""
-    m = WheelSoilModel(soil_t, w, _options(soil))
-    if "radius_scale" in run_t:  # the wheel is not the one the file describes (its slip is right)
-        m = WheelSoilModel(soil_t, wheel_with_radius(w, w.values.r * run_t["radius_scale"]), _options(soil))
+    with a wrong wheel radius, width or slip radius the model's wheel is the true one (the slip
+    written is referred to the file's wheel), with the rig's load law the load is the rig's at the
+    sinkage it causes, with a speed dependence or a slip radius the velocity form is used."""
+    # the wheel is not the one the file describes (its slip is right): radius, width, slip radius
+    m = WheelSoilModel(soil_t, wheel_of(w, run_t), _options(soil))
+    ref = m.slip_radius / run_t.get("slip_radius_scale", 1.0)  # the radius the written slip refers to
     rig = rig_of(run_t)  # the true load is the rig's, at the sinkage it causes
     k_rig = 0.0
     if rig is not None:
         W, k_rig = np.full(S.shape, rig[0]), rig[1]
-    if soil_t.values.k_speed != 0.0:
+    if soil_t.values.k_speed != 0.0 or ref != m.slip_radius:
         vx, vy = V * np.cos(B), V * np.sin(B)
-        om = np.where(S >= 0, vx / (m.slip_radius * np.maximum(1 - S, 1e-9)), vx * (1 + S) / m.slip_radius)
+        om = np.where(S >= 0, vx / (ref * np.maximum(1 - S, 1e-9)), vx * (1 + S) / ref)
         res = m.at_velocity(vx, vy, om, W=W, load_stiffness=k_rig)[0]
     else:
         res = m.at_load(S, B, W, load_stiffness=k_rig)
@@ -251,7 +251,7 @@ def default_magnitude(effect):
             "slip_sinkage": 0.6, "rig_load": (20.0, 0.15), "slip_angle_sinkage": 2.8, "sliding_sinkage": 2.7, "skid_sinkage": 1.2, "rim_friction": 28.0, "skid_bulldozing": 12.0, "side_wall_relief": 5.0,
             "side_face_shear": 1.0, "shear_softening": (0.6, 30.0), "shear_modulus": 2.5, "rear_ratio": 0.9, "max_stress_angle": (0.25, 0.3),
             "side_force_scale": 3.5, "grouser_effectiveness": 0.5, "speed_dependence": 0.2,
-            "wheel_radius": 0.6, "rover_weight": 0.8, "slope_offset": 2.0, "heading_offset": 3.0, "wheel_speed_bias": 0.9,
+            "wheel_radius": 0.6, "wheel_width": 0.6, "slip_radius": 1.15, "rover_weight": 0.8, "slope_offset": 2.0, "heading_offset": 3.0, "wheel_speed_bias": 0.9,
             "sinkage_offset": 4.0, "fx_offset": 1.5, "fy_offset": 1.5}.get(effect, 0.0)
 
 

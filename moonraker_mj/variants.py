@@ -103,7 +103,23 @@ def soil_variant(soil: ParameterSet, values: dict, name: str | None = None) -> P
 def wheel_with_radius(wheel: ParameterSet, r: float) -> ParameterSet:
     """``wheel`` with its rim radius set to ``r`` [m] (width and grousers unchanged), checked
     against the radius's valid range; for a radius that a dataset's [wheel] may have wrong."""
-    spec = field_specs(WheelParameters)["r"]
-    if not (math.isfinite(r) and spec.lo <= r <= spec.hi):
-        raise MoonrakerError(f"wheel radius r = {r:g} m is outside its valid range [{spec.lo:g}, {spec.hi:g}] m")
-    return dataclasses.replace(wheel, values=dataclasses.replace(wheel.values, r=float(r)))
+    return wheel_variant(wheel, r=r)
+
+
+WHEEL_FIELDS_VARIED = {"r": "wheel radius", "b": "wheel width", "slip_radius": "slip radius"}
+
+
+def wheel_variant(wheel: ParameterSet, **values) -> ParameterSet:
+    """``wheel`` with its radius ``r``, width ``b`` or slip radius ``slip_radius`` [m] set (the
+    others, and the grousers, unchanged), each checked against its valid range: a geometry a
+    dataset's [wheel] may have wrong, or a slip radius other than the one its rim and grousers
+    imply (:data:`WHEEL_FIELDS_VARIED`)."""
+    specs = field_specs(WheelParameters)
+    for k, x in values.items():
+        if k not in WHEEL_FIELDS_VARIED:
+            raise MoonrakerError(f"{k!r} is not a wheel field that can be varied; known: {', '.join(WHEEL_FIELDS_VARIED)}")
+        spec = specs[k]
+        if not (math.isfinite(x) and spec.lo <= x <= spec.hi):
+            raise MoonrakerError(f"{WHEEL_FIELDS_VARIED[k]} {k} = {x:g} m is outside its valid range "
+                                 f"[{spec.lo:g}, {spec.hi:g}] m")
+    return dataclasses.replace(wheel, values=dataclasses.replace(wheel.values, **{k: float(x) for k, x in values.items()}))

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 from ..parameters import ParameterSet
 from ..parameters.schema import WheelParameters, field_specs
-from ..variants import SCALES, bounds, soil_variant
+from ..terramechanics.grousers import grouser_effective_radius
+from ..variants import SCALES, bounds, soil_variant, wheel_variant
 
 DEG = math.pi / 180.0
 
@@ -78,6 +79,16 @@ CATALOGUE = {c.name: c for c in (
     Cause("wheel_radius", "wheel radius different from the dataset's [wheel] radius_m (the grouser tips' radius "
           "given for the rim's, a tyre's diameter for its radius), as a factor; the kinematics (slip, speeds) stay as measured",
           (Param("radius_scale", "1", 0.25, 4.0, log=True),), "wheel", ("one_wheel",)),
+    Cause("wheel_width", "wheel width different from the dataset's [wheel] width_m, as a factor (the width in contact "
+          "with the sand: a rounded or tapered rim's, or the grousers' span for the rim's)",
+          (Param("width_scale", "1", 0.25, 4.0, log=True),), "wheel", ("one_wheel",)),
+    Cause("slip_radius", "slip radius: the radius r_s of the wheel's slip ratio (eq 10, ω r_s = v rolling without "
+          "slip) × a factor on the rim's radius, or on the effective radius r_eff of eqs 37–41 with grousers (which "
+          "sink and shear, so that the wheel rolls somewhere between its rim's and its tips' radius): the slip the "
+          "grousers' passive force and the slip laws (slip, skid, slip-angle sinkage, side-wall relief) see; the "
+          "rim's own motion (its spin against the travel, from the rows' rim speeds, or from their slip with the "
+          "dataset's radius) stays as measured",
+          (Param("slip_radius_scale", "1", 0.5, 2.0, log=True),), "wheel", ("one_wheel",)),
     Cause("sliding_sinkage", "sliding sinkage: exponent n + n_βs w sin|β|, w = 1 − rω/|v| the share of the travel "
           "the rim does not roll: a wheel whose rim turns slower than it travels (braked, locked, or rolling at a "
           "large slip angle) sinks deeper at a slip angle (empirical, CMU data)",
@@ -115,6 +126,12 @@ CATALOGUE = {c.name: c for c in (
           (Param("wheel_rate_scale", "1", 0.6, 1.4),), "setup", ("traverse",)),
 )}
 
+
+# the causes that belong to a wheel and its test rather than to the soil: what a diagnosis from a
+# soil already fitted on another wheel's data fits first (:func:`moonraker_mj.diagnose.search.stages_for`)
+GEOMETRY_CAUSES = ("wheel_radius", "wheel_width")  # a wheel's measured geometry: not a cause for a literature wheel
+WHEEL_AND_TEST_CAUSES = ("grouser_effectiveness", "slip_radius", "wheel_radius", "wheel_width", "rig_load",
+                         "sinkage_offset")
 
 # every cause's parameters by name (display factor and unit: what files and the JSON show)
 PARAMS = {p.name: p for c in CATALOGUE.values() for p in c.params}
@@ -162,6 +179,33 @@ def rig_of(run):
     return float(run["rig_load_N"]), float(run.get("rig_stiffness", 0.0))
 
 
+# the wheel causes' factors and the wheel field each multiplies
+WHEEL_SCALES = {"radius_scale": "r", "width_scale": "b", "slip_radius_scale": "slip_radius"}
+
+
+def slip_radius_of(wheel: ParameterSet) -> float:
+    """The wheel's slip radius [m]: its own ``slip_radius`` where the set gives one, else the rim's
+    radius, or with grousers the effective radius of eqs 37–41."""
+    v = wheel.values
+    if v.slip_radius is not None:
+        return float(v.slip_radius)
+    return float(grouser_effective_radius(v.r, v.grouser_height, v.grouser_count)) if v.grouser_count > 0 else v.r
+
+
+def wheel_of(wheel: ParameterSet, run) -> ParameterSet:
+    """The wheel with the wheel causes' factors in the run overrides ``run`` applied (radius,
+    width, slip radius; the slip radius scales the one the wheel rolls at after its radius is
+    scaled); the wheel itself without any."""
+    run = run or {}
+    k = {name: float(run.get(name, 1.0)) for name in WHEEL_SCALES}
+    if all(v == 1.0 for v in k.values()):
+        return wheel
+    w = wheel_variant(wheel, r=wheel.values.r * k["radius_scale"], b=wheel.values.b * k["width_scale"])
+    if k["slip_radius_scale"] != 1.0:
+        w = wheel_variant(w, slip_radius=slip_radius_of(w) * k["slip_radius_scale"])
+    return w
+
+
 RIG_LOAD_RANGE = (0.1, 10.0)  # the rig's W0 over the median load; its k up to the upper one × load / radius
 
 
@@ -181,10 +225,11 @@ def param_range(p: Param, soil: ParameterSet, wheel: ParameterSet | None = None,
         return 0.0, RIG_LOAD_RANGE[1] * load / wheel.values.r
     if p.name == "delta":
         return lo, min(hi, soil.values.phi)
-    if p.name == "radius_scale" and wheel is not None:
-        spec = field_specs(WheelParameters)["r"]
-        r = wheel.values.r
-        return max(lo, spec.lo / r * (1 + 1e-9)), min(hi, spec.hi / r * (1 - 1e-9))
+    if p.name in WHEEL_SCALES and wheel is not None:  # the scaled field must stay in its own range
+        field_name = WHEEL_SCALES[p.name]
+        spec = field_specs(WheelParameters)[field_name]
+        x = slip_radius_of(wheel) if field_name == "slip_radius" else getattr(wheel.values, field_name)
+        return max(lo, spec.lo / x * (1 + 1e-9)), min(hi, spec.hi / x * (1 - 1e-9))
     if p.name in SCALES:
         sv = soil.values
         for f in SCALES[p.name][1]:

@@ -175,6 +175,9 @@ class WheelParameters:
     grouser_count: int = _f("N", "count", "number of grousers (0: smooth)", 0, 200)
     grouser_height: float = _f("h_g", "m", "grouser height", 0.0, 0.5)
     grouser_thickness: float = _f("t_g", "m", "grouser thickness (documentation only)", 0.0, 0.1, required=False)
+    slip_radius: float = _f("r_s", "m", "slip radius: the radius the slip ratio and the rolling kinematics take, "
+                            "ω r_s = v rolling without slip (default: r for a smooth rim, r_eff of eqs 37–41 with "
+                            "grousers; a fitted wheel may give its own)", 0.005, 2.5, required=False, equation="eq 10, 37-41")
 
 
 @dataclass(frozen=True)

@@ -146,7 +146,8 @@ class WheelSoilModel:
             raise MoonrakerError(f"soil {self.soil.name!r} has no kappa_poly; use rear_ratio=constant")
         D1, D2 = hegedus_bulldozing_coefficients(s.phi, s.X_c)
         N = w.grouser_count
-        r_e = float(grouser_effective_radius(w.r, w.grouser_height, N)) if N > 0 else w.r
+        r_e = w.slip_radius if w.slip_radius is not None else \
+            float(grouser_effective_radius(w.r, w.grouser_height, N)) if N > 0 else w.r
         x, wt = _gauss_legendre(int(o["nodes"]))  # cached: a fit builds a model per evaluation
         kp = s.kappa_poly or (s.kappa, 0.0, 0.0)
         aniso = s.k_x0 is not None
