@@ -17,7 +17,8 @@ Bad data is rejected with a message naming the file, row and column.
 
 One reader a format: :mod:`.one_wheel`, :mod:`.traverse` (and wheel-rate CSVs), :mod:`.cmu`
 (the CMU single-wheel files), :mod:`.static` (static tests, ours and the CMU file); what they
-share (CSV, TOML, the tables' checks) is :mod:`.common`. :func:`load_dataset` picks the reader.
+share (CSV, TOML, the tables' checks) is :mod:`.common`. :func:`load_dataset` picks the reader;
+:mod:`.select` chooses rows by their conditions (``moonraker diagnose --select``).
 """
 
 from __future__ import annotations
@@ -28,14 +29,16 @@ from ..errors import MoonrakerError
 from .cmu import read_cmu_single_wheel
 from .common import MAX_MEAN_PRESSURE
 from .one_wheel import ONE_WHEEL_OUTPUTS, ONE_WHEEL_TABLES, OneWheelDataset, eq10_slip, load_one_wheel
+from .select import row_quantities, select_rows
 from .static import STATIC_COLUMNS, StaticTest, load_static_tests, read_cmu_static_tests
 from .traverse import (OMEGA_COLUMNS, RUN_COLUMNS, RUN_KEYS, TRAVERSE_TABLES, TraverseDataset, TraverseRun,
                        load_traverse, rate_profile, read_wheel_rates)
 
 __all__ = ["OneWheelDataset", "TraverseRun", "TraverseDataset", "StaticTest", "load_dataset", "load_one_wheel",
            "load_traverse", "read_cmu_single_wheel", "read_cmu_static_tests", "load_static_tests",
-           "read_wheel_rates", "rate_profile", "eq10_slip", "ONE_WHEEL_OUTPUTS", "ONE_WHEEL_TABLES",
-           "TRAVERSE_TABLES", "RUN_KEYS", "RUN_COLUMNS", "OMEGA_COLUMNS", "STATIC_COLUMNS", "MAX_MEAN_PRESSURE"]
+           "read_wheel_rates", "rate_profile", "eq10_slip", "select_rows", "row_quantities", "ONE_WHEEL_OUTPUTS",
+           "ONE_WHEEL_TABLES", "TRAVERSE_TABLES", "RUN_KEYS", "RUN_COLUMNS", "OMEGA_COLUMNS", "STATIC_COLUMNS",
+           "MAX_MEAN_PRESSURE"]
 
 
 def load_dataset(path):
