@@ -7,6 +7,7 @@ The library is imported inside the handlers: it loads MuJoCo, numba and scipy, w
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 
@@ -19,28 +20,46 @@ def add_parsers(sub) -> None:
     dg = sub.add_parser("diagnose", help="what the model gets wrong on measured data, the cause, the gain")
     dg.add_argument("path", help="one-wheel dataset (NAME.csv + NAME.toml), traverse folder, or the CMU data")
     dg.add_argument("--report", default=None, help="folder for plots and report.md")
-    dg.add_argument("--max-causes", type=int, default=None, help="largest number of combined causes (default 3)")
-    dg.add_argument("--beam", type=int, default=None,
-                    help="cause sets of each size kept in the forward search (default 1: greedy; a wider "
-                         "search can reach a lower BIC, and also explains more with combinations of causes)")
+    dg.add_argument("--select", default=None, metavar="CONDITIONS",
+                    help="one-wheel data: diagnose only the rows meeting every condition, e.g. 'slip_angle_deg <= 75' "
+                         "or 'load_N > 10, slip_ratio >= -0.5' (the rows' conditions: slip_ratio, slip_angle_deg, "
+                         "load_N, speeds, grouping columns); the others are left out and counted")
     dg.add_argument("--exclude", default=None, metavar="NAMES",
                     help="causes to leave out of the search, comma-separated catalogue names (what the data cannot "
                          "have: e.g. wheel_radius where the radius was measured)")
-    dg.add_argument("--swap", action="store_true",
-                    help="after the forward search, swap causes of the final set for others while that lowers "
-                         "BIC and not the held-out error (one-wheel data)")
-    dg.add_argument("--prune", action="store_true",
-                    help="last, drop each cause of the final set without which the rest, refitted, is not "
-                         "significantly worse (ΔBIC) or predicts held-out data no worse (one-wheel data)")
+    se = dg.add_argument_group("the search (on one-wheel data by default the whole procedure: the number of causes "
+                               "decided by the evidence, beam 3, swaps, the backward check, passes; these options "
+                               "only make it cheaper)")
+    se.add_argument("--max-causes", type=int, default=None,
+                    help="the most causes combined (default: as many as the evidence supports; traverses 3)")
+    se.add_argument("--beam", type=int, default=None,
+                    help="cause sets of each size the forward search keeps (default 3 on one-wheel data, 1 on "
+                         "traverses: greedy)")
+    se.add_argument("--no-swap", dest="swap", action="store_false", default=None,
+                    help="skip the swaps of causes of the final set for others (one-wheel data: on by default)")
+    se.add_argument("--no-prune", dest="prune", action="store_false", default=None,
+                    help="skip the backward check, which drops each cause of the final set the others made "
+                         "superfluous (one-wheel data: on by default)")
+    se.add_argument("--swap", dest="swap", action="store_true", help=argparse.SUPPRESS)  # the default since 0.2
+    se.add_argument("--prune", dest="prune", action="store_true", help=argparse.SUPPRESS)  # the default since 0.2
+    se.add_argument("--passes", type=int, default=None,
+                    help="the most passes of forward search, swaps and backward check, each from the set the "
+                         "last left (default: until a pass changes nothing; 1: one)")
+    se.add_argument("--quick", action="store_true",
+                    help="the cheapest search: greedy, at most 3 causes, no swaps, no backward check, one pass "
+                         "(seconds; the default before 0.2)")
     dg.add_argument("--floor", action="store_true",
                     help="also the model family's floor (one-wheel data): each held-out group fitted alone with "
                          "every soil cause free, the best the laws can do; says whether an error target is in reach")
     dg.add_argument("--static-tests", default=None, metavar="FILE",
                     help="the wheel pushed straight down (test, load_N, sinkage_m; or the CMU static file), fitted "
                          "with one-wheel data: they test the pressure-sinkage law apart from slip and slip angle")
-    dg.add_argument("--start-from", default=None, metavar="DIAGNOSIS_JSON",
-                    help="a previous diagnosis (its --json output or a report's diagnosis.json): its causes are "
-                         "refitted to these data from its values and kept where that lowers BIC")
+    dg.add_argument("--start-from", default=None, metavar="SET_OR_JSON",
+                    help="a soil set (name or .toml), e.g. one fitted on another wheel's data on the same sand: the "
+                         "diagnosis starts from it and fits the wheel's and the test's causes first, soil causes "
+                         "only where the evidence still asks (also automatic where the data name a fitted soil); "
+                         "or a previous diagnosis (its --json output or a report's diagnosis.json), whose causes "
+                         "are refitted to these data from its values and kept where that lowers BIC")
     dg.add_argument("--no-write", action="store_true", help="do not write the fitted parameter set")
     dg.add_argument("--sets-dir", default=None, help="where fitted sets go (default ~/.moonraker_mj)")
     dg.add_argument("--workers", type=int, default=None,
@@ -72,18 +91,21 @@ def add_parsers(sub) -> None:
 
 def cmd_diagnose(args) -> int:
     from ..batch import check_workers  # heavy: MuJoCo, numba and scipy
-    from ..diagnose import MAX_BEAM, MAX_CAUSES_CLI, diagnose, summary_lines
+    from ..diagnose import CATALOGUE, MAX_BEAM, MAX_PASSES, QUICK, diagnose, summary_lines
 
-    if args.max_causes is not None:
-        check_range("--max-causes", args.max_causes, 1, MAX_CAUSES_CLI)
+    for flag, v, hi in (("--max-causes", args.max_causes, len(CATALOGUE)), ("--beam", args.beam, MAX_BEAM),
+                        ("--passes", args.passes, MAX_PASSES)):
+        if v is not None:
+            check_range(flag, v, 1, hi)
     check_workers(args.workers)
-    if args.beam is not None:
-        check_range("--beam", args.beam, 1, MAX_BEAM)
-    res = diagnose(args.path, max_causes=args.max_causes or 3, write_set=not args.no_write, set_dir=args.sets_dir,
-                   report_dir=args.report, progress=progress_printer(args.quiet), workers=args.workers,
-                   beam=args.beam or 1, floor=args.floor, static_tests=args.static_tests, swap=args.swap,
-                   prune=args.prune, exclude=name_list(args.exclude) if args.exclude else (),
-                   start_from=args.start_from)
+    search = {"max_causes": args.max_causes, "beam": args.beam, "swap": args.swap, "prune": args.prune,
+              "passes": args.passes}
+    if args.quick:  # the cheapest search; an option given with it still counts
+        search = {k: QUICK[k] if v is None else v for k, v in search.items()}
+    res = diagnose(args.path, write_set=not args.no_write, set_dir=args.sets_dir, report_dir=args.report,
+                   progress=progress_printer(args.quiet), workers=args.workers, floor=args.floor,
+                   static_tests=args.static_tests, exclude=name_list(args.exclude) if args.exclude else (),
+                   start_from=args.start_from, select=args.select, **search)
     print(json.dumps(jsonable(res)) if args.json else "\n".join(summary_lines(res, sets_dir=args.sets_dir)))
     return 0
 

@@ -68,9 +68,12 @@ def _listing_lines(listing: dict, invalid: list) -> list[str]:
 
 
 def _fit_parts(fit) -> list[str]:
-    """A fit record in words: its verdict (χ²/dof) and its data's range per quantity (none for no record)."""
+    """A fit record in words: its verdict (χ²/dof), the wheel it was fitted with and its data's range
+    per quantity (none for no record)."""
     if not fit:
         return []
     parts = [f"{fit['verdict']}" + (f" (χ²/dof {fit['chi2_per_dof']:.3g})" if "chi2_per_dof" in fit else "")
              ] if "verdict" in fit else []
+    if "wheel" in fit:  # the wheel it was fitted with (its name, before the geometry)
+        parts.append(f"wheel {fit['wheel'].split(':')[0]}")
     return parts + [f"{k} {lo:.4g} to {hi:.4g}" for k, (lo, hi) in fit.get("domain", {}).items()]

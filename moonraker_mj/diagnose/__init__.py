@@ -36,8 +36,8 @@ sets, the gain), :mod:`.report`, :mod:`.plots` and :mod:`.summary` (what is writ
 and :mod:`.procedure` (:func:`diagnose`, the steps above in order).
 """
 
-from .catalogue import CATALOGUE, DEG, PARAMS, RIG_LOAD_RANGE, Cause, Param, apply_causes, base_value, param_range, \
-    rig_of, sinkage_offset_of
+from .catalogue import CATALOGUE, DEG, PARAMS, RIG_LOAD_RANGE, WHEEL_AND_TEST_CAUSES, Cause, Param, apply_causes, \
+    base_value, param_range, rig_of, sinkage_offset_of
 from .extension import RIG_LAWS, RIG_UNITS, write_extension
 from .fitting import FD_STEP_ONE_WHEEL, ROUGH_STEP_RATIO, ROUGH_TOLERANCE, Fit, fit_causes, rough_warning, \
     smoothness_check
@@ -52,20 +52,22 @@ from .record import fit_domain
 from .reference import INTERPOLATION_METHODS, interpolation_reference
 from .report import write_report
 from .residuals import locked_wheel, residual_reading
-from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, MAX_BEAM, MAX_CAUSES, MAX_CAUSES_CLI, \
-    PRUNE_ROUNDS, SCREEN_FTOL, SCREEN_REFIT_BIC, SWAP_ROUNDS, cross_validate, within_noise
+from .search import MAX_PASSES, ONE_WHEEL_PLAN, QUICK, TRAVERSE_PLAN, SearchPlan, search_plan
+from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, MAX_BEAM, PRUNE_ROUNDS, SCREEN_FITS, SCREEN_FTOL, \
+    SCREEN_REFIT_BIC, SWAP_ROUNDS, cross_validate, within_noise
 from .separation import separating_measurement
 from .start import start_set
 from .summary import summary_lines
 
 __all__ = [
     "BEARING_OK", "CATALOGUE", "CHANNELS", "DATA_V_EPS_SHARE", "DEG", "DELTA_BIC_CONFOUNDED", "DELTA_BIC_SIGNIFICANT",
-    "FAR_OFF", "FD_STEP_ONE_WHEEL", "INTERPOLATION_METHODS", "MAX_BEAM", "MAX_CAUSES", "MAX_CAUSES_CLI", "PARAMS",
-    "PREDICTIONS_KEPT", "PRUNE_ROUNDS", "RIG_LAWS", "RIG_LOAD_RANGE", "RIG_UNITS", "ROUGH_STEP_RATIO",
-    "ROUGH_TOLERANCE", "SCREEN_FTOL", "SCREEN_REFIT_BIC", "STATIC_LOAD_SHARES", "STATIC_NODES",
-    "STATIC_SIGMA_FLOOR_M", "SWAP_ROUNDS", "Cause", "Fit", "OneWheelProblem", "Param", "TraverseProblem",
-    "apply_causes", "base_value", "cross_validate", "diagnose", "fit_causes", "fit_domain", "floor_pooled",
-    "floor_table_markdown", "interpolation_reference", "locked_wheel", "model_family_floor", "param_range",
-    "residual_reading", "rig_of", "rough_warning", "separating_measurement", "sinkage_offset_of",
-    "smoothness_check", "start_set", "summary_lines", "within_noise", "write_extension", "write_report",
+    "FAR_OFF", "FD_STEP_ONE_WHEEL", "INTERPOLATION_METHODS", "MAX_BEAM", "MAX_PASSES", "ONE_WHEEL_PLAN", "PARAMS",
+    "PREDICTIONS_KEPT", "PRUNE_ROUNDS", "QUICK", "RIG_LAWS", "RIG_LOAD_RANGE", "RIG_UNITS", "ROUGH_STEP_RATIO",
+    "ROUGH_TOLERANCE", "SCREEN_FITS", "SCREEN_FTOL", "SCREEN_REFIT_BIC", "STATIC_LOAD_SHARES", "STATIC_NODES",
+    "STATIC_SIGMA_FLOOR_M", "SWAP_ROUNDS", "TRAVERSE_PLAN", "WHEEL_AND_TEST_CAUSES", "Cause", "Fit",
+    "OneWheelProblem", "Param", "SearchPlan", "TraverseProblem", "apply_causes", "base_value", "cross_validate",
+    "diagnose", "fit_causes", "fit_domain", "floor_pooled", "floor_table_markdown", "interpolation_reference",
+    "locked_wheel", "model_family_floor", "param_range", "residual_reading", "rig_of", "rough_warning",
+    "search_plan", "separating_measurement", "sinkage_offset_of", "smoothness_check", "start_set", "summary_lines",
+    "within_noise", "write_extension", "write_report",
 ]

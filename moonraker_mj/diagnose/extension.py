@@ -5,7 +5,6 @@ error before and after, on the fitting data and held out."""
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import math
 from pathlib import Path
@@ -13,20 +12,21 @@ from pathlib import Path
 import numpy as np
 
 from .._io import canonical_hash, check_output_dir, write_json_atomic, write_text_atomic
-from ..measured import OneWheelDataset
+from ..errors import MoonrakerError
 from ..parameters import ParameterSet, user_dir
 from ..parameters.schema import SCHEMAS, field_specs
 from ..sim import scaled_rover
 from ..terramechanics.options import resolve_options
 from ..variants import SCALES
-from .catalogue import PARAMS, apply_causes
+from .catalogue import CATALOGUE, PARAMS, WHEEL_SCALES, apply_causes, wheel_of
 from .fitting import Fit
-from .record import fit_json, fit_toml, fitted_title, toml_value
+from .record import data_hash, fit_json, fit_toml, fitted_title, toml_value
 
 # what the rig record of a one-wheel diagnosis holds (causes rig_load, sinkage_offset), SI
 RIG_UNITS = {"rig_load_N": "N", "rig_stiffness": "N/m", "sinkage_offset": "m"}
 RIG_LAWS = ((("rig_load_N", "rig_stiffness"), "W = rig_load_N - rig_stiffness * sinkage (SI)"),
             (("sinkage_offset",), "measured sinkage = sinkage + sinkage_offset (SI)"))
+PARAM_CAUSE = {p.name: c.name for c in CATALOGUE.values() for p in c.params}  # a parameter's cause
 COVARIANCE_NOTE = ("linearised covariance of the fitted soil parameters about this fitted set (scales "
                    "relative to it); moonraker uncertainty --soil NAME --covariance FILE")
 
@@ -36,9 +36,9 @@ def write_extension(problem, fit: Fit, data, set_dir=None, record=None) -> dict:
     calibration; each set with the fit's ``record`` (:func:`record.fit_toml`: verdict, errors, the
     data's range) where given. Returns the names and paths written."""
     soil_f, run = apply_causes(problem.soil, list(fit.causes), fit.values)
-    tag = canonical_hash({"data": _data_hash(data), "fit": fit.values}, n=8)
+    tag = canonical_hash({"data": data_hash(data), "fit": fit.values}, n=8)
     out = {"calibration": {k: v * PARAMS[k].display for k, v in run.items()
-                           if k not in ("mass_scale", "radius_scale", *RIG_UNITS)}}
+                           if k not in ("mass_scale", *WHEEL_SCALES, *RIG_UNITS)}}
     set_dir = Path(set_dir) if set_dir else user_dir()
     if soil_f is not problem.soil:
         out.update(_write_soil(problem, soil_f, fit, data, set_dir, tag, record))
@@ -48,11 +48,10 @@ def write_extension(problem, fit: Fit, data, set_dir=None, record=None) -> dict:
         write_text_atomic(path, _rover_toml(problem.rover, run["mass_scale"], name, fit, data, record))
         out["rover"] = name
         out["rover_path"] = str(path)
-    if "radius_scale" in run and problem.kind == "one_wheel":
-        w = problem.data.wheel
+    if any(k in run for k in WHEEL_SCALES) and problem.kind == "one_wheel":
         name = f"{data.name}-wheel-fit-{tag}"
         path = check_output_dir(set_dir / "wheel", "fitted set") / f"{name}.toml"
-        write_text_atomic(path, _wheel_toml(w, run["radius_scale"], fit.stderr["radius_scale"], name, data, record))
+        write_text_atomic(path, _wheel_toml(problem.data.wheel, run, fit.stderr, name, data, record))
         out["wheel"] = name
         out["wheel_path"] = str(path)
     if out["calibration"]:
@@ -140,28 +139,12 @@ def soil_covariance(fit: Fit) -> dict:
             "undetermined": undetermined}
 
 
-def _data_hash(data) -> str:
-    h = hashlib.sha256()
-    if isinstance(data, OneWheelDataset):
-        for a in (data.slip, data.beta, data.load, *data.outputs.values()):
-            h.update(np.ascontiguousarray(a, float).tobytes())
-        for t in data.static:  # the static tests fitted with the rows (none: the hash of the rows alone)
-            for a in (t.sinkage, t.load):
-                h.update(np.ascontiguousarray(a, float).tobytes())
-    else:
-        for r in data.runs:
-            for a in (r.t, r.x, r.y, r.yaw):
-                h.update(np.ascontiguousarray(a, float).tobytes())
-    return h.hexdigest()[:16]
-
-
-
 def _soil_toml(base: ParameterSet, fitted: ParameterSet, name, fit: Fit, data, options, record=None) -> str:
     lines = [f"# Fitted by moonraker diagnose from {data.name}; the literature set {base.name!r} is unchanged.",
              f"name = {json.dumps(name)}", f"title = {json.dumps(fitted_title(base.meta.title, record))}",
              'kind = "fitted"',
              f"source = {json.dumps(f'moonraker diagnose: causes {list(fit.names)} fitted to {data.path}')}",
-             f"fitted_from = {json.dumps([str(Path(data.path).resolve()), _data_hash(data)])}",
+             f"fitted_from = {json.dumps([str(Path(data.path).resolve()), data_hash(data)])}",
              f"notes = {json.dumps('fitted values ± standard error: ' + ', '.join(f'{k} = {v:.6g} ± {fit.stderr[k]:.2g}' for k, v in fit.values.items()))}",
              "", "# the model options of the fit: the fitted values hold with these", "[made_for]"]
     for k, v in resolve_options(options).items():
@@ -189,18 +172,44 @@ def _rover_toml(base: ParameterSet, scale, name, fit: Fit, data, record=None) ->
     return "\n".join(lines + fit_toml(record)) + "\n"
 
 
-def _wheel_toml(wheel: ParameterSet, scale, se, name, data, record=None) -> str:
-    v = wheel.values
-    r = v.r * scale
-    lines = [f"# Fitted by moonraker diagnose from {data.name}: the data fit a wheel of radius {r:.5g} m "
-             f"(± {v.r * se:.2g} m), not the {v.r:g} m of its [wheel] table.",
+def _wheel_toml(wheel: ParameterSet, run, stderr, name, data, record=None) -> str:
+    """The dataset's wheel with the fitted wheel causes' factors (radius, width, slip radius) as a
+    wheel set, each factor ± its standard error in the header and the source."""
+    v, w = wheel.values, wheel_of(wheel, run).values
+    scales = {k: run[k] for k in WHEEL_SCALES if k in run}
+    said = ", ".join(f"{WHEEL_SCALES[k]} = {getattr(w, WHEEL_SCALES[k]):.5g} m (x{x:.4f} ± {stderr[k]:.2g})"
+                     for k, x in scales.items())
+    causes = ", ".join(PARAM_CAUSE[k] for k in scales)
+    lines = [f"# Fitted by moonraker diagnose from {data.name}: the data fit a wheel with {said}, not the geometry "
+             "of its [wheel] table.",
              f"name = {json.dumps(name)}", 'kind = "fitted"',
              f"title = {json.dumps(fitted_title(wheel.meta.title or f'wheel of {data.name}', record))}",
-             f"source = {json.dumps(f'moonraker diagnose: wheel_radius fitted to {data.path} (x{scale:.4f} ± {se:.2g})')}",
-             "", "[values]", f"r = {r!r}", f"b = {v.b!r}", f"grouser_count = {v.grouser_count}",
+             f"source = {json.dumps(f'moonraker diagnose: {causes} fitted to {data.path} ({said})')}",
+             "", "[values]", f"r = {w.r!r}", f"b = {w.b!r}", f"grouser_count = {v.grouser_count}",
              f"grouser_height = {v.grouser_height!r}"]
+    if w.slip_radius is not None:
+        lines.append(f"slip_radius = {w.slip_radius!r}")
     return "\n".join(lines + fit_toml(record)) + "\n"
 
 
 def _si_unit(kind, key):
     return field_specs(SCHEMAS[kind])[key].unit
+
+
+def published_set_text(text: str, name: str, title: str, note: str = "") -> str:
+    """A fitted set's file text (as :func:`write_extension` writes it) under another ``name`` and
+    ``title``, with ``note`` added to its notes: how a fit becomes a named set that ships with the
+    package or a lab keeps (its ``[fit]`` record, values and model options unchanged). A name
+    that is not a plain set name is refused."""
+    if not name or not all(ch.isalnum() or ch in "-_" for ch in name):
+        raise MoonrakerError(f"set name {name!r}: use letters, digits, '-' and '_' only")
+    lines = []
+    for line in text.splitlines():
+        if line.startswith("name = "):
+            line = f"name = {json.dumps(name)}"
+        elif line.startswith("title = "):
+            line = f"title = {json.dumps(title)}"
+        elif line.startswith("notes = ") and note:
+            line = f"notes = {json.dumps(note + ' ' + json.loads(line[len('notes = '):]))}"
+        lines.append(line)
+    return "\n".join(lines) + "\n"

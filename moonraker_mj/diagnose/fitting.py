@@ -31,6 +31,7 @@ class Fit:
     cv_chi2: float | None = None
     cv_model_error: float | None = None
     cv_errors: dict = field(default_factory=dict)  # every held-out error (problem.errors of cv_pred)
+    cv_quick: bool = False        # held out by quick folds (linearised.quick_folds), not folds fitted to convergence
     # the held-out predictions, each group's from the fit without it (one-wheel: outputs row by
     # row; traverses: per run), for the report's plots
     cv_pred: object = field(default=None, repr=False)
@@ -39,6 +40,11 @@ class Fit:
     # stderr rest on, and the bic the samples taken as independent would give
     noise: dict | None = field(default=None, repr=False)
     bic_independent: float | None = None
+    # the optimum in the fit's coordinates (:func:`z_space`), its residuals and their Jacobian
+    # there: what a Gauss–Newton step from this fit needs (:mod:`.linearised`)
+    z: np.ndarray | None = field(default=None, repr=False)
+    resid: np.ndarray | None = field(default=None, repr=False)
+    jac: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def names(self):
@@ -65,7 +71,7 @@ def _from_u(p: Param, u):
     return math.exp(u) if p.log else u
 
 
-def _z_space(problem, causes):
+def z_space(problem, causes):
     """The causes' parameters and the fit's coordinates z = (u − lo)/(hi − lo) ∈ [0, 1], u the
     parameter (its log for a log parameter) and [lo, hi] its range for this problem, so that a
     finite-difference step is a fixed share of each parameter's range (a cohesion step must be
@@ -87,7 +93,7 @@ def _z_space(problem, causes):
     return params, span, z_of, values_of
 
 
-def _fd_column(fun, z, f0, i, h):
+def fd_column(fun, z, f0, i, h):
     """d fun / d z_i by a one-sided difference of step h, taken away from the upper bound z = 1."""
     step = h if z[i] + h <= 1.0 else -h
     zi = z.copy()
@@ -111,7 +117,7 @@ def smoothness_check(problem, fit: Fit) -> dict:
     parameter's range)."""
     h = FD_STEP_ONE_WHEEL
     steps = [h, ROUGH_STEP_RATIO * h]
-    params, _, z_of, values_of = _z_space(problem, fit.causes)
+    params, _, z_of, values_of = z_space(problem, fit.causes)
     if not params:
         return {"steps": steps, "disagreement": {}, "rough": []}
 
@@ -123,7 +129,7 @@ def smoothness_check(problem, fit: Fit) -> dict:
     f0 = fun(z)
     dis = {}
     for i, p in enumerate(params):
-        cols = [_fd_column(fun, z, f0, i, step) for step in steps]
+        cols = [fd_column(fun, z, f0, i, step) for step in steps]
         diff, scale = np.linalg.norm(cols[0] - cols[1]), max(np.linalg.norm(cols[0]), np.linalg.norm(cols[1]))
         if not (math.isfinite(diff) and math.isfinite(scale)):
             dis[p.name] = math.inf  # a non-finite derivative: flagged (null in JSON)
@@ -156,7 +162,7 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
     residuals' covariance (Greene, *Econometric Analysis*, the chapter on serial
     correlation: least squares under autocorrelation), × max(1, χ²_w/(n − k)) with χ²_w that of the prewhitened residuals. The
     χ² kept in the fit is always the independent-sample one (the test of the stated noise)."""
-    params, span, z_of, values_of = _z_space(problem, causes)
+    params, span, z_of, values_of = z_space(problem, causes)
     x0 = {p.name: base_value(p.name, problem.soil, getattr(problem, "start_values", None)) for p in params}
     if start:
         x0.update({k: v for k, v in start.items() if k in x0})
@@ -177,22 +183,28 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
         return Fit((), {}, {}, chi2, r.size, 0, m2, m2, [], noise=noise, bic_independent=chi2)
     h = 2e-3 if problem.kind == "traverse" else FD_STEP_ONE_WHEEL  # absolute step in z (a share of the range)
     sol = _least_squares(fun, z0, h, max_nfev, ftol)
-    r = sol.fun
+    return fit_at(problem, causes, sol.x, sol.fun, sol.jac, problem.noise_fit(sol.fun) if correlated else None)
+
+
+def fit_at(problem, causes, z, r, J, noise=None) -> Fit:
+    """The fit of ``causes`` at the point z of its coordinates (:func:`z_space`), its residuals r
+    and their Jacobian J there (an optimum: of :func:`fit_causes`, or of the quick refinement the
+    searches make, :func:`linearised.refine`): χ², BIC and AIC (under the correlated ``noise`` of
+    a traverse, where given), standard errors and correlations, the parameters on a bound."""
+    params, span, _, values_of = z_space(problem, causes)
     chi2 = float(r @ r)
     n, k = r.size, len(params)
-    J = sol.jac
-    noise = problem.noise_fit(r) if correlated else None
     m2 = noise["m2ll"] if noise else chi2
-    vals = values_of(sol.x)
+    vals = values_of(z)
     se, corr = _standard_errors(problem, params, span, vals, J, _covariance_z(problem, J, chi2, n, k, noise))
-    at_bound = [p.name for p, zi in zip(params, sol.x) if min(zi, 1 - zi) < 1e-6]
+    at_bound = [p.name for p, zi in zip(params, z) if min(zi, 1 - zi) < 1e-6]
     return Fit(tuple(causes), vals, se, chi2, n, k, m2 + k * math.log(n), m2 + 2 * k, at_bound, corr,
-               noise=noise, bic_independent=chi2 + k * math.log(n))
+               noise=noise, bic_independent=chi2 + k * math.log(n), z=np.asarray(z, float), resid=r, jac=J)
 
 
 def _least_squares(fun, z0, h, max_nfev, ftol):
     """scipy's trust-region least squares of ``fun`` over z ∈ [0, 1]ⁿ from ``z0``, its Jacobian
-    by one-sided differences of step ``h`` (:func:`_fd_column`), each point evaluated once."""
+    by one-sided differences of step ``h`` (:func:`fd_column`), each point evaluated once."""
     cache = {}
 
     def fun_cached(z):
@@ -206,7 +218,7 @@ def _least_squares(fun, z0, h, max_nfev, ftol):
         f0 = fun_cached(z)
         J = np.empty((f0.size, z.size))
         for i in range(z.size):
-            J[:, i] = _fd_column(fun, z, f0, i, h)
+            J[:, i] = fd_column(fun, z, f0, i, h)
         return J
 
     return least_squares(fun_cached, z0, jac=jac, bounds=(np.zeros(z0.size), np.ones(z0.size)),

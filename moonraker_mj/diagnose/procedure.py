@@ -3,73 +3,93 @@ measure the gain → report (the method and its decision rules: :mod:`moonraker_
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from .._io import check_output_dir
 from ..errors import MoonrakerError
-from ..measured import OneWheelDataset, load_dataset, load_static_tests
-from ..parameters import user_dir
+from ..measured import OneWheelDataset, load_dataset, load_static_tests, select_rows
+from ..parameters import load_soil, user_dir
 from .catalogue import CATALOGUE, apply_causes
 from .extension import gain, write_extension
 from .fitting import Fit, fit_causes, smoothness_check
 from .floor import model_family_floor
 from .problems import problem_for
-from .record import fit_record
+from .record import command_line, fit_record, provenance
 from .report import write_report
 from .residuals import residual_reading
-from .selection import (DELTA_BIC_CONFOUNDED, MAX_BEAM, MAX_CAUSES, cross_validate_fit, fit_singles, forward_search,
-                        held_out_chi2, helps_held_out, prune as prune_set, significant_over, swap_refine, within_noise)
+from .search import MAX_PASSES, Selection, run_search, search_plan, stage_names, stages_for
+from .selection import DELTA_BIC_CONFOUNDED, MAX_BEAM, cross_validate_fit, fit_singles, held_out_chi2, helps_held_out, \
+    within_noise
 from .separation import separating_measurement
-from .start import refit_start, start_set
+from .start import start_set
 
 
-def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_dir=None, report_dir=None,
-             progress=None, workers=None, beam=1, floor=False, static_tests=None, swap=False, exclude=(),
-             start_from=None, prune=False) -> dict:
+def diagnose(data, *, options=None, max_causes=None, write_set=True, set_dir=None, report_dir=None,
+             progress=None, workers=None, beam=None, floor=False, static_tests=None, swap=None, exclude=(),
+             start_from=None, prune=None, passes=None, select=None, screen=None) -> dict:
     """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result.
     ``static_tests``: a file of the wheel pushed straight down (:func:`measured.load_static_tests`)
     to fit with one-wheel data, in place of the dataset's own ``[static]`` file.
-    ``beam``: cause sets of each size the forward search keeps (1: greedy; :func:`forward_search`).
-    ``swap``: then swap causes of the final set for others while that lowers BIC and not the
-    held-out error, where the set is still beyond noise (:func:`swap_refine`; one-wheel data).
-    ``prune``: last, drop each cause of the final set that, dropped, leaves a set not
-    significantly worse (ΔBIC) or no worse held out (:func:`selection.prune`; one-wheel data).
+    The search (:mod:`.search`; None: the default for the data's kind, on one-wheel data the
+    project's whole procedure, :data:`search.ONE_WHEEL_PLAN`; the options only make it cheaper):
+    ``max_causes`` the most causes combined (None on one-wheel data: as many as the evidence
+    supports); ``beam`` the cause sets of each size the forward search keeps (1: greedy;
+    :func:`selection.forward_search`); ``swap``: swap causes of the final set for others while that
+    lowers BIC and not the held-out error, where the set is still beyond noise
+    (:func:`selection.swap_refine`; one-wheel data); ``prune``: drop each cause of the final set
+    that, dropped, leaves a set not significantly worse (ΔBIC) or no worse held out
+    (:func:`selection.prune`; one-wheel data); ``passes``: the most passes of these, each from the
+    set the last left; ``screen=False`` (Python only): every candidate fitted to convergence and
+    held out by folds fitted so, instead of screened (:mod:`.linearised`): the same search at
+    several times the cost, what the CMU benchmark compares the default with.
     ``exclude``: catalogue names left out of the search (causes the data cannot have).
     ``start_from``: a previous diagnosis (its JSON file, or the result itself) whose causes and
-    fitted values are refitted to these data from those values, and kept in place of the forward
-    search's final set where that lowers BIC (:func:`start_set`): a diagnosis continued on more
-    data (static tests added, more trials) need not rediscover its set along another path.
+    fitted values are refitted to these data from those values, and kept in place of the search's
+    final set where that lowers BIC (:func:`start_set`): a diagnosis continued on more data
+    (static tests added, more trials) need not rediscover its set along another path. Or a soil
+    set (a name or a .toml path) to start from in place of the data's: a soil fitted on another
+    wheel's data, whose search then fits first the causes of the wheel and its test
+    (:func:`search.stages_for`), as it does where the data's own soil set is a fitted one.
+    ``select``: the rows to diagnose, by their conditions (one-wheel data; e.g. ``"slip_angle_deg <=
+    75"``: :func:`measured.select_rows`); the others are left out of the fit, the errors and the
+    fitted set's domain, and counted (``selection`` in the result).
     ``floor``: also the model family's floor (:func:`model_family_floor`, one-wheel data), from the
     data's soil set and the extension, written or not."""
     t0 = time.perf_counter()
     say = progress or (lambda m: None)
-    exclude = _checked_search(beam, max_causes, floor, swap, prune, exclude)
-    data = _dataset(data, static_tests, floor, swap, prune)
+    exclude = _checked_search(beam, max_causes, floor, swap, prune, passes, exclude)
+    start_soil, start_from = _start_soil(start_from)
+    data = _dataset(data, static_tests, floor, swap, prune, start_soil)
+    data, selection = select_rows(data, select) if select else (data, None)
     problem = problem_for(data, options, workers)
-    seed = start_set(start_from, problem, exclude, max_causes) if start_from is not None else None
-    _check_places(problem, data, report_dir, write_set, set_dir)
     causes = _candidate_causes(problem, data, exclude)
+    plan = search_plan(problem.kind, beam=beam, max_causes=max_causes, swap=swap, prune=prune, passes=passes,
+                       stages=stages_for(problem, causes, start_soil), screen=screen)
+    problem.screening = plan.screen
+    seed = start_set(start_from, problem, exclude, plan.max_causes) if start_from is not None else None
+    _check_places(problem, data, report_dir, write_set, set_dir)
     say(f"diagnose {data.name}: {problem.n_rows} {'rows' if problem.kind == 'one_wheel' else 'samples'}, "
-        f"{len(causes)} candidate causes, noise {problem.noise_source}")
-    # compare: the base model against the data, its residuals and errors
-    base_pred = problem.predict(problem.soil)
+        f"{len(causes)} candidate causes, noise {problem.noise_source}"
+        + (f"; from the fitted soil {problem.soil.name}: the wheel's and the test's causes first" if plan.stages else ""))
+    base_pred = problem.predict(problem.soil)  # compare: the base model against the data
     base = fit_causes(problem, [])
     base_err = problem.errors(base_pred)
     # candidate causes, fit and select
-    singles = fit_singles(problem, causes, base, beam, say)
-    sel = _select(problem, causes, singles, base, max_causes, beam, seed, swap, prune, say)
+    with _kernel_threads(1 if problem.kind == "one_wheel" else None):
+        singles = fit_singles(problem, causes, base, plan.beam, say)
+        sel = run_search(problem, causes, singles, base, plan, seed, say)
     if sel.started is not None:
         sel.started["source"] = str(start_from) if isinstance(start_from, (str, Path)) else None
     final = sel.final
     final_pred, soil_f, run_f = _final_prediction(problem, final)
-    # one-wheel data: whether the final set's standard errors rest on a smooth model (cheap there;
-    # a traverse's simulations would cost a fit's worth)
+    # one-wheel data: whether the standard errors rest on a smooth model (a traverse's would cost a fit)
     stderr_check = smoothness_check(problem, final) if final is not None and problem.kind == "one_wheel" else None
     cause, verdict = _verdict(base, final, sel.root)
     # where the residuals sit, before and after; what would separate the confounded causes
@@ -77,13 +97,13 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     bins_after = problem.bins(final_pred) if final_pred is not None else None
     confounded = _confounded(problem, singles, sel, cause)
     # extend, where that helps held out; the result with the gain
-    extended = _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir) \
-        if write_set else None
+    command = command_line(data.path, plan, search_plan(problem.kind), select=select, exclude=exclude,
+                           start_from=start_soil or start_from, static_tests=static_tests)
+    extended = _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir,
+                          provenance(data, command, selection, _empirical(final))) if write_set else None
     result = _result(problem, data, base, base_err, singles, sel, cause, verdict, stderr_check, confounded, extended,
-                     bins_before, bins_after, beam, max_causes, swap, prune, exclude)
-    result.update(_traverse_record(problem, base, final))
-    result.update(_static_tests(problem, base_pred, base_err, final, final_pred))
-    result.update(_sinkage_split(problem, base_pred, final_pred, soil_f, run_f))
+                     bins_before, bins_after, plan, exclude)
+    result.update(_records(problem, base, base_pred, base_err, final, final_pred, soil_f, run_f), selection=selection)
     if floor:  # from the data's soil set and the extension, written or not
         result["model_family_floor"] = _floor(data, [soil_f] if final is not None else [], options, say)
     result["wall_s"] = time.perf_counter() - t0
@@ -93,32 +113,34 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     return result
 
 
-@dataclass
-class Selection:
-    """What the search selected: the ``final`` fit (None: no significant cause), the ``selected``
-    path to it, the ``root`` single it starts from, whether any cause was ``significant``, and the
-    start set's record, the swaps and the drops."""
-
-    final: Fit | None
-    selected: list
-    significant: bool
-    root: Fit | None = None
-    started: dict | None = None
-    swaps: list = field(default_factory=list)
-    pruned: list = field(default_factory=list)
-
-
 # --- the steps --------------------------------------------------------------------------------
-def _checked_search(beam, max_causes, floor, swap, prune, exclude) -> tuple:
-    """The search's options checked before anything is read; returns ``exclude`` as a tuple."""
-    if isinstance(beam, bool) or not isinstance(beam, (int, np.integer)) or not 1 <= beam <= MAX_BEAM:
-        raise MoonrakerError(f"beam = {beam!r}: the cause sets kept per size must be a whole number in [1, {MAX_BEAM}]")
-    if isinstance(max_causes, bool) or not isinstance(max_causes, (int, np.integer)) \
-            or not 1 <= max_causes <= len(CATALOGUE):
-        raise MoonrakerError(f"max_causes = {max_causes!r}: the largest number of combined causes must be a whole "
-                             f"number in [1, {len(CATALOGUE)}]")
+@contextlib.contextmanager
+def _kernel_threads(n):
+    """The compiled kernel's threads set to ``n`` for the block (None: left as they are). A
+    one-wheel diagnosis evaluates tens of rows at a time, too few to share between threads: on a
+    busy 2-core machine two threads waiting for each other took three times the CPU time of one
+    (104 s against 37 s for the CMU rows up to 75°)."""
+    if n is None:
+        yield
+        return
+    before = numba.get_num_threads()
+    numba.set_num_threads(min(n, before))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
+
+
+def _checked_search(beam, max_causes, floor, swap, prune, passes, exclude) -> tuple:
+    """The search's options checked before anything is read (None: the default); returns
+    ``exclude`` as a tuple."""
+    for name, v, hi, what in (("beam", beam, MAX_BEAM, "the cause sets kept per size"),
+                              ("max_causes", max_causes, len(CATALOGUE), "the largest number of combined causes"),
+                              ("passes", passes, MAX_PASSES, "the most passes of the search")):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= hi):
+            raise MoonrakerError(f"{name} = {v!r}: {what} must be a whole number in [1, {hi}]")
     for name, v in (("floor", floor), ("swap", swap), ("prune", prune)):
-        if not isinstance(v, bool):
+        if not (isinstance(v, bool) or (v is None and name != "floor")):
             raise MoonrakerError(f"{name} = {v!r}: must be true or false")
     exclude = () if exclude is None else (exclude,) if isinstance(exclude, str) else tuple(exclude)
     unknown = [n for n in exclude if not isinstance(n, str) or n not in CATALOGUE]
@@ -127,9 +149,20 @@ def _checked_search(beam, max_causes, floor, swap, prune, exclude) -> tuple:
     return exclude
 
 
-def _dataset(data, static_tests, floor, swap, prune):
-    """The dataset read (a path) with its ``static_tests`` file, refused where a one-wheel option
-    is given for traverses."""
+def _start_soil(start_from):
+    """(the soil set to start from, the previous diagnosis to start from), one of them None:
+    ``start_from`` is a soil set where it is a path ending in .toml or a name that is no file (a
+    set name), else a diagnosis (its JSON file, or the result) or None."""
+    if isinstance(start_from, (str, Path)):
+        text = str(start_from)
+        if text.endswith(".toml") or (not text.endswith(".json") and not Path(text).exists()):
+            return load_soil(text).meta.path if text.endswith(".toml") else load_soil(text).name, None
+    return None, start_from
+
+
+def _dataset(data, static_tests, floor, swap, prune, start_soil=None):
+    """The dataset read (a path) with its ``static_tests`` file and, where given, the soil set
+    ``start_soil`` in place of its own; refused where a one-wheel option is given for traverses."""
     if isinstance(data, (str, Path)):
         data = load_dataset(data)
     if static_tests is not None:
@@ -142,6 +175,8 @@ def _dataset(data, static_tests, floor, swap, prune):
         if v and not isinstance(data, OneWheelDataset):
             raise MoonrakerError(f"{data.name}: the {name} ({flag}) is for one-wheel data, not traverses "
                                  "(each of its fits would simulate every run many times)")
+    if start_soil is not None:
+        data = dataclasses.replace(data, soil=start_soil)
     return data
 
 
@@ -174,49 +209,6 @@ def _candidate_causes(problem, data, exclude) -> list:
     return causes
 
 
-def _select(problem, causes, singles, base, max_causes, beam, seed, swap, prune, say) -> Selection:
-    """Fit and select: the best single where it is significant; beyond noise, causes added by
-    the forward search; then the start set, the swaps and the backward check where asked for.
-
-    A cause needs strong evidence (ΔBIC) and something to explain: where the base model is already
-    within the noise, a BIC gain is the residuals' correlation taken for evidence. A traverse's
-    errors are a random walk, not independent samples: as independent, a 1 % grouser scale
-    "explained" replayed encoder noise with ΔBIC 36 at χ²/point 1.09; with the correlated-noise
-    likelihood (TraverseProblem.noise_fit) it has ΔBIC 3. The within-noise condition is kept as
-    a second line of defence (and is what one-wheel data, independent rows, rely on)."""
-    best = singles[0]
-    significant = significant_over(base, best)
-    sel = Selection(best if significant else None, [best] if significant else [], significant)
-    if significant and not within_noise(best.chi2, best.n - best.k):
-        sel.final, sel.selected = forward_search(problem, causes, singles, base, max_causes, beam, say)
-    if seed is not None:
-        sel.final, sel.selected, sel.started = refit_start(problem, seed, singles, base, sel.final, sel.selected, say)
-        sel.significant = sel.significant or sel.started["taken"]
-    if swap and sel.final is not None and not within_noise(sel.final.chi2, sel.final.n - sel.final.k):
-        sel.final, sel.swaps = swap_refine(problem, causes, sel.final, say)
-    _root_and_path(sel, singles)
-    if prune and sel.final is not None:
-        sel.final, sel.pruned = prune_set(problem, sel.final, say)
-    if sel.pruned:
-        sel.selected = sel.selected + [sel.final]
-        # the cause named is the root's; where the check dropped it, the strongest single of the set left
-        if sel.root is not None and sel.root.causes[0] not in sel.final.causes:
-            sel.root = min((f for f in singles if f.causes[0] in sel.final.causes), key=lambda f: f.bic)
-    return sel
-
-
-def _root_and_path(sel: Selection, singles) -> None:
-    """The root: the single the final set's path starts from (the best single for the greedy
-    search), or where a swap took that cause out, the single of the cause swapped in for it; the
-    swaps' final set ends the selection path."""
-    sel.root = sel.selected[0] if sel.selected else None
-    for sw in sel.swaps:
-        if sel.root is not None and sw["out"] == sel.root.causes[0].name:
-            sel.root = next(f for f in singles if f.causes[0].name == sw["in"])
-    if sel.swaps:
-        sel.selected = sel.selected + [sel.final]
-
-
 def _final_prediction(problem, final):
     """The final set's prediction, soil set and run overrides (None each without one); its errors
     and held-out errors kept on it."""
@@ -225,7 +217,7 @@ def _final_prediction(problem, final):
     soil_f, run_f = apply_causes(problem.soil, list(final.causes), final.values)
     final_pred = problem.predict(soil_f, run_f)
     final.error_after = problem.errors(final_pred)
-    if final.cv_error is None:
+    if final.cv_error is None or final.cv_quick:  # the search's quick folds: now fitted to convergence
         cross_validate_fit(problem, final)
     return final_pred, soil_f, run_f
 
@@ -258,23 +250,30 @@ def _confounded(problem, singles, sel: Selection, cause) -> list:
     return confounded
 
 
-def _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir):
+def _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir, origin):
     """The final set written as fitted sets where it helps on held-out data (a lower held-out
     force error, or, for a cause that moves no force such as the sinkage gauge's offset, the same
     one with a lower held-out χ²); None where it does not. The sets carry the verdict and the
     data's range: an unexplained residual makes them the catalogue's best approximation, not an
-    explanation, and beyond the range they extrapolate."""
+    explanation, and beyond the range they extrapolate; ``origin``: where they come from
+    (:func:`record.provenance`)."""
     base_cv_err = base_err  # nothing fitted: held out = overall
     improves = final is not None and final.cv_error is not None and \
         helps_held_out(final, base_cv_err["error"], held_out_chi2(problem, base_pred))
     if not improves:  # an extension that does not help on held-out data is not written
         return None
-    record = fit_record(cause, verdict, final, base_cv_err["error"], data, run_f)
+    record = fit_record(cause, verdict, final, base_cv_err["error"], data, run_f, origin)
     return write_extension(problem, final, data, set_dir, record=record)
 
 
+def _empirical(final) -> tuple:
+    """The final set's causes whose laws are empirical (fitted to the CMU data's wheel and rig:
+    "empirical" in the catalogue's words)."""
+    return tuple(c.name for c in final.causes if "empirical" in c.description) if final is not None else ()
+
+
 def _result(problem, data, base, base_err, singles, sel: Selection, cause, verdict, stderr_check, confounded,
-            extended, bins_before, bins_after, beam, max_causes, swap, prune, exclude) -> dict:
+            extended, bins_before, bins_after, plan, exclude) -> dict:
     """The result's main part: the data, the base model, where it is wrong, the verdict, the
     search, the candidates and the selection path, the gain and the extension."""
     final = sel.final
@@ -285,8 +284,9 @@ def _result(problem, data, base, base_err, singles, sel: Selection, cause, verdi
         "baseline_bic": base.bic, "residuals_by_bin": bins_before,
         "residuals_by_bin_after": bins_after, "where": residual_reading(bins_before, bins_after),
         "cause": cause, "verdict": verdict,
-        "search": {"beam": int(beam), "max_causes": int(max_causes), "swap": bool(swap), "swaps": sel.swaps,
-                   "prune": bool(prune), "pruned": sel.pruned, "excluded": sorted(exclude),
+        "search": {"beam": plan.beam, "max_causes": plan.max_causes, "swap": plan.swap, "swaps": sel.swaps,
+                   "prune": plan.prune, "pruned": sel.pruned, "passes": plan.passes, "passes_made": sel.passes,
+                   "stages": stage_names(plan), "screen": plan.screen, "excluded": sorted(exclude),
                    "start_from": sel.started},
         "causes": list(final.names) if final is not None else [],
         "fitted": final.display() if final is not None else {},
@@ -311,6 +311,13 @@ def _candidate(f: Fit, base: Fit) -> dict:
             "correlation": f.correlation,
             **({} if f.noise is None or base.noise is None else  # traverses: the evidence as independent samples
                {"delta_bic_independent": base.bic_independent - f.bic_independent})}
+
+
+def _records(problem, base, base_pred, base_err, final, final_pred, soil_f, run_f) -> dict:
+    """The result's parts for the kind of data: a traverse's noise record, the static tests, the
+    sinkage split (:func:`_traverse_record`, :func:`_static_tests`, :func:`_sinkage_split`)."""
+    return {**_traverse_record(problem, base, final), **_static_tests(problem, base_pred, base_err, final, final_pred),
+            **_sinkage_split(problem, base_pred, final_pred, soil_f, run_f)}
 
 
 def _traverse_record(problem, base, final) -> dict:

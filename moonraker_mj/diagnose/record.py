@@ -1,27 +1,95 @@
-"""The fit record a fitted set carries: the verdict, how well the fit explains its data, and the
+"""The fit record a fitted set carries: the verdict, how well the fit explains its data, the
 data's range (its domain: beyond it the fitted laws extrapolate, which moonraker wheel, table and
-run say), as the set files and the JSON hold it."""
+run say) and where the set comes from (the data, the command, the version, the wheel), as the set
+files and the JSON hold it."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+import shlex
+from pathlib import Path
 
 import numpy as np
 
+from .. import __version__
 from ..measured import OneWheelDataset
-from ..parameters import domain_to_file
+from ..parameters import FIT_TEXTS, domain_to_file
+from ..terramechanics.model import MODEL_REVISION
 
 
-def fit_record(cause, verdict, final, held_out_error_before, data, run) -> dict:
+def fit_record(cause, verdict, final, held_out_error_before, data, run, provenance=None) -> dict:
     """The record of the ``final`` fit: ``explained``, or ``unexplained`` where the ``cause`` is
     (the sets are then the catalogue's best approximation, not an explanation), the ``verdict``
-    sentence, χ²/dof, the held-out error after and before, and the data's range (:func:`fit_domain`;
-    ``run`` the fit's run overrides)."""
+    sentence, χ²/dof, the held-out error after and before, the data's range (:func:`fit_domain`;
+    ``run`` the fit's run overrides) and, where given, its ``provenance`` (:func:`provenance`:
+    the data, the command, the version, the wheel, the conditions it is valid for)."""
     return {"verdict": "unexplained" if cause == "unexplained" else "explained", "summary": verdict,
             "chi2_per_dof": final.reduced_chi2, "held_out_error": final.cv_error,
-            "held_out_error_before": held_out_error_before,
+            "held_out_error_before": held_out_error_before, **(provenance or {}),
             "domain": fit_domain(data, run)}
+
+
+def provenance(data, command, selection=None, empirical=()) -> dict:
+    """Where a fitted set comes from and what it is valid for, as its ``[fit]`` record says it:
+    ``data`` (the file, its rows and the selection of them, the hash of what was fitted),
+    ``command`` (the ``moonraker diagnose`` command that reproduces it), ``version`` (the package's
+    and the model's revision), ``wheel`` (one-wheel data: the wheel the set was fitted with) and
+    ``valid_for`` (the conditions: the data's range, the wheel, and the ``empirical`` causes,
+    whose laws were fitted to this wheel and rig alone)."""
+    rows = f"{len(data)} rows" if isinstance(data, OneWheelDataset) else f"{len(data.runs)} runs"
+    kept = f" ({selection['expression']}: {selection['rows_kept']} of " \
+           f"{selection['rows_kept'] + selection['rows_left_out']} rows)" if selection else ""
+    out = {"data": f"{data.path}, {rows}{kept}; sha256 {data_hash(data)}", "command": command,
+           "version": f"moonraker_mj {__version__}, model revision {MODEL_REVISION}"}
+    where = "the data's range below"
+    if isinstance(data, OneWheelDataset):
+        w = data.wheel
+        out["wheel"] = (f"{w.name or 'the [wheel] table'}: r {1e3 * w.values.r:.4g} mm, b {1e3 * w.values.b:.4g} mm, "
+                        + (f"{w.values.grouser_count} grousers {1e3 * w.values.grouser_height:.3g} mm high"
+                           if w.values.grouser_count else "smooth rim"))
+        where += f", with that wheel ({out['wheel'].split(':')[0]}); another wheel's own causes are fitted first " \
+                 "(moonraker diagnose --start-from this set)"
+    if empirical:
+        where += "; the empirical laws " + ", ".join(empirical) + " were fitted to this wheel and rig alone"
+    out["valid_for"] = where + "; beyond the range the fitted laws extrapolate"
+    return out
+
+
+def command_line(path, plan, default, *, select=None, exclude=(), start_from=None, static_tests=None) -> str:
+    """The ``moonraker diagnose`` command that reproduces a diagnosis of ``path``: its selection of
+    rows, excluded causes, start, static tests, and the search options where ``plan`` differs
+    from the data kind's ``default`` (:class:`~.search.SearchPlan`)."""
+    parts = ["moonraker", "diagnose", str(path)]
+    for flag, v in (("--select", select), ("--exclude", ",".join(exclude)),
+                    ("--start-from", start_from if isinstance(start_from, (str, Path)) else None),
+                    ("--static-tests", static_tests)):
+        if v:
+            parts += [flag, str(v)]
+    for name, flag in (("max_causes", "--max-causes"), ("beam", "--beam"), ("passes", "--passes")):
+        if getattr(plan, name) != getattr(default, name) and getattr(plan, name) is not None:
+            parts += [flag, str(getattr(plan, name))]
+    parts += [flag for name, flag in (("swap", "--no-swap"), ("prune", "--no-prune"))
+              if getattr(default, name) and not getattr(plan, name)]
+    return " ".join(shlex.quote(p) for p in parts)
+
+
+def data_hash(data) -> str:
+    """The first 16 hex digits of the sha256 of what a diagnosis fitted: one-wheel rows (slip,
+    slip angle, load, outputs) and their static tests, or a traverse's runs."""
+    h = hashlib.sha256()
+    if isinstance(data, OneWheelDataset):
+        for a in (data.slip, data.beta, data.load, *data.outputs.values()):
+            h.update(np.ascontiguousarray(a, float).tobytes())
+        for t in data.static:  # the static tests fitted with the rows (none: the hash of the rows alone)
+            for a in (t.sinkage, t.load):
+                h.update(np.ascontiguousarray(a, float).tobytes())
+    else:
+        for r in data.runs:
+            for a in (r.t, r.x, r.y, r.yaw):
+                h.update(np.ascontiguousarray(a, float).tobytes())
+    return h.hexdigest()[:16]
 
 
 def fit_domain(data, run=None) -> dict:
@@ -51,7 +119,7 @@ def fit_toml(record) -> list[str]:
         return []
     lines = ["", "# the fit this set comes from: how well it explains its data, and the data's range (beyond it the",
              "# fitted laws extrapolate; moonraker wheel, table and run say so)", "[fit]"]
-    for k in ("verdict", "summary"):
+    for k in ("verdict", "summary", *FIT_TEXTS):
         if k in record:
             lines.append(f"{k} = {json.dumps(record[k], ensure_ascii=False)}")
     for k in ("chi2_per_dof", "held_out_error", "held_out_error_before"):

@@ -77,7 +77,8 @@ def _gain_markdown(result) -> list[str]:
 
 
 def _search_markdown(result) -> list[str]:
-    """The steps after the forward search: the swaps made, the causes dropped (or kept)."""
+    """The steps after the forward search: the swaps made, the causes dropped (or kept); the rows
+    selected, the stages from a fitted soil, the passes."""
     search = result.get("search", {})
     steps = [f"swapped `{w['out']}` → `{w['in']}` (ΔBIC {w['delta_bic']:+.1f}, held out {w['held_out_error']:.4f})"
              for w in search.get("swaps", [])]
@@ -86,7 +87,18 @@ def _search_markdown(result) -> list[str]:
     if search.get("prune") and not search.get("pruned") and len(result["causes"]) > 1:
         steps.append("the backward check kept every cause (each, dropped, leaves a significantly worse set that "
                      "predicts held-out data worse)")
-    return ["After the forward search: " + "; ".join(steps) + ".", ""] if steps else []
+    md = ["After the forward search: " + "; ".join(steps) + ".", ""] if steps else []
+    sel = result.get("selection")
+    if sel:
+        md += [f"Rows: {sel['rows_kept']} of {sel['rows_kept'] + sel['rows_left_out']} ({sel['expression']}); the "
+               "others are in neither the fit nor the errors.", ""]
+    if search.get("stages"):
+        md += [f"From the fitted soil `{result['soil']}`: first the wheel's and the test's causes ("
+               + ", ".join(f"`{n}`" for n in search["stages"][0]) + "), then every cause.", ""]
+    if len(search.get("passes_made") or []) > 1:
+        md += ["Passes (each from the set the last left): " + "; ".join(
+            f"{' + '.join(p['causes'])}, held out {p['held_out_error']:.4f}" for p in search["passes_made"]) + ".", ""]
+    return md
 
 
 def _where_markdown(result) -> list[str]:

@@ -10,6 +10,7 @@ import numpy as np
 
 from .catalogue import apply_causes
 from .fitting import Fit, fit_causes
+from .linearised import Screened, can_quick_fold, can_screen, quick_folds, refine, screen
 
 DELTA_BIC_SIGNIFICANT = 10.0
 DELTA_BIC_CONFOUNDED = 6.0
@@ -20,12 +21,20 @@ DELTA_BIC_CONFOUNDED = 6.0
 # (ΔBIC < 6) is not missed for an unconverged screen
 SCREEN_FTOL = 2e-3
 SCREEN_REFIT_BIC = 30.0
-MAX_CAUSES = 3
-MAX_CAUSES_CLI = 12  # the most causes `moonraker diagnose --max-causes` and cmu_report.py combine (run time)
 MAX_BEAM = 8        # the most cause sets of each size the forward search keeps (`--beam`)
 SWAP_ROUNDS = 3     # the most swaps the refinement after the forward search makes (`--swap`)
 PRUNE_ROUNDS = 4    # the most causes the backward check after the search drops (`--prune`)
+PRUNE_CHECKS = 4    # ... of the causes the set needs least (screened), the ones refitted and held out each round
+# a held-out fold's fit starts from the full fit's values and may evaluate the residuals this often:
+# on the CMU rows 10 give the held-out error of 25 to 0.0004 of the load (0.0557 and 0.0502 W
+# unchanged, 4–12 causes) at half the cost; a traverse's (every evaluation simulating every run) 25
+FOLD_NFEV = {"one_wheel": 10, "traverse": 25}
 OWN_RESIDUALS = {"rig_load"}  # causes that bring residuals of their own (the rig's load readings)
+# a forward step or a swap screens every neighbour set (:func:`linearised.screen`) and fits this many
+# of them, the best screened, to convergence (per parent; the others are ranked by their screening)
+SCREEN_FITS = 4
+SAME_ERROR = 0.005  # held-out force errors within 0.5 % of each other are the same (helps_held_out)
+TRIES = 3  # a parent of the forward search tries at most this many of its extensions that fail held out
 
 
 def within_noise(chi2, dof) -> bool:
@@ -52,7 +61,8 @@ def cross_validate(problem, causes, fit: Fit, predictions=False):
     for lev in levels:
         test = g == lev
         train = ~test
-        f = fit_causes(problem, causes, mask=train, start=fit.values, max_nfev=25) if causes else fit
+        f = fit_causes(problem, causes, mask=train, start=fit.values, max_nfev=FOLD_NFEV[problem.kind]) \
+            if causes else fit
         soil, run = apply_causes(problem.soil, causes, f.values)
         pred = problem.predict(soil, run)
         r = problem.held_out_residuals(pred, test) if hasattr(problem, "held_out_residuals") else \
@@ -66,21 +76,38 @@ def cross_validate(problem, causes, fit: Fit, predictions=False):
     return err, chi2
 
 
-def cross_validate_fit(problem, f: Fit) -> None:
-    """Cross-validate ``f``'s causes and keep the held-out error, χ² and model error on it."""
-    err, chi2, pred = cross_validate(problem, list(f.causes), f, predictions=True)
+def cross_validate_fit(problem, f: Fit, quick=False) -> None:
+    """Cross-validate ``f``'s causes and keep the held-out error, χ² and model error on it; with
+    ``quick``, where the fit allows it (:func:`linearised.can_quick_fold`), by quick folds
+    (:func:`linearised.quick_folds`: what the searches decide by) instead of folds fitted to
+    convergence (what a diagnosis reports for its final set)."""
+    if quick and can_quick_fold(problem, f):
+        held, chi2 = quick_folds(problem, f)
+        pred = assembled_predictions(held, problem)
+        err = held_out_error(problem, held, pred)
+    else:
+        err, chi2, pred = cross_validate(problem, list(f.causes), f, predictions=True)
     f.cv_error, f.cv_chi2, f.cv_model_error, f.cv_pred = err["error"], chi2, err["model_error"], pred
-    f.cv_errors = err
+    f.cv_errors, f.cv_quick = err, bool(quick and can_quick_fold(problem, f))
+
+
+def searched_held_out(problem, f: Fit) -> None:
+    """``f`` held out as the searches compare sets: by quick folds where it allows them (its
+    held-out error recomputed so where it was held out otherwise), else by folds fitted to
+    convergence; kept where it was already held out so."""
+    if f.cv_error is None or (not f.cv_quick and can_quick_fold(problem, f)):
+        cross_validate_fit(problem, f, quick=True)
 
 
 def helps_held_out(f: Fit, error, chi2, strict=True) -> bool:
     """Whether the cross-validated fit ``f`` helps on held-out data against a reference held-out
     force error ``error`` and χ² ``chi2``: a lower force error (with ``strict=False``, not a
-    higher one), or, for a cause that moves no force (the sinkage gauge's offset), the same force
-    error with a lower held-out χ²."""
+    higher one), or, for a cause that moves no force (the sinkage gauge's offset) or hardly (the
+    wheel's width at a given load), the same force error (within :data:`SAME_ERROR`) with a lower
+    held-out χ²."""
     if f.cv_error < error or (not strict and f.cv_error <= error):
         return True
-    return f.cv_error <= error and chi2 is not None and f.cv_chi2 < chi2
+    return f.cv_error <= error * (1.0 + SAME_ERROR) and chi2 is not None and f.cv_chi2 < chi2
 
 
 def held_out_chi2(problem, pred) -> float:
@@ -157,22 +184,25 @@ def _set_of(f: Fit) -> frozenset:
 
 def forward_search(problem, causes, singles, base, max_causes, beam, say):
     """Forward selection with a beam: the ``beam`` best cause sets of each size are extended by
-    every other cause, each extension fitted from its parent's values. An extension is accepted
-    when its ΔBIC over its parent is significant and it lowers the parent's held-out error; each
-    parent contributes one new set, the first of its three best new extensions by BIC that passes
-    (a set another parent already gave is not counted). A set reached from two parents is fitted
-    from both starts and kept with the lower χ², tested against each parent as its own. With
-    ``beam`` = 1 this is plain greedy forward selection, which follows one path and can end in a
-    worse optimum than a path that took another cause first.
-    The singles in ``singles[:beam]`` must be cross-validated. Returns (final fit, selection path:
-    the final set's ancestors from its root single), or (None, []) when no single is significant."""
+    every other cause. An extension is accepted when its ΔBIC over its parent is significant and it
+    lowers the parent's held-out error; each parent contributes the first of its extensions that
+    passes (:func:`_children`: tried best first, at most :data:`TRIES` that fail; a set another
+    parent already gave is not counted), and where that leaves the beam short the parents give
+    their next ones, so that a path that finds nothing more does not narrow the search (one did, at
+    eight causes on the CMU rows, where the best extensions by BIC all did worse held out). A set
+    reached from two parents is fitted from both starts and kept with the lower χ², tested against
+    each parent as its own. With ``beam`` = 1 this is plain greedy forward selection, which follows
+    one path and can end in a worse optimum than a path that took another cause first.
+    The search starts from the significant sets among ``singles[:beam]`` (single causes, or a
+    set found before: a search continued), which must be cross-validated. Returns (final fit: the
+    lowest BIC reached, selection path: the final set's ancestors from its root), or (None, [])
+    when no root is significant."""
     frontier = [f for f in singles[:beam] if base.bic - f.bic >= DELTA_BIC_SIGNIFICANT]
     parent = {_set_of(f): None for f in frontier}  # set → the fit it was extended from
     accepted = list(frontier)
-    size = 1
+    size = min((len(f.causes) for f in frontier), default=max_causes)
     while size < max_causes and frontier:
-        fits, own = _extensions(problem, causes, frontier)
-        children = _children(problem, frontier, fits, own, parent)
+        children = _children(problem, causes, frontier, parent, beam)
         frontier = sorted(children.values(), key=lambda f: f.bic)[:beam]
         for f in frontier:
             say(f"  + {' + '.join(f.names)}: ΔBIC {parent[_set_of(f)].bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
@@ -187,44 +217,81 @@ def forward_search(problem, causes, singles, base, max_causes, beam, say):
     return final, path[::-1]
 
 
-def _extensions(problem, causes, frontier):
-    """Every extension of every parent in ``frontier`` by one cause, fitted from the parent's
-    values; each set kept once with its lowest-χ² fit (a set reached from two parents is fitted
-    from two starts). Returns ({set: fit}, per parent the sets of its extensions)."""
-    fits, own = {}, []
-    for cur in frontier:
-        keys = []
-        for c in causes:
-            if c in cur.causes:
-                continue
-            f = fit_causes(problem, list(cur.causes) + [c], start=cur.values)
-            keys.append(_set_of(f))
-            if _set_of(f) not in fits or f.chi2 < fits[_set_of(f)].chi2 * (1.0 - 1e-6):
-                fits[_set_of(f)] = f
-        own.append(keys)
-    return fits, own
+def _children(problem, causes, frontier, parent, beam) -> dict:
+    """The parents' accepted extensions by one cause, at most ``beam``, in rounds: in each, every
+    parent tries its extensions best first (:func:`ranked_neighbours`), each fitted when its turn
+    comes (:func:`fit_from`, from every parent in ``frontier`` it extends, the lower χ² kept), and
+    takes the next that is significant over it and helps held out (:func:`helps_held_out`; a set
+    another parent already took is passed over), giving up after :data:`TRIES` that fail in all;
+    another round while the beam is short and a round added a set. ``parent`` records each child's
+    parent."""
+    fits, children = {}, {}
 
+    def fitted(cs, done, by):
+        """The fit of ``cs``: from ``done`` (``by``'s fit of it or screening, :func:`fit_from`), and
+        from every other parent's values."""
+        key = frozenset(c.name for c in cs)
+        if key not in fits:
+            tried = [fit_from(problem, done, by)]
+            tried += [fit_from(problem, [*p.causes, *(c for c in cs if c not in p.causes)], p)
+                      for p in frontier if set(p.causes) < set(cs) and p is not by]
+            fits[key] = min(tried, key=lambda f: f.chi2)
+        return key, fits[key]
 
-def _children(problem, frontier, fits, own, parent) -> dict:
-    """Each parent's one accepted extension: the first of its three best new sets by BIC that is
-    significant over it and helps held out (:func:`helps_held_out`); ``parent`` records it."""
-    children = {}
-    for cur, keys in zip(frontier, own):
-        tried = 0
-        for k in sorted(keys, key=lambda k: fits[k].bic):
-            f = fits[k]
-            if cur.bic - f.bic < DELTA_BIC_SIGNIFICANT or tried == 3:
-                break
-            if k in children:
-                continue  # another parent's set already: this parent tries its next
-            tried += 1
-            if f.cv_error is None:
-                cross_validate_fit(problem, f)
-            if cur.cv_error is None or helps_held_out(f, cur.cv_error, cur.cv_chi2):
-                children[k] = f
-                parent[k] = cur
-                break
+    queue = [ranked_neighbours(problem, cur, [cur.causes + (c,) for c in causes if c not in cur.causes])
+             for cur in frontier]
+    failed = [0] * len(frontier)
+    for _ in range(beam):
+        grown = False
+        for i, cur in enumerate(frontier):
+            while len(children) < beam and queue[i] and failed[i] < TRIES:
+                cs, start = queue[i].pop(0)
+                key, f = fitted(cs, start, cur)
+                if key in children:
+                    continue  # another parent's set already: this parent tries its next
+                if cur.bic - f.bic >= DELTA_BIC_SIGNIFICANT:
+                    searched_held_out(problem, f)
+                    searched_held_out(problem, cur)
+                    if helps_held_out(f, cur.cv_error, cur.cv_chi2):
+                        children[key], parent[key], grown = f, cur, True
+                        break
+                failed[i] += 1
+        if not grown or len(children) >= beam:
+            break
     return children
+
+
+def ranked_neighbours(problem, parent: Fit, neighbours) -> list:
+    """The neighbour cause sets ``neighbours`` (tuples of causes) of the fitted set ``parent``, in
+    the order to try them, as (causes, its screening or fit): by their screening's BIC
+    (:func:`linearised.screen`) where ``parent`` can be screened (:func:`linearised.can_screen`),
+    else by their fits' BIC (each fitted from ``parent``'s values)."""
+    if can_screen(problem, parent):
+        return [(s.causes, s) for s in sorted((screen(problem, parent, n) for n in neighbours), key=lambda s: s.bic)]
+    fits = sorted((fit_causes(problem, list(n), start=parent.values) for n in neighbours), key=lambda f: f.bic)
+    return [(f.causes, f) for f in fits]
+
+
+def fit_from(problem, start, parent: Fit) -> Fit:
+    """A neighbour set's fit from ``start``: a fit already (kept), a screening (refined:
+    :func:`linearised.refine`), or the set's causes (screened from ``parent`` and refined where
+    it can be screened, else fitted from ``parent``'s values)."""
+    if isinstance(start, Fit):
+        return start
+    if not isinstance(start, Screened):
+        if not can_screen(problem, parent):
+            return fit_causes(problem, list(start), start=parent.values)
+        start = screen(problem, parent, start)
+    return refine(problem, start)
+
+
+def fitted_neighbours(problem, parent: Fit, neighbours, n_fit=SCREEN_FITS) -> list[Fit]:
+    """The neighbour cause sets ``neighbours`` (tuples of causes) of the fitted set ``parent``
+    fitted, each from ``parent``'s values (:func:`fit_from`): where there are more than ``n_fit``,
+    only the ``n_fit`` best (:func:`ranked_neighbours`)."""
+    ranked = ranked_neighbours(problem, parent, neighbours) if len(neighbours) > n_fit else \
+        [(n, n) for n in neighbours]
+    return [fit_from(problem, start, parent) for _, start in ranked[:n_fit]]
 
 
 def swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
@@ -239,25 +306,23 @@ def swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
     ``held_out_error``)."""
     cur, made = final, []
     for _ in range(rounds):
-        tried = []
+        swaps = []
         for i, c_out in enumerate(cur.causes):
             if c_out.name in OWN_RESIDUALS:
                 continue
-            start = {k: v for k, v in cur.values.items() if k not in {p.name for p in c_out.params}}
             for c_in in causes:
                 if c_in in cur.causes or c_in.name in OWN_RESIDUALS:
                     continue
-                new = list(cur.causes)
-                new[i] = c_in
-                tried.append((fit_causes(problem, new, start=start), c_out, c_in))
-        tried.sort(key=lambda t: t[0].bic)
-        if cur.cv_error is None:
-            cross_validate_fit(problem, cur)
+                swaps.append(cur.causes[:i] + (c_in,) + cur.causes[i + 1:])
+        # the swapped cause's parameters start from their no-change values, the others from the set's
+        fitted = fitted_neighbours(problem, cur, swaps)
+        tried = sorted(((f, *_swapped(cur, f)) for f in fitted), key=lambda t: t[0].bic)
+        searched_held_out(problem, cur)
         step = None
         for f, c_out, c_in in tried[:3]:
             if cur.bic - f.bic < DELTA_BIC_SIGNIFICANT:
                 break
-            cross_validate_fit(problem, f)
+            searched_held_out(problem, f)
             if f.cv_error <= cur.cv_error:
                 step = (f, c_out, c_in)
                 break
@@ -271,37 +336,41 @@ def swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
     return cur, made
 
 
+def _swapped(cur: Fit, f: Fit):
+    """(the cause of ``cur`` not in ``f``, the cause of ``f`` not in ``cur``): what a swap made."""
+    return next(c for c in cur.causes if c not in f.causes), next(c for c in f.causes if c not in cur.causes)
+
+
 def prune(problem, final, say, rounds=PRUNE_ROUNDS):
     """Backward check of the final set: each cause dropped in turn, the others refitted from the
     set's values. A cause stays on the terms the forward search took it on: without it the set is
     worse by ΔBIC ≥ DELTA_BIC_SIGNIFICANT and predicts held-out data worse (:func:`helps_held_out`).
     The search checked each cause only against the set it joined; causes taken after it can carry
-    its part, and then it only adds parameters the data do not set. A cause that is not
-    significant goes first (the one whose removal leaves the lowest BIC; no cross-validation is
-    needed for it), else of those that do not help held out the one whose removal leaves the
-    lowest held-out error; the smaller set is checked again (at most ``rounds`` drops).
-    ``rig_load``, which brings residuals of its own (the readings), is not dropped, so that the
-    sets compared are scored on the same residuals; a single cause is not (the search's
+    its part, and then it only adds parameters the data do not set. Of a large set only the
+    :data:`PRUNE_CHECKS` causes it needs least, by their drops' screening (:func:`fitted_neighbours`),
+    are refitted and checked: a cause whose drop costs hundreds in BIC is not superfluous. A cause
+    that is not significant goes first (the one whose removal leaves the lowest BIC; no
+    cross-validation is needed for it), else of those that do not help held out the one whose
+    removal leaves the lowest held-out error; the smaller set is checked again (at most ``rounds``
+    drops). ``rig_load``, which brings residuals of its own (the readings), is not dropped, so that
+    the sets compared are scored on the same residuals; a single cause is not (the search's
     significance test is its own). Returns (final fit, the drops: ``out``, ``delta_bic`` (BIC
     without it − with it), ``held_out_error`` without it and ``held_out_error_before``)."""
     cur, made = final, []
     for _ in range(rounds):
         if len(cur.causes) < 2:
             break
-        without = []
-        for c in cur.causes:
-            if c.name not in OWN_RESIDUALS:
-                start = {k: v for k, v in cur.values.items() if k not in {p.name for p in c.params}}
-                without.append((fit_causes(problem, [x for x in cur.causes if x is not c], start=start), c))
-        if cur.cv_error is None:
-            cross_validate_fit(problem, cur)
+        drops = [tuple(x for x in cur.causes if x is not c) for c in cur.causes if c.name not in OWN_RESIDUALS]
+        without = [(f, next(c for c in cur.causes if c not in f.causes))
+                   for f in fitted_neighbours(problem, cur, drops, n_fit=PRUNE_CHECKS)]
+        searched_held_out(problem, cur)
         weak = [t for t in without if t[0].bic - cur.bic < DELTA_BIC_SIGNIFICANT]
         if weak:
             f, c = min(weak, key=lambda t: t[0].bic)
-            cross_validate_fit(problem, f)
+            searched_held_out(problem, f)
         else:
             for f, _ in without:
-                cross_validate_fit(problem, f)
+                searched_held_out(problem, f)
             weak = [t for t in without if not helps_held_out(cur, t[0].cv_error, t[0].cv_chi2)]
             if not weak:
                 break

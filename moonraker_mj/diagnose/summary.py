@@ -13,8 +13,12 @@ def summary_lines(result: dict, *, sets_dir=None) -> list[str]:
     b, g = result["baseline_error"], result["gain"]
     lines = [f"{result['dataset']} ({result['kind']}, {result['rows']} "
              f"{'rows' if result['kind'] == 'one_wheel' else 'samples'}; noise {result['noise']}):"]
+    sel = result.get("selection")
+    if sel:
+        lines.append(f"  rows: {sel['rows_kept']} of {sel['rows_kept'] + sel['rows_left_out']} ({sel['expression']})")
     lines += _wheel_rate_lines(result)
     lines.append(f"  baseline: error {b['error']:.4f}, chi2 per point {result['baseline_chi2_per_point']:.2f}")
+    lines += _search_lines(result["search"])
     lines.append(f"  verdict: {result['verdict']}")
     lines += _fit_lines(result)
     st = result.get("static_tests")
@@ -34,6 +38,18 @@ def summary_lines(result: dict, *, sets_dir=None) -> list[str]:
         lines.append("  extended: " + "; ".join(_extension_parts(result["extended_set"], sets_dir)))
     if result.get("report"):
         lines.append(f"  report: {result['report'].get('markdown')}")
+    return lines
+
+
+def _search_lines(search) -> list[str]:
+    """How the search ran: from a fitted soil in stages, and its passes."""
+    lines = []
+    if search.get("stages"):
+        lines.append(f"  search: the wheel's and the test's causes first ({', '.join(search['stages'][0])}), then all")
+    made = search.get("passes_made") or []
+    if len(made) > 1:
+        lines.append("  passes: " + "; ".join(f"{len(p['causes'])} causes, held out {p['held_out_error']:.4f}"
+                                              for p in made))
     return lines
 
 

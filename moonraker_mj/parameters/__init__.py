@@ -52,6 +52,7 @@ __all__ = [
     "outside_domain",
     "domain_to_file",
     "outside_domain_of",
+    "FIT_TEXTS",
 ]
 
 # The range of the data a fitted set was fitted on ([fit.domain] of its file: key = [min, max],
@@ -82,6 +83,8 @@ def domain_to_file(domain: dict) -> dict:
 
 
 FIT_VERDICTS = ("explained", "unexplained")
+# a fitted set's [fit] texts on where it comes from and what it is valid for (moonraker_mj.diagnose.record)
+FIT_TEXTS = ("data", "command", "version", "wheel", "valid_for")
 
 _BUILTIN = Path(__file__).parent / "data"
 
@@ -243,7 +246,8 @@ def parse_fit_record(raw, path) -> dict:
     where = f"{path}: [fit]"
     if not isinstance(raw, dict):
         raise MoonrakerError(f"{where} must be a table")
-    known = ("verdict", "summary", "chi2_per_dof", "held_out_error", "held_out_error_before", "domain")
+    known = ("verdict", "summary", "chi2_per_dof", "held_out_error", "held_out_error_before", "domain",
+             *FIT_TEXTS)
     for k in raw:
         if k not in known:
             raise MoonrakerError(f"{where}: unknown key {k!r}; known: {', '.join(known)}")
@@ -252,8 +256,9 @@ def parse_fit_record(raw, path) -> dict:
         if raw["verdict"] not in FIT_VERDICTS:
             raise MoonrakerError(f"{where}: verdict = {raw['verdict']!r}; valid: {', '.join(FIT_VERDICTS)}")
         out["verdict"] = raw["verdict"]
-    if "summary" in raw:
-        out["summary"] = str(raw["summary"])
+    for k in ("summary", *FIT_TEXTS):
+        if k in raw:
+            out[k] = str(raw[k])
     for k in ("chi2_per_dof", "held_out_error", "held_out_error_before"):
         if k in raw:
             v = raw[k]

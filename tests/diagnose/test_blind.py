@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from moonraker_mj.diagnose import CATALOGUE, base_value, diagnose
+from moonraker_mj.diagnose import CATALOGUE, QUICK, base_value, diagnose
+from moonraker_mj.diagnose.selection import SAME_ERROR
 from moonraker_mj.parameters import load_soil
 from moonraker_mj.synth import PLAN_LOAD_N, synth_one_wheel, synth_traverse
 
@@ -33,6 +34,9 @@ DRAWS = {
     "grouser_effectiveness": [(0.35, 0.6)],
     "speed_dependence": [(0.3, 0.45)],
     "wheel_radius": [(0.55, 0.65), (1.7, 2.0)],
+    "wheel_width": [(0.5, 0.65), (1.5, 1.8)],
+    # the slip radius × 0.85 or 1.15–1.25: the written slip is the rim's, the wheel rolls at another radius
+    "slip_radius": [(0.82, 0.88), (1.15, 1.25)],
     "sliding_sinkage": [(2.4, 3.0)],  # w sin β ≤ 0.57 × 0.5 in the synthetic plan (braked rows, β ≤ 30°)
     "skid_sinkage": [(1.1, 1.6)],  # w ≤ 0.5 (the braked rows); below ~1 the held-out error cannot halve over the noise
     "rim_friction": [(24.0, 30.0)],  # δ below Toyoura's φ = 38°
@@ -55,11 +59,14 @@ DRAWS = {
     # the sinkage gauge's zero error [mm]: 4–10 × the sinkage noise (0.5 mm) on every row, either way
     "sinkage_offset": [(2.0, 5.0), (-5.0, -2.0)],
 }
-# effects that move no force: their gain is in the held-out sinkage, the force error stays
-SINKAGE_ONLY = {"sinkage_offset"}
+# effects that move no force (or hardly: a wider or narrower wheel at the same load sinks less or more,
+# its forces over the load hardly change): their gain is in the held-out sinkage, the force error stays
+SINKAGE_ONLY = {"sinkage_offset", "wheel_width"}
 # the test plan an effect needs to show, where it is not the default (toyoura, pfm2-smooth, 0–30°, 2 %)
 PLANS = {
     "grouser_effectiveness": {"wheel": "pfm2"},
+    # the slip radius is the slip the grousers' passive force sees (and the slip laws, off on toyoura)
+    "slip_radius": {"wheel": "pfm2"},
     "side_wall_relief": {"soil": "cmu-lab-sand", "wheel": "cmu-k10-smooth", "slip_angles_deg": (0, 15, 30, 45, 60),
                          "noise": 0.01},
     "side_face_shear": {"soil": "cmu-lab-sand", "wheel": "cmu-k10-smooth", "slip_angles_deg": (0, 15, 30, 45, 60),
@@ -113,9 +120,10 @@ def test_hidden_effect_found_measured_and_fixed(tmp_path, effect, magnitude):
         size = abs(truth - base_value(p.name, soil, {"rig_load_N": PLAN_LOAD_N}) * p.display)
         assert abs(got - truth) <= max(3 * se, 0.25 * size), (p.name, got, se, truth)
     g = res["gain"]  # the held-out error (noise included) at least halved
-    if effect in SINKAGE_ONLY:
+    if effect in SINKAGE_ONLY:  # (the width moves the forces a hair: the same error within SAME_ERROR)
         assert g["held_out_sinkage_rmse_after_m"] <= 0.5 * g["held_out_sinkage_rmse_before_m"], g
-        assert g["held_out_error_after"] <= g["held_out_error_before"], g
+        same = 0.0 if effect == "sinkage_offset" else SAME_ERROR
+        assert g["held_out_error_after"] <= g["held_out_error_before"] * (1.0 + same), g
     else:
         assert g["held_out_error_after"] <= 0.5 * g["held_out_error_before"], g
 
@@ -206,7 +214,11 @@ def test_the_separating_measurement_sees_the_gauge_offset(tmp_path):
 
 @pytest.mark.parametrize("effect, magnitude", [("fx_offset", 1.5), ("fy_offset", 1.5)])
 def test_effect_outside_the_catalogue_is_not_attributed(tmp_path, effect, magnitude):
-    res = diagnose(synth_one_wheel(tmp_path / "out", effect=effect, magnitude=magnitude, seed=5), write_set=False)
+    """A force sensor's offset is outside the catalogue: unexplained, whatever the search (the
+    cheapest here, greedy to three causes; the whole procedure, which goes on to ten causes on it,
+    says the same in 40 s)."""
+    res = diagnose(synth_one_wheel(tmp_path / "out", effect=effect, magnitude=magnitude, seed=5), write_set=False,
+                   **QUICK)
     assert res["cause"] == "unexplained", res["verdict"]
     assert "outside the catalogue" in res["verdict"]
 
@@ -320,7 +332,7 @@ def test_a_fitted_options_set_records_the_options_of_the_fit(tmp_path):
     path = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=900.0, seed=6)
     toml = path.with_suffix(".toml")
     toml.write_text(toml.read_text() + '\n[model]\npreset = "terradyn2012"\n')
-    res = diagnose(path, set_dir=tmp_path / "sets")
+    res = diagnose(path, set_dir=tmp_path / "sets", **QUICK)  # the options recorded are the subject, not the search
     text = open(res["extended_set"]["soil_path"]).read()
     made_for = text.split("[made_for]")[1].split("[values]")[0]
     assert re.search(r'shear = "isotropic"', made_for) and re.search(r'rear_ratio = "slip_dependent"', made_for)

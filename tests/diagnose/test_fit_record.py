@@ -17,7 +17,8 @@ from moonraker_mj.synth import synth_one_wheel
 def test_an_unexplained_fit_is_written_as_such_with_its_domain(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
     path = synth_one_wheel(tmp_path / "d", effect="fx_offset", magnitude=1.5, seed=5)  # outside the catalogue
-    assert main(["diagnose", str(path), "--json", "--quiet"]) == 0
+    # the cheapest search (the old default): the record is the subject here, not the search
+    assert main(["diagnose", str(path), "--json", "--quiet", "--quick"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["cause"] == "unexplained" and res["extended_set"], res["verdict"]
     soil = load_soil(res["extended_set"]["soil"])

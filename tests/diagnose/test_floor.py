@@ -51,7 +51,7 @@ def test_diagnose_with_the_floor_reports_it(tmp_path, capsys):
     # two slip angles and one cause: the wiring is what is tested here (the floor itself above)
     path = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=4, slip_angles_deg=(0.0, 16.0))
     rep = tmp_path / "rep"
-    assert main(["diagnose", str(path), "--floor", "--max-causes", "1", "--prune", "--no-write", "--quiet",
+    assert main(["diagnose", str(path), "--floor", "--quick", "--max-causes", "1", "--prune", "--no-write", "--quiet",
                  "--report", str(rep)]) == 0
     assert "floor (each load fitted alone" in capsys.readouterr().out
     assert "## The model family's floor" in (rep / "report.md").read_text()
@@ -59,8 +59,10 @@ def test_diagnose_with_the_floor_reports_it(tmp_path, capsys):
     fl = res["model_family_floor"]
     assert fl["held_out_by"] == "load" and len(fl["groups"]) == 3 and "predictions" not in fl
     assert fl["pooled"]["Fx_rmse_over_load"] < 0.03
+    # --quick with --max-causes 1 and --prune: the options given count over --quick's
     assert res["search"] == {"beam": 1, "max_causes": 1, "swap": False, "swaps": [], "prune": True, "pruned": [],
-                             "excluded": [], "start_from": None}
+                             "passes": 1, "passes_made": [], "stages": [], "screen": True, "excluded": [],
+                             "start_from": None}
     trav = synth_traverse(tmp_path / "t", effect="none", seed=1, runs=((10.0, 0.0, 0.03),), duration=2.0)
     assert main(["diagnose", str(trav), "--floor", "--no-write", "--quiet"]) == 2
     assert "for one-wheel data" in capsys.readouterr().err

@@ -46,6 +46,9 @@ class LinearProblem:
 X = np.linspace(0.0, 1.0, 60, endpoint=False)
 G1, G2, G3, G4 = (np.sin(2 * np.pi * X), np.cos(2 * np.pi * X), np.sin(4 * np.pi * X), np.sin(6 * np.pi * X))
 CAUSES = [CATALOGUE[n] for n in ("cohesion", "friction_angle", "sinkage_exponent")]
+# the cheapest search, greedy, without swaps or the backward check: what the tests below compare the
+# wider searches and a start set against (the default is the whole procedure, moonraker_mj.diagnose.search)
+GREEDY = {"beam": 1, "swap": False, "prune": False}
 
 
 def _singles(p):
@@ -180,15 +183,15 @@ def test_a_better_fit_of_a_shared_set_must_still_pass_the_held_out_check(monkeyp
 
     p = LinearProblem({"phi": (0.1, G1), "n": (0.3, G2), "c": (1000.0, G3)}, G1 + 0.9 * G2 + 0.5 * G3)
     base, singles = _singles(p)
-    real = D.fit_causes
+    real = D.fit_from  # where the search fits a neighbour set, from one parent's values
 
-    def rigged(problem, causes, **kw):
-        f = real(problem, causes, **kw)
-        if [c.name for c in causes] == ["sinkage_exponent", "friction_angle"]:  # the second parent's start
+    def rigged(problem, start, parent):
+        f = real(problem, start, parent)
+        if [c.name for c in f.causes] == ["sinkage_exponent", "friction_angle"]:  # the second parent's start
             return dataclasses.replace(f, chi2=0.99 * f.chi2, bic=f.bic - 0.01 * f.chi2, cv_error=1e9)
         return f
 
-    monkeypatch.setattr(D, "fit_causes", rigged)
+    monkeypatch.setattr(D, "fit_from", rigged)
     said = []
     final, path = forward_search(p, CAUSES, singles, base, 2, 2, said.append)
     pairs = {frozenset(m.split(":")[0].strip(" +").split(" + ")) for m in said}
@@ -222,8 +225,8 @@ def test_on_the_cmu_data_the_beam_reaches_a_lower_bic_than_the_greedy_path():
 
     d = read_cmu_single_wheel(shared_data_or_skip("cmu-3d-terramechanics"))
     d = d.subset(np.degrees(d.beta) <= 76.0)
-    g = diagnose(d, max_causes=2, write_set=False, beam=1)
-    b = diagnose(d, max_causes=2, write_set=False, beam=3)
+    g = diagnose(d, max_causes=2, write_set=False, **GREEDY)
+    b = diagnose(d, max_causes=2, write_set=False, **{**GREEDY, "beam": 3})
     assert g["causes"][0] == "slip_sinkage" and b["causes"] != g["causes"]
     assert b["selection_path"][-1]["score"] < g["selection_path"][-1]["score"] - 500
 
@@ -383,7 +386,7 @@ def two_effects(tmp_path_factory):
         path = synth_one_wheel(tmp / "d", effect="cohesion", magnitude=800.0, soil="toyoura-a0", seed=3)
     toml = path.with_suffix(".toml")
     toml.write_text(toml.read_text().replace('set = "toyoura-a0"', 'set = "toyoura"'))  # diagnosed from toyoura
-    greedy = diagnose(path, write_set=False, max_causes=2)
+    greedy = diagnose(path, write_set=False, max_causes=2, **GREEDY)
     return path, greedy
 
 
@@ -393,7 +396,7 @@ def test_the_swap_refinement_end_to_end_on_synthetic_data(two_effects):
     angle, explains the data to within noise and recovers both effects within 3 standard errors."""
     path, greedy = two_effects
     assert greedy["cause"] == "unexplained" and "wheel_radius" in greedy["causes"], greedy["verdict"]
-    res = diagnose(path, write_set=False, max_causes=2, swap=True, prune=True, report_dir=path.parent / "rep")
+    res = diagnose(path, write_set=False, max_causes=2, beam=1, swap=True, prune=True, report_dir=path.parent / "rep")
     assert set(res["causes"]) == {"max_stress_angle", "cohesion"} and res["cause"] != "unexplained", res["verdict"]
     assert [(s["out"], s["in"]) for s in res["search"]["swaps"]] == [("wheel_radius", "max_stress_angle")]
     assert res["search"]["prune"] and res["search"]["pruned"] == []  # the backward check keeps the true pair
@@ -419,7 +422,7 @@ def test_a_diagnosis_started_from_a_previous_one_keeps_its_set_where_bic_is_lowe
             "fitted": {"a0": {"value": 0.25}, "a1": {"value": 0.1}, "c": {"value": 600.0}}}
     f = tmp_path / "previous.json"
     f.write_text(json.dumps(good))
-    res = diagnose(path, write_set=False, max_causes=2, start_from=f)
+    res = diagnose(path, write_set=False, max_causes=2, start_from=f, **GREEDY)
     sf = res["search"]["start_from"]
     assert sf["taken"] and set(sf["causes"]) == set(res["causes"]) == {"max_stress_angle", "cohesion"}, sf
     assert sf["source"] == str(f)
@@ -427,7 +430,8 @@ def test_a_diagnosis_started_from_a_previous_one_keeps_its_set_where_bic_is_lowe
     assert abs(res["fitted"]["c"]["value"] - 800.0) <= 3 * res["fitted"]["c"]["stderr"]
     assert set(res["selection_path"][-1]["name"].split(" + ")) == set(res["causes"])
     # a start set worse than the search's (the greedy set itself with one cause fewer) is not taken
-    res2 = diagnose(path, write_set=False, max_causes=2, start_from={"causes": ["wheel_radius"], "fitted": greedy["fitted"]})
+    res2 = diagnose(path, write_set=False, max_causes=2, start_from={"causes": ["wheel_radius"], "fitted": greedy["fitted"]},
+                    **GREEDY)
     assert not res2["search"]["start_from"]["taken"] and res2["causes"] == greedy["causes"]
 
 
@@ -442,7 +446,7 @@ def test_a_start_set_round_trips_a_diagnosis_json_and_a_tie_is_not_taken(two_eff
     path, greedy = two_effects
     f = tmp_path / "greedy.json"
     f.write_text(json.dumps(jsonable(greedy)))
-    res = diagnose(path, write_set=False, max_causes=2, start_from=f)
+    res = diagnose(path, write_set=False, max_causes=2, start_from=f, **GREEDY)
     sf = res["search"]["start_from"]
     assert sf["causes"] == greedy["causes"] and not sf["taken"], sf
     assert [c["name"] for c in res["selection_path"]] == [c["name"] for c in greedy["selection_path"]]

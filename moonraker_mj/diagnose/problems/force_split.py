@@ -43,7 +43,7 @@ def force_split_of(problem, soil: ParameterSet, run=None, at_measured=None) -> d
     d = problem.data
     m, h, res, at_f = at_measured or problem.at_measured_sinkage(soil, run)
     W = problem.load_at(h, run)
-    parts = _parts(problem, soil, m, h, res, at_f)
+    parts = _parts(problem, soil, m, h, res, at_f, problem.slip_reference(m, run))
     speeds = d.speed is not None and d.rim_speed is not None
     if speeds:
         vx, vy = d.speed * np.cos(d.beta), d.speed * np.sin(d.beta)
@@ -57,15 +57,16 @@ def force_split_of(problem, soil: ParameterSet, run=None, at_measured=None) -> d
     return {"rows": rows, "rows_beyond_sinkage_range": int(np.sum(problem.wheel_sinkage(run) > m.h_bound))}
 
 
-def _parts(problem, soil, m, h, res, at_f) -> dict:
-    """The model's force parts at the measured sinkage (module docstring), arrays over the rows."""
+def _parts(problem, soil, m, h, res, at_f, slip_ref) -> dict:
+    """The model's force parts at the measured sinkage (module docstring), arrays over the rows
+    (``slip_ref``: the radius the rows' slip refers to, :meth:`OneWheelProblem.slip_reference`)."""
     bare = problem.evaluate(WheelSoilModel(soil_variant(soil, {"bulldozing_scale": 0.0}), m.wheel, problem.options),
-                            h=h)
+                            h=h, slip_ref=slip_ref)
     Fxb, Fyb = res.Fx - bare.Fx, res.Fy - bare.Fy       # side wall (does not depend on the modulus)
     Fxw = Fyw = np.zeros(len(problem.data))             # front wall (skid bulldozing; nor does it)
     if soil.values.front_wall_scale != 0.0:
         nofront = problem.evaluate(WheelSoilModel(soil_variant(soil, {"front_wall_scale": 0.0}), m.wheel,
-                                                  problem.options), h=h)
+                                                  problem.options), h=h, slip_ref=slip_ref)
         Fxw, Fyw = res.Fx - nofront.Fx, res.Fy - nofront.Fy
     normal = at_f("Fx_sigma") + at_f("Fxg")
     fixed = normal + Fxw

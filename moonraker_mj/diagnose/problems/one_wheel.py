@@ -12,8 +12,8 @@ from ...terramechanics.kernel import H_MAX_FRACTION as K_H_MAX_FRACTION
 from ...terramechanics.kinematics import V_EPS
 from ...terramechanics.loading import rig_load_law
 from ...terramechanics.options import resolve_options
-from ...variants import soil_variant, wheel_with_radius
-from ..catalogue import Cause, has_range, rig_of, sinkage_offset_of
+from ...variants import soil_variant
+from ..catalogue import GEOMETRY_CAUSES, Cause, has_range, rig_of, sinkage_offset_of, wheel_of
 from ..residuals import one_wheel_bins
 from .common import FAR_OFF, dataset_options
 from .force_split import force_split_of
@@ -99,11 +99,11 @@ class OneWheelProblem:
             # sinkage (a fit's next step is close to it)
             W0, k = rig
             res = self.evaluate(m, W=np.full(self.n_rows, W0), load_stiffness=k,
-                                h_guess=getattr(self, "_rig_sinkage", None))
+                                h_guess=getattr(self, "_rig_sinkage", None), slip_ref=self.slip_reference(m, run))
             self._rig_sinkage = res.sinkage_m
             W = self.load_at(res.sinkage_m, run)
         else:
-            W, res = None, self.evaluate(m, W=self.data.load)
+            W, res = None, self.evaluate(m, W=self.data.load, slip_ref=self.slip_reference(m, run))
         out = {"Fx_N": res.Fx, "Fy_N": res.Fy, "sinkage_m": res.sinkage_m + sinkage_offset_of(run), "Mx_Nm": res.Mx,
                "My_Nm": res.My, "Mz_Nm": res.Mz, "status": res.status}
         if W is not None:
@@ -123,27 +123,35 @@ class OneWheelProblem:
         return self._static_pred
 
     def model(self, soil: ParameterSet, run=None):
-        """The wheel–soil model of the rows: with a ``radius_scale`` (cause ``wheel_radius``) the
-        wheel's radius × that factor. The kinematics stay as measured: the rows' slip, travel
+        """The wheel–soil model of the rows, its wheel with the wheel causes' factors in ``run``
+        (:func:`~..catalogue.wheel_of`: radius, width, slip radius). The kinematics stay as
+        measured: the rows' slip (referred to the radius :meth:`slip_reference` gives), travel
         speed and rim speed rω (so the spin is rim speed over the radius of the model's wheel)."""
-        d = self.data
-        k = float((run or {}).get("radius_scale", 1.0))
-        wheel = d.wheel if k == 1.0 else wheel_with_radius(d.wheel, d.wheel.values.r * k)
-        return WheelSoilModel(soil, wheel, self.options)
+        return WheelSoilModel(soil, wheel_of(self.data.wheel, run), self.options)
 
-    def evaluate(self, m: WheelSoilModel, *, W=None, h=None, h_guess=None, load_stiffness=0.0):
+    @staticmethod
+    def slip_reference(m: WheelSoilModel, run=None) -> float:
+        """The radius the rows' slip ratio refers to [m]: the model's slip radius, without the
+        factor of the cause ``slip_radius`` (the slip was measured with the wheel's own radius)."""
+        return m.slip_radius / float((run or {}).get("slip_radius_scale", 1.0))
+
+    def evaluate(self, m: WheelSoilModel, *, W=None, h=None, h_guess=None, load_stiffness=0.0, slip_ref=None):
         """The model at every row at the given load (sinkage solved, from ``h_guess`` where
         given; with ``load_stiffness`` k the load W − k h of :meth:`WheelSoilModel.at_load`) or
-        the given sinkage."""
+        the given sinkage. The velocity form where the rows' speeds say more than their slip, or
+        where the model's slip radius is not the one the slip refers to (``slip_ref``, default the
+        model's): the spin then follows from the slip with ``slip_ref`` (at the rows' speed, or
+        a unit speed: the model is rate-independent without a speed dependence)."""
         d = self.data
-        if d.speed is not None and (d.rim_speed is not None or m.soil.values.k_speed != 0.0):
-            vx, vy = d.speed * np.cos(d.beta), d.speed * np.sin(d.beta)
+        ref = m.slip_radius if slip_ref is None else slip_ref
+        if (d.speed is not None and (d.rim_speed is not None or m.soil.values.k_speed != 0.0)) or ref != m.slip_radius:
+            V = d.speed if d.speed is not None else np.ones(self.n_rows)
+            vx, vy = V * np.cos(d.beta), V * np.sin(d.beta)
             if d.rim_speed is not None:
                 om = d.rim_speed / m.wheel.values.r
             else:
-                r_e = m.slip_radius
-                om = np.where(d.slip >= 0, vx / (r_e * np.maximum(1 - d.slip, 1e-9)), vx * (1 + d.slip) / r_e)
-            return m.at_velocity(vx, vy, om, W=W, h=h, v_eps=self.v_eps,
+                om = np.where(d.slip >= 0, vx / (ref * np.maximum(1 - d.slip, 1e-9)), vx * (1 + d.slip) / ref)
+            return m.at_velocity(vx, vy, om, W=W, h=h, v_eps=self.v_eps if d.speed is not None else DATA_V_EPS_SHARE,
                                  h_guess=h_guess if h is None else None, load_stiffness=load_stiffness)[0]
         if h is None:
             return m.at_load(d.slip, d.beta, W, h_guess=h_guess, load_stiffness=load_stiffness)
@@ -159,8 +167,10 @@ class OneWheelProblem:
         Returns (model, h, the uncorrected result, ``at_f(name)`` → the corrected output)."""
         m = self.model(soil, run)
         h = np.clip(self.wheel_sinkage(run), 0.0, m.h_bound)
-        res = self.evaluate(m, h=h)
-        res2 = self.evaluate(WheelSoilModel(soil_variant(soil, {"k_scale": 2.0}), m.wheel, self.options), h=h)
+        ref = self.slip_reference(m, run)
+        res = self.evaluate(m, h=h, slip_ref=ref)
+        res2 = self.evaluate(WheelSoilModel(soil_variant(soil, {"k_scale": 2.0}), m.wheel, self.options), h=h,
+                             slip_ref=ref)
         dz = res2.Fz - res.Fz
         W = self.load_at(h, run)
         f = np.maximum(1.0 + (W - res.Fz) / np.where(np.abs(dz) > 1e-12, dz, np.inf), 0.0)
@@ -205,6 +215,13 @@ class OneWheelProblem:
             parts.append(static_residuals(self.static, pred))
         return np.concatenate(parts)
 
+    def residual_rows(self, pred, mask):
+        """Which entries of ``residuals(pred)`` belong to the rows ``mask`` (and the static tests'
+        entries, which belong to every fold's training data), in :meth:`residuals`' order."""
+        blocks = len(self.outputs) + ("load_N" in pred)
+        static = static_residuals(self.static, pred).size if self.static is not None else 0
+        return np.concatenate([np.tile(mask, blocks), np.ones(static, bool)])
+
     def held_out_residuals(self, pred, mask):
         """The residuals of the held-out rows ``mask`` alone: the static tests are in every
         fold's training data, never held out."""
@@ -237,8 +254,12 @@ class OneWheelProblem:
 
     def applicable(self, cause: Cause) -> bool:
         """Whether these rows can show ``cause``: it applies to one-wheel data, what it needs is
-        measured (the load's SD, the sinkage, grousers, speeds) and its parameters have room."""
+        measured (the load's SD, the sinkage, grousers, speeds) and its parameters have room. The
+        wheel's geometry (radius, width) is a cause only where it was typed into the dataset's
+        ``[wheel]`` table: a literature wheel set's (the CMU reader's) was measured."""
         if "one_wheel" not in cause.applies:
+            return False
+        if cause.name in GEOMETRY_CAUSES and self.data.wheel.meta.kind == "literature":
             return False
         if cause.name == "rig_load":  # the measured loads become data: it needs their SD
             return "load_N" in self.sigma

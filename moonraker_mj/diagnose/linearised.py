@@ -1,0 +1,218 @@
+"""Gauss–Newton screening: what a cause set near a fitted one would reach, without fitting it.
+
+A fitted set (:class:`~.fitting.Fit`) keeps its optimum z (the fit's coordinates, each parameter a
+share of its range), its residuals r and their Jacobian J there. A set one cause larger, one cause
+swapped or one cause fewer (a *neighbour*) shares most of its parameters and so most columns of J:
+only the new cause's columns are differenced. From the neighbour's start (the shared parameters
+at the fitted set's optimum, the new ones at their no-change values) a few bounded Gauss–Newton
+Levenberg–Marquardt steps on that Jacobian (kept up to date by Broyden's rank-one updates, so that
+a step costs one evaluation of the model), each checked by evaluating the model where it lands, give a χ² the
+neighbour reaches: an upper bound on its optimum, the point a full fit then starts from. The
+searches (:mod:`.selection`) rank every neighbour so and fit only the leading ones to convergence:
+a forward step from a set of k causes costs about (2 + k_new) model evaluations per candidate
+instead of a fit's (k + 1) × iterations.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import lsq_linear
+
+from .catalogue import apply_causes, base_value
+from .fitting import FD_STEP_ONE_WHEEL, fd_column, fit_at, fit_causes, z_space
+
+LM_DAMPING = 1e-3    # Marquardt's damping of the first step (× each column's squared norm)
+LM_FACTOR = 10.0     # ... × this after a step that raises χ², ÷ it after one that lowers it
+SCREEN_EVALS = 8     # model evaluations a neighbour's descent may make
+SCREEN_RTOL = 1e-4   # ... stopped sooner once an accepted step lowers χ² by less than this share
+
+
+@dataclass
+class Screened:
+    """A neighbour cause set screened from a fitted set: its causes, the values (SI) and χ² its
+    steps reached, the BIC that χ² gives (an upper bound on its fit's), and the point (z, its
+    residuals, the Broyden-updated Jacobian there) a refinement starts from."""
+
+    causes: tuple
+    values: dict
+    chi2: float
+    bic: float
+    evaluations: int
+    z: np.ndarray = field(repr=False, default=None)
+    resid: np.ndarray = field(repr=False, default=None)
+    jac: np.ndarray = field(repr=False, default=None)
+
+
+def bounded_step(J, r, z, damping):
+    """The Levenberg–Marquardt step dz minimising |r + J dz|² + λ Σ_i |J_i|² dz_i² with z + dz
+    in [0, 1]ⁿ (each column damped by its own norm, λ = ``damping``: a direction the residuals do
+    not see stays finite, a large column does not damp the small ones), by bounded linear least
+    squares."""
+    k = J.shape[1]
+    norms = np.sqrt(np.sum(J * J, axis=0))
+    D = math.sqrt(damping) * np.maximum(norms, 1e-12 * max(float(norms.max(initial=0.0)), 1e-300))
+    A = np.vstack([J, np.diag(D)])
+    b = np.concatenate([-r, np.zeros(k)])
+    lo, hi = -z, 1.0 - z
+    return lsq_linear(A, b, bounds=(lo, np.maximum(hi, lo + 1e-12)), method="bvls").x
+
+
+def descend(fun, z, r, J, evals=SCREEN_EVALS, rtol=SCREEN_RTOL):
+    """Levenberg–Marquardt steps of ``fun`` (z → residuals) from z (residuals r, Jacobian J
+    there), at most ``evals`` evaluations: the damping grows after a step that raises χ² and falls
+    after one that lowers it, and J follows Broyden's rank-one update after every evaluation (so
+    a step costs one). Stops once an accepted step lowers χ² by less than ``rtol``. Returns (z,
+    residuals there, evaluations made, the Jacobian as updated)."""
+    chi2 = float(r @ r)
+    lam = LM_DAMPING
+    for n in range(1, evals + 1):
+        dz = bounded_step(J, r, z, lam)
+        z_new = np.clip(z + dz, 0.0, 1.0)
+        r_new = fun(z_new)
+        if not np.all(np.isfinite(r_new)):
+            lam *= LM_FACTOR
+            continue
+        s = z_new - z
+        J = J + np.outer(r_new - r - J @ s, s) / max(float(s @ s), 1e-300)
+        c_new = float(r_new @ r_new)
+        if c_new >= chi2:
+            lam *= LM_FACTOR
+            continue
+        gain = (chi2 - c_new) / max(chi2, 1e-300)
+        z, r, chi2, lam = z_new, r_new, c_new, lam / LM_FACTOR
+        if gain < rtol:
+            return z, r, n, J
+    return z, r, evals, J
+
+
+def residual_function(problem, causes):
+    """(z → the residuals of ``causes`` at z, the fit's coordinates :func:`~.fitting.z_space`)."""
+    space = z_space(problem, causes)
+    values_of = space[3]
+
+    def fun(z):
+        soil, run = apply_causes(problem.soil, list(causes), values_of(z))
+        return problem.residuals(problem.predict(soil, run))
+
+    return fun, space
+
+
+def jacobian_at(fun, z, r, columns, h=FD_STEP_ONE_WHEEL):
+    """The columns ``columns`` of the Jacobian of ``fun`` at z (residuals r there), by one-sided
+    differences of step ``h`` (:func:`~.fitting.fd_column`)."""
+    columns = list(columns)
+    J = np.empty((r.size, len(columns)))
+    for j, i in enumerate(columns):
+        J[:, j] = fd_column(fun, z, r, i, h)
+    return J
+
+
+def screen(problem, parent, causes) -> Screened:
+    """The neighbour ``causes`` of the fitted set ``parent`` screened (see the module's text):
+    the parameters it shares with ``parent`` start at its optimum, the others at their no-change
+    values (as :func:`~.fitting.fit_causes` starts them); the shared columns of the Jacobian are
+    ``parent``'s (all are differenced where the residuals differ in number: a cause with residuals
+    of its own came in or went out)."""
+    causes = tuple(causes)
+    fun, (params, _, z_of, values_of) = residual_function(problem, causes)
+    x0 = {p.name: base_value(p.name, problem.soil, getattr(problem, "start_values", None)) for p in params}
+    z = np.clip(z_of(x0), 0.01, 0.99)
+    known = {p.name: i for i, p in enumerate(p for c in parent.causes for p in c.params)}
+    for i, p in enumerate(params):
+        if p.name in known:
+            z[i] = parent.z[known[p.name]]
+    r = fun(z)
+    same_rows = r.size == parent.resid.size
+    new = [i for i, p in enumerate(params) if not (same_rows and p.name in known)]
+    J = np.empty((r.size, len(params)))
+    J[:, new] = jacobian_at(fun, z, r, new)
+    for i, p in enumerate(params):
+        if i not in new:
+            J[:, i] = parent.jac[:, known[p.name]]
+    evals = 1 + len(new)
+    if not np.all(np.isfinite(r)):
+        return Screened(causes, values_of(z), math.inf, math.inf, evals, z, r, J)
+    z, r, n, J = descend(fun, z, r, J)
+    chi2 = float(r @ r)
+    return Screened(causes, values_of(z), chi2, chi2 + len(params) * math.log(r.size), evals + n, z, r, J)
+
+
+REFINE_ROUNDS = 3    # a refinement: at most this many rounds of a fresh Jacobian and
+REFINE_STEPS = 6     # ... this many Levenberg–Marquardt steps,
+REFINE_RTOL = 1e-5   # ... stopped once a round lowers χ² by less than this share
+
+
+def refine(problem, s: Screened):
+    """The fit of a screened neighbour (:func:`screen`), from where its screening ended: rounds of
+    a Jacobian differenced afresh and Levenberg–Marquardt steps on it (:func:`descend`), until a
+    round lowers χ² by less than :data:`REFINE_RTOL`, and the Jacobian once more at the end (for
+    the standard errors, and for the screening of this set's own neighbours). It costs about
+    (rounds + 1) × k + steps evaluations for k parameters, a third of a trust-region fit's from
+    the same point; its χ² is at least that fit's (a conservative BIC). Returns a
+    :class:`~.fitting.Fit` (:func:`~.fitting.fit_at`)."""
+    fun, (params, _, _, _) = residual_function(problem, s.causes)
+    z, r = s.z, s.resid
+    if not np.all(np.isfinite(r)):
+        return fit_causes(problem, list(s.causes), start=s.values)
+    for _ in range(REFINE_ROUNDS):
+        chi2 = float(r @ r)
+        z, r, _, _ = descend(fun, z, r, jacobian_at(fun, z, r, range(len(params))), evals=REFINE_STEPS, rtol=1e-7)
+        if chi2 - float(r @ r) < REFINE_RTOL * chi2:
+            break
+    return fit_at(problem, s.causes, z, r, jacobian_at(fun, z, r, range(len(params))))
+
+
+def can_screen(problem, fit) -> bool:
+    """Whether neighbours of ``fit`` can be screened: it keeps its Jacobian, the problem's BIC is
+    its χ² (one-wheel rows; a traverse's rests on the correlated-noise likelihood), and the
+    problem is not searched exhaustively (``problem.screening`` False: every candidate fitted to
+    convergence and held out by folds fitted so, as the searches were before 0.2)."""
+    return fit is not None and fit.jac is not None and not hasattr(problem, "noise_fit") and \
+        getattr(problem, "screening", True)
+
+
+FOLD_EVALS = 8       # a quick held-out fold: Broyden steps from the full fit, then the Jacobian refreshed once,
+FOLD_POLISH = 4      # ... then this many more steps
+
+
+def can_quick_fold(problem, fit) -> bool:
+    """Whether ``fit`` can be held out by :func:`quick_folds`: it keeps its Jacobian and the problem
+    says which residuals are a group's (one-wheel rows)."""
+    return can_screen(problem, fit) and hasattr(problem, "residual_rows")
+
+
+def quick_folds(problem, fit, evals=FOLD_EVALS, polish=FOLD_POLISH):
+    """Each held-out group's fit without it, quickly: from ``fit``'s optimum, Levenberg–Marquardt
+    steps on the other groups' residuals with ``fit``'s Jacobian restricted to them (Broyden-updated,
+    one evaluation a step: :func:`descend`), the Jacobian then differenced afresh where they ended
+    and ``polish`` steps more. On the CMU rows (3–12 causes) the held-out force error of these folds
+    is that of folds fitted to convergence to 0.0006 of the load, at a quarter of the cost. Returns
+    [(the group's rows, the fold's prediction)] in the groups' order and the held-out χ² (what
+    :func:`selection.cross_validate` returns from full fits)."""
+    params, _, _, values_of = z_space(problem, fit.causes)
+
+    def evaluate(z):
+        soil, run = apply_causes(problem.soil, list(fit.causes), values_of(z))
+        pred = problem.predict(soil, run)
+        return problem.residuals(pred), pred
+
+    r0, pred0 = evaluate(fit.z)
+    _, g = problem.groups
+    held, chi2 = [], 0.0
+    for lev in np.unique(g):
+        test = g == lev
+        rows = problem.residual_rows(pred0, ~test)
+
+        def fun(z):
+            return evaluate(z)[0][rows]
+
+        z, r, _, _ = descend(fun, fit.z, r0[rows], fit.jac[rows], evals=evals, rtol=1e-6)
+        z, _, _, _ = descend(fun, z, r, jacobian_at(fun, z, r, range(len(params))), evals=polish, rtol=1e-6)
+        pred = evaluate(z)[1]
+        rt = problem.held_out_residuals(pred, test)
+        chi2 += float(rt @ rt)
+        held.append((test, pred))
+    return held, chi2
