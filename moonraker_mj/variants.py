@@ -18,6 +18,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import types
+from collections.abc import Mapping
 
 from .errors import MoonrakerError
 from .parameters import ParameterSet
@@ -32,10 +34,10 @@ SCALES: dict[str, tuple[str, tuple[str, ...], float, float]] = {
 }
 
 
-@functools.cache  # the schema is fixed; a fit applies a variant at every evaluation (do not mutate the dict)
-def soil_fields() -> dict[str, FieldSpec]:
-    """Scalar soil fields that can be varied."""
-    return {k: s for k, s in field_specs(SoilParameters).items() if not s.shape}
+@functools.cache
+def soil_fields() -> Mapping[str, FieldSpec]:
+    """Scalar soil fields that can be varied (read-only, made once)."""
+    return types.MappingProxyType({k: s for k, s in field_specs(SoilParameters).items() if not s.shape})
 
 
 def variable_names() -> list[str]:

@@ -13,6 +13,7 @@ import sys
 
 from .._io import jsonable
 from ..errors import MoonrakerError, check_range
+from ..parameters import BuiltinName
 from .common import float_list, name_list, progress_printer, seed
 
 
@@ -60,6 +61,9 @@ def add_parsers(sub) -> None:
                          "only where the evidence still asks (also automatic where the data name a fitted soil); "
                          "or a previous diagnosis (its --json output or a report's diagnosis.json), whose causes "
                          "are refitted to these data from its values and kept where that lowers BIC")
+    dg.add_argument("--keep-duplicates", action="store_true",
+                    help="keep rows (or runs) that repeat an earlier one; by default they are merged and counted, "
+                         "as each would count as an independent measurement")
     dg.add_argument("--no-write", action="store_true", help="do not write the fitted parameter set")
     dg.add_argument("--sets-dir", default=None, help="where fitted sets go (default ~/.moonraker_mj)")
     dg.add_argument("--workers", type=int, default=None,
@@ -73,7 +77,7 @@ def add_parsers(sub) -> None:
     sy.add_argument("--effect", default="none",
                     help="a catalogue cause, fx_offset or fy_offset (outside the catalogue), or none")
     sy.add_argument("--magnitude", default=None, help="the effect's value(s) in display units (default: typical)")
-    sy.add_argument("--soil", default="toyoura")
+    sy.add_argument("--soil", default=BuiltinName("toyoura"))
     sy.add_argument("--wheel", default=None)
     sy.add_argument("--seed", type=seed, default=0)
     sy.add_argument("--wheel-rates", action="store_true",
@@ -92,6 +96,7 @@ def add_parsers(sub) -> None:
 def cmd_diagnose(args) -> int:
     from ..batch import check_workers  # heavy: MuJoCo, numba and scipy
     from ..diagnose import CATALOGUE, MAX_BEAM, MAX_PASSES, QUICK, diagnose, summary_lines
+    from ..measured import load_dataset
 
     for flag, v, hi in (("--max-causes", args.max_causes, len(CATALOGUE)), ("--beam", args.beam, MAX_BEAM),
                         ("--passes", args.passes, MAX_PASSES)):
@@ -102,7 +107,8 @@ def cmd_diagnose(args) -> int:
               "passes": args.passes}
     if args.quick:  # the cheapest search; an option given with it still counts
         search = {k: QUICK[k] if v is None else v for k, v in search.items()}
-    res = diagnose(args.path, write_set=not args.no_write, set_dir=args.sets_dir, report_dir=args.report,
+    data = load_dataset(args.path, keep_duplicates=args.keep_duplicates)
+    res = diagnose(data, write_set=not args.no_write, set_dir=args.sets_dir, report_dir=args.report,
                    progress=progress_printer(args.quiet), workers=args.workers, floor=args.floor,
                    static_tests=args.static_tests, exclude=name_list(args.exclude) if args.exclude else (),
                    start_from=args.start_from, select=args.select, **search)
@@ -124,7 +130,7 @@ def cmd_synth(args) -> int:
         angles = synth.SLIP_ANGLES_DEG if args.slip_angles is None else float_list("--slip-angles", args.slip_angles)
         info = {}
         path = synth.synth_one_wheel(args.out, effect=args.effect, magnitude=mag, soil=args.soil,
-                                     wheel=args.wheel or "pfm2-smooth", seed=args.seed, noise=args.noise,
+                                     wheel=args.wheel or BuiltinName("pfm2-smooth"), seed=args.seed, noise=args.noise,
                                      slip_angles_deg=angles, load_noise=args.load_noise, info=info)
         for line in synth.warning_lines(args.effect, info["effect_size"]):
             print(line, file=sys.stderr)

@@ -21,7 +21,7 @@ from .extension import gain, write_extension
 from .fitting import Fit, fit_causes, smoothness_check
 from .floor import model_family_floor
 from .problems import problem_for
-from .record import command_line, fit_record, provenance
+from .record import command_line, data_notes, fit_record, provenance
 from .report import write_report
 from .residuals import residual_reading
 from .search import MAX_PASSES, Selection, run_search, search_plan, stage_names, stages_for
@@ -69,6 +69,7 @@ def diagnose(data, *, options=None, max_causes=None, write_set=True, set_dir=Non
     data = _dataset(data, static_tests, floor, swap, prune, start_soil)
     data, selection = select_rows(data, select) if select else (data, None)
     problem = problem_for(data, options, workers)
+    data = problem.data  # the rows the model solves (those beyond it left out and listed: data.excluded)
     causes = _candidate_causes(problem, data, exclude)
     plan = search_plan(problem.kind, beam=beam, max_causes=max_causes, swap=swap, prune=prune, passes=passes,
                        stages=stages_for(problem, causes, start_soil), screen=screen)
@@ -81,8 +82,7 @@ def diagnose(data, *, options=None, max_causes=None, write_set=True, set_dir=Non
     base_pred = problem.predict(problem.soil)  # compare: the base model against the data
     base = fit_causes(problem, [])
     base_err = problem.errors(base_pred)
-    # candidate causes, fit and select
-    with _kernel_threads(1 if problem.kind == "one_wheel" else None):
+    with _kernel_threads(1 if problem.kind == "one_wheel" else None):  # candidate causes, fit and select
         singles = fit_singles(problem, causes, base, plan.beam, say)
         sel = run_search(problem, causes, singles, base, plan, seed, say)
     if sel.started is not None:
@@ -190,10 +190,10 @@ def _check_places(problem, data, report_dir, write_set, set_dir) -> None:
                              f"{label} groups (held-out checks leave one group out); it has {problem.n_rows} "
                              f"in {n_groups}")
     if report_dir:
-        check_output_dir(report_dir, "--report")  # fail now, not after minutes of fitting
+        check_output_dir(report_dir, "--report", create=False)  # fail now, not after minutes of fitting
     if write_set:
         env = None if set_dir or not os.environ.get("MOONRAKER_MJ_HOME") else "MOONRAKER_MJ_HOME"
-        base = check_output_dir(set_dir or user_dir(), "--sets-dir", env=env)
+        base = check_output_dir(set_dir or user_dir(), "--sets-dir", env=env, create=False)
         for sub in ("soil", "rover", "wheel", "calibration", "rig"):  # where the fitted files go
             if (base / sub).exists() and not (base / sub).is_dir():
                 where = f"{env}={base}" if env else f"--sets-dir {base}"
@@ -314,9 +314,10 @@ def _candidate(f: Fit, base: Fit) -> dict:
 
 
 def _records(problem, base, base_pred, base_err, final, final_pred, soil_f, run_f) -> dict:
-    """The result's parts for the kind of data: a traverse's noise record, the static tests, the
-    sinkage split (:func:`_traverse_record`, :func:`_static_tests`, :func:`_sinkage_split`)."""
-    return {**_traverse_record(problem, base, final), **_static_tests(problem, base_pred, base_err, final, final_pred),
+    """The result's parts for the data: the reader's warnings and the rows it left out or merged
+    (:func:`record.data_notes`), a traverse's noise record, the static tests, the sinkage split
+    (:func:`_traverse_record`, :func:`_static_tests`, :func:`_sinkage_split`)."""
+    return {**data_notes(problem.data), **_traverse_record(problem, base, final), **_static_tests(problem, base_pred, base_err, final, final_pred),
             **_sinkage_split(problem, base_pred, final_pred, soil_f, run_f)}
 
 

@@ -9,7 +9,10 @@ the range and names file, key, value and range on any error.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+import types
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -134,6 +137,11 @@ class SoilParameters:
     side_face_shear: float = _f("", "1", "side-face shear: scale of the shear the leading side face carries, the rim's "
                                 "interface strength c + p tanδ under the side wall's push p, against the face's sliding "
                                 "in its plane (CMU data; default 0: off)", 0.0, 10.0, required=False)
+    passive_mobilisation: float = _f("ε_p", "1", "sideways ploughing: the share of the sinkage the soil ahead must "
+                                     "be pushed to mobilise the normal stresses' fore–aft resistance, which is "
+                                     "1 − exp(−3b|cot β|/(ε_p h)) of it (passive earth pressure, Δ/H ≈ 0.04 for a "
+                                     "loose sand; default 0: off, the whole resistance at every slip angle)",
+                                     0.0, 1.0, required=False)
     grouser_scale: float = _f("", "1", "grouser effectiveness, scale of the grouser forces (default 1)", 0.0, 10.0, required=False)
     k_speed: float = _f("k_v", "1", "lateral rate sensitivity: Fy × (1 + k_v ln(v/v_ref)) (default 0)", -1.0, 1.0, required=False)
     v_ref: float = _f("v_ref", "m/s", "reference speed of k_v (default 0.03 m/s)", 1e-4, 10.0, required=False)
@@ -155,7 +163,7 @@ class SoilParameters:
         if self.X_c is None:
             object.__setattr__(self, "X_c", math.pi / 4 - self.phi / 2)
         for k, default in (("n1", 0.0), ("n_beta", 0.0), ("n_beta_s", 0.0), ("n_w", 0.0), ("bulldozing_scale", 1.0), ("front_wall_scale", 0.0),
-                           ("side_wall_relief", 0.0), ("side_face_shear", 0.0), ("grouser_scale", 1.0),
+                           ("side_wall_relief", 0.0), ("side_face_shear", 0.0), ("passive_mobilisation", 0.0), ("grouser_scale", 1.0),
                            ("shear_residual_ratio", 1.0), ("shear_softening_length", 0.05),
                            ("k_speed", 0.0), ("v_ref", 0.03)):
             if getattr(self, k) is None:
@@ -180,27 +188,69 @@ class WheelParameters:
                             "grousers; a fitted wheel may give its own)", 0.005, 2.5, required=False, equation="eq 10, 37-41")
 
 
+WHEEL_SIDES = ("left", "right")
+
+
+@dataclass(frozen=True)
+class RoverWheel:
+    """One wheel of a rover's MJCF, as a rover set's ``[[wheels]]`` table names it (every key
+    optional but one of ``body`` and ``joint``; empty means "found": see docs/bring-your-rover.md)."""
+
+    body: str = ""       # the wheel body ("": the body of ``joint``)
+    joint: str = ""      # its hinge joint ("": the body's one hinge)
+    wheel_set: str = ""  # the wheel set ("": the rover set's ``wheel_set``)
+    side: str = ""       # left | right, for skid steering ("": from the sign of y in the rover's frame)
+    geom: str = ""       # its collision geom ("": the body's one sphere or cylinder that collides)
+    driven: bool = True  # False: a free-rolling wheel without an actuator
+
+
+WHEEL_KEYS = tuple(f.name for f in dataclasses.fields(RoverWheel))
+
+
 @dataclass(frozen=True)
 class RoverParameters:
-    """Rigid 5-body rover: main body and four identical wheels (thesis Tables 2, 3)."""
+    """A rover: its MJCF and wheels, and (optionally) masses and inertias that replace the MJCF's.
 
-    wheel_set: str = field(metadata={"spec": FieldSpec("", "", "name of the wheel set", 0, 0)})
-    body_mass: float = _f("m0", "kg", "main-body mass", 0.01, 1e4)
-    body_inertia: tuple = _f("I0", "kg*m^2", "main-body principal inertias (x, y, z)", 1e-8, 1e4, shape=(3,), lo_open=True)
-    wheel_mass: float = _f("m_w", "kg", "mass of one wheel", 1e-3, 1e3)
-    wheel_inertia: tuple = _f("I_w", "kg*m^2", "wheel principal inertias (x, y, z)", 1e-9, 1e3, shape=(3,), lo_open=True)
+    Without ``mjcf`` the rover is Moonraker's MJCF (``models/moonraker/scene.xml``), as for the
+    sets written before rovers had their own models (thesis Tables 2, 3). The masses, inertias
+    and wheel positions are optional: given, they replace the MJCF's (the wheel positions must
+    agree with it); absent, the MJCF's hold.
+    """
+
+    wheel_set: str = field(metadata={"spec": FieldSpec("", "", "name of the wheel set (of every wheel that names none)", 0, 0)})
+    mjcf: str = field(default=None, metadata={"spec": FieldSpec(
+        "", "", "the rover's MJCF scene: a path relative to the set's file or to the models/ folder "
+        "(default: moonraker/scene.xml)", 0, 0, required=False)})
+    body_mass: float = _f("m0", "kg", "main-body mass", 0.01, 1e4, required=False)
+    body_inertia: tuple = _f("I0", "kg*m^2", "main-body principal inertias (x, y, z)", 1e-8, 1e4, shape=(3,),
+                             lo_open=True, required=False)
+    wheel_mass: float = _f("m_w", "kg", "mass of one wheel", 1e-3, 1e3, required=False)
+    wheel_inertia: tuple = _f("I_w", "kg*m^2", "wheel principal inertias (x, y, z)", 1e-9, 1e3, shape=(3,),
+                              lo_open=True, required=False)
     wheel_positions: tuple = _f(
-        "x̃_i", "m", "wheel centres in the body frame: 1 FL, 2 RL, 3 RR, 4 FR", -5.0, 5.0, shape=(4, 3)
+        "x̃_i", "m", "wheel centres in the body frame: 1 FL, 2 RL, 3 RR, 4 FR", -5.0, 5.0, shape=(4, 3), required=False
     )
     body_size: tuple = _f("", "m", "main-body box full size (x, y, z), for drawing and the belly collider", 0.01, 5.0, shape=(3,), required=False)
+    wheels: tuple = field(default=(), metadata={"spec": FieldSpec(
+        "", "wheels", "the wheels: [[wheels]] tables (body or joint, wheel_set, side, geom, driven); "
+        "none: found by the convention of docs/bring-your-rover.md", 0, 0, required=False)})
 
     @property
     def total_mass(self) -> float:
+        """Main body and four wheels [kg] (a set of Moonraker's geometry, with its masses)."""
         return self.body_mass + 4 * self.wheel_mass
+
+    @property
+    def has_masses(self) -> bool:
+        """Whether the set gives the main body's and the wheels' masses (else the MJCF's hold)."""
+        return self.body_mass is not None and self.wheel_mass is not None
 
 
 SCHEMAS = {"soil": SoilParameters, "wheel": WheelParameters, "rover": RoverParameters}
 
 
-def field_specs(cls) -> dict[str, FieldSpec]:
-    return {f.name: f.metadata["spec"] for f in dataclasses.fields(cls)}
+@functools.cache
+def field_specs(cls) -> Mapping[str, FieldSpec]:
+    """The specs of a schema's fields by name, in their order; read-only and made once per schema
+    (a fit checks its trial values against them hundreds of thousands of times)."""
+    return types.MappingProxyType({f.name: f.metadata["spec"] for f in dataclasses.fields(cls)})

@@ -148,7 +148,7 @@ class WheelSoilModel:
         N = w.grouser_count
         r_e = w.slip_radius if w.slip_radius is not None else \
             float(grouser_effective_radius(w.r, w.grouser_height, N)) if N > 0 else w.r
-        x, wt = _gauss_legendre(int(o["nodes"]))  # cached: a fit builds a model per evaluation
+        x, wt = (a.copy() for a in _gauss_legendre(int(o["nodes"])))  # copies: the cached pair is shared
         kp = s.kappa_poly or (s.kappa, 0.0, 0.0)
         aniso = s.k_x0 is not None
         return K.KernelParams(
@@ -156,7 +156,7 @@ class WheelSoilModel:
             c=s.c, phi=s.phi, delta=s.rim_friction_angle, n=s.n, k=float(k), k_num=k_num,
             n1=s.n1, n_beta=s.n_beta, n_beta_s=s.n_beta_s, n_w=s.n_w,
             fs_scale=s.bulldozing_scale, fw_scale=s.front_wall_scale,
-            k_relief=s.side_wall_relief, face_shear=s.side_face_shear,
+            k_relief=s.side_wall_relief, face_shear=s.side_face_shear, eps_p=s.passive_mobilisation,
             k_res=s.shear_residual_ratio, j_soft=s.shear_softening_length,
             g_scale=s.grouser_scale, k_speed=s.k_speed, v_ref=s.v_ref, gamma=gamma, a0=s.a0, a1=s.a1, kappa=s.kappa,
             kp0=kp[0], kp1=kp[1], kp2=kp[2],
@@ -211,9 +211,8 @@ class WheelSoilModel:
         s, beta, W = _check_inputs(s=s, beta=beta, W=W)
         P = self._params_with(load_stiffness)
         shape = np.broadcast_shapes(s.shape, beta.shape, W.shape)
-        sf, bf, Wf = (np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (s, beta, W))
-        hg = np.zeros_like(sf) if h_guess is None else np.ascontiguousarray(
-            np.broadcast_to(np.asarray(h_guess, float), shape)).ravel()
+        sf, bf, Wf = (_vector(a, shape) for a in (s, beta, W))
+        hg = np.zeros_like(sf) if h_guess is None else _vector(h_guess, shape)
         out = np.empty((sf.size, K.NOUT))
         K.many_at_load(P, sf, bf, Wf, hg, out)
         res = self._result(out, shape)
@@ -230,7 +229,7 @@ class WheelSoilModel:
         """Forces at a given rim sinkage h [m] (geometric sinkage; no load balance)."""
         s, beta, h = _check_inputs(s=s, beta=beta, h=(h, self.h_bound))
         shape = np.broadcast_shapes(s.shape, beta.shape, h.shape)
-        sf, bf, hf = (np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (s, beta, h))
+        sf, bf, hf = (_vector(a, shape) for a in (s, beta, h))
         out = np.empty((sf.size, K.NOUT))
         K.many_at_sinkage(self.params, sf, bf, hf, out)
         return self._result(out, shape)
@@ -255,14 +254,14 @@ class WheelSoilModel:
         sink = _check_inputs(h=(h, self.h_bound))[0] if h is not None else None
         other = load if load is not None else sink
         shape = np.broadcast_shapes(vx.shape, vy.shape, omega.shape, other.shape)
-        flat = [np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).ravel() for a in (vx, vy, omega, other)]
+        flat = [_vector(a, shape) for a in (vx, vy, omega, other)]
         Wf = flat[3] if load is not None else np.full(flat[0].size, -1.0)
         if load is None:
             hf = flat[3]
         elif h_guess is None:
             hf = np.zeros_like(Wf)
         else:
-            hf = np.ascontiguousarray(np.broadcast_to(np.asarray(h_guess, float), shape), dtype=float).ravel()
+            hf = _vector(h_guess, shape)
         out = np.empty((flat[0].size, K.NOUT))
         slip = np.empty((flat[0].size, 2))
         K.many_velocity(P, flat[0], flat[1], flat[2], Wf, hf, float(v_eps), out, slip)
@@ -330,8 +329,18 @@ class WheelSoilModel:
 
 @functools.lru_cache(maxsize=8)
 def _gauss_legendre(nodes):
-    """Gauss–Legendre nodes and weights on [−1, 1] (computed once per node count: 60 ms at 400)."""
+    """Gauss–Legendre nodes and weights on [−1, 1], computed once per node count: an eigenvalue
+    problem of that size (1 ms at 20 nodes, 60 ms at 400, 0.1–0.9 s at 800, more with the BLAS's
+    threads busy), paid by every model otherwise."""
     return np.polynomial.legendre.leggauss(nodes)
+
+
+def _vector(a, shape) -> np.ndarray:
+    """``a`` broadcast to ``shape`` as the kernel takes it: a new writable C-contiguous float64
+    vector. A broadcast view is read-only, and numba compiles a kernel once more for each mix of
+    read-only and writable arguments (2.4 s each in a process with a cold cache: the test suite
+    had made six of many_at_load)."""
+    return np.array(np.broadcast_to(np.asarray(a, dtype=float), shape), dtype=float, order="C").reshape(-1)
 
 
 def _check_inputs(**kw):
