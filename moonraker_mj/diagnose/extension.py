@@ -14,8 +14,9 @@ import numpy as np
 from .._io import canonical_hash, check_output_dir, write_json_atomic, write_text_atomic
 from ..errors import MoonrakerError
 from ..parameters import ParameterSet, user_dir
-from ..parameters.schema import SCHEMAS, field_specs
+from ..parameters.schema import SCHEMAS, WHEEL_KEYS, RoverWheel, field_specs
 from ..sim import scaled_rover
+from ..sim.scene import rover_mjcf
 from ..terramechanics.options import resolve_options
 from ..variants import SCALES
 from .catalogue import CATALOGUE, PARAMS, WHEEL_SCALES, apply_causes, wheel_of
@@ -159,16 +160,26 @@ def _soil_toml(base: ParameterSet, fitted: ParameterSet, name, fit: Fit, data, o
 
 
 def _rover_toml(base: ParameterSet, scale, name, fit: Fit, data, record=None) -> str:
+    """The rover set ``base`` with its masses and inertias × ``scale``: its MJCF (the resolved
+    path, so that the set works from the user's folder) and ``[[wheels]]`` tables copied, the
+    masses, inertias and geometry it gives scaled (a rover set without masses, whose MJCF's hold,
+    is scaled by ``mass_scale`` in its runs: the set's notes say by how much)."""
     v = scaled_rover(base, scale).values
+    source = f"moonraker diagnose: rover_weight fitted to {data.path} (x{scale:.4f})"
     lines = [f"name = {json.dumps(name)}", f"title = {json.dumps(fitted_title(base.meta.title, record))}",
-             'kind = "fitted"',
-             f"source = {json.dumps(f'moonraker diagnose: rover_weight fitted to {data.path} (x{scale:.4f})')}",
-             "", "[values]", f"wheel_set = {json.dumps(v.wheel_set)}",
-             f"body_mass = {v.body_mass!r}", f"body_inertia = {toml_value(list(v.body_inertia))}",
-             f"wheel_mass = {v.wheel_mass!r}", f"wheel_inertia = {toml_value(list(v.wheel_inertia))}",
-             f"wheel_positions = {toml_value([list(p) for p in v.wheel_positions])}"]
-    if v.body_size:
-        lines.append(f"body_size = {toml_value(list(v.body_size))}")
+             'kind = "fitted"', f"source = {json.dumps(source)}"]
+    if not v.has_masses:
+        lines.append(f"notes = {json.dumps(f'the masses are the MJCF’s: run with mass_scale = {scale:.4f}')}")
+    lines += ["", "[values]", f"wheel_set = {json.dumps(v.wheel_set)}"]
+    if v.mjcf is not None:  # (none: Moonraker's MJCF)
+        lines.append(f"mjcf = {json.dumps(str(rover_mjcf(base)))}")
+    for key in ("body_mass", "body_inertia", "wheel_mass", "wheel_inertia", "wheel_positions", "body_size"):
+        x = getattr(v, key)
+        if x is not None:
+            lines.append(f"{key} = {toml_value(x)}")
+    for w in v.wheels:  # the [[wheels]] tables as the base set gives them (defaults left out)
+        lines += ["", "[[wheels]]"] + [f"{k} = {json.dumps(getattr(w, k))}" for k in WHEEL_KEYS
+                                       if getattr(w, k) != getattr(RoverWheel(), k)]
     return "\n".join(lines + fit_toml(record)) + "\n"
 
 

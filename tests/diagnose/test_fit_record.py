@@ -4,6 +4,7 @@ it is used beyond that range (wheel, table, run) and where it is listed (sets)."
 import json
 import math
 
+import numpy as np
 import pytest
 
 from moonraker_mj import MoonrakerError
@@ -122,3 +123,27 @@ def test_synth_with_no_force_noise_has_no_effect_size(tmp_path, capsys):
     assert main(["synth", "--effect", "cohesion", "--noise", "0", "--out", str(tmp_path / "z"), "--json"]) == 0
     out = capsys.readouterr()
     assert json.loads(out.out)["effect_size"]["chi2"] is None and "warning" not in out.err
+
+
+@pytest.mark.parametrize("rover", ["sojourner", "moonraker"])
+def test_a_fitted_rover_set_keeps_its_mjcf_and_wheels(tmp_path, rover):
+    """A rover_weight fit writes a rover set that loads and names the same MJCF and [[wheels]] as
+    the base set (a rover defined by its MJCF, Sojourner, was written without them and broke), its
+    masses × the fitted scale where the base gives masses, else the scale in its notes."""
+    from types import SimpleNamespace
+
+    from moonraker_mj.diagnose.extension import _rover_toml
+    from moonraker_mj.parameters import load_rover
+    from moonraker_mj.sim.scene import rover_mjcf
+
+    base = load_rover(rover)
+    path = tmp_path / f"{rover}-fit.toml"
+    path.write_text(_rover_toml(base, 0.8, f"{rover}-fit", None, SimpleNamespace(path="runs/")))
+    fitted = load_rover(path)
+    assert rover_mjcf(fitted) == rover_mjcf(base)
+    assert fitted.values.wheels == base.values.wheels and fitted.values.wheel_set == base.values.wheel_set
+    if base.values.has_masses:
+        assert fitted.values.body_mass == pytest.approx(0.8 * base.values.body_mass)
+        assert np.allclose(fitted.values.wheel_positions, base.values.wheel_positions)
+    else:
+        assert fitted.values.body_mass is None and "mass_scale = 0.8000" in fitted.meta.notes
