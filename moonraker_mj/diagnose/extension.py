@@ -111,7 +111,9 @@ def gain(problem, base_err, final) -> dict:
            "held_out_by": problem.groups[0],
            "held_out_model_error_before": base_err["model_error"],
            "held_out_model_error_after": final.cv_model_error if final is not None else base_err["model_error"],
-           "details_after": final.error_after if final is not None else base_err}
+           "details_after": final.error_after if final is not None else base_err,
+           # held out per output (Fx/W, Fy/W, sinkage): what the findings and the benchmark compare
+           "held_out_details_after": final.cv_errors if final is not None else base_err}
     if "sinkage_rmse_m" in base_cv_err:  # one-wheel data with measured sinkage
         out["held_out_sinkage_rmse_before_m"] = base_cv_err["sinkage_rmse_m"]
         out["held_out_sinkage_rmse_after_m"] = (final.cv_errors if final is not None else base_cv_err)["sinkage_rmse_m"]
