@@ -1,19 +1,18 @@
 """Real data: the CMU smooth-wheel slip-ratio × slip-angle data through `moonraker diagnose`.
 
     python scripts/cmu_report.py [--data ../shared/data/cmu-3d-terramechanics] [--out out/cmu_report]
-                                 [--max-causes 12] [--beam 3] [--no-swap] [--no-prune]
+                                 [--max-causes N] [--beam N] [--no-swap] [--no-prune]
                                  [--exclude wheel_radius] [--jobs 2]
 
 What the base model (the authors' soil values, `cmu-lab-sand`) gets wrong, which causes the
 catalogue finds, the fitted extension, and the gain with slip-angle-out cross-validation,
 against the targets of the issue (held-out RMSE of Fx/W and Fy/W within three times the
-between-trial noise, sinkage within 5 mm). The search keeps the three best cause sets of each
-size (`--beam 3`; `moonraker diagnose` is greedy unless given `--beam`), and then swaps causes of
-the final set for others while that lowers BIC and not the held-out error (`diagnose --swap`; skip
-with `--no-swap`), and last drops each cause the rest of the set has made superfluous: without it
-the set, refitted, is not significantly worse or predicts held-out data no worse (`diagnose
---prune`; skip with `--no-prune`). The wheel's radius is measured, so the cause `wheel_radius` is left out
-(`--exclude`). A second pass keeps the slip angles up to 75°, where
+between-trial noise, sinkage within 5 mm). Each pass is `moonraker diagnose`'s own procedure
+(the number of causes decided by the evidence, beam 3, swaps, the backward check, passes; its
+options here only make it cheaper, as the command's do); what the report adds are the passes that
+compare model options, the static tests, the force split and the floor. The wheel's radius is
+measured, so the cause `wheel_radius` is left out (`--exclude`). A second pass keeps the slip
+angles up to 75° (`diagnose --select 'slip_angle_deg <= 75'`), where
 the wheel still rolls: at 90° it slides along its axle without rolling, buried 62–75 mm deep on
 its 58 mm radius, a regime (ploughing with the side wall of a buried disc) the catalogue covers
 only in part (the side face's shear, `side_face_shear`, gives part of its drawbar pull).
@@ -51,7 +50,7 @@ import numba
 import numpy as np
 
 from moonraker_mj._io import check_output_dir, jsonable, write_json_atomic, write_text_atomic
-from moonraker_mj.diagnose import (CATALOGUE, INTERPOLATION_METHODS, MAX_BEAM, MAX_CAUSES_CLI, OneWheelProblem,
+from moonraker_mj.diagnose import (CATALOGUE, INTERPOLATION_METHODS, MAX_BEAM, OneWheelProblem,
                                    diagnose, floor_pooled, floor_table_markdown, interpolation_reference,
                                    model_family_floor, start_set)
 from moonraker_mj.diagnose.breakdown import errors_by_slip_angle, held_out_breakdown, median_force_noise
@@ -83,7 +82,7 @@ def _subset(d, keep):
     return d.subset(keep, name=d.name + "_beta_le_75")
 
 
-def run_pass(data, out, label, max_causes, options=None, beam=3, swap=True, prune=True, exclude=(),
+def run_pass(data, out, label, max_causes, options=None, beam=None, swap=True, prune=True, exclude=(),
              start_from=None):
     res = diagnose(data, options=options, max_causes=max_causes, write_set=True, set_dir=out / "sets", beam=beam,
                    report_dir=out / label, progress=_say, swap=swap, prune=prune, exclude=exclude,
@@ -258,16 +257,17 @@ def _parser():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=str(DEFAULT_DATA))
     ap.add_argument("--out", default="out/cmu_report")
-    ap.add_argument("--max-causes", type=int, default=MAX_CAUSES_CLI)
-    ap.add_argument("--beam", type=int, default=3,
-                    help="cause sets of each size the forward search keeps (default 3; 1 is the CLI's greedy search)")
+    ap.add_argument("--max-causes", type=int, default=None,
+                    help="the most causes combined (default: as many as the evidence supports, as diagnose)")
+    ap.add_argument("--beam", type=int, default=None,
+                    help="cause sets of each size the forward search keeps (default: diagnose's, 3; 1 greedy)")
     ap.add_argument("--exclude", default=",".join(EXCLUDED),
                     help=f"causes left out of the search, comma-separated (default {','.join(EXCLUDED)}: the "
                          "wheel's radius is measured; '' searches the whole catalogue)")
     ap.add_argument("--no-swap", action="store_true",
-                    help="skip the swap refinement after each forward search (diagnose --swap)")
+                    help="skip the swap refinement after each forward search (diagnose --no-swap)")
     ap.add_argument("--no-prune", action="store_true",
-                    help="skip the backward check after it (diagnose --prune): each cause dropped in turn, kept "
+                    help="skip the backward check after it (diagnose --no-prune): each cause dropped in turn, kept "
                          "only where the set without it is significantly worse and predicts held-out data worse")
     ap.add_argument("--jobs", type=int, default=2 if (os.cpu_count() or 1) >= 2 else 1,
                     help="1: the passes one after the other; 2 (the default on two cores or more): the "
@@ -278,9 +278,10 @@ def _parser():
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        check_range("--max-causes", args.max_causes, 1, MAX_CAUSES_CLI)
+        for flag, v, hi in (("--max-causes", args.max_causes, len(CATALOGUE)), ("--beam", args.beam, MAX_BEAM)):
+            if v is not None:
+                check_range(flag, v, 1, hi)
         check_range("--jobs", args.jobs, 1, 2)
-        check_range("--beam", args.beam, 1, MAX_BEAM)
         excluded = tuple(n.strip() for n in args.exclude.split(",") if n.strip())
         for name in excluded:  # now, not after the first pass's minutes
             if name not in CATALOGUE:

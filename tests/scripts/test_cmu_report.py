@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from moonraker_mj.diagnose import CATALOGUE
+
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "cmu_report.py"
 
 
@@ -21,7 +23,9 @@ def report():
 @pytest.mark.parametrize("argv, message", [
     (["--jobs", "3"], "--jobs = 3 is outside the valid range [1, 2]"),
     (["--jobs", "0"], "--jobs = 0 is outside the valid range [1, 2]"),
-    (["--max-causes", "13"], "--max-causes = 13 is outside the valid range [1, 12]"),
+    # the most causes: any number the catalogue has (the evidence decides by default)
+    (["--max-causes", str(len(CATALOGUE) + 1)], f"--max-causes = {len(CATALOGUE) + 1} is outside the valid range "
+                                                f"[1, {len(CATALOGUE)}]"),
     (["--beam", "0"], "--beam = 0 is outside the valid range"),
     (["--exclude", "no_such_cause"], "--exclude: 'no_such_cause' is not a cause of the catalogue"),
 ])
