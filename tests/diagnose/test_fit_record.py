@@ -116,7 +116,9 @@ def test_a_traverse_domain_is_the_true_slope_and_a_table_says_what_it_covers_bey
     # an empty [fit] table lists no fit line
     (tmp_path / "home" / "soil" / "toyoura-fit-00000000.toml").write_text(text + "\n[fit]\n")
     assert main(["sets", "--kind", "soil"]) == 0
-    assert "fit:" not in capsys.readouterr().out
+    lines = capsys.readouterr().out.splitlines()  # (the shipped fitted set has its own fit line)
+    i = next(i for i, line in enumerate(lines) if "toyoura-fit-00000000" in line)
+    assert not any("fit:" in line for line in lines[i + 1:i + 2]), lines[i:i + 2]
 
 
 def test_synth_with_no_force_noise_has_no_effect_size(tmp_path, capsys):
