@@ -56,9 +56,10 @@ def add_parsers(sub) -> None:
                     help="the wheel pushed straight down (test, load_N, sinkage_m; or the CMU static file), fitted "
                          "with one-wheel data: they test the pressure-sinkage law apart from slip and slip angle")
     dg.add_argument("--start-from", default=None, metavar="SET_OR_JSON",
-                    help="a soil set (name or .toml), e.g. one fitted on another wheel's data on the same sand: the "
-                         "diagnosis starts from it and fits the wheel's and the test's causes first, soil causes "
-                         "only where the evidence still asks (also automatic where the data name a fitted soil); "
+                    help="a soil set (name or .toml) in place of the data's; where it is a fitted one, e.g. fitted "
+                         "on another wheel's data on the same sand, the diagnosis fits the wheel's and the test's "
+                         "causes first, soil causes only where the evidence still asks (also automatic where the "
+                         "data name a fitted soil); "
                          "or a previous diagnosis (its --json output or a report's diagnosis.json), whose causes "
                          "are refitted to these data from its values and kept where that lowers BIC")
     dg.add_argument("--keep-duplicates", action="store_true",

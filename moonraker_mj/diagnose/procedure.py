@@ -54,9 +54,9 @@ def diagnose(data, *, options=None, max_causes=None, write_set=True, set_dir=Non
     fitted values are refitted to these data from those values, and kept in place of the search's
     final set where that lowers BIC (:func:`start_set`): a diagnosis continued on more data
     (static tests added, more trials) need not rediscover its set along another path. Or a soil
-    set (a name or a .toml path) to start from in place of the data's: a soil fitted on another
-    wheel's data, whose search then fits first the causes of the wheel and its test
-    (:func:`search.stages_for`), as it does where the data's own soil set is a fitted one.
+    set (a name or a .toml path) to start from in place of the data's: where it is a fitted one
+    (a soil fitted on another wheel's data) the search then fits first the causes of the wheel and
+    its test (:func:`search.stages_for`), as it does where the data's own soil set is fitted.
     ``select``: the rows to diagnose, by their conditions (one-wheel data; e.g. ``"slip_angle_deg <=
     75"``: :func:`measured.select_rows`); the others are left out of the fit, the errors and the
     fitted set's domain, and counted (``selection`` in the result).
@@ -72,7 +72,7 @@ def diagnose(data, *, options=None, max_causes=None, write_set=True, set_dir=Non
     data = problem.data  # the rows the model solves (those beyond it left out and listed: data.excluded)
     causes = _candidate_causes(problem, data, exclude)
     plan = search_plan(problem.kind, beam=beam, max_causes=max_causes, swap=swap, prune=prune, passes=passes,
-                       stages=stages_for(problem, causes, start_soil), screen=screen)
+                       stages=stages_for(problem, causes), screen=screen)
     problem.screening = plan.screen
     seed = start_set(start_from, problem, exclude, plan.max_causes) if start_from is not None else None
     _check_places(problem, data, report_dir, write_set, set_dir)

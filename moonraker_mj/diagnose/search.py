@@ -66,11 +66,12 @@ def search_plan(kind, *, beam=None, max_causes=None, swap=None, prune=None, pass
     return replace(plan, stages=tuple(stages), **{k: v for k, v in given.items() if v is not None})
 
 
-def stages_for(problem, causes, start_soil=None) -> tuple:
-    """The stages of a search from a known soil: where the problem's soil set is a fitted one (or
-    ``start_soil`` names one), first the candidate causes that belong to the wheel and its test
-    (:data:`catalogue.WHEEL_AND_TEST_CAUSES`), then all; else none (one stage)."""
-    fitted = problem.soil.meta.kind == "fitted" or start_soil is not None
+def stages_for(problem, causes) -> tuple:
+    """The stages of a search from a known soil: where the problem's soil set (the data's, or the
+    one ``diagnose(start_from=...)`` put in its place) is a fitted one, first the candidate causes
+    that belong to the wheel and its test (:data:`catalogue.WHEEL_AND_TEST_CAUSES`), then all;
+    else none (one stage: a literature soil is not known from data, every cause is searched at once)."""
+    fitted = problem.soil.meta.kind == "fitted"
     first = tuple(c.name for c in causes if c.name in WHEEL_AND_TEST_CAUSES)
     return (first,) if fitted and first and len(first) < len(causes) else ()
 

@@ -5,6 +5,7 @@ wheel's and the test's own causes first and soil causes only where the evidence 
 The new wheel's data are made here: a grousered wheel of the K10's size on the shipped fitted
 sand (its own model options), with one hidden change."""
 
+import dataclasses
 import json
 import math
 
@@ -91,17 +92,17 @@ def test_start_from_a_set_name_diagnoses_from_that_soil(tmp_path, capsys):
 
 
 def test_from_a_literature_soil_there_are_no_stages(tmp_path):
-    """Data on a literature soil (nothing learned yet) are searched over the whole catalogue at
-    once: the stages are the fitted soil's alone."""
+    """Data on a literature soil (nothing learned yet; the data's own or one given to start from)
+    are searched over the whole catalogue at once: the stages are a fitted soil's alone."""
     from moonraker_mj.diagnose.problems import problem_for
     from moonraker_mj.diagnose.search import stages_for
     from moonraker_mj.measured import load_dataset
 
-    path = _new_wheel_data(tmp_path, "none", 0.0, soil="cmu-lab-sand")
-    problem = problem_for(load_dataset(path))
-    causes = [c for c in CATALOGUE.values() if problem.applicable(c)]
-    assert stages_for(problem, causes) == ()
-    assert stages_for(problem, causes, start_soil=FITTED)[0][0] == "grouser_effectiveness"
+    data = load_dataset(_new_wheel_data(tmp_path, "none", 0.0, soil="cmu-lab-sand"))
+    for soil, staged in (("cmu-lab-sand", False), ("toyoura", False), (FITTED, True)):
+        problem = problem_for(dataclasses.replace(data, soil=soil))
+        stages = stages_for(problem, [c for c in CATALOGUE.values() if problem.applicable(c)])
+        assert bool(stages) == staged and (not staged or stages[0][0] == "grouser_effectiveness"), (soil, stages)
 
 
 @pytest.mark.slow  # about 50 s: the staged search tries the wheel's causes first, then drops them
