@@ -1,5 +1,6 @@
 """``moonraker sets``: the parameter sets there are (built-in and the user's), and the user files
-that are not valid sets, each with the reason."""
+that are not valid sets, each with the reason; ``--keep FITTED --as NAME`` keeps a fitted set
+under a name of one's own (:mod:`moonraker_mj.parameters.keep`)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import json
 
 from ..errors import MoonrakerError
 from ..parameters import available_sets, builtin_dir, domain_to_file, load_set, user_dir, user_dir_problem
+from ..parameters.keep import keep_set
 from .common import say
 
 
@@ -14,12 +16,32 @@ def add_parsers(sub) -> None:
     s = sub.add_parser("sets", help="list the parameter sets (built-in and user)")
     s.add_argument("--kind", choices=["soil", "wheel", "rover"])
     s.add_argument("--json", action="store_true")
+    s.add_argument("--keep", default=None, metavar="FITTED",
+                   help="keep a fitted set (name or file; of --kind, default soil) under a name of one's own, "
+                        "with --as NAME: the same values, options and fit record, in the user's folder")
+    s.add_argument("--as", dest="as_name", default=None, metavar="NAME", help="the kept set's name (with --keep)")
+    s.add_argument("--title", default=None, help="the kept set's title (with --keep; default: the fitted set's)")
+    s.add_argument("--to", default=None, metavar="DIR", help="where the kept set goes (default: the user's folder)")
     s.set_defaults(func=cmd_sets)
 
 
 def cmd_sets(args) -> int:
+    if args.keep is not None or args.as_name is not None:
+        return _keep(args)
     listing, invalid = _set_listing([args.kind] if args.kind else ["soil", "wheel", "rover"])
     say([json.dumps({**listing, "invalid": invalid})] if args.json else _listing_lines(listing, invalid))
+    return 0
+
+
+def _keep(args) -> int:
+    """``--keep FITTED --as NAME``: the fitted set written under the new name (refused, with the
+    reason, where a flag is missing or the name is taken)."""
+    if args.keep is None or args.as_name is None:
+        raise MoonrakerError("--keep FITTED and --as NAME go together: e.g. moonraker sets --keep "
+                             "cmu-lab-sand-fit-1765cbb6 --as our-lab-sand")
+    path = keep_set(args.kind or "soil", args.keep, args.as_name, title=args.title, to=args.to)
+    say([json.dumps({"kept": args.as_name, "path": str(path)})] if args.json else [f"kept {args.keep} as "
+        f"{args.as_name}: {path}"])
     return 0
 
 

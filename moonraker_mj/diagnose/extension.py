@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 
 from .._io import canonical_hash, check_output_dir, write_json_atomic, write_text_atomic
-from ..errors import MoonrakerError
 from ..parameters import ParameterSet, user_dir
 from ..parameters.schema import SCHEMAS, WHEEL_KEYS, RoverWheel, field_specs
 from ..sim import scaled_rover
@@ -207,22 +206,3 @@ def _wheel_toml(wheel: ParameterSet, run, stderr, name, data, record=None) -> st
 
 def _si_unit(kind, key):
     return field_specs(SCHEMAS[kind])[key].unit
-
-
-def published_set_text(text: str, name: str, title: str, note: str = "") -> str:
-    """A fitted set's file text (as :func:`write_extension` writes it) under another ``name`` and
-    ``title``, with ``note`` added to its notes: how a fit becomes a named set that ships with the
-    package or a lab keeps (its ``[fit]`` record, values and model options unchanged). A name
-    that is not a plain set name is refused."""
-    if not name or not all(ch.isalnum() or ch in "-_" for ch in name):
-        raise MoonrakerError(f"set name {name!r}: use letters, digits, '-' and '_' only")
-    lines = []
-    for line in text.splitlines():
-        if line.startswith("name = "):
-            line = f"name = {json.dumps(name)}"
-        elif line.startswith("title = "):
-            line = f"title = {json.dumps(title)}"
-        elif line.startswith("notes = ") and note:
-            line = f"notes = {json.dumps(note + ' ' + json.loads(line[len('notes = '):]))}"
-        lines.append(line)
-    return "\n".join(lines) + "\n"

@@ -195,3 +195,27 @@ def test_a_rover_set_names_its_mjcf_and_wheels_and_may_leave_the_masses_to_it(tm
 ])
 def test_bad_rover_wheel_tables(tmp_path, change, pattern):
     refuses_edit(load_rover, lambda text: _write(tmp_path, text, "r.toml"), ROVER, change, pattern)
+
+
+def test_a_fitted_set_is_kept_under_a_name_of_ones_own(tmp_path, monkeypatch, capsys):
+    """`moonraker sets --keep FITTED --as NAME`: the fitted set (here the shipped CMU sand) written
+    to the user's folder under the new name, its values, options and fit record unchanged, listed
+    and loadable by it; a name already taken (a literature set), a literature source, and --as
+    without --keep are refused, and nothing is written."""
+    from moonraker_mj.cli import main
+    from moonraker_mj.parameters import load_soil
+
+    monkeypatch.setenv("MOONRAKER_MJ_HOME", str(tmp_path / "home"))
+    assert main(["sets", "--keep", "cmu-lab-sand-fitted", "--as", "our-lab-sand", "--title", "our sand"]) == 0
+    assert "kept cmu-lab-sand-fitted as our-lab-sand" in capsys.readouterr().out
+    kept, src = load_soil("our-lab-sand"), load_soil("cmu-lab-sand-fitted")
+    assert kept.meta.kind == "fitted" and kept.meta.title == "our sand" and kept.values == src.values
+    assert kept.meta.made_for == src.meta.made_for and kept.meta.fit == src.meta.fit
+    assert "Kept as our-lab-sand" in kept.meta.notes
+    for argv, message in ((["--keep", "cmu-lab-sand-fitted", "--as", "cmu-lab-sand"], "a soil set of that name exists"),
+                          (["--keep", "cmu-lab-sand", "--as", "x2"], "only a fitted set is kept"),
+                          (["--keep", "cmu-lab-sand-fitted", "--as", "bad name"], "letters, digits"),
+                          (["--as", "x3"], "go together")):
+        assert main(["sets", *argv]) == 2
+        assert message in capsys.readouterr().err
+    assert sorted(p.name for p in (tmp_path / "home" / "soil").iterdir()) == ["our-lab-sand.toml"]
