@@ -33,8 +33,11 @@ def summary_lines(result: dict, *, sets_dir=None) -> list[str]:
     lines += _floor_lines(result.get("model_family_floor"))
     sink = (f"; held-out sinkage RMSE {1e3 * g['held_out_sinkage_rmse_before_m']:.2f} -> "
             f"{1e3 * g['held_out_sinkage_rmse_after_m']:.2f} mm" if "held_out_sinkage_rmse_before_m" in g else "")
+    d = g.get("held_out_details_after") or {}
+    per = f" (Fx/W {d['Fx_rmse_over_load']:.4f}, Fy/W {d['Fy_rmse_over_load']:.4f})" \
+        if result["kind"] == "one_wheel" and "Fx_rmse_over_load" in d else ""
     lines.append(f"  gain: error {g['error_before']:.4f} -> {g['error_after']:.4f}; held out by {g['held_out_by']}: "
-                 f"{g['held_out_error_before']:.4f} -> {g['held_out_error_after']:.4f}{sink}")
+                 f"{g['held_out_error_before']:.4f} -> {g['held_out_error_after']:.4f}{per}{sink}")
     for which, split in (result.get("sinkage_split") or {}).items():
         lines += [f"  sinkage split ({which}): {line}" for line in split["reading"]]
     if result["extended_set"]:

@@ -38,14 +38,17 @@ def test_a_bad_selection_is_refused_naming_it(data, text, message):
 
 
 def test_diagnose_select_reports_the_rows_and_traverses_are_refused(tmp_path, capsys):
-    """The CLI: the result's `selection` and the summary's rows line; on a traverse a clear error."""
+    """The CLI: the result's `selection` and the summary's rows line (and its held-out errors per
+    output); on a traverse a clear error."""
     path = synth_one_wheel(tmp_path / "d", effect="none", seed=1)
     assert main(["diagnose", str(path), "--select", "slip_angle_deg <= 16", "--quick", "--no-write", "--json",
                  "--quiet"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["rows"] == 72 and res["selection"]["rows_left_out"] == 24
     assert main(["diagnose", str(path), "--select", "slip_angle_deg <= 16", "--quick", "--no-write", "--quiet"]) == 0
-    assert "rows: 72 of 96 (slip_angle_deg <= 16)" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "rows: 72 of 96 (slip_angle_deg <= 16)" in out
+    assert f"(Fx/W {res['gain']['held_out_details_after']['Fx_rmse_over_load']:.4f}, Fy/W " in out  # held out per output
     trav = synth_traverse(tmp_path / "t", effect="none", seed=1, runs=((10.0, 0.0, 0.03),), duration=2.0)
     assert main(["diagnose", str(trav), "--select", "load_N > 1", "--no-write", "--quiet"]) == 2
     assert "for one-wheel data, not traverses" in capsys.readouterr().err
