@@ -5,7 +5,6 @@ error before and after, on the fitting data and held out."""
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import math
 from pathlib import Path
@@ -13,20 +12,21 @@ from pathlib import Path
 import numpy as np
 
 from .._io import canonical_hash, check_output_dir, write_json_atomic, write_text_atomic
-from ..measured import OneWheelDataset
 from ..parameters import ParameterSet, user_dir
-from ..parameters.schema import SCHEMAS, field_specs
+from ..parameters.schema import SCHEMAS, WHEEL_KEYS, RoverWheel, field_specs
 from ..sim import scaled_rover
+from ..sim.scene import rover_mjcf
 from ..terramechanics.options import resolve_options
 from ..variants import SCALES
-from .catalogue import PARAMS, apply_causes
+from .catalogue import CATALOGUE, PARAMS, WHEEL_SCALES, apply_causes, wheel_of
 from .fitting import Fit
-from .record import fit_json, fit_toml, fitted_title, toml_value
+from .record import data_hash, fit_json, fit_toml, fitted_title, toml_value
 
 # what the rig record of a one-wheel diagnosis holds (causes rig_load, sinkage_offset), SI
 RIG_UNITS = {"rig_load_N": "N", "rig_stiffness": "N/m", "sinkage_offset": "m"}
 RIG_LAWS = ((("rig_load_N", "rig_stiffness"), "W = rig_load_N - rig_stiffness * sinkage (SI)"),
             (("sinkage_offset",), "measured sinkage = sinkage + sinkage_offset (SI)"))
+PARAM_CAUSE = {p.name: c.name for c in CATALOGUE.values() for p in c.params}  # a parameter's cause
 COVARIANCE_NOTE = ("linearised covariance of the fitted soil parameters about this fitted set (scales "
                    "relative to it); moonraker uncertainty --soil NAME --covariance FILE")
 
@@ -36,9 +36,9 @@ def write_extension(problem, fit: Fit, data, set_dir=None, record=None) -> dict:
     calibration; each set with the fit's ``record`` (:func:`record.fit_toml`: verdict, errors, the
     data's range) where given. Returns the names and paths written."""
     soil_f, run = apply_causes(problem.soil, list(fit.causes), fit.values)
-    tag = canonical_hash({"data": _data_hash(data), "fit": fit.values}, n=8)
+    tag = canonical_hash({"data": data_hash(data), "fit": fit.values}, n=8)
     out = {"calibration": {k: v * PARAMS[k].display for k, v in run.items()
-                           if k not in ("mass_scale", "radius_scale", *RIG_UNITS)}}
+                           if k not in ("mass_scale", *WHEEL_SCALES, *RIG_UNITS)}}
     set_dir = Path(set_dir) if set_dir else user_dir()
     if soil_f is not problem.soil:
         out.update(_write_soil(problem, soil_f, fit, data, set_dir, tag, record))
@@ -48,11 +48,10 @@ def write_extension(problem, fit: Fit, data, set_dir=None, record=None) -> dict:
         write_text_atomic(path, _rover_toml(problem.rover, run["mass_scale"], name, fit, data, record))
         out["rover"] = name
         out["rover_path"] = str(path)
-    if "radius_scale" in run and problem.kind == "one_wheel":
-        w = problem.data.wheel
+    if any(k in run for k in WHEEL_SCALES) and problem.kind == "one_wheel":
         name = f"{data.name}-wheel-fit-{tag}"
         path = check_output_dir(set_dir / "wheel", "fitted set") / f"{name}.toml"
-        write_text_atomic(path, _wheel_toml(w, run["radius_scale"], fit.stderr["radius_scale"], name, data, record))
+        write_text_atomic(path, _wheel_toml(problem.data.wheel, run, fit.stderr, name, data, record))
         out["wheel"] = name
         out["wheel_path"] = str(path)
     if out["calibration"]:
@@ -111,7 +110,9 @@ def gain(problem, base_err, final) -> dict:
            "held_out_by": problem.groups[0],
            "held_out_model_error_before": base_err["model_error"],
            "held_out_model_error_after": final.cv_model_error if final is not None else base_err["model_error"],
-           "details_after": final.error_after if final is not None else base_err}
+           "details_after": final.error_after if final is not None else base_err,
+           # held out per output (Fx/W, Fy/W, sinkage): what the findings and the benchmark compare
+           "held_out_details_after": final.cv_errors if final is not None else base_err}
     if "sinkage_rmse_m" in base_cv_err:  # one-wheel data with measured sinkage
         out["held_out_sinkage_rmse_before_m"] = base_cv_err["sinkage_rmse_m"]
         out["held_out_sinkage_rmse_after_m"] = (final.cv_errors if final is not None else base_cv_err)["sinkage_rmse_m"]
@@ -140,28 +141,12 @@ def soil_covariance(fit: Fit) -> dict:
             "undetermined": undetermined}
 
 
-def _data_hash(data) -> str:
-    h = hashlib.sha256()
-    if isinstance(data, OneWheelDataset):
-        for a in (data.slip, data.beta, data.load, *data.outputs.values()):
-            h.update(np.ascontiguousarray(a, float).tobytes())
-        for t in data.static:  # the static tests fitted with the rows (none: the hash of the rows alone)
-            for a in (t.sinkage, t.load):
-                h.update(np.ascontiguousarray(a, float).tobytes())
-    else:
-        for r in data.runs:
-            for a in (r.t, r.x, r.y, r.yaw):
-                h.update(np.ascontiguousarray(a, float).tobytes())
-    return h.hexdigest()[:16]
-
-
-
 def _soil_toml(base: ParameterSet, fitted: ParameterSet, name, fit: Fit, data, options, record=None) -> str:
     lines = [f"# Fitted by moonraker diagnose from {data.name}; the literature set {base.name!r} is unchanged.",
              f"name = {json.dumps(name)}", f"title = {json.dumps(fitted_title(base.meta.title, record))}",
              'kind = "fitted"',
              f"source = {json.dumps(f'moonraker diagnose: causes {list(fit.names)} fitted to {data.path}')}",
-             f"fitted_from = {json.dumps([str(Path(data.path).resolve()), _data_hash(data)])}",
+             f"fitted_from = {json.dumps([str(Path(data.path).resolve()), data_hash(data)])}",
              f"notes = {json.dumps('fitted values ± standard error: ' + ', '.join(f'{k} = {v:.6g} ± {fit.stderr[k]:.2g}' for k, v in fit.values.items()))}",
              "", "# the model options of the fit: the fitted values hold with these", "[made_for]"]
     for k, v in resolve_options(options).items():
@@ -176,29 +161,46 @@ def _soil_toml(base: ParameterSet, fitted: ParameterSet, name, fit: Fit, data, o
 
 
 def _rover_toml(base: ParameterSet, scale, name, fit: Fit, data, record=None) -> str:
+    """The rover set ``base`` with its masses and inertias × ``scale``: its MJCF (the resolved
+    path, so that the set works from the user's folder) and ``[[wheels]]`` tables copied, the
+    masses, inertias and geometry it gives scaled (a rover set without masses, whose MJCF's hold,
+    is scaled by ``mass_scale`` in its runs: the set's notes say by how much)."""
     v = scaled_rover(base, scale).values
+    source = f"moonraker diagnose: rover_weight fitted to {data.path} (x{scale:.4f})"
     lines = [f"name = {json.dumps(name)}", f"title = {json.dumps(fitted_title(base.meta.title, record))}",
-             'kind = "fitted"',
-             f"source = {json.dumps(f'moonraker diagnose: rover_weight fitted to {data.path} (x{scale:.4f})')}",
-             "", "[values]", f"wheel_set = {json.dumps(v.wheel_set)}",
-             f"body_mass = {v.body_mass!r}", f"body_inertia = {toml_value(list(v.body_inertia))}",
-             f"wheel_mass = {v.wheel_mass!r}", f"wheel_inertia = {toml_value(list(v.wheel_inertia))}",
-             f"wheel_positions = {toml_value([list(p) for p in v.wheel_positions])}"]
-    if v.body_size:
-        lines.append(f"body_size = {toml_value(list(v.body_size))}")
+             'kind = "fitted"', f"source = {json.dumps(source)}"]
+    if not v.has_masses:
+        lines.append(f"notes = {json.dumps(f'the masses are the MJCF’s: run with mass_scale = {scale:.4f}')}")
+    lines += ["", "[values]", f"wheel_set = {json.dumps(v.wheel_set)}"]
+    if v.mjcf is not None:  # (none: Moonraker's MJCF)
+        lines.append(f"mjcf = {json.dumps(str(rover_mjcf(base)))}")
+    for key in ("body_mass", "body_inertia", "wheel_mass", "wheel_inertia", "wheel_positions", "body_size"):
+        x = getattr(v, key)
+        if x is not None:
+            lines.append(f"{key} = {toml_value(x)}")
+    for w in v.wheels:  # the [[wheels]] tables as the base set gives them (defaults left out)
+        lines += ["", "[[wheels]]"] + [f"{k} = {json.dumps(getattr(w, k))}" for k in WHEEL_KEYS
+                                       if getattr(w, k) != getattr(RoverWheel(), k)]
     return "\n".join(lines + fit_toml(record)) + "\n"
 
 
-def _wheel_toml(wheel: ParameterSet, scale, se, name, data, record=None) -> str:
-    v = wheel.values
-    r = v.r * scale
-    lines = [f"# Fitted by moonraker diagnose from {data.name}: the data fit a wheel of radius {r:.5g} m "
-             f"(± {v.r * se:.2g} m), not the {v.r:g} m of its [wheel] table.",
+def _wheel_toml(wheel: ParameterSet, run, stderr, name, data, record=None) -> str:
+    """The dataset's wheel with the fitted wheel causes' factors (radius, width, slip radius) as a
+    wheel set, each factor ± its standard error in the header and the source."""
+    v, w = wheel.values, wheel_of(wheel, run).values
+    scales = {k: run[k] for k in WHEEL_SCALES if k in run}
+    said = ", ".join(f"{WHEEL_SCALES[k]} = {getattr(w, WHEEL_SCALES[k]):.5g} m (x{x:.4f} ± {stderr[k]:.2g})"
+                     for k, x in scales.items())
+    causes = ", ".join(PARAM_CAUSE[k] for k in scales)
+    lines = [f"# Fitted by moonraker diagnose from {data.name}: the data fit a wheel with {said}, not the geometry "
+             "of its [wheel] table.",
              f"name = {json.dumps(name)}", 'kind = "fitted"',
              f"title = {json.dumps(fitted_title(wheel.meta.title or f'wheel of {data.name}', record))}",
-             f"source = {json.dumps(f'moonraker diagnose: wheel_radius fitted to {data.path} (x{scale:.4f} ± {se:.2g})')}",
-             "", "[values]", f"r = {r!r}", f"b = {v.b!r}", f"grouser_count = {v.grouser_count}",
+             f"source = {json.dumps(f'moonraker diagnose: {causes} fitted to {data.path} ({said})')}",
+             "", "[values]", f"r = {w.r!r}", f"b = {w.b!r}", f"grouser_count = {v.grouser_count}",
              f"grouser_height = {v.grouser_height!r}"]
+    if w.slip_radius is not None:
+        lines.append(f"slip_radius = {w.slip_radius!r}")
     return "\n".join(lines + fit_toml(record)) + "\n"
 
 

@@ -16,8 +16,12 @@ def summary_lines(result: dict, *, sets_dir=None) -> list[str]:
              f"{'rows' if result['kind'] == 'one_wheel' else 'samples'}"
              + (f" of {read} read" if read != result["rows"] else "") + f"; noise {result['noise']}):"]
     lines += [f"  warning: {w}" for w in result.get("warnings", [])]
+    sel = result.get("selection")
+    if sel:
+        lines.append(f"  rows: {sel['rows_kept']} of {sel['rows_kept'] + sel['rows_left_out']} ({sel['expression']})")
     lines += _wheel_rate_lines(result)
     lines.append(f"  baseline: error {b['error']:.4f}, chi2 per point {result['baseline_chi2_per_point']:.2f}")
+    lines += _search_lines(result["search"])
     lines.append(f"  verdict: {result['verdict']}")
     lines += _fit_lines(result)
     st = result.get("static_tests")
@@ -29,14 +33,29 @@ def summary_lines(result: dict, *, sets_dir=None) -> list[str]:
     lines += _floor_lines(result.get("model_family_floor"))
     sink = (f"; held-out sinkage RMSE {1e3 * g['held_out_sinkage_rmse_before_m']:.2f} -> "
             f"{1e3 * g['held_out_sinkage_rmse_after_m']:.2f} mm" if "held_out_sinkage_rmse_before_m" in g else "")
+    d = g.get("held_out_details_after") or {}
+    per = f" (Fx/W {d['Fx_rmse_over_load']:.4f}, Fy/W {d['Fy_rmse_over_load']:.4f})" \
+        if result["kind"] == "one_wheel" and "Fx_rmse_over_load" in d else ""
     lines.append(f"  gain: error {g['error_before']:.4f} -> {g['error_after']:.4f}; held out by {g['held_out_by']}: "
-                 f"{g['held_out_error_before']:.4f} -> {g['held_out_error_after']:.4f}{sink}")
+                 f"{g['held_out_error_before']:.4f} -> {g['held_out_error_after']:.4f}{per}{sink}")
     for which, split in (result.get("sinkage_split") or {}).items():
         lines += [f"  sinkage split ({which}): {line}" for line in split["reading"]]
     if result["extended_set"]:
         lines.append("  extended: " + "; ".join(_extension_parts(result["extended_set"], sets_dir)))
     if result.get("report"):
         lines.append(f"  report: {result['report'].get('markdown')}")
+    return lines
+
+
+def _search_lines(search) -> list[str]:
+    """How the search ran: from a fitted soil in stages, and its passes."""
+    lines = []
+    if search.get("stages"):
+        lines.append(f"  search: the wheel's and the test's causes first ({', '.join(search['stages'][0])}), then all")
+    made = search.get("passes_made") or []
+    if len(made) > 1:
+        lines.append("  passes: " + "; ".join(f"{len(p['causes'])} causes, held out {p['held_out_error']:.4f}"
+                                              for p in made))
     return lines
 
 
