@@ -59,6 +59,7 @@ __all__ = [
     "outside_domain",
     "domain_to_file",
     "outside_domain_of",
+    "FIT_TEXTS",
 ]
 
 # The range of the data a fitted set was fitted on ([fit.domain] of its file: key = [min, max],
@@ -89,6 +90,8 @@ def domain_to_file(domain: dict) -> dict:
 
 
 FIT_VERDICTS = ("explained", "unexplained")
+# a fitted set's [fit] texts on where it comes from and what it is valid for (moonraker_mj.diagnose.record)
+FIT_TEXTS = ("data", "command", "version", "wheel", "valid_for")
 
 _BUILTIN = Path(__file__).parent / "data"
 
@@ -314,7 +317,8 @@ def parse_fit_record(raw, path) -> dict:
     where = f"{path}: [fit]"
     if not isinstance(raw, dict):
         raise MoonrakerError(f"{where} must be a table")
-    known = ("verdict", "summary", "chi2_per_dof", "held_out_error", "held_out_error_before", "domain", "warnings")
+    known = ("verdict", "summary", "chi2_per_dof", "held_out_error", "held_out_error_before", "domain", "warnings",
+             *FIT_TEXTS)
     for k in raw:
         if k not in known:
             raise MoonrakerError(f"{where}: unknown key {k!r}; known: {', '.join(known)}")
@@ -323,8 +327,9 @@ def parse_fit_record(raw, path) -> dict:
         if raw["verdict"] not in FIT_VERDICTS:
             raise MoonrakerError(f"{where}: verdict = {raw['verdict']!r}; valid: {', '.join(FIT_VERDICTS)}")
         out["verdict"] = raw["verdict"]
-    if "summary" in raw:
-        out["summary"] = str(raw["summary"])
+    for k in ("summary", *FIT_TEXTS):
+        if k in raw:
+            out[k] = str(raw[k])
     if "warnings" in raw:  # what the reader found suspicious in the data the set was fitted to
         w = raw["warnings"]
         if not isinstance(w, list) or not all(isinstance(x, str) for x in w):
