@@ -85,6 +85,8 @@ class CauseScreen:
     def jacobian(self):
         """The residuals' derivative at the base model and each parameter's information over its
         whole range, Σ_t (∂r_t/∂z)²."""
+        if not self.zb.size:  # a law without a free parameter
+            return np.zeros((self.base.resid.size, 0)), np.zeros(0)
         J = np.column_stack([fd_column(self.fun, self.zb, self.base.resid, i, FD_STEP_TRAVERSE)
                              for i in range(self.zb.size)])
         return J, np.sum(J * J, axis=0)
@@ -93,6 +95,8 @@ class CauseScreen:
         return np.where(self.zb < 0.5, 1.0, 0.0)
 
     def next_points(self) -> list:
+        if not self.zb.size:  # a law without a free parameter: the cause as it is
+            return [self.zb]
         J, info = self.jacobian()
         if np.all(info < INFORMATION_FLOOR):
             return [self.far_end()]
@@ -103,6 +107,8 @@ class CauseScreen:
     def result(self):
         """The screened fit (at the base model where no point is more likely), or the not-fitted record."""
         problem, base, zb, r0 = self.problem, self.base, self.zb, self.base.resid
+        if not zb.size:
+            return self.switched_on()
         J, info = self.jacobian()
         if np.all(info < INFORMATION_FLOOR):  # nothing moves at the base model: does anything at the far end?
             z_far = self.far_end()
@@ -121,6 +127,15 @@ class CauseScreen:
             return fit_at(problem, [self.cause], zb, r0, J, base.noise, screened=True)
         return fit_at(problem, [self.cause], step["z"], step["r"], J, step["noise"], screened=True)
 
+    def switched_on(self):
+        """A law without a free parameter: its fit is the law switched on (nothing to step), or
+        the not-fitted record where that moves no simulated sample by information 1."""
+        r = self.fun(self.zb)
+        info = float(np.sum((r - self.base.resid) ** 2))
+        if info < INFORMATION_FLOOR:
+            return _not_fitted(self.cause, self.values_of, r - self.base.resid, info)
+        return fit_at(self.problem, [self.cause], self.zb, r, np.zeros((r.size, 0)), self.problem.noise_fit(r))
+
 
 def _not_fitted(cause, values_of, shift, info) -> dict:
     """The record of a cause the runs cannot move: its range, the largest change of a simulated
@@ -130,10 +145,12 @@ def _not_fitted(cause, values_of, shift, info) -> dict:
                     + ("" if (p.display_unit or p.unit) == "1" else f" {p.display_unit or p.unit}")
                     for p in cause.params)
     largest = float(np.max(np.abs(shift))) if shift.size else 0.0
+    where = f"across its whole range ({rng})" if cause.params else "switched on (it has no free parameter)"
+    why = ("even with white noise of the stated σ its standard error would exceed the range" if cause.params else
+           "it cannot change the fit's −2 ln L by 1")
     return {"name": cause.name, "largest_shift_sigma": largest, "information": info,
-            "reason": (f"the runs cannot move it: across its whole range ({rng}) no simulated sample moves by "
-                       f"more than {largest:.2g} σ (information {info:.2g} < {INFORMATION_FLOOR:g}: even with white "
-                       "noise of the stated σ its standard error would exceed the range)")}
+            "reason": (f"the runs cannot move it: {where} no simulated sample moves by more than {largest:.2g} σ "
+                       f"(information {info:.2g} < {INFORMATION_FLOOR:g}: {why})")}
 
 
 def fold_values(problem, causes, fit: Fit, train) -> dict:
