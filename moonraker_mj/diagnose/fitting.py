@@ -47,9 +47,12 @@ class Fit:
     z: np.ndarray | None = field(default=None, repr=False)
     resid: np.ndarray | None = field(default=None, repr=False)
     jac: np.ndarray | None = field(default=None, repr=False)
-    # traverses: ranked by one Gauss–Newton step from the base model, not fitted to convergence
-    # (:func:`moonraker_mj.diagnose.traverse_screen.screen_causes`)
-    screened: bool = False
+    # traverses, a single not fitted to convergence (:func:`moonraker_mj.diagnose.traverse_screen.screen_causes`):
+    # "step" (one Gauss–Newton step from the base model, scored by the likelihood) or "prediction"
+    # (ranked by that step's linearised gain alone; the fit is the base model's point); "" fitted.
+    # predicted_delta_bic: the step's linearised ΔBIC (the noise held at the base model's)
+    screened: str = ""
+    predicted_delta_bic: float | None = None
 
     @property
     def names(self):
@@ -194,7 +197,7 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
     return fit_at(problem, causes, z, r, J, noise, rows)
 
 
-def fit_at(problem, causes, z, r, J, noise=None, mask=None, *, screened=False) -> Fit:
+def fit_at(problem, causes, z, r, J, noise=None, mask=None, *, screened="") -> Fit:
     """The fit of ``causes`` at the point ``z`` of the fit's coordinates (:func:`z_space`), with
     its raw residuals ``r``, their Jacobian ``J`` (for the standard errors) and, for a problem
     with correlated noise, the ``noise`` fit there (:meth:`TraverseProblem.noise_fit` with

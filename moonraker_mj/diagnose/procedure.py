@@ -313,7 +313,8 @@ def _candidate(f: Fit, base: Fit) -> dict:
     return {"name": name, "params": params, "stderr": stderr, "units": {k: v["unit"] for k, v in f.display().items()},
             "score": f.bic, "delta_bic": base.bic - f.bic, "aic": f.aic, "chi2_per_dof": f.reduced_chi2,
             "error_after": f.error_after.get("error"), "held_out_error": f.cv_error, "at_bound": f.at_bound,
-            "correlation": f.correlation, "screened": f.screened,
+            "correlation": f.correlation, "screened": f.screened or None,
+            **({} if f.predicted_delta_bic is None else {"delta_bic_predicted": f.predicted_delta_bic}),
             **({} if f.noise is None or base.noise is None else  # traverses: the evidence as independent samples
                {"delta_bic_independent": base.bic_independent - f.bic_independent})}
 

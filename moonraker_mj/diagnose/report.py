@@ -78,11 +78,14 @@ def _candidates_markdown(result) -> list[str]:
     for c in result["candidates"]:
         ps = ", ".join(f"{k} = {v:.4g} ± {c['stderr'][k]:.2g} {c['units'][k]}" for k, v in c["params"].items())
         ho = "" if c["held_out_error"] is None else f"{c['held_out_error']:.4f}"
-        md.append(f"| {c['name']}{' (screened)' if c.get('screened') else ''} | {c['delta_bic']:.1f} | "
+        how = {"step": " (screened)", "prediction": f" (predicted ΔBIC {c.get('delta_bic_predicted', 0.0):+.1f})"}
+        md.append(f"| {c['name']}{how.get(c.get('screened'), '')} | {c['delta_bic']:.1f} | "
                   f"{c['chi2_per_dof']:.2f} | {c['error_after']:.4f} | {ho} | {ps} |")
     if any(c.get("screened") for c in result["candidates"]):
         md += ["", "(screened: one Gauss–Newton step of the likelihood from the base model, not fitted to "
-                   "convergence; its ΔBIC is a lower bound)"]
+                   "convergence; its ΔBIC is a lower bound. Predicted: the step's linearised gain, the noise "
+                   "held at the base model's, far below the best's, so the step was not simulated; its ΔBIC "
+                   "is the base model's, −k ln n)"]
     if result.get("not_fitted"):
         md += [""] + [f"Not fitted: `{n['name']}`, {n['reason']}." for n in result["not_fitted"]]
     return md

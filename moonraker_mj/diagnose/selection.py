@@ -136,7 +136,7 @@ def fit_singles(problem, causes, base: Fit, beam, say) -> list[Fit]:
     to convergence."""
     screen = problem.kind == "traverse"
     if screen:
-        singles = screen_causes(problem, causes, base, say)
+        singles = screen_causes(problem, causes, base, say, keep=max(2, beam))
     else:
         singles = []
         for i, c in enumerate(causes, start=1):
@@ -146,7 +146,7 @@ def fit_singles(problem, causes, base: Fit, beam, say) -> list[Fit]:
     singles.sort(key=lambda f: f.bic)
     if screen and singles:  # the leading screened fits (every single a path may start from, and any near the best)
         # refitted to convergence
-        near = sum(f.bic - singles[0].bic < SCREEN_REFIT_BIC for f in singles)
+        near = sum(f.bic - singles[0].bic < SCREEN_REFIT_BIC for f in singles if f.screened != "prediction")
         n_lead = max(2, beam, near if base.bic - singles[0].bic >= DELTA_BIC_SIGNIFICANT else 0)
         lead = [fit_causes(problem, list(f.causes), start=f.values, max_nfev=40) for f in singles[:n_lead]]
         singles = sorted(lead + singles[n_lead:], key=lambda f: f.bic)

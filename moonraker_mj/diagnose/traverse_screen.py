@@ -29,29 +29,56 @@ from .fitting import (FD_STEP_TRAVERSE, STATIONARY, Fit, fd_column, fit_at, fit_
 
 INFORMATION_FLOOR = 1.0  # Σ (∂r/∂z)² over the whole range below which the runs cannot determine a parameter
 HALVINGS = 2             # the most times a screening step that does not raise the likelihood is halved
+PREDICTED_SHARE = 1 / 3  # a screened cause's step is evaluated where its predicted gain is this share of the best's
 
 
-def screen_causes(problem, causes, base: Fit, say) -> list[Fit]:
+def screen_causes(problem, causes, base: Fit, say, keep=2) -> list[Fit]:
     """Every cause in ``causes`` screened from the ``base`` fit (the base model: its residuals and
     noise), in the order given; the causes the runs cannot move are left out of the list and
-    recorded in ``problem.not_fitted`` (name, reason, largest shift, information). The runs of
-    every cause's probe, then of every cause's step, are simulated together
-    (:meth:`TraverseProblem.prefetch`: the force tables built while earlier runs simulate)."""
+    recorded in ``problem.not_fitted`` (name, reason, largest shift, information).
+
+    Every cause's probe is simulated (its derivative at the base model, so its Gauss–Newton step
+    and that step's linearised gain in −2 ln L, the noise held at the base model's); the step's
+    end is simulated and scored by the likelihood only for the contenders (:func:`contenders`:
+    the ``keep`` leading by predicted gain and every one within PREDICTED_SHARE of the best). The
+    others are ranked by their prediction alone (``screened`` "prediction", their fit the base
+    model's point, a lower bound). The runs of every probe, then of every step, are simulated
+    together (:meth:`TraverseProblem.prefetch`: the force tables built while earlier runs simulate)."""
     screens = [CauseScreen(problem, c, base) for c in causes]
     problem.prefetch([m for sc in screens for m in sc.models(sc.probes())])
-    problem.prefetch([m for sc in screens for m in sc.models(sc.next_points())])
+    stepped = contenders(screens, keep)
+    problem.prefetch([m for sc in screens if sc in stepped for m in sc.models(sc.next_points())])
     singles = []
     problem.not_fitted = []
     for i, sc in enumerate(screens, start=1):
-        f = sc.result()
+        f = sc.result() if sc in stepped else sc.predicted_fit()
         if isinstance(f, dict):
             problem.not_fitted.append(f)
             say(f"  [{i}/{len(causes)}] {sc.cause.name}: not fitted, {f['reason']}")
             continue
         singles.append(f)
-        say(f"  [{i}/{len(causes)}] {sc.cause.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f} "
-            "(one Gauss–Newton step)")
+        if f.screened == "prediction":
+            say(f"  [{i}/{len(causes)}] {sc.cause.name}: predicted ΔBIC {f.predicted_delta_bic:+.1f} (its step not "
+                f"simulated: under {PREDICTED_SHARE:.2g} of the best's predicted gain)")
+        else:
+            say(f"  [{i}/{len(causes)}] {sc.cause.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f} "
+                "(one Gauss–Newton step)")
     return singles
+
+
+def contenders(screens, keep) -> list:
+    """The screens whose step's end is simulated: those the runs may not move (the far end of the
+    range decides), laws without a parameter (the law switched on is their one point), and of the
+    rest the ``keep`` leading by predicted gain and every one whose predicted gain is at least
+    PREDICTED_SHARE of the best's. Across one dataset's causes the gain a step reaches is 1.4–3×
+    its prediction (the drift re-estimated carries less of what the cause explains), so a cause
+    predicted below a third of the best does not rank near it."""
+    plain = [sc for sc in screens if sc.zb.size and not sc.immovable()]
+    ranked = sorted(plain, key=lambda sc: -sc.prediction()[1])
+    best = ranked[0].prediction()[1] if ranked else 0.0
+    lead = {id(sc) for sc in ranked[:keep]} | {id(sc) for sc in ranked
+                                              if sc.prediction()[1] >= PREDICTED_SHARE * best}
+    return [sc for sc in screens if sc not in plain or id(sc) in lead]
 
 
 class CauseScreen:
@@ -65,6 +92,7 @@ class CauseScreen:
         params, _, z_of, self.values_of = z_space(problem, [cause])
         self.zb = np.clip(z_of({p.name: base_value(p.name, problem.soil, getattr(problem, "start_values", None))
                                 for p in params}), 0.0, 1.0)
+        self._jac = self._step = None
 
     def models(self, zs) -> list:
         """(soil, run overrides) of the cause at each point of ``zs``."""
@@ -84,12 +112,36 @@ class CauseScreen:
 
     def jacobian(self):
         """The residuals' derivative at the base model and each parameter's information over its
-        whole range, Σ_t (∂r_t/∂z)²."""
-        if not self.zb.size:  # a law without a free parameter
-            return np.zeros((self.base.resid.size, 0)), np.zeros(0)
-        J = np.column_stack([fd_column(self.fun, self.zb, self.base.resid, i, FD_STEP_TRAVERSE)
-                             for i in range(self.zb.size)])
-        return J, np.sum(J * J, axis=0)
+        whole range, Σ_t (∂r_t/∂z)² (the probes' simulations: once :meth:`probes` are predicted)."""
+        if self._jac is None:
+            if not self.zb.size:  # a law without a free parameter
+                self._jac = np.zeros((self.base.resid.size, 0)), np.zeros(0)
+            else:
+                J = np.column_stack([fd_column(self.fun, self.zb, self.base.resid, i, FD_STEP_TRAVERSE)
+                                     for i in range(self.zb.size)])
+                self._jac = J, np.sum(J * J, axis=0)
+        return self._jac
+
+    def immovable(self) -> bool:
+        """No parameter carries information at the base model (the far end of the range decides)."""
+        return bool(np.all(self.jacobian()[1] < INFORMATION_FLOOR))
+
+    def prediction(self):
+        """The Gauss–Newton step from the base model (parameters without information not stepped)
+        and its linearised gain in −2 ln L (:func:`gauss_newton_step`)."""
+        if self._step is None:
+            J, info = self.jacobian()
+            self._step = gauss_newton_step(self.problem, self.zb, self.base.resid, self.base.noise,
+                                           np.where(info >= INFORMATION_FLOOR, J, 0.0))
+        return self._step
+
+    def predicted_fit(self) -> Fit:
+        """The cause ranked by its prediction alone: the fit at the base model's point (evaluated:
+        a lower bound of the cause's maximum), with the predicted ΔBIC beside it."""
+        f = fit_at(self.problem, [self.cause], self.zb, self.base.resid, self.jacobian()[0], self.base.noise,
+                   screened="prediction")
+        f.predicted_delta_bic = self.prediction()[1] - f.k * np.log(f.n)
+        return f
 
     def far_end(self):
         return np.where(self.zb < 0.5, 1.0, 0.0)
@@ -97,11 +149,9 @@ class CauseScreen:
     def next_points(self) -> list:
         if not self.zb.size:  # a law without a free parameter: the cause as it is
             return [self.zb]
-        J, info = self.jacobian()
-        if np.all(info < INFORMATION_FLOOR):
+        if self.immovable():
             return [self.far_end()]
-        step, predicted = gauss_newton_step(self.problem, self.zb, self.base.resid, self.base.noise,
-                                            np.where(info >= INFORMATION_FLOOR, J, 0.0))
+        step, predicted = self.prediction()
         return [np.clip(self.zb + step, 0.0, 1.0)] if predicted >= STATIONARY else []
 
     def result(self):
@@ -118,14 +168,17 @@ class CauseScreen:
                 return _not_fitted(self.cause, self.values_of, r_far - r0, max(far_info, float(np.max(info))))
             noise = problem.noise_fit(r_far)
             if noise["m2ll"] < base.noise["m2ll"]:
-                return fit_at(problem, [self.cause], z_far, r_far, J, noise, screened=True)
-            return fit_at(problem, [self.cause], zb, r0, J, base.noise, screened=True)
+                return fit_at(problem, [self.cause], z_far, r_far, J, noise, screened="step")
+            return fit_at(problem, [self.cause], zb, r0, J, base.noise, screened="step")
         # a parameter that carries no information is not stepped
         step = likelihood_step(problem, self.fun, zb, r0, base.noise, np.where(info >= INFORMATION_FLOOR, J, 0.0),
                                halvings=HALVINGS)
         if step["z"] is None:  # no point more likely than the base model: the base model it is
-            return fit_at(problem, [self.cause], zb, r0, J, base.noise, screened=True)
-        return fit_at(problem, [self.cause], step["z"], step["r"], J, step["noise"], screened=True)
+            f = fit_at(problem, [self.cause], zb, r0, J, base.noise, screened="step")
+        else:
+            f = fit_at(problem, [self.cause], step["z"], step["r"], J, step["noise"], screened="step")
+        f.predicted_delta_bic = step["predicted"] - f.k * np.log(f.n)
+        return f
 
     def switched_on(self):
         """A law without a free parameter: its fit is the law switched on (nothing to step), or

@@ -6,12 +6,14 @@ still found. Short synthetic runs (two of 8 s) and few causes keep each test to 
 
 import math
 
+import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
 from moonraker_mj.diagnose import CATALOGUE, TraverseProblem, apply_causes, diagnose, fit_causes, summary_lines
 from moonraker_mj.diagnose.fitting import LIKELIHOOD_TOL
-from moonraker_mj.diagnose.traverse_screen import INFORMATION_FLOOR, fold_values, screen_causes
+from moonraker_mj.diagnose.traverse_screen import (INFORMATION_FLOOR, PREDICTED_SHARE, contenders, fold_values,
+                                                   screen_causes)
 from moonraker_mj.measured import load_traverse
 from moonraker_mj.synth import synth_traverse
 
@@ -105,3 +107,29 @@ def test_causes_the_runs_cannot_move_are_not_fitted_and_the_hidden_cause_is_foun
     assert any(line.startswith("  not fitted (the runs cannot move them): ") and "skid_sinkage" in line
                for line in summary_lines(res))
     assert "Not fitted: `skid_sinkage`" in (tmp_path / "report" / "report.md").read_text()
+
+
+class _Screen:
+    """A stand-in for a CauseScreen: its parameters, whether it is immovable and its predicted gain."""
+
+    def __init__(self, gain, k=1, immovable=False):
+        self.zb, self._immovable, self.gain = np.zeros(k), immovable, gain
+
+    def immovable(self):
+        return self._immovable
+
+    def prediction(self):
+        return np.zeros(self.zb.size), self.gain
+
+
+def test_only_the_contenders_steps_are_simulated():
+    """A screened cause's step is simulated where its predicted gain is among the ``keep`` best or
+    at least PREDICTED_SHARE of the best's; causes the far end decides and laws without a
+    parameter always are; the rest are ranked by their prediction alone."""
+    s = {name: _Screen(g) for name, g in (("a", 90.0), ("b", 40.0), ("c", 20.0), ("d", 5.0), ("e", 1.0))}
+    s["far"], s["law"] = _Screen(0.0, immovable=True), _Screen(0.0, k=0)
+    assert 40.0 >= PREDICTED_SHARE * 90.0 > 20.0
+    got = {name for name, sc in s.items() if sc in contenders(list(s.values()), keep=2)}
+    assert got == {"a", "b", "far", "law"}
+    got = {name for name, sc in s.items() if sc in contenders(list(s.values()), keep=3)}
+    assert got == {"a", "b", "c", "far", "law"}
