@@ -5,15 +5,16 @@ traverse dataset of four runs of 30 s (synthetic, with a hidden slope offset).
 
 The one-wheel case is the CMU per-trial file (189 rows) when present, else a synthetic dataset.
 Prints one JSON object: one_wheel_rows, one_wheel_diagnose_s (greedy), one_wheel_beam3_diagnose_s
-(`beam=3`), traverse_runs, traverse_diagnose_s (target TRAVERSE_TARGET_S), traverse_simulated_runs
-(the simulations the traverse diagnosis ran: its cost, free of the machine's load), the causes
-found, and for the traverse the truth, the fitted value's error against it in standard errors,
-the held-out side-slip error before and after and the causes not fitted (`--skip-one-wheel`: the
-traverse alone).
+(`beam=3`); for the traverse traverse_diagnose_s (target traverse_target_s) and its CPU time, the
+1-minute load average before and after it, traverse_simulated_runs (the simulations the diagnosis
+ran: its cost, free of the machine's load), the cause and fitted value found, the truth and the
+fitted value's error against it in standard errors, the held-out side-slip error over distance
+before and after, and the causes not fitted. `--skip-one-wheel`: the traverse alone.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import tempfile
 import time
@@ -59,19 +60,21 @@ def main(argv=None) -> int:
 def traverse(folder: Path, say) -> dict:
     """The traverse case: four synthetic runs of 30 s with a hidden 2° slope offset, diagnosed."""
     path = synth_traverse(folder / "trav", effect="slope_offset", magnitude=TRAVERSE_TRUTH_DEG, seed=1)
-    t0 = time.perf_counter()
+    load = os.getloadavg()[0]
+    t0, c0 = time.perf_counter(), time.process_time()
     r = diagnose(path, write_set=False, progress=say)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     fit = r["fitted"].get("slope_offset")
     g = r["gain"]
-    return {"traverse_runs": 4, "traverse_run_s": 30.0, "traverse_diagnose_s": wall,
+    return {"traverse_runs": 4, "traverse_run_s": 30.0, "traverse_diagnose_s": wall, "traverse_diagnose_cpu_s": cpu,
+            "traverse_load_average": [load, os.getloadavg()[0]],
             "traverse_target_s": TRAVERSE_TARGET_S, "traverse_simulated_runs": r["simulated_runs"],
             "traverse_cause": r["cause"], "traverse_fitted": r["fitted"], "traverse_truth_deg": TRAVERSE_TRUTH_DEG,
             "traverse_fitted_error_sigma": None if fit is None else (fit["value"] - TRAVERSE_TRUTH_DEG) / fit["stderr"],
             "traverse_held_out_error_before": g["held_out_error_before"],
             "traverse_held_out_error_after": g["held_out_error_after"],
             "traverse_candidates": len(r["candidates"]),
-            "traverse_not_fitted": [n["name"] for n in r["not_fitted"]]}
+            "traverse_not_fitted": [n["name"] for n in r.get("not_fitted", [])]}
 
 
 if __name__ == "__main__":

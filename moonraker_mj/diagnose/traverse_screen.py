@@ -3,13 +3,15 @@ by one Gauss–Newton step from the base model, the causes the runs cannot move 
 held-out run's fold fit as one Gauss–Newton step from the fit on all runs.
 
 A traverse evaluation simulates every run (and builds a force table for a soil cause), so the
-search pays per evaluation. Screening a cause costs two: one run set at a small step from the base
-model (its derivative) and one at the step's end, the bounded Gauss–Newton step of the residuals
-whitened by the base model's noise (generalised least squares linearised at the base model),
-where the likelihood that ranks the causes is evaluated, its noise re-estimated. Where that end
-is less likely than the base model, the step is halved (at most twice); where no point beats the
-base model, the screened fit is the base model itself, so a cause never ranks below the model it
-contains. The leading screened causes are then fitted to convergence by the same likelihood
+search pays per evaluation. Screening a cause costs one run set at a small step from the base
+model (its derivative), which gives the bounded Gauss–Newton step of the residuals whitened by
+the base model's noise (generalised least squares linearised at the base model) and that step's
+predicted gain in −2 ln L. For the contenders (the leading by prediction, and every one predicted
+to gain at least a third of the best's) the step's end is simulated too, where the likelihood that
+ranks the causes is evaluated, its noise re-estimated. Where that end is less likely than the
+base model, the step is halved (at most twice); where no point beats the base model, the screened
+fit is the base model itself, so a cause never ranks below the model it contains. The leading
+screened causes are then fitted to convergence by the same likelihood
 (:func:`moonraker_mj.diagnose.fitting.fit_causes`).
 
 A cause whose parameters cannot move the runs is not fitted: where the derivative at the base
@@ -70,9 +72,10 @@ def contenders(screens, keep) -> list:
     """The screens whose step's end is simulated: those the runs may not move (the far end of the
     range decides), laws without a parameter (the law switched on is their one point), and of the
     rest the ``keep`` leading by predicted gain and every one whose predicted gain is at least
-    PREDICTED_SHARE of the best's. Across one dataset's causes the gain a step reaches is 1.4–3×
-    its prediction (the drift re-estimated carries less of what the cause explains), so a cause
-    predicted below a third of the best does not rank near it."""
+    PREDICTED_SHARE of the best's. The gain a step reaches is 1–3× its prediction (the drift,
+    re-estimated, carries less of what the cause explains; 2–3× for the hidden cause of each of
+    the four blind traverse cases, which led the prediction every time), so a cause predicted
+    under a third of the best's would need three times the best's ratio to reach it."""
     plain = [sc for sc in screens if sc.zb.size and not sc.immovable()]
     ranked = sorted(plain, key=lambda sc: -sc.prediction()[1])
     best = ranked[0].prediction()[1] if ranked else 0.0
