@@ -9,7 +9,8 @@ Prints one JSON object: one_wheel_rows, one_wheel_diagnose_s (greedy), one_wheel
 1-minute load average before and after it, traverse_simulated_runs (the simulations the diagnosis
 ran: its cost, free of the machine's load), the cause and fitted value found, the truth and the
 fitted value's error against it in standard errors, the held-out side-slip error over distance
-before and after, and the causes not fitted. `--skip-one-wheel`: the traverse alone.
+before and after, the lowest candidate ΔBIC and the causes not fitted. `--skip-one-wheel`: the
+traverse alone.
 """
 
 from __future__ import annotations
@@ -74,6 +75,9 @@ def traverse(folder: Path, say) -> dict:
             "traverse_held_out_error_before": g["held_out_error_before"],
             "traverse_held_out_error_after": g["held_out_error_after"],
             "traverse_candidates": len(r["candidates"]),
+            # consistency: the least likely candidate against the base model (never below −k ln n
+            # when causes are fitted by the likelihood that ranks them)
+            "traverse_lowest_delta_bic": min(((c["delta_bic"], c["name"]) for c in r["candidates"]), default=None),
             "traverse_not_fitted": [n["name"] for n in r.get("not_fitted", [])]}
 
 
