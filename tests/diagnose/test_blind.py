@@ -390,7 +390,8 @@ def test_every_traverse_only_cause_is_drawn():
 @pytest.mark.parametrize("effect, magnitude", _traverse_cases())
 def test_hidden_effect_in_traverses(tmp_path, monkeypatch, effect, magnitude):
     """Traverse datasets (three runs of 15 s) with a hidden setup or rover effect. One runs in the
-    default suite (about 100 s); `pytest -m exhaustive` runs the other three."""
+    default suite (about 33 CPU s, 132 simulated runs; 199 CPU s and 720 runs before the causes were
+    screened by one step of the likelihood); `pytest -m exhaustive` runs the other three."""
     from moonraker_mj.sim import RunConfig, simulate
     from moonraker_mj.sim.run import load_calibration, with_calibration
 
