@@ -33,6 +33,7 @@ class Fit:
     cv_chi2: float | None = None
     cv_model_error: float | None = None
     cv_errors: dict = field(default_factory=dict)  # every held-out error (problem.errors of cv_pred)
+    cv_quick: bool = False        # held out by quick folds (linearised.quick_folds), not folds fitted to convergence
     # the held-out predictions, each group's from the fit without it (one-wheel: outputs row by
     # row; traverses: per run), for the report's plots
     cv_pred: object = field(default=None, repr=False)
@@ -42,7 +43,8 @@ class Fit:
     noise: dict | None = field(default=None, repr=False)
     bic_independent: float | None = None
     # the optimum in the fit's coordinates (:func:`z_space`), its residuals and their Jacobian
-    # there: what a Gauss–Newton step from this fit needs (a held-out run's fold fit,
+    # there: what a Gauss–Newton step from this fit needs (a one-wheel neighbour's screening and
+    # quick folds, :mod:`.linearised`; a held-out run's fold fit,
     # :func:`moonraker_mj.diagnose.traverse_screen.fold_values`)
     z: np.ndarray | None = field(default=None, repr=False)
     resid: np.ndarray | None = field(default=None, repr=False)
@@ -186,8 +188,9 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
     correlated = hasattr(problem, "noise_fit")
     if not params:
         r = fun(z0)
-        return fit_at(problem, causes, z0, r, np.zeros((r.size, 0)), problem.noise_fit(r, rows) if correlated else None,
-                      rows)
+        if not correlated:  # one-wheel rows: no Jacobian kept, nothing to screen from (linearised.can_screen)
+            return fit_at(problem, causes, z0, r, None)
+        return fit_at(problem, causes, z0, r, np.zeros((r.size, 0)), problem.noise_fit(r, rows), rows)
     h = FD_STEP_TRAVERSE if problem.kind == "traverse" else FD_STEP_ONE_WHEEL
     if correlated:
         z, r, J, noise = _fit_likelihood(problem, fun, z0, z_of(x0), h, max_nfev, rows)
@@ -199,9 +202,12 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
 
 def fit_at(problem, causes, z, r, J, noise=None, mask=None, *, screened="") -> Fit:
     """The fit of ``causes`` at the point ``z`` of the fit's coordinates (:func:`z_space`), with
-    its raw residuals ``r``, their Jacobian ``J`` (for the standard errors) and, for a problem
-    with correlated noise, the ``noise`` fit there (:meth:`TraverseProblem.noise_fit` with
-    ``mask``): values, standard errors, χ², BIC and AIC as :func:`fit_causes` defines them."""
+    its raw residuals ``r``, their Jacobian ``J`` (for the standard errors; None: not kept) and,
+    for a problem with correlated noise, the ``noise`` fit there (:meth:`TraverseProblem.noise_fit`
+    with ``mask``): values, standard errors, χ², BIC and AIC as :func:`fit_causes` defines them.
+    The point is an optimum (of :func:`fit_causes`, or of the quick refinement the one-wheel
+    searches make, :func:`linearised.refine`) or, ``screened``, a traverse cause's screening
+    (:func:`traverse_screen.screen_causes`; its Jacobian not kept)."""
     params, span, _, values_of = z_space(problem, causes)
     chi2 = float(r @ r)
     n, k = r.size, len(params)
