@@ -3,7 +3,7 @@ against the report's held-out result, the cheapest search (`--quick`) on the per
 traverse of four runs of 30 s (synthetic, with a hidden slope offset).
 
     python scripts/bench_diagnose.py [--data ../shared/data/cmu-3d-terramechanics] [--out F.json]
-                                     [--reference] [--skip-quick] [--skip-traverse]
+                                     [--reference] [--skip-quick] [--skip-traverse] [--skip-one-wheel]
 
 The CMU case is what a user types, `moonraker diagnose DATA --select 'slip_angle_deg <= 75'`: the
 whole procedure (the number of causes decided by the evidence, beam 3, swaps, the backward check,
@@ -12,7 +12,14 @@ passes), with its wall and CPU time, the machine's load before and after, and it
 Fx/W 0.051, Fy/W 0.050, sinkage 1.5 mm; target: within 0.005 in at most 3 min on 2 cores).
 `--reference` also runs the same search unscreened (every candidate fitted to convergence and held
 out by folds fitted so, as the report's searches did; tens of minutes), side by side in this run.
-Without the CMU data the one-wheel cases are synthetic. Prints one JSON object.
+Without the CMU data the one-wheel cases are synthetic.
+
+The traverse case (target traverse_target_s) records its wall and CPU time, the 1-minute load
+average before and after it, traverse_simulated_runs (the simulations the diagnosis ran: its cost,
+free of the machine's load), the cause and fitted value found, the truth and the fitted value's
+error against it in standard errors, the held-out side-slip error over distance before and after,
+the lowest candidate ΔBIC and the causes not fitted. `--skip-one-wheel`: the traverse alone.
+Prints one JSON object.
 """
 
 from __future__ import annotations
@@ -35,6 +42,8 @@ SELECT = "slip_angle_deg <= 75"
 REPORT = {"Fx_over_load": 0.051, "Fy_over_load": 0.050, "sinkage_mm": 1.5, "wall_s_two_processes": 32 * 60}
 WITHIN = 0.005       # the issue's tolerance on each held-out force error
 MINUTES = 3.0        # ... and on the default's wall time, on 2 cores
+TRAVERSE_TARGET_S = 60.0  # issue 26: four runs of 30 s on two cores
+TRAVERSE_TRUTH_DEG = 2.0  # the hidden slope offset
 
 
 def timed(fn, *a, **kw):
@@ -74,27 +83,44 @@ def main(argv=None) -> int:
     ap.add_argument("--reference", action="store_true", help="also the unscreened search (tens of minutes)")
     ap.add_argument("--skip-quick", action="store_true")
     ap.add_argument("--skip-traverse", action="store_true")
+    ap.add_argument("--skip-one-wheel", action="store_true")
     args = ap.parse_args(argv)
     say = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
     out = {"machine": benchmarks.machine()}
     cmu = Path(args.data).is_dir()
     with tempfile.TemporaryDirectory() as d:
         diagnose(synth_one_wheel(Path(d) / "warm", effect="none"), write_set=False, **QUICK)  # load compiled code
-        if cmu:
+        if cmu and not args.skip_one_wheel:
             out["cmu_le75_default"] = cmu_case(args.data, args.reference, say)
-        if not args.skip_quick:  # the cheapest search on about 200 rows (the default before 0.2)
+        if not (args.skip_quick or args.skip_one_wheel):  # the cheapest search on ~200 rows (the default before 0.2)
             data = read_cmu_single_wheel(args.data, per_trial=True) if cmu else \
                 synth_one_wheel(Path(d) / "ow", effect="cohesion", magnitude=600.0)
             r, wall, cpu, _ = timed(diagnose, data, write_set=False, progress=say, **QUICK)
             out.update(one_wheel_rows=r["rows"], one_wheel_quick_diagnose_s=wall, one_wheel_quick_cpu_s=cpu,
                        one_wheel_quick_causes=r["causes"])
         if not args.skip_traverse:
-            path = synth_traverse(Path(d) / "trav", effect="slope_offset", magnitude=2.0, seed=1)
-            r, wall, cpu, _ = timed(diagnose, path, write_set=False, progress=say)
-            out.update(traverse_runs=4, traverse_run_s=30.0, traverse_diagnose_s=wall,
-                       traverse_simulated_runs=r["simulated_runs"], traverse_cause=r["cause"],
-                       traverse_fitted=r["fitted"])
+            out.update(traverse(Path(d), say))
     return benchmarks.finish(out, args.out)
+
+
+def traverse(folder: Path, say) -> dict:
+    """The traverse case: four synthetic runs of 30 s with a hidden 2° slope offset, diagnosed."""
+    path = synth_traverse(folder / "trav", effect="slope_offset", magnitude=TRAVERSE_TRUTH_DEG, seed=1)
+    r, wall, cpu, load = timed(diagnose, path, write_set=False, progress=say)
+    fit = r["fitted"].get("slope_offset")
+    g = r["gain"]
+    return {"traverse_runs": 4, "traverse_run_s": 30.0, "traverse_diagnose_s": wall, "traverse_diagnose_cpu_s": cpu,
+            "traverse_load_average": list(load),
+            "traverse_target_s": TRAVERSE_TARGET_S, "traverse_simulated_runs": r["simulated_runs"],
+            "traverse_cause": r["cause"], "traverse_fitted": r["fitted"], "traverse_truth_deg": TRAVERSE_TRUTH_DEG,
+            "traverse_fitted_error_sigma": None if fit is None else (fit["value"] - TRAVERSE_TRUTH_DEG) / fit["stderr"],
+            "traverse_held_out_error_before": g["held_out_error_before"],
+            "traverse_held_out_error_after": g["held_out_error_after"],
+            "traverse_candidates": len(r["candidates"]),
+            # consistency: the least likely candidate against the base model (never below −k ln n
+            # when causes are fitted by the likelihood that ranks them)
+            "traverse_lowest_delta_bic": min(((c["delta_bic"], c["name"]) for c in r["candidates"]), default=None),
+            "traverse_not_fitted": [n["name"] for n in r.get("not_fitted", [])]}
 
 
 if __name__ == "__main__":

@@ -5,8 +5,8 @@
    reported per output, binned by slip, slip angle, load, slope or time, and against the
    measurement noise (χ² per point).
 2. **Causes.** A catalogue of candidate causes, each a named model extension or parameter change
-   with bounds (:data:`CATALOGUE`), is fitted to the data with bounded least squares on
-   noise-normalised residuals, and ranked by BIC (−2 ln L + k ln n), with grouped cross-validation
+   with bounds (:data:`CATALOGUE`), is fitted to the data by maximum likelihood on
+   noise-normalised residuals (bounded least squares for one-wheel rows), and ranked by BIC (−2 ln L + k ln n), with grouped cross-validation
    (held-out slip angles, loads or runs) as the second opinion. −2 ln L is χ² for one-wheel rows
    (independent); a traverse's samples are not (its errors integrate), so there it is the
    likelihood of white measurement noise plus an AR(1) drift per run and channel, the noise
@@ -28,8 +28,11 @@
 One module a job: :mod:`.catalogue` (the causes, what each changes, its domain), :mod:`.problems`
 (one-wheel rows and traverses against the model: residuals and errors; the sinkage and force
 splits, the static tests as data), :mod:`.noise` (white noise plus AR(1) drift), :mod:`.residuals`
-(where they sit, by bin), :mod:`.fitting` (least squares, standard errors), :mod:`.selection` (BIC,
-cross-validation, the searches), :mod:`.start` (a previous diagnosis as the start),
+(where they sit, by bin), :mod:`.fitting` (least squares, the traverse's likelihood, standard
+errors), :mod:`.linearised` and :mod:`.traverse_screen` (candidates screened by Gauss–Newton steps:
+one-wheel cause sets from their parent's Jacobian, a traverse's single causes from the base model),
+:mod:`.selection` (BIC, cross-validation, the searches' steps), :mod:`.search` (the search a
+diagnosis runs: its plan, stages and passes), :mod:`.start` (a previous diagnosis as the start),
 :mod:`.separation` (what would separate confounded causes), :mod:`.floor` and :mod:`.reference`
 (what a held-out error can be expected to reach), :mod:`.record` and :mod:`.extension` (the fitted
 sets, the gain), :mod:`.report`, :mod:`.plots` and :mod:`.summary` (what is written and printed),
@@ -53,7 +56,7 @@ from .reference import INTERPOLATION_METHODS, interpolation_reference
 from .report import write_report
 from .residuals import locked_wheel, residual_reading
 from .search import MAX_PASSES, ONE_WHEEL_PLAN, QUICK, TRAVERSE_PLAN, SearchPlan, search_plan
-from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, MAX_BEAM, PRUNE_ROUNDS, SCREEN_FITS, SCREEN_FTOL, \
+from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, MAX_BEAM, PRUNE_ROUNDS, SCREEN_FITS, \
     SCREEN_REFIT_BIC, SWAP_ROUNDS, cross_validate, within_noise
 from .separation import separating_measurement
 from .start import start_set
@@ -63,7 +66,7 @@ __all__ = [
     "BEARING_OK", "CATALOGUE", "CHANNELS", "DATA_V_EPS_SHARE", "DEG", "DELTA_BIC_CONFOUNDED", "DELTA_BIC_SIGNIFICANT",
     "FAR_OFF", "FD_STEP_ONE_WHEEL", "INTERPOLATION_METHODS", "MAX_BEAM", "MAX_PASSES", "ONE_WHEEL_PLAN", "PARAMS",
     "PREDICTIONS_KEPT", "PRUNE_ROUNDS", "QUICK", "RIG_LAWS", "RIG_LOAD_RANGE", "RIG_UNITS", "ROUGH_STEP_RATIO",
-    "ROUGH_TOLERANCE", "SCREEN_FITS", "SCREEN_FTOL", "SCREEN_REFIT_BIC", "STATIC_LOAD_SHARES", "STATIC_NODES",
+    "ROUGH_TOLERANCE", "SCREEN_FITS", "SCREEN_REFIT_BIC", "STATIC_LOAD_SHARES", "STATIC_NODES",
     "STATIC_SIGMA_FLOOR_M", "SWAP_ROUNDS", "TRAVERSE_PLAN", "WHEEL_AND_TEST_CAUSES", "Cause", "Fit",
     "OneWheelProblem", "Param", "SearchPlan", "TraverseProblem", "apply_causes", "base_value", "cross_validate",
     "diagnose", "fit_causes", "fit_domain", "floor_pooled", "floor_table_markdown", "interpolation_reference",

@@ -308,7 +308,8 @@ def _candidate(f: Fit, base: Fit) -> dict:
     return {"name": name, "params": params, "stderr": stderr, "units": {k: v["unit"] for k, v in f.display().items()},
             "score": f.bic, "delta_bic": base.bic - f.bic, "aic": f.aic, "chi2_per_dof": f.reduced_chi2,
             "error_after": f.error_after.get("error"), "held_out_error": f.cv_error, "at_bound": f.at_bound,
-            "correlation": f.correlation,
+            "correlation": f.correlation, "screened": f.screened or None,
+            **({} if f.predicted_delta_bic is None else {"delta_bic_predicted": f.predicted_delta_bic}),
             **({} if f.noise is None or base.noise is None else  # traverses: the evidence as independent samples
                {"delta_bic_independent": base.bic_independent - f.bic_independent})}
 
@@ -330,12 +331,14 @@ def _traverse_record(problem, base, final) -> dict:
     return {"noise_model": (
                 f"white measurement noise ({problem.noise_source}) plus an AR(1) drift per run and channel "
                 "(a random walk for ρ → 1), ρ in [0, 0.99] and its variance by maximum likelihood for each "
-                "model; ΔBIC from the profile likelihood, standard errors of the least squares under it"),
+                "model; the causes fitted by that likelihood (least squares of the whitened residuals, the "
+                "noise re-estimated between fits), ΔBIC from its profile, standard errors of the generalised "
+                "least squares"),
             "residual_correlation": {"of": " + ".join(verdict_model.names) or "base model",
                                      **problem.residual_correlation(verdict_model.noise)},
             "baseline_residual_correlation": problem.residual_correlation(base.noise),
             "wheel_rates": problem.wheel_rates, "measured_wheel_rates": problem.measured_rates(),
-            "simulated_runs": problem.simulated_runs}
+            "not_fitted": problem.not_fitted, "simulated_runs": problem.simulated_runs}
 
 
 def _static_tests(problem, base_pred, base_err, final, final_pred) -> dict:

@@ -10,7 +10,8 @@ forward step and swap screens its candidates by Gauss–Newton steps on the pare
 fits only the leading ones (:mod:`.linearised`), which is what makes the whole procedure take
 minutes on real data. The options only make it cheaper: a narrower beam, fewer causes, no swaps,
 no backward check, one pass. Traverses keep the greedy search of at most three causes (every
-evaluation simulates every run).
+evaluation simulates every run), their single causes screened by one Gauss–Newton step each from
+the base model under the correlated-noise likelihood (:mod:`.traverse_screen`).
 
 Where the data's soil set is itself a fitted one (the sand known from another wheel's data), the
 search runs in *stages* (:func:`stages_for`): first the causes that belong to the new wheel and its
@@ -39,7 +40,8 @@ class SearchPlan:
     the backward check, the most passes, the stages (lists of cause names searched in turn
     before the whole catalogue; empty: the whole catalogue at once), and whether candidates are
     screened (:mod:`.linearised`; False: each fitted to convergence and held out by folds fitted so,
-    the same search at several times the cost, what a benchmark compares the screening with)."""
+    the same search at several times the cost, what a benchmark compares the screening with; a
+    traverse's single causes are screened by :mod:`.traverse_screen` either way)."""
 
     beam: int = 3
     max_causes: int | None = None
@@ -104,8 +106,14 @@ def run_search(problem, causes, singles, base, plan: SearchPlan, seed, say) -> S
     errors are a random walk, not independent samples: as independent, a 1 % grouser scale
     "explained" replayed encoder noise with ΔBIC 36 at χ²/point 1.09; with the correlated-noise
     likelihood (TraverseProblem.noise_fit) it has ΔBIC 3. The within-noise condition is kept as
-    a second line of defence (and is what one-wheel data, independent rows, rely on)."""
+    a second line of defence (and is what one-wheel data, independent rows, rely on). Only the
+    causes with a single are searched: a traverse's screening leaves out those its runs cannot move
+    (:func:`traverse_screen.screen_causes`), and where that is every cause nothing is selected, the
+    start set included."""
     sel = Selection(None, [], False)
+    if not singles:
+        return sel
+    causes = [c for c in causes if any(f.causes == (c,) for f in singles)]
     final = None
     for stage in (*plan.stages, None):
         allowed = causes if stage is None else [c for c in causes if c.name in stage]
