@@ -17,11 +17,16 @@ def fit_record(cause, verdict, final, held_out_error_before, data, run) -> dict:
     """The record of the ``final`` fit: ``explained``, or ``unexplained`` where the ``cause`` is
     (the sets are then the catalogue's best approximation, not an explanation), the ``verdict``
     sentence, χ²/dof, the held-out error after and before, and the data's range (:func:`fit_domain`;
-    ``run`` the fit's run overrides)."""
+    ``run`` the fit's run overrides); and what reproduces the fit: its ``causes``, their fitted
+    ``values`` (SI, every parameter, run overrides such as the sinkage gauge's offset too) and the
+    ``base_set`` they were applied to (the data's soil set), so that a command can refit the same
+    causes on part of the data (``moonraker scorecard``: each slip angle held out)."""
     return {"verdict": "unexplained" if cause == "unexplained" else "explained", "summary": verdict,
             "chi2_per_dof": final.reduced_chi2, "held_out_error": final.cv_error,
             "held_out_error_before": held_out_error_before,
-            "domain": fit_domain(data, run), "warnings": list(data.warnings)}
+            "domain": fit_domain(data, run), "warnings": list(data.warnings),
+            "causes": list(final.names), "values": {k: float(v) for k, v in final.values.items()},
+            "base_set": str(data.soil)}
 
 
 def data_notes(data) -> dict:
@@ -63,7 +68,7 @@ def fit_toml(record) -> list[str]:
         return []
     lines = ["", "# the fit this set comes from: how well it explains its data, and the data's range (beyond it the",
              "# fitted laws extrapolate; moonraker wheel, table and run say so)", "[fit]"]
-    for k in ("verdict", "summary"):
+    for k in ("verdict", "summary", "base_set"):
         if k in record:
             lines.append(f"{k} = {json.dumps(record[k], ensure_ascii=False)}")
     for k in ("chi2_per_dof", "held_out_error", "held_out_error_before"):
@@ -71,6 +76,10 @@ def fit_toml(record) -> list[str]:
             lines.append(f"{k} = {record[k]!r}")
     if record.get("warnings"):  # what the reader found suspicious in the data: the set carries it
         lines.append(f"warnings = {toml_value(list(record['warnings']))}")
+    if record.get("causes"):  # what reproduces the fit: the causes and their values (SI)
+        lines.append(f"causes = {json.dumps(list(record['causes']))}")
+    if record.get("values"):
+        lines += ["", "[fit.values]"] + [f"{k} = {toml_value(v)}" for k, v in record["values"].items()]
     if record.get("domain"):
         lines += ["", "[fit.domain]"] + [f"{k} = {toml_value(v)}" for k, v in domain_to_file(record["domain"]).items()]
     return lines

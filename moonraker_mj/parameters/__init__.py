@@ -309,12 +309,15 @@ def parse_fit_record(raw, path) -> dict:
     to within noise; unexplained: its residual stays beyond noise, so the set is the catalogue's
     best approximation, not an explanation), ``summary`` (the diagnosis's words),
     ``chi2_per_dof``, ``held_out_error`` / ``held_out_error_before`` (force RMSE over the load,
-    or the traverse metric), ``warnings`` (what the reader found suspicious in the data), and ``[fit.domain]``: the range of the data, ``key = [min, max]``
-    with the keys of :data:`DOMAIN_KEYS`. Returns the same with the domain in SI."""
+    or the traverse metric), ``warnings`` (what the reader found suspicious in the data), ``causes``
+    (the catalogue's names), ``[fit.values]`` (their fitted parameters, SI) and ``base_set`` (the
+    set they were applied to): what reproduces the fit; and ``[fit.domain]``: the range of the data,
+    ``key = [min, max]`` with the keys of :data:`DOMAIN_KEYS`. Returns the same with the domain in SI."""
     where = f"{path}: [fit]"
     if not isinstance(raw, dict):
         raise MoonrakerError(f"{where} must be a table")
-    known = ("verdict", "summary", "chi2_per_dof", "held_out_error", "held_out_error_before", "domain", "warnings")
+    known = ("verdict", "summary", "chi2_per_dof", "held_out_error", "held_out_error_before", "domain", "warnings",
+             "causes", "values", "base_set")
     for k in raw:
         if k not in known:
             raise MoonrakerError(f"{where}: unknown key {k!r}; known: {', '.join(known)}")
@@ -325,6 +328,7 @@ def parse_fit_record(raw, path) -> dict:
         out["verdict"] = raw["verdict"]
     if "summary" in raw:
         out["summary"] = str(raw["summary"])
+    out.update(_fit_causes(raw, where))
     if "warnings" in raw:  # what the reader found suspicious in the data the set was fitted to
         w = raw["warnings"]
         if not isinstance(w, list) or not all(isinstance(x, str) for x in w):
@@ -352,6 +356,27 @@ def parse_fit_record(raw, path) -> dict:
         if name in ("slip_angle", "slope") and v[0] < 0:
             raise MoonrakerError(f"{where}.domain: {k} = {v!r}: a magnitude, min >= 0")
         out["domain"][name] = (float(v[0]) * f, float(v[1]) * f)
+    return out
+
+
+def _fit_causes(raw, where) -> dict:
+    """The fit record's ``causes`` (names), ``values`` (name = SI number) and ``base_set``, checked."""
+    out = {}
+    if "causes" in raw:
+        c = raw["causes"]
+        if not isinstance(c, list) or not all(isinstance(x, str) for x in c):
+            raise MoonrakerError(f"{where}: causes = {c!r} must be a list of cause names")
+        out["causes"] = list(c)
+    if "values" in raw:
+        v = raw["values"]
+        if not isinstance(v, dict):
+            raise MoonrakerError(f"{where}: values must be a table of name = number (SI)")
+        for k, x in v.items():
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                raise MoonrakerError(f"{where}.values: {k} = {x!r} must be a finite number")
+        out["values"] = {k: float(x) for k, x in v.items()}
+    if "base_set" in raw:
+        out["base_set"] = str(raw["base_set"])
     return out
 
 
