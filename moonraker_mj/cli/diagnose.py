@@ -1,5 +1,7 @@
-"""``moonraker diagnose`` (what the model gets wrong on measured data, the cause, the gain) and
-``moonraker synth`` (synthetic data with a hidden effect, to test the diagnosis).
+"""``moonraker diagnose`` (what the model gets wrong on measured data, the cause, the gain),
+``moonraker scorecard`` (a one-wheel dataset in the authors' own metric, per slip angle, for the base
+set and a fitted set in sample and held out) and ``moonraker synth`` (synthetic data with a hidden
+effect, to test the diagnosis).
 
 The library is imported inside the handlers: it loads MuJoCo, numba and scipy, which
 ``moonraker --help`` does not need.
@@ -53,6 +55,19 @@ def add_parsers(sub) -> None:
     dg.add_argument("--json", action="store_true")
     dg.set_defaults(func=cmd_diagnose)
 
+    sc = sub.add_parser("scorecard", help="a one-wheel dataset in the authors' metric per slip angle: the base set, "
+                                          "a fitted set in sample and held out, beside other models' figures")
+    sc.add_argument("path", help="one-wheel dataset of condition means (NAME.csv + NAME.toml) or the CMU data")
+    sc.add_argument("--set", default=None, metavar="FITTED",
+                    help="a fitted soil set written by moonraker diagnose (name or path): scored in sample and held "
+                         "out (its causes refitted without each slip angle in turn)")
+    sc.add_argument("--anchors", default=None, metavar="FILE",
+                    help="other models' figures on the same metric (TOML; default: the package's for the wheel)")
+    sc.add_argument("--plot", default=None, help="the per-slip-angle error bars (PNG)")
+    sc.add_argument("--quiet", action="store_true")
+    sc.add_argument("--json", action="store_true")
+    sc.set_defaults(func=cmd_scorecard)
+
     sy = sub.add_parser("synth", help="write a synthetic dataset with a hidden effect (for testing diagnose)")
     sy.add_argument("--kind", choices=["one-wheel", "traverse"], default="one-wheel")
     sy.add_argument("--effect", default="none",
@@ -91,6 +106,24 @@ def cmd_diagnose(args) -> int:
                    prune=args.prune, exclude=name_list(args.exclude) if args.exclude else (),
                    start_from=args.start_from)
     print(json.dumps(jsonable(res)) if args.json else "\n".join(summary_lines(res, sets_dir=args.sets_dir)))
+    return 0
+
+
+def cmd_scorecard(args) -> int:
+    from .._io import check_output_path
+    from ..diagnose.plots import scorecard_figure  # heavy: numba, scipy
+    from ..diagnose.scorecard import load_anchors, scorecard, scorecard_lines
+    from ..measured import load_dataset
+
+    if args.plot:
+        check_output_path(args.plot, (".png",), "--plot")
+    data = load_dataset(args.path)
+    anchors = load_anchors(data.wheel.meta.name, args.anchors) if hasattr(data, "wheel") else None
+    card = scorecard(data, args.set, progress=progress_printer(args.quiet))
+    if args.plot:
+        scorecard_figure(card, args.plot, anchors)
+    print(json.dumps(jsonable(card)) if args.json else "\n".join(
+        scorecard_lines(card, anchors) + ([f"plot: {args.plot}"] if args.plot else [])))
     return 0
 
 

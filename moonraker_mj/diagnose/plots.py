@@ -114,3 +114,31 @@ def force_split_figure(rows, path) -> str:
     axes[1].set_title("shear needed at the measured sinkage (rolling rows)", fontsize=9)
     axes[1].legend(fontsize=7)
     return save_png(fig, path)
+
+
+def scorecard_figure(card, path, anchors=None) -> str:
+    """The scorecard's per-slip-angle errors as error bars (mean ± population SD over each slip
+    angle's conditions), one panel per output, a series per set and per anchor model with rows,
+    as the authors draw theirs: Fx and Fy in % of the load, the sinkage in % of r."""
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2), sharex=True)
+    titles = {"baseline": "base set", "in_sample": "fitted set, in sample", "held_out": "fitted set, held out"}
+    series = [(titles[s], [r for r in card["rows"] if r["set"] == s]) for s in titles]
+    series += [(m["title"], m["rows"]) for m in (anchors or {}).get("models", {}).values() if m["rows"]]
+    series = [(label, rows) for label, rows in series if rows]
+    width = 10.0 / max(len(series), 1)
+    for ax, (key, unit, title) in zip(axes, (("Fx", "pct", "Fx error [% of load]"), ("Fy", "pct", "Fy error [% of load]"),
+                                             ("sinkage", "pct_r", "sinkage error [% of r]"))):
+        for i, (label, rows) in enumerate(series):
+            b = np.array([r["beta_deg"] for r in rows]) + (i - (len(series) - 1) / 2) * width
+            mean = np.array([np.nan if r[f"{key}_mean_{unit}"] is None else r[f"{key}_mean_{unit}"] for r in rows])
+            sd = np.array([np.nan if r[f"{key}_sd_{unit}"] is None else r[f"{key}_sd_{unit}"] for r in rows])
+            ax.errorbar(b, mean, yerr=sd, fmt="o", ms=4, capsize=3, label=label)
+        ax.axhline(0.0, color="0.5", lw=0.8)
+        ax.set_title(title)
+        ax.set_xlabel("slip angle β [°]")
+        ax.grid(alpha=0.3)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 3), fontsize=8, bbox_to_anchor=(0.5, -0.16))
+    fig.suptitle(f"{card['wheel']}: model − data, mean ± SD over each slip angle's conditions")
+    return save_png(fig, path)
