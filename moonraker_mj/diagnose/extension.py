@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import canonical_hash, check_output_dir, write_json_atomic, write_text_atomic
-from ..measured import OneWheelDataset
+from ..measured import OneWheelDataset, SummaryDataset
 from ..parameters import ParameterSet, user_dir
 from ..parameters.schema import SCHEMAS, field_specs
 from ..sim import scaled_rover
@@ -148,6 +148,9 @@ def _data_hash(data) -> str:
         for t in data.static:  # the static tests fitted with the rows (none: the hash of the rows alone)
             for a in (t.sinkage, t.load):
                 h.update(np.ascontiguousarray(a, float).tobytes())
+    elif isinstance(data, SummaryDataset):  # a table of runs: its conditions and outcomes
+        for r in data.runs:
+            h.update(repr((r.slope_deg, r.heading_deg, r.speed, r.duration, r.side_slip, r.drift_angle_deg)).encode())
     else:
         for r in data.runs:
             for a in (r.t, r.x, r.y, r.yaw):

@@ -175,7 +175,8 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
         noise = problem.noise_fit(r) if correlated else None
         m2 = noise["m2ll"] if noise else chi2
         return Fit(tuple(causes), {}, {}, chi2, r.size, 0, m2, m2, [], noise=noise, bic_independent=chi2)
-    h = 2e-3 if problem.kind == "traverse" else FD_STEP_ONE_WHEEL  # absolute step in z (a share of the range)
+    # absolute step in z (a share of the range); a simulation (traverses, summary tables) needs a larger one
+    h = 2e-3 if problem.kind in ("traverse", "summary") else FD_STEP_ONE_WHEEL
     sol = _least_squares(fun, z0, h, max_nfev, ftol)
     r = sol.fun
     chi2 = float(r @ r)

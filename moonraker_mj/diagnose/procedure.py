@@ -152,8 +152,9 @@ def _check_places(problem, data, report_dir, write_set, set_dir) -> None:
     or a sets folder that cannot be written."""
     label, groups = problem.groups
     n_groups = len(np.unique(groups))
-    if n_groups < 2 or problem.n_rows < 5:
-        raise MoonrakerError(f"{data.name}: the diagnosis needs at least 5 measurements in at least two "
+    need = getattr(problem, "min_measurements", 5)  # a summary table: two runs, one fitted, one held out
+    if n_groups < 2 or problem.n_rows < need:
+        raise MoonrakerError(f"{data.name}: the diagnosis needs at least {need} measurements in at least two "
                              f"{label} groups (held-out checks leave one group out); it has {problem.n_rows} "
                              f"in {n_groups}")
     if report_dir:

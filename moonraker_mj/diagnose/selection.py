@@ -129,7 +129,7 @@ def fit_singles(problem, causes, base: Fit, beam, say) -> list[Fit]:
     path of the search may start from), and each one's errors after it. For traverses (a
     simulation per evaluation) a short screening fit ranks them and the leading ones are refitted
     to convergence."""
-    screen = problem.kind == "traverse"
+    screen = problem.kind in ("traverse", "summary")  # a simulation per evaluation
     singles = []
     for i, c in enumerate(causes, start=1):
         f = fit_causes(problem, [c], max_nfev=8, ftol=SCREEN_FTOL) if screen else fit_causes(problem, [c])

@@ -18,6 +18,8 @@ def separating_measurement(problem, a: Fit, b: Fit) -> dict:
     """The condition and output where the two fitted explanations differ most, in σ."""
     if problem.kind == "traverse":
         return _traverse_separation(problem, a, b)
+    if problem.kind == "summary":  # a table of runs: the run that would separate them
+        return problem.separating_run(a, b)
     return _one_wheel_separation(problem, a, b)
 
 
