@@ -1,6 +1,6 @@
 """Synthetic datasets with a hidden effect, for testing the diagnosis blind.
 
-``synth_one_wheel`` and ``synth_traverse`` run the truth model — the starting parameter set with
+``synth_one_wheel``, ``synth_traverse`` and ``synth_summary`` run the truth model — the starting parameter set with
 one effect applied (a catalogue cause, or an effect outside the catalogue) — over a realistic
 test plan, add measurement noise and write the dataset formats of :mod:`moonraker_mj.measured`.
 Nothing in the written files names the effect; the caller keeps the truth.
@@ -248,6 +248,33 @@ def synth_traverse(out_dir, *, effect=None, magnitude=0.0, soil="toyoura", rover
         lines += ["[[run]]", f'file = "{fname}"', f"slope_deg = {slope!r}", f"heading_deg = {heading!r}",
                   f"speed_m_s = {speed!r}", ""]
     write_text_atomic(out / "manifest.toml", "\n".join(lines))
+    return out
+
+
+SUMMARY_RUNS = ((10.0, 0.0, 0.03, 60.0), (20.0, 0.0, 0.03, 60.0), (10.0, 10.0, 0.03, 60.0), (20.0, 15.0, 0.03, 60.0))
+
+
+def synth_summary(out_dir, *, effect=None, magnitude=0.0, soil="toyoura", rover="moonraker", seed=0,
+                  noise_pct=0.5, runs=SUMMARY_RUNS) -> Path:
+    """Write a summary dataset folder (``manifest.toml`` + ``runs.csv``): each run (slope, heading,
+    speed, duration) simulated with the truth, its side slip in % of the distance with Gaussian
+    noise of ``noise_pct`` percentage points, written with that SD, as a paper's table of runs."""
+    check_range("noise_pct", noise_pct, 0.0, 50.0, unit="%")
+    rng = np.random.default_rng(seed)
+    soil_t, run = truth_of(soil, effect, magnitude, kind="traverse")
+    out = check_output_dir(out_dir, "--out")
+    rows = ["run,slope_deg,heading_deg,speed_m_s,duration_s,side_slip_pct,side_slip_pct_sd"]
+    for k, (slope, heading, speed, T) in enumerate(runs, start=1):
+        res = simulate(RunConfig(slope_deg=slope, heading_deg=heading, speed=speed, duration=T, soil=soil_t,
+                                 rover=rover, record_hz=10.0, **setup_overrides(run)))
+        if res.summary["status"] != "ok":
+            raise MoonrakerError(f"truth run {k} ended {res.summary['status']}")
+        ss = 100.0 * res.summary["side_slip_ratio"] + rng.normal(0.0, noise_pct)
+        rows.append(f"{k},{slope!r},{heading!r},{speed!r},{T!r},{ss:.4f},{max(noise_pct, 1e-3)!r}")
+    write_text_atomic(out / "runs.csv", "\n".join(rows) + "\n")
+    write_text_atomic(out / "manifest.toml", "\n".join([
+        "[rover]", f'set = "{rover}"', "", "[soil]", f'set = "{soil}"', "", "[summary]", 'file = "runs.csv"', "",
+        "[source]", f'text = "synthetic table of runs (moonraker synth --kind summary, seed {seed})"', ""]))
     return out
 
 

@@ -69,7 +69,8 @@ def add_parsers(sub) -> None:
     sc.set_defaults(func=cmd_scorecard)
 
     sy = sub.add_parser("synth", help="write a synthetic dataset with a hidden effect (for testing diagnose)")
-    sy.add_argument("--kind", choices=["one-wheel", "traverse"], default="one-wheel")
+    sy.add_argument("--kind", choices=["one-wheel", "traverse", "summary"], default="one-wheel",
+                    help="one-wheel rows, traverses, or a summary table of runs (side slip per run)")
     sy.add_argument("--effect", default="none",
                     help="a catalogue cause, fx_offset or fy_offset (outside the catalogue), or none")
     sy.add_argument("--magnitude", default=None, help="the effect's value(s) in display units (default: typical)")
@@ -152,8 +153,13 @@ def cmd_synth(args) -> int:
             raise MoonrakerError("--slip-angles applies to one-wheel data; a traverse's slip angles follow from its runs")
         if args.load_noise is not None:
             raise MoonrakerError("--load-noise applies to one-wheel data; a traverse's loads follow from its rover")
-        path = synth.synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed,
-                                    wheel_rates=args.wheel_rates)
+        if args.kind == "summary" and args.wheel_rates:
+            raise MoonrakerError("--wheel-rates applies to traverse data (--kind traverse)")
+        if args.kind == "summary":
+            path = synth.synth_summary(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed)
+        else:
+            path = synth.synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed,
+                                        wheel_rates=args.wheel_rates)
     result = {"path": str(path), "kind": args.kind, **({"effect_size": info["effect_size"]}
                                                        if args.kind == "one-wheel" else {})}
     print(json.dumps(result) if args.json else "\n".join(synth.summary_lines(result)))
