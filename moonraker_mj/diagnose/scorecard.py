@@ -237,14 +237,14 @@ def scorecard_lines(card: dict, anchors: dict | None = None) -> list[str]:
     by = {(r["set"], r["beta_deg"]): r for r in card["rows"]}
     betas = sorted({r["beta_deg"] for r in card["rows"]})
     lines = [f"scorecard, {card['wheel']}: (model − data)/Fz in % (sinkage in % of r), mean ± SD over each slip "
-             "angle's conditions"]
+             "angle's conditions"] + ([f"  anchor: {ref['title']}"] if ref else [])
     for b in betas:
         lines.append(f"  β {b:4.0f}°  n {by[(sets[0], b)]['n']}")
         for s in sets:
             lines.append(f"    {SET_TITLES[s]:18s} {_triple(by[(s, b)])}")
         arow = next((r for r in ref["rows"] if abs(r["beta_deg"] - b) < 0.5), None) if ref else None
         if arow:
-            lines.append(f"    {'anchor':18s} {_triple(arow)}  ({ref['title']})")
+            lines.append(f"    {'anchor':18s} {_triple(arow)}")
     lines.append(f"MAE over β 0–{MAE_MAX_BETA_DEG:g}° (Fx N, Fy N, sinkage mm):")
     for s in sets:
         m = card["mae_N"][s]
