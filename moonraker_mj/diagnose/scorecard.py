@@ -156,7 +156,7 @@ def scorecard(data, fitted=None, *, progress=None) -> dict:
         preds["held_out"] = held_out_by_slip_angle(fp, causes, values, say)[0]
     rows = [r for k, p in preds.items() for r in per_slip_angle(authors_errors(p, d), beta, k)]
     return {"wheel": d.wheel.meta.name or "the [wheel] table", "rows": rows,
-            "mae_N": {k: mean_absolute_errors(p, d) for k, p in preds.items()},
+            "mae_N": {k: {q: v for q, v in mean_absolute_errors(p, d).items() if q != "n"} for k, p in preds.items()},
             "rmse_over_load": {k: rmse_over_load(p, d) for k, p in preds.items()}}
 
 
@@ -246,9 +246,10 @@ def scorecard_lines(card: dict, anchors: dict | None = None) -> list[str]:
         if arow:
             lines.append(f"    {'anchor':18s} {_triple(arow)}")
     lines.append(f"MAE over β 0–{MAE_MAX_BETA_DEG:g}° (Fx N, Fy N, sinkage mm):")
+    n = sum(r["n"] for r in card["rows"] if r["set"] == sets[0] and abs(r["beta_deg"]) <= MAE_MAX_BETA_DEG)
     for s in sets:
         m = card["mae_N"][s]
-        lines.append(f"  {SET_TITLES[s]:20s} {_num(m['Fx'])}  {_num(m['Fy'])}  {_num(m['sinkage_mm'])}  ({m['n']} rows)")
+        lines.append(f"  {SET_TITLES[s]:20s} {_num(m['Fx'])}  {_num(m['Fy'])}  {_num(m['sinkage_mm'])}  ({n} rows)")
     for m in (anchors or {}).get("models", {}).values():
         if m["mae"]:
             a = m["mae"]

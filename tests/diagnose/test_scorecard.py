@@ -106,7 +106,7 @@ def test_the_scorecard_json_has_the_issue_keys(fitted, capsys, tmp_path):
     assert {(r["set"], r["beta_deg"]) for r in card["rows"]} == {
         (s, b) for s in ("baseline", "in_sample", "held_out") for b in (0.0, 8.0, 16.0, 30.0)}
     assert set(card["mae_N"]) == set(card["rmse_over_load"]) == {"baseline", "in_sample", "held_out"}
-    assert set(card["mae_N"]["held_out"]) == {"Fx", "Fy", "sinkage_mm", "n"}
+    assert set(card["mae_N"]["held_out"]) == {"Fx", "Fy", "sinkage_mm"}
     # the hidden cohesion found: the fitted set is far better than the base, held out too
     assert card["rmse_over_load"]["held_out"]["Fx"] < 0.5 * card["rmse_over_load"]["baseline"]["Fx"]
     assert png.stat().st_size > 10_000
