@@ -165,7 +165,7 @@ def _condition_means(data):
     trials (the metric is over the conditions' means, not the trials)."""
     if not isinstance(data, OneWheelDataset):
         raise MoonrakerError(f"{data.name}: the scorecard is for one-wheel data (a slip-ratio × slip-angle "
-                             "test), not traverses")
+                             "test), not traverses or a table of runs")
     trial = data.groups.get("trial")
     if trial is not None and len(np.unique(trial)) > 1:
         raise MoonrakerError(f"{data.path}: holds {len(np.unique(trial))} trials per condition; the authors' metric "
