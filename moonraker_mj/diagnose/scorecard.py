@@ -187,8 +187,11 @@ def _problems(data: OneWheelDataset, fitted) -> dict:
     causes, values, base_set = fitted_causes(soil_f)
     options = options_for(soil_f)
     fp = OneWheelProblem(dataclasses.replace(base.data, soil=base_set), options)
-    if len(fp.data) < len(base.data):  # the fitted set's options solve fewer rows: score those alone
+    # one set's options solve fewer rows (a sinkage past its limit): every set is scored on those alone
+    if len(fp.data) < len(base.data):
         base = OneWheelProblem(dataclasses.replace(fp.data, soil=data.soil), base.options)
+    elif len(base.data) < len(fp.data):
+        fp = OneWheelProblem(dataclasses.replace(base.data, soil=base_set), options)
     return {"baseline": base, "fitted": (fp, soil_f, causes, values)}
 
 
