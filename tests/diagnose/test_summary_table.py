@@ -1,6 +1,8 @@
 """Summary data through the diagnosis: a small table of runs with a hidden effect (made by
 moonraker_mj.synth.synth_summary), diagnosed by the same procedure and catalogue as the other formats."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -59,3 +61,13 @@ def test_the_summary_problem_residuals_errors_and_bins(tmp_path):
     b = p.bins(pred)["slope_deg"]
     assert [(row["label"], row["n"], row["bogged"]) for row in b] == [("10°", 1, 0), ("20°", 2, 1)]
     assert b[1]["side_slip_pct"]["mean"] == pytest.approx(21.0) and b[1]["side_slip_pct"]["unit"] == "%"
+
+
+def test_a_soil_that_cannot_carry_the_rover_is_far_off_not_an_error():
+    """A soil variant a fit may try (the pressure–sinkage modulus at its lower bound) cannot carry
+    the rover: its runs are not simulated, their residuals far off, the diagnosis goes on."""
+    from moonraker_mj.variants import soil_variant
+
+    p = SummaryProblem(load_summary(Path(__file__).parents[2] / "docs" / "examples" / "thesis-table5"))
+    pred = p.predict(soil_variant(p.soil, {"k_scale": 0.02}))
+    assert pred == [None, None] and list(p.residuals(pred)) == [50.0, 50.0] and p.errors(pred)["error"] == 1.0
