@@ -35,8 +35,8 @@ from ..errors import MoonrakerError
 from .cmu import read_cmu_single_wheel
 from .common import MAX_MEAN_PRESSURE
 from .one_wheel import ONE_WHEEL_OUTPUTS, ONE_WHEEL_TABLES, OneWheelDataset, eq10_slip, load_one_wheel
-from .summary import SUMMARY_COLUMNS, SummaryDataset, SummaryRun, is_summary, load_summary
 from .static import STATIC_COLUMNS, StaticTest, load_static_tests, read_cmu_static_tests
+from .summary import SUMMARY_COLUMNS, SummaryDataset, SummaryRun, is_summary, load_summary
 from .traverse import (OMEGA_COLUMNS, RUN_COLUMNS, RUN_KEYS, TRAVERSE_TABLES, TraverseDataset, TraverseRun,
                        load_traverse, rate_profile, read_wheel_rates)
 
