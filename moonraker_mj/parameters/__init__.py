@@ -59,6 +59,7 @@ __all__ = [
     "outside_domain",
     "domain_to_file",
     "outside_domain_of",
+    "FIT_TEXTS",
 ]
 
 # The range of the data a fitted set was fitted on ([fit.domain] of its file: key = [min, max],
@@ -89,6 +90,8 @@ def domain_to_file(domain: dict) -> dict:
 
 
 FIT_VERDICTS = ("explained", "unexplained")
+# a fitted set's [fit] texts on where it comes from and what it is valid for (moonraker_mj.diagnose.record)
+FIT_TEXTS = ("data", "command", "version", "wheel", "valid_for")
 
 _BUILTIN = Path(__file__).parent / "data"
 
@@ -317,7 +320,7 @@ def parse_fit_record(raw, path) -> dict:
     if not isinstance(raw, dict):
         raise MoonrakerError(f"{where} must be a table")
     known = ("verdict", "summary", "chi2_per_dof", "held_out_error", "held_out_error_before", "domain", "warnings",
-             "causes", "values", "base_set")
+             *FIT_TEXTS, "causes", "values", "base_set")
     for k in raw:
         if k not in known:
             raise MoonrakerError(f"{where}: unknown key {k!r}; known: {', '.join(known)}")
@@ -326,8 +329,9 @@ def parse_fit_record(raw, path) -> dict:
         if raw["verdict"] not in FIT_VERDICTS:
             raise MoonrakerError(f"{where}: verdict = {raw['verdict']!r}; valid: {', '.join(FIT_VERDICTS)}")
         out["verdict"] = raw["verdict"]
-    if "summary" in raw:
-        out["summary"] = str(raw["summary"])
+    for k in ("summary", *FIT_TEXTS):
+        if k in raw:
+            out[k] = str(raw[k])
     out.update(_fit_causes(raw, where))
     if "warnings" in raw:  # what the reader found suspicious in the data the set was fitted to
         w = raw["warnings"]
