@@ -10,6 +10,7 @@ import pytest
 from moonraker_mj import MoonrakerError
 from moonraker_mj.cli import main
 from moonraker_mj.diagnose import OneWheelProblem, diagnose
+from moonraker_mj.diagnose.catalogue import apply_causes
 from moonraker_mj.diagnose.scorecard import (ROW_KEYS, authors_errors, fitted_causes, held_out_by_slip_angle,
                                              load_anchors, mean_absolute_errors, per_slip_angle, rmse_over_load)
 from moonraker_mj.measured import OneWheelDataset, load_one_wheel
@@ -91,6 +92,19 @@ def test_a_fitted_set_records_what_reproduces_its_fit(fitted):
     assert values["c"] == pytest.approx(res["fitted"]["c"]["value"])
     with pytest.raises(MoonrakerError, match="--set toyoura: a literature set"):
         fitted_causes(load_soil("toyoura"))
+
+
+def test_the_shipped_fitted_set_can_be_scored():
+    """The shipped cmu-lab-sand-fitted carries one record: main's provenance and domain beside the
+    causes, values and base set the scorecard refits; its soil values are the ones its causes give
+    from the base set (the record reproduces the set, not a copy of other numbers)."""
+    soil = load_soil("cmu-lab-sand-fitted")
+    causes, values, base = fitted_causes(soil)
+    assert base == "cmu-lab-sand" and len(causes) == len(soil.meta.fit["causes"]) == 14
+    assert {"data", "command", "version", "wheel", "valid_for", "domain"} <= set(soil.meta.fit)
+    rebuilt, _ = apply_causes(load_soil(base), causes, values)
+    for k in ("c", "phi", "k_phi", "k_iso", "n1", "kappa"):
+        assert getattr(rebuilt.values, k) == pytest.approx(getattr(soil.values, k), rel=1e-12)
 
 
 def test_the_scorecard_json_has_the_issue_keys(fitted, capsys, tmp_path):
