@@ -27,8 +27,9 @@ PRUNE_ROUNDS = 4    # the most causes the backward check after the search drops 
 PRUNE_CHECKS = 4    # ... of the causes the set needs least (screened), the ones refitted and held out each round
 # a held-out fold's fit starts from the full fit's values and may evaluate the residuals this often:
 # on the CMU rows 10 give the held-out error of 25 to 0.0004 of the load (0.0557 and 0.0502 W
-# unchanged, 4–12 causes) at half the cost; a traverse's (every evaluation simulating every run) 25
-FOLD_NFEV = {"one_wheel": 10, "traverse": 25}
+# unchanged, 4–12 causes) at half the cost; a traverse's or a table of runs' (every evaluation
+# simulating every run) 25, as before the one-wheel folds were cut
+FOLD_NFEV = {"one_wheel": 10, "traverse": 25, "summary": 25}
 OWN_RESIDUALS = {"rig_load"}  # causes that bring residuals of their own (the rig's load readings)
 # a forward step or a swap screens every neighbour set (:func:`linearised.screen`) and fits this many
 # of them, the best screened, to convergence (per parent; the others are ranked by their screening)
