@@ -20,6 +20,13 @@ from .common import float_list, name_list, progress_printer, seed
 
 
 def add_parsers(sub) -> None:
+    add_diagnose_parser(sub)
+    add_scorecard_parser(sub)
+    add_synth_parser(sub)
+
+
+def add_diagnose_parser(sub) -> None:
+    """``moonraker diagnose``'s options."""
     dg = sub.add_parser("diagnose", help="what the model gets wrong on measured data, the cause, the gain")
     dg.add_argument("path", help="one-wheel dataset (NAME.csv + NAME.toml), traverse folder, or the CMU data")
     dg.add_argument("--report", default=None, help="folder for plots and report.md")
@@ -75,6 +82,9 @@ def add_parsers(sub) -> None:
     dg.add_argument("--json", action="store_true")
     dg.set_defaults(func=cmd_diagnose)
 
+
+def add_scorecard_parser(sub) -> None:
+    """``moonraker scorecard``'s options."""
     sc = sub.add_parser("scorecard", help="a one-wheel dataset in the authors' metric per slip angle: the base set, "
                                           "a fitted set in sample and held out, beside other models' figures")
     sc.add_argument("path", help="one-wheel dataset of condition means (NAME.csv + NAME.toml) or the CMU data")
@@ -88,6 +98,9 @@ def add_parsers(sub) -> None:
     sc.add_argument("--json", action="store_true")
     sc.set_defaults(func=cmd_scorecard)
 
+
+def add_synth_parser(sub) -> None:
+    """``moonraker synth``'s options."""
     sy = sub.add_parser("synth", help="write a synthetic dataset with a hidden effect (for testing diagnose)")
     sy.add_argument("--kind", choices=["one-wheel", "traverse", "summary"], default="one-wheel",
                     help="one-wheel rows, traverses, or a summary table of runs (side slip per run)")
