@@ -1,5 +1,7 @@
-"""``moonraker diagnose`` (what the model gets wrong on measured data, the cause, the gain) and
-``moonraker synth`` (synthetic data with a hidden effect, to test the diagnosis).
+"""``moonraker diagnose`` (what the model gets wrong on measured data, the cause, the gain),
+``moonraker scorecard`` (a one-wheel dataset in the authors' own metric, per slip angle, for the base
+set and a fitted set in sample and held out) and ``moonraker synth`` (synthetic data with a hidden
+effect, to test the diagnosis).
 
 The library is imported inside the handlers: it loads MuJoCo, numba and scipy, which
 ``moonraker --help`` does not need.
@@ -18,6 +20,13 @@ from .common import float_list, name_list, progress_printer, seed
 
 
 def add_parsers(sub) -> None:
+    add_diagnose_parser(sub)
+    add_scorecard_parser(sub)
+    add_synth_parser(sub)
+
+
+def add_diagnose_parser(sub) -> None:
+    """``moonraker diagnose``'s options."""
     dg = sub.add_parser("diagnose", help="what the model gets wrong on measured data, the cause, the gain")
     dg.add_argument("path", help="one-wheel dataset (NAME.csv + NAME.toml), traverse folder, or the CMU data")
     dg.add_argument("--report", default=None, help="folder for plots and report.md")
@@ -73,8 +82,28 @@ def add_parsers(sub) -> None:
     dg.add_argument("--json", action="store_true")
     dg.set_defaults(func=cmd_diagnose)
 
+
+def add_scorecard_parser(sub) -> None:
+    """``moonraker scorecard``'s options."""
+    sc = sub.add_parser("scorecard", help="a one-wheel dataset in the authors' metric per slip angle: the base set, "
+                                          "a fitted set in sample and held out, beside other models' figures")
+    sc.add_argument("path", help="one-wheel dataset of condition means (NAME.csv + NAME.toml) or the CMU data")
+    sc.add_argument("--set", default=None, metavar="FITTED",
+                    help="a fitted soil set written by moonraker diagnose (name or path): scored in sample and held "
+                         "out (its causes refitted without each slip angle in turn)")
+    sc.add_argument("--anchors", default=None, metavar="FILE",
+                    help="other models' figures on the same metric (TOML; default: the package's for the wheel)")
+    sc.add_argument("--plot", default=None, help="the per-slip-angle error bars (PNG)")
+    sc.add_argument("--quiet", action="store_true")
+    sc.add_argument("--json", action="store_true")
+    sc.set_defaults(func=cmd_scorecard)
+
+
+def add_synth_parser(sub) -> None:
+    """``moonraker synth``'s options."""
     sy = sub.add_parser("synth", help="write a synthetic dataset with a hidden effect (for testing diagnose)")
-    sy.add_argument("--kind", choices=["one-wheel", "traverse"], default="one-wheel")
+    sy.add_argument("--kind", choices=["one-wheel", "traverse", "summary"], default="one-wheel",
+                    help="one-wheel rows, traverses, or a summary table of runs (side slip per run)")
     sy.add_argument("--effect", default="none",
                     help="a catalogue cause, fx_offset or fy_offset (outside the catalogue), or none")
     sy.add_argument("--magnitude", default=None, help="the effect's value(s) in display units (default: typical)")
@@ -117,6 +146,24 @@ def cmd_diagnose(args) -> int:
     return 0
 
 
+def cmd_scorecard(args) -> int:
+    from .._io import check_output_path
+    from ..diagnose.plots import scorecard_figure  # heavy: numba, scipy
+    from ..diagnose.scorecard import load_anchors, scorecard, scorecard_lines
+    from ..measured import load_dataset
+
+    if args.plot:
+        check_output_path(args.plot, (".png",), "--plot")
+    data = load_dataset(args.path)
+    anchors = load_anchors(data.wheel.meta.name, args.anchors) if hasattr(data, "wheel") else None
+    card = scorecard(data, args.set, progress=progress_printer(args.quiet))
+    if args.plot:
+        scorecard_figure(card, args.plot, anchors)
+    print(json.dumps(jsonable(card)) if args.json else "\n".join(
+        scorecard_lines(card, anchors) + ([f"plot: {args.plot}"] if args.plot else [])))
+    return 0
+
+
 def cmd_synth(args) -> int:
     from .. import synth  # heavy: numba, scipy
 
@@ -142,8 +189,13 @@ def cmd_synth(args) -> int:
             raise MoonrakerError("--slip-angles applies to one-wheel data; a traverse's slip angles follow from its runs")
         if args.load_noise is not None:
             raise MoonrakerError("--load-noise applies to one-wheel data; a traverse's loads follow from its rover")
-        path = synth.synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed,
-                                    wheel_rates=args.wheel_rates)
+        if args.kind == "summary" and args.wheel_rates:
+            raise MoonrakerError("--wheel-rates applies to traverse data (--kind traverse)")
+        if args.kind == "summary":
+            path = synth.synth_summary(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed)
+        else:
+            path = synth.synth_traverse(args.out, effect=args.effect, magnitude=mag, soil=args.soil, seed=args.seed,
+                                        wheel_rates=args.wheel_rates)
     result = {"path": str(path), "kind": args.kind, **({"effect_size": info["effect_size"]}
                                                        if args.kind == "one-wheel" else {})}
     print(json.dumps(result) if args.json else "\n".join(synth.summary_lines(result)))

@@ -191,7 +191,8 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
         if not correlated:  # one-wheel rows: no Jacobian kept, nothing to screen from (linearised.can_screen)
             return fit_at(problem, causes, z0, r, None)
         return fit_at(problem, causes, z0, r, np.zeros((r.size, 0)), problem.noise_fit(r, rows), rows)
-    h = FD_STEP_TRAVERSE if problem.kind == "traverse" else FD_STEP_ONE_WHEEL
+    # a simulation per evaluation (traverses, summary tables) needs the larger step
+    h = FD_STEP_TRAVERSE if problem.kind in ("traverse", "summary") else FD_STEP_ONE_WHEEL
     if correlated:
         z, r, J, noise = _fit_likelihood(problem, fun, z0, z_of(x0), h, max_nfev, rows)
     else:

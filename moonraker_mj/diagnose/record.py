@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..measured import OneWheelDataset
+from ..measured import OneWheelDataset, SummaryDataset
 from ..parameters import FIT_TEXTS, domain_to_file
 from ..terramechanics.model import MODEL_REVISION
 
@@ -23,12 +23,18 @@ def fit_record(cause, verdict, final, held_out_error_before, data, run, provenan
     """The record of the ``final`` fit: ``explained``, or ``unexplained`` where the ``cause`` is
     (the sets are then the catalogue's best approximation, not an explanation), the ``verdict``
     sentence, χ²/dof, the held-out error after and before, the data's range (:func:`fit_domain`;
-    ``run`` the fit's run overrides) and, where given, its ``provenance`` (:func:`provenance`:
-    the data, the command, the version, the wheel, the conditions it is valid for)."""
+    ``run`` the fit's run overrides), where given its ``provenance`` (:func:`provenance`: the
+    data, the command, the version, the wheel, the conditions it is valid for); and what
+    reproduces the fit: its ``causes``, their fitted ``values`` (SI, every parameter, run overrides
+    such as the sinkage gauge's offset too) and the ``base_set`` they were applied to (the data's
+    soil set), so that a command can refit the same causes on part of the data
+    (``moonraker scorecard``: each slip angle held out)."""
     return {"verdict": "unexplained" if cause == "unexplained" else "explained", "summary": verdict,
             "chi2_per_dof": final.reduced_chi2, "held_out_error": final.cv_error,
             "held_out_error_before": held_out_error_before, **(provenance or {}),
-            "domain": fit_domain(data, run), "warnings": list(data.warnings)}
+            "domain": fit_domain(data, run), "warnings": list(data.warnings),
+            "causes": list(final.names), "values": {k: float(v) for k, v in final.values.items()},
+            "base_set": str(data.soil)}
 
 
 def data_notes(data) -> dict:
@@ -89,7 +95,8 @@ def command_line(path, plan, default, *, select=None, exclude=(), start_from=Non
 
 def data_hash(data) -> str:
     """The first 16 hex digits of the sha256 of what a diagnosis fitted: one-wheel rows (slip,
-    slip angle, load, outputs) and their static tests, or a traverse's runs."""
+    slip angle, load, outputs) and their static tests, a table of runs' conditions and outcomes, or
+    a traverse's runs."""
     h = hashlib.sha256()
     if isinstance(data, OneWheelDataset):
         for a in (data.slip, data.beta, data.load, *data.outputs.values()):
@@ -97,6 +104,9 @@ def data_hash(data) -> str:
         for t in data.static:  # the static tests fitted with the rows (none: the hash of the rows alone)
             for a in (t.sinkage, t.load):
                 h.update(np.ascontiguousarray(a, float).tobytes())
+    elif isinstance(data, SummaryDataset):  # a table of runs: its conditions and outcomes
+        for r in data.runs:
+            h.update(repr((r.slope_deg, r.heading_deg, r.speed, r.duration, r.side_slip, r.drift_angle_deg)).encode())
     else:
         for r in data.runs:
             for a in (r.t, r.x, r.y, r.yaw):
@@ -131,7 +141,7 @@ def fit_toml(record) -> list[str]:
         return []
     lines = ["", "# the fit this set comes from: how well it explains its data, and the data's range (beyond it the",
              "# fitted laws extrapolate; moonraker wheel, table and run say so)", "[fit]"]
-    for k in ("verdict", "summary", *FIT_TEXTS):
+    for k in ("verdict", "summary", *FIT_TEXTS, "base_set"):
         if k in record:
             lines.append(f"{k} = {json.dumps(record[k], ensure_ascii=False)}")
     for k in ("chi2_per_dof", "held_out_error", "held_out_error_before"):
@@ -139,6 +149,10 @@ def fit_toml(record) -> list[str]:
             lines.append(f"{k} = {record[k]!r}")
     if record.get("warnings"):  # what the reader found suspicious in the data: the set carries it
         lines.append(f"warnings = {toml_value(list(record['warnings']))}")
+    if record.get("causes"):  # what reproduces the fit: the causes and their values (SI)
+        lines.append(f"causes = {json.dumps(list(record['causes']))}")
+    if record.get("values"):
+        lines += ["", "[fit.values]"] + [f"{k} = {toml_value(v)}" for k, v in record["values"].items()]
     if record.get("domain"):
         lines += ["", "[fit.domain]"] + [f"{k} = {toml_value(v)}" for k, v in domain_to_file(record["domain"]).items()]
     return lines

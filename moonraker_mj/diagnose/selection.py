@@ -20,14 +20,18 @@ DELTA_BIC_CONFOUNDED = 6.0
 # it, are fitted to convergence, so that a cause confounded with the best (ΔBIC < 6) is not missed
 # for a screen that understates it
 SCREEN_REFIT_BIC = 30.0
+# a summary table's single causes (a simulation per evaluation, independent noise) are screened by
+# a short fit (8 evaluations to this tolerance) and the leading ones refitted to convergence alike
+SUMMARY_SCREEN_FTOL = 2e-3
 MAX_BEAM = 8        # the most cause sets of each size the forward search keeps (`--beam`)
 SWAP_ROUNDS = 3     # the most swaps the refinement after the forward search makes (`--swap`)
 PRUNE_ROUNDS = 4    # the most causes the backward check after the search drops (`--prune`)
 PRUNE_CHECKS = 4    # ... of the causes the set needs least (screened), the ones refitted and held out each round
 # a held-out fold's fit starts from the full fit's values and may evaluate the residuals this often:
 # on the CMU rows 10 give the held-out error of 25 to 0.0004 of the load (0.0557 and 0.0502 W
-# unchanged, 4–12 causes) at half the cost; a traverse's (every evaluation simulating every run) 25
-FOLD_NFEV = {"one_wheel": 10, "traverse": 25}
+# unchanged, 4–12 causes) at half the cost; a traverse's or a table of runs' (every evaluation
+# simulating every run) 25, as before the one-wheel folds were cut
+FOLD_NFEV = {"one_wheel": 10, "traverse": 25, "summary": 25}
 OWN_RESIDUALS = {"rig_load"}  # causes that bring residuals of their own (the rig's load readings)
 # a forward step or a swap screens every neighbour set (:func:`linearised.screen`) and fits this many
 # of them, the best screened, to convergence (per parent; the others are ranked by their screening)
@@ -162,16 +166,17 @@ def fit_singles(problem, causes, base: Fit, beam, say) -> list[Fit]:
     move are left out (:func:`traverse_screen.screen_causes`), and the leading ones are fitted
     to convergence."""
     traverse = problem.kind == "traverse"
+    summary = problem.kind == "summary"  # a simulation per evaluation, no correlated noise to screen by
     if traverse:
         singles = screen_causes(problem, causes, base, say, keep=max(2, beam))
     else:
         singles = []
         for i, c in enumerate(causes, start=1):
-            f = fit_causes(problem, [c])
+            f = fit_causes(problem, [c], max_nfev=8, ftol=SUMMARY_SCREEN_FTOL) if summary else fit_causes(problem, [c])
             singles.append(f)
             say(f"  [{i}/{len(causes)}] {c.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
     singles.sort(key=lambda f: f.bic)
-    if traverse and singles:  # the leading screened fits (every single a path may start from, and any near the best)
+    if (traverse or summary) and singles:  # the leading screened fits (every single a path may start from, and any near the best)
         # refitted to convergence
         near = sum(f.bic - singles[0].bic < SCREEN_REFIT_BIC for f in singles if f.screened != "prediction")
         n_lead = max(2, beam, near if base.bic - singles[0].bic >= DELTA_BIC_SIGNIFICANT else 0)
