@@ -91,6 +91,9 @@ def add_scorecard_parser(sub) -> None:
     sc.add_argument("--set", default=None, metavar="FITTED",
                     help="a fitted soil set written by moonraker diagnose (name or path): scored in sample and held "
                          "out (its causes refitted without each slip angle in turn)")
+    sc.add_argument("--select", default=None, metavar="CONDITIONS",
+                    help="the rows scored, by their conditions, e.g. 'slip_angle_deg <= 75' (the range a set was "
+                         "fitted on: its held-out folds are then refitted on that range alone)")
     sc.add_argument("--anchors", default=None, metavar="FILE",
                     help="other models' figures on the same metric (TOML; default: the package's for the wheel)")
     sc.add_argument("--plot", default=None, help="the per-slip-angle error bars (PNG)")
@@ -156,7 +159,7 @@ def cmd_scorecard(args) -> int:
         check_output_path(args.plot, (".png",), "--plot")
     data = load_dataset(args.path)
     anchors = load_anchors(data.wheel.meta.name, args.anchors) if hasattr(data, "wheel") else None
-    card = scorecard(data, args.set, progress=progress_printer(args.quiet))
+    card = scorecard(data, args.set, select=args.select, progress=progress_printer(args.quiet))
     if args.plot:
         scorecard_figure(card, args.plot, anchors)
     print(json.dumps(jsonable(card)) if args.json else "\n".join(

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MoonrakerError
-from ..measured import OneWheelDataset, load_dataset
+from ..measured import OneWheelDataset, load_dataset, select_rows
 from ..parameters import ParameterSet, load_soil
 from .catalogue import CATALOGUE, apply_causes
 from .fitting import fit_causes
@@ -137,14 +137,21 @@ def held_out_by_slip_angle(problem: OneWheelProblem, causes, values, progress=No
 
 
 # --- the scorecard ----------------------------------------------------------------------------
-def scorecard(data, fitted=None, *, progress=None) -> dict:
+def scorecard(data, fitted=None, *, select=None, progress=None) -> dict:
     """The scorecard of a one-wheel dataset (a path or a loaded dataset of condition means): the
     authors' metric per slip angle for the dataset's base set, and with ``fitted`` (a fitted soil
     set, by name, path or loaded) in sample and held out; MAE over 0–60° and RMSE over the load
-    per set. Returns ``{"wheel", "rows", "mae_N", "rmse_over_load"}`` (the ``--json``); every set
-    is scored on the same rows (those the model solves under every set's options)."""
+    per set. ``select``: the rows scored, by their conditions (:func:`measured.select_rows`, e.g.
+    ``"slip_angle_deg <= 75"`` for a set fitted on that range, whose held-out folds should not be
+    refitted with rows it never saw). Returns ``{"wheel", "rows", "mae_N", "rmse_over_load"}``
+    (the ``--json``); every set is scored on the same rows (those the model solves under every
+    set's options)."""
     say = progress or (lambda m: None)
-    data = _condition_means(load_dataset(data) if isinstance(data, (str, Path)) else data)
+    data = load_dataset(data) if isinstance(data, (str, Path)) else data
+    if select:
+        data, chosen = select_rows(data, select)
+        say(f"--select {select!r}: {chosen['rows_kept']} rows scored, {chosen['rows_left_out']} left out")
+    data = _condition_means(data)
     problems = _problems(data, fitted)
     d = problems["baseline"].data
     beta = np.degrees(d.beta)

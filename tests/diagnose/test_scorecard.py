@@ -156,3 +156,16 @@ def test_the_scorecard_refuses_what_it_cannot_score(fitted, tmp_path, capsys):
     one = synth_one_wheel(tmp_path / "one", effect="none", seed=1, slip_angles_deg=[10.0])
     assert main(["scorecard", str(one)]) == 2
     assert "one slip angle only" in capsys.readouterr().err
+
+
+def test_the_scorecard_scores_the_rows_selected_and_refuses_a_bad_selection(fitted, capsys):
+    """``--select``: only the slip angles it keeps are scored (base, in sample and held out, the
+    folds refitted on them alone); a condition the rows do not have is refused by name."""
+    path, _, soil_path = fitted
+    assert main(["scorecard", str(path), "--set", soil_path, "--select", "slip_angle_deg <= 16", "--json",
+                 "--quiet"]) == 0
+    card = json.loads(capsys.readouterr().out)
+    assert set(card) == {"wheel", "rows", "mae_N", "rmse_over_load"}
+    assert {r["beta_deg"] for r in card["rows"]} == {0.0, 8.0, 16.0}
+    assert main(["scorecard", str(path), "--select", "depth_m < 1"]) == 2
+    assert "'depth_m' is not a condition of these rows" in capsys.readouterr().err
