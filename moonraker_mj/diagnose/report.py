@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import check_output_dir, write_json_atomic, write_text_atomic
+from .confounding import confounding_lines
 from .fitting import rough_warning
 from .floor import floor_table_markdown
 from .plots import report_figures
@@ -37,6 +38,9 @@ def report_markdown(problem, result) -> list[str]:
     rough = rough_warning(result.get("stderr_check"))
     if rough:
         md += [f"**Standard errors:** {rough}", ""]
+    conf = confounding_lines(result)
+    if conf:  # what the data cannot tell apart, and the run that would
+        md += ["## What these data cannot separate", ""] + [f"* {line}" for line in conf] + [""]
     md += _where_markdown(result)
     if result.get("static_tests"):
         md += _static_markdown(result["static_tests"], problem.static["sinkage_m"])

@@ -4,6 +4,7 @@ their fitted predictions differ most, in units of the noise."""
 from __future__ import annotations
 
 import dataclasses
+import time
 
 import numpy as np
 
@@ -14,30 +15,58 @@ from .fitting import Fit
 from .problems.static_block import STATIC_NODES, STATIC_SIGMA_FLOOR_M
 
 
-def separating_measurement(problem, a: Fit, b: Fit) -> dict:
-    """The condition and output where the two fitted explanations differ most, in σ."""
+SEPARATING_SLOPES_DEG = (10.0, 20.0, 30.0)    # the traverses the separating run is chosen from: slopes,
+SEPARATING_HEADINGS_DEG = (0.0, 45.0, 90.0)   # headings (0: straight up the slope, 90: across it)
+SEPARATING_DURATION_S = 30.0                  # ... each this long, at the speeds of the data's runs
+
+
+def separating_measurement(problem, a: Fit, b: Fit, say=None) -> dict:
+    """The run or measurement where the two fitted explanations ``a`` and ``b`` differ most, in σ
+    of the measurement noise, with a ``sentence`` saying it (``say``: progress lines)."""
     if problem.kind == "traverse":
-        return _traverse_separation(problem, a, b)
-    return _one_wheel_separation(problem, a, b)
+        return _traverse_separation(problem, a, b, say or (lambda m: None))
+    best = _one_wheel_separation(problem, a, b)
+    where = ", ".join(f"{k.replace('_deg', '').replace('_N', '').replace('_', ' ')} {v:.3g}"
+                      + ("°" if k.endswith("_deg") else " N" if k == "load_N" else "")
+                      for k, v in best.items() if k not in ("measure", "difference_sigma"))
+    best["sentence"] = f"{best['measure']} at {where} separates them by {best['difference_sigma']:.1f}σ"
+    return best
 
 
-def _traverse_separation(problem, a: Fit, b: Fit) -> dict:
-    """The slope and heading of a 30 s traverse where the two side slips differ most."""
-    best = None
-    for slope in (5.0, 10.0, 20.0, 30.0):
-        for heading in (0.0, 20.0):
-            preds = []
-            for f in (a, b):
-                soil, run = apply_causes(problem.soil, list(f.causes), f.values)
-                cfg = problem.configs(soil, run)[0]
-                cfg = dataclasses.replace(cfg, slope_deg=slope, heading_deg=heading, duration=30.0)
-                preds.append(simulate(cfg, table=problem.table(soil, run.get("mass_scale", 1.0)))
-                             .summary["side_slip_m"])
-                problem.simulated_runs += 1
-            diff = abs(preds[0] - preds[1]) / problem.sig_pos
-            if best is None or diff > best["difference_sigma"]:
-                best = {"measure": "side slip of a 30 s traverse", "slope_deg": slope, "heading_deg": heading,
-                        "difference_sigma": float(diff)}
+def _traverse_separation(problem, a: Fit, b: Fit, say) -> dict:
+    """The feasible traverse (slope, heading, speed of SEPARATING_* for SEPARATING_DURATION_S, both
+    explanations ending it with the rover upright and moving) whose end pose (x, y and yaw) differs
+    most between the two explanations, in σ of the position and yaw noise; its side slips too."""
+    speeds = sorted({r.speed for r in problem.data.runs if r.speed is not None}) or [0.03]
+    grid = [(s, h, v) for s in SEPARATING_SLOPES_DEG for h in SEPARATING_HEADINGS_DEG for v in (speeds[0], speeds[-1])]
+    grid = list(dict.fromkeys(grid))
+    sims = [(apply_causes(problem.soil, list(f.causes), f.values)) for f in (a, b)]
+    best, t0 = None, time.perf_counter()
+    for k, (slope, heading, speed) in enumerate(grid, start=1):
+        ends = []
+        for soil, run in sims:
+            cfg = dataclasses.replace(problem.configs(soil, run)[0], slope_deg=slope, heading_deg=heading, speed=speed,
+                                      wheel_rate=None, wheel_rate_profile=None, duration=SEPARATING_DURATION_S)
+            res = simulate(cfg, table=problem.table(soil, run.get("mass_scale", 1.0)))
+            problem.simulated_runs += 1
+            ends.append(None if res.summary["status"] != "ok" else
+                        (res.column("x_m")[-1], res.column("y_m")[-1], res.column("yaw_rad")[-1],
+                         res.summary["side_slip_m"]))
+        if (k % 6 == 0 or k == len(grid)) and time.perf_counter() - t0 > 3.0:
+            say(f"  separating run: [{k}/{len(grid)}] traverses simulated, {time.perf_counter() - t0:.0f} s")
+        if None in ends:  # not feasible for one of them: the rover tipped, stalled or left the ground
+            continue
+        (xa, ya, wa, sa), (xb, yb, wb, sb) = ends
+        diff = float(np.sqrt(((xa - xb) ** 2 + (ya - yb) ** 2) / problem.sig_pos ** 2 + (wa - wb) ** 2 / problem.sig_yaw ** 2))
+        if best is None or diff > best["difference_sigma"]:
+            best = {"measure": f"end pose of a {SEPARATING_DURATION_S:g} s traverse", "slope_deg": slope,
+                    "heading_deg": heading, "speed_m_s": float(speed), "duration_s": SEPARATING_DURATION_S,
+                    "difference_sigma": diff, "side_slip_difference_m": float(abs(sa - sb))}
+    if best is None:
+        return {"measure": "none of the traverses tried is feasible for both explanations", "difference_sigma": 0.0,
+                "sentence": "no feasible traverse of those tried separates them"}
+    best["sentence"] = (f"a {best['heading_deg']:g}° heading on {best['slope_deg']:g}° at {best['speed_m_s']:g} m/s for "
+                        f"{best['duration_s']:g} s separates them by {best['difference_sigma']:.1f}σ")
     return best
 
 

@@ -1,0 +1,55 @@
+"""What the data cannot tell apart (issue 31): confounded causes found after the fit, reported in
+the text, the JSON and the verdict, their equivalents listed, the user's knowledge used as priors,
+and the run that would separate them. Every dataset is made with ``moonraker synth``'s functions,
+small enough for seconds a case."""
+
+import csv
+
+import pytest
+
+from moonraker_mj.diagnose import diagnose, summary_lines
+from moonraker_mj.synth import PLAN_LOAD_N, synth_one_wheel
+
+
+def _one_load(path, load=PLAN_LOAD_N):
+    """Keep the rows of one load level of a synthetic plan (a narrow load range)."""
+    rows = list(csv.DictReader(open(path)))
+    keep = [r for r in rows if abs(float(r["load_N"]) - load) < 0.01]
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(keep)
+    return path
+
+
+@pytest.fixture(scope="module")
+def narrow(tmp_path_factory):
+    """A cohesion of 800 Pa seen at one load and slip angles 0 and 8° (16 rows): c + σ tan φ at
+    about one σ, so a larger φ does what the cohesion does."""
+    path = synth_one_wheel(tmp_path_factory.mktemp("narrow") / "c", effect="cohesion", magnitude=800.0, seed=3,
+                           slip_angles_deg=(0, 8))
+    return diagnose(_one_load(path), write_set=False)
+
+
+def test_cohesion_and_friction_angle_are_confounded_over_a_narrow_load_range(narrow):
+    """Proves: the pair is found (ΔBIC within 6, |ρ| ≥ 0.9 when fitted together), reported per cause
+    in ``confounded_with`` with partner, ρ and fitted value, neither cause is named, the verdict says
+    "one of {…}", and a separating measurement is proposed with its size in σ."""
+    res = narrow
+    (c,) = res["confounded_with"]
+    assert {c["cause"], c["name"]} == {"cohesion", "friction_angle"}
+    assert c["how"] == "equivalent" and abs(c["delta_bic"]) < 6.0 and abs(c["rho"]) >= 0.9
+    assert c["fitted"]  # the equivalent's own fitted value
+    assert res["named"] == [] and res["identifiability"]["identifiable"] == []
+    assert res["verdict"].startswith("one of {") and "cannot separate" in res["verdict"]
+    assert c["separate_by"]["difference_sigma"] > 3.0 and "separates them by" in c["separate_by"]["sentence"]
+    text = "\n".join(summary_lines(res))
+    assert "cannot separate: " in text and "friction_angle" in text and "cohesion" in text
+
+
+def test_over_the_wide_load_range_cohesion_is_named_alone(tmp_path):
+    """Proves the other side: the same cohesion over the default plan (three loads, 0–30°) is
+    identifiable, named, and nothing is reported confounded (no false alarm)."""
+    res = diagnose(synth_one_wheel(tmp_path / "c", effect="cohesion", magnitude=800.0, seed=3), write_set=False)
+    assert res["cause"] == "cohesion" and res["named"] == ["cohesion"]
+    assert res["confounded_with"] == [] and "cannot separate" not in res["verdict"]
