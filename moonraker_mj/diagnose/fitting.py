@@ -240,3 +240,22 @@ def _standard_errors(problem, params, span, vals, J, cov_z):
     sd = np.sqrt(np.maximum(np.diag(cov_z), 1e-300))
     corr = (cov_z / np.outer(sd, sd)).tolist() if k > 1 else []
     return se, corr
+
+
+def residual_jacobian(problem, causes, values, *, h=None):
+    """The noise-normalised residuals of ``causes`` at ``values`` (SI) and their Jacobian in the
+    fit's coordinates z (each a share of its parameter's range, :func:`fit_causes`), by the fit's
+    one-sided differences: what the linearised correlations of parameters never fitted together
+    rest on (:mod:`moonraker_mj.diagnose.confounding`). Returns (r, J, the causes' parameters)."""
+    params, _, z_of, values_of = _z_space(problem, causes)
+    h = h if h is not None else 2e-3 if problem.kind == "traverse" else FD_STEP_ONE_WHEEL
+
+    def fun(z):
+        soil, run = apply_causes(problem.soil, list(causes), values_of(z))
+        return problem.residuals(problem.predict(soil, run))
+
+    z = np.clip(z_of(values), 0.0, 1.0)
+    r = fun(z)
+    J = np.column_stack([_fd_column(fun, z, r, i, h) for i in range(len(params))]) if params else \
+        np.empty((r.size, 0))
+    return r, J, params

@@ -16,6 +16,7 @@ from ..errors import MoonrakerError
 from ..measured import OneWheelDataset, load_dataset, load_static_tests
 from ..parameters import user_dir
 from .catalogue import CATALOGUE, apply_causes
+from .confounding import confounded_entries, identifiability, identifiability_record, verdict_words
 from .extension import gain, write_extension
 from .fitting import Fit, fit_causes, smoothness_check
 from .floor import model_family_floor
@@ -23,7 +24,7 @@ from .problems import problem_for
 from .record import data_notes, fit_record
 from .report import write_report
 from .residuals import residual_reading
-from .selection import (DELTA_BIC_CONFOUNDED, MAX_BEAM, MAX_CAUSES, cross_validate_fit, fit_singles, forward_search,
+from .selection import (MAX_BEAM, MAX_CAUSES, cross_validate_fit, fit_singles, forward_search,
                         held_out_chi2, helps_held_out, prune as prune_set, significant_over, swap_refine, within_noise)
 from .separation import separating_measurement
 from .start import refit_start, start_set
@@ -76,13 +77,17 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     # where the residuals sit, before and after; what would separate the confounded causes
     bins_before = problem.bins(base_pred)
     bins_after = problem.bins(final_pred) if final_pred is not None else None
-    confounded = _confounded(problem, singles, sel, cause)
+    # what the data cannot tell apart: only the identifiable causes are named (issue 31)
+    found = identifiability(problem, sel.final, singles, causes, say)
+    confounded = confounded_entries(problem, sel.final, found, lambda a, b: separating_measurement(problem, a, b, say))
+    verdict = verdict_words(sel.final, found, verdict)
     # extend, where that helps held out; the result with the gain
     extended = _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir) \
         if write_set else None
     result = _result(problem, data, base, base_err, singles, sel, cause, verdict, stderr_check, confounded, extended,
                      bins_before, bins_after, beam, max_causes, swap, prune, exclude)
     result.update(data_notes(data))  # the reader's warnings, rows left out or merged
+    result.update(identifiability_record(found, cause))
     result.update(_traverse_record(problem, base, final))
     result.update(_static_tests(problem, base_pred, base_err, final, final_pred))
     result.update(_sinkage_split(problem, base_pred, final_pred, soil_f, run_f))
@@ -246,18 +251,6 @@ def _verdict(base, final, root) -> tuple[str, str]:
         return "unexplained", (f"the residual stays at χ²/dof = {final.reduced_chi2:.1f} whatever the "
                                "cause: its origin is outside the catalogue")
     return root.causes[0].name, f"{' + '.join(final.names)} explains the data to within noise (χ²/dof = {final.reduced_chi2:.2f})"
-
-
-def _confounded(problem, singles, sel: Selection, cause) -> list:
-    """The singles within ΔBIC < DELTA_BIC_CONFOUNDED of the root, each with the measurement that
-    would separate it from the root."""
-    confounded = []
-    if sel.significant and cause not in ("none",):
-        for f in singles:
-            if f is not sel.root and abs(f.bic - sel.root.bic) < DELTA_BIC_CONFOUNDED:
-                confounded.append({"name": f.causes[0].name, "delta_bic": f.bic - sel.root.bic,
-                                   "separate_by": separating_measurement(problem, sel.root, f)})
-    return confounded
 
 
 def _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir):

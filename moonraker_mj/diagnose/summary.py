@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .confounding import confounding_lines
 from .fitting import rough_warning
 
 
@@ -75,11 +76,7 @@ def _fit_lines(result) -> list[str]:
     rough = rough_warning(result.get("stderr_check"))
     if rough:
         lines.append(f"  warning: {rough}")
-    for c in result["confounded_with"]:
-        sep = c["separate_by"]
-        lines.append(f"  not separable from {c['name']} (dBIC {c['delta_bic']:.1f}); separate them by measuring "
-                     f"{sep.get('measure')} at " + ", ".join(f"{k} = {v:g}" for k, v in sep.items()
-                                                              if k not in ('measure', 'difference_sigma')))
+    lines += [f"  cannot separate: {line}" for line in confounding_lines(result)]  # issue 31
     return lines
 
 
