@@ -42,6 +42,9 @@ def add_parsers(sub) -> None:
     dg.add_argument("--start-from", default=None, metavar="DIAGNOSIS_JSON",
                     help="a previous diagnosis (its --json output or a report's diagnosis.json): its causes are "
                          "refitted to these data from its values and kept where that lowers BIC")
+    dg.add_argument("--known", default=None, metavar="NAME=VALUE+-SD,...",
+                    help="what you know, as priors of the fit: mass_kg=12.2+-0.1 (weighed), radius_m, or a cause's "
+                         "parameter in display units (slope_offset=0+-0.2 for a surveyed slope, c, phi, ...)")
     dg.add_argument("--keep-duplicates", action="store_true",
                     help="keep rows (or runs) that repeat an earlier one; by default they are merged and counted, "
                          "as each would count as an independent measurement")
@@ -89,7 +92,7 @@ def cmd_diagnose(args) -> int:
                    report_dir=args.report, progress=progress_printer(args.quiet), workers=args.workers,
                    beam=args.beam or 1, floor=args.floor, static_tests=args.static_tests, swap=args.swap,
                    prune=args.prune, exclude=name_list(args.exclude) if args.exclude else (),
-                   start_from=args.start_from)
+                   start_from=args.start_from, known=args.known)
     print(json.dumps(jsonable(res)) if args.json else "\n".join(summary_lines(res, sets_dir=args.sets_dir)))
     return 0
 

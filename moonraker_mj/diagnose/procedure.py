@@ -20,6 +20,7 @@ from .confounding import confounded_entries, identifiability, identifiability_re
 from .extension import gain, write_extension
 from .fitting import Fit, fit_causes, smoothness_check
 from .floor import model_family_floor
+from .priors import knowledge, knowledge_verdict, known_priors
 from .problems import problem_for
 from .record import data_notes, fit_record
 from .report import write_report
@@ -32,7 +33,7 @@ from .start import refit_start, start_set
 
 def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_dir=None, report_dir=None,
              progress=None, workers=None, beam=1, floor=False, static_tests=None, swap=False, exclude=(),
-             start_from=None, prune=False) -> dict:
+             start_from=None, prune=False, known=None) -> dict:
     """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result.
     ``static_tests``: a file of the wheel pushed straight down (:func:`measured.load_static_tests`)
     to fit with one-wheel data, in place of the dataset's own ``[static]`` file.
@@ -46,6 +47,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     fitted values are refitted to these data from those values, and kept in place of the forward
     search's final set where that lowers BIC (:func:`start_set`): a diagnosis continued on more
     data (static tests added, more trials) need not rediscover its set along another path.
+    ``known``: what the user knows, {name: (value, sd)} or ``--known``'s text, beside the data's own
+    ``[known]`` table (:mod:`moonraker_mj.diagnose.priors`): priors of every fit.
     ``floor``: also the model family's floor (:func:`model_family_floor`, one-wheel data), from the
     data's soil set and the extension, written or not."""
     t0 = time.perf_counter()
@@ -54,6 +57,7 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     data = _dataset(data, static_tests, floor, swap, prune)
     problem = problem_for(data, options, workers)
     data = problem.data  # the rows the model solves (those beyond it left out and listed: data.excluded)
+    problem.priors = known_priors(known, data, problem)  # what the user knows, as priors of every fit
     seed = start_set(start_from, problem, exclude, max_causes) if start_from is not None else None
     _check_places(problem, data, report_dir, write_set, set_dir)
     causes = _candidate_causes(problem, data, exclude)
@@ -79,15 +83,16 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     bins_after = problem.bins(final_pred) if final_pred is not None else None
     # what the data cannot tell apart: only the identifiable causes are named (issue 31)
     found = identifiability(problem, sel.final, singles, causes, say)
+    kn = knowledge(problem, sel.final, singles, found, say)  # which knowledge decided, which it contradicts
     confounded = confounded_entries(problem, sel.final, found, lambda a, b: separating_measurement(problem, a, b, say))
-    verdict = verdict_words(sel.final, found, verdict)
+    verdict = knowledge_verdict(verdict_words(sel.final, found, verdict), kn)
     # extend, where that helps held out; the result with the gain
     extended = _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir) \
         if write_set else None
     result = _result(problem, data, base, base_err, singles, sel, cause, verdict, stderr_check, confounded, extended,
                      bins_before, bins_after, beam, max_causes, swap, prune, exclude)
     result.update(data_notes(data))  # the reader's warnings, rows left out or merged
-    result.update(identifiability_record(found, cause))
+    result.update(identifiability_record(found, cause), knowledge=kn)
     result.update(_traverse_record(problem, base, final))
     result.update(_static_tests(problem, base_pred, base_err, final, final_pred))
     result.update(_sinkage_split(problem, base_pred, final_pred, soil_f, run_f))

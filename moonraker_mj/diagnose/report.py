@@ -10,6 +10,7 @@ import numpy as np
 from .._io import check_output_dir, write_json_atomic, write_text_atomic
 from .confounding import confounding_lines
 from .fitting import rough_warning
+from .priors import knowledge_lines
 from .floor import floor_table_markdown
 from .plots import report_figures
 from .residuals import bin_name, bin_outputs, fmt_residual
@@ -38,7 +39,7 @@ def report_markdown(problem, result) -> list[str]:
     rough = rough_warning(result.get("stderr_check"))
     if rough:
         md += [f"**Standard errors:** {rough}", ""]
-    conf = confounding_lines(result)
+    conf = confounding_lines(result) + knowledge_lines(result)
     if conf:  # what the data cannot tell apart, and the run that would
         md += ["## What these data cannot separate", ""] + [f"* {line}" for line in conf] + [""]
     md += _where_markdown(result)

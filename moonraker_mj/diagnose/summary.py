@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from .confounding import confounding_lines
 from .fitting import rough_warning
+from .priors import knowledge_lines
 
 
 def summary_lines(result: dict, *, sets_dir=None) -> list[str]:
@@ -77,6 +78,7 @@ def _fit_lines(result) -> list[str]:
     if rough:
         lines.append(f"  warning: {rough}")
     lines += [f"  cannot separate: {line}" for line in confounding_lines(result)]  # issue 31
+    lines += [f"  knowledge: {line}" for line in knowledge_lines(result)]
     return lines
 
 

@@ -4,6 +4,7 @@ and the run that would separate them. Every dataset is made with ``moonraker syn
 small enough for seconds a case."""
 
 import csv
+import re
 
 import pytest
 
@@ -53,3 +54,39 @@ def test_over_the_wide_load_range_cohesion_is_named_alone(tmp_path):
     res = diagnose(synth_one_wheel(tmp_path / "c", effect="cohesion", magnitude=800.0, seed=3), write_set=False)
     assert res["cause"] == "cohesion" and res["named"] == ["cohesion"]
     assert res["confounded_with"] == [] and "cannot separate" not in res["verdict"]
+
+
+def test_a_known_friction_angle_decides_for_the_cohesion(tmp_path):
+    """Proves the priors: on the narrow data a friction angle known to ±0.3° (``--known``) rules out
+    the larger φ, so the cohesion is named, recovered, and the result says which knowledge decided;
+    told instead that there is no cohesion (c = 0 ± 20 Pa), the diagnosis does not name it."""
+    path = _one_load(synth_one_wheel(tmp_path / "c", effect="cohesion", magnitude=800.0, seed=3,
+                                     slip_angles_deg=(0, 8)))
+    res = diagnose(path, write_set=False, known="phi=38+-0.3")
+    assert res["cause"] == "cohesion" and res["named"] == ["cohesion"] and res["confounded_with"] == []
+    assert abs(res["fitted"]["c"]["value"] - 800.0) < 3 * res["fitted"]["c"]["stderr"]
+    (d,) = res["knowledge"]["decided"]
+    assert d["cause"] == "friction_angle" and d["known"] == ["phi"] and d["delta_bic_without"] < 6 < d["delta_bic_with"]
+    assert any("decided against friction_angle" in line for line in summary_lines(res))
+    told = diagnose(path, write_set=False, known={"c": (0.0, 20.0)})
+    assert "cohesion" not in told["named"] and told["cause"] != "cohesion"
+
+
+def test_known_quantities_are_checked_before_any_fit(tmp_path):
+    """Proves the refusals: a malformed --known, an SD ≤ 0, a name that is no known quantity, a
+    quantity of the other kind of data, a value the cause cannot fit; and a [known] table in the
+    dataset's TOML is read as priors."""
+    from moonraker_mj.errors import MoonrakerError
+
+    path = synth_one_wheel(tmp_path / "c", effect="cohesion", magnitude=800.0, seed=3, slip_angles_deg=(0,))
+    for known, words in (("phi=38", "NAME=VALUE+-SD"), ("phi=38+-0", "SD > 0"), ("mass=7+-1", "not a known quantity"),
+                         ("mass_kg=7+-0.1", "not of these data"), ("phi=80+-1", "outside what the cause")):
+        with pytest.raises(MoonrakerError, match=re.escape(words)):
+            diagnose(path, write_set=False, known=known)
+    toml = path.with_suffix(".toml")
+    toml.write_text(toml.read_text() + "\n[known]\nphi = [38.0, 0.3]\n")
+    from moonraker_mj.measured import load_dataset
+    assert load_dataset(path).known == {"phi": (38.0, 0.3)}
+    toml.write_text(toml.read_text().replace("phi = [38.0, 0.3]", "phi = [38.0, -1]"))
+    with pytest.raises(MoonrakerError, match=r"\[known\] phi"):
+        load_dataset(path)
