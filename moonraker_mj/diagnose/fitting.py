@@ -166,7 +166,8 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
 
     def fun(z):
         soil, run = apply_causes(problem.soil, causes, values_of(z))
-        return problem.residuals(problem.predict(soil, run), rows)
+        r = problem.residuals(problem.predict(soil, run), rows)
+        return np.concatenate([r, prior_residuals(problem, values_of(z))])  # what the user knows (priors.py)
 
     correlated = mask is None and hasattr(problem, "noise_fit")
     if not params:
@@ -177,12 +178,13 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
         return Fit(tuple(causes), {}, {}, chi2, r.size, 0, m2, m2, [], noise=noise, bic_independent=chi2)
     h = 2e-3 if problem.kind == "traverse" else FD_STEP_ONE_WHEEL  # absolute step in z (a share of the range)
     sol = _least_squares(fun, z0, h, max_nfev, ftol)
-    r = sol.fun
+    n_data = sol.fun.size - prior_residuals(problem, values_of(sol.x)).size  # the priors' penalty: in −2 ln L, not χ²
+    r, penalty = sol.fun[:n_data], float(sol.fun[n_data:] @ sol.fun[n_data:])
     chi2 = float(r @ r)
     n, k = r.size, len(params)
     J = sol.jac
     noise = problem.noise_fit(r) if correlated else None
-    m2 = noise["m2ll"] if noise else chi2
+    m2 = (noise["m2ll"] if noise else chi2) + penalty
     vals = values_of(sol.x)
     se, corr = _standard_errors(problem, params, span, vals, J, _covariance_z(problem, J, chi2, n, k, noise))
     at_bound = [p.name for p, zi in zip(params, sol.x) if min(zi, 1 - zi) < 1e-6]
@@ -259,3 +261,11 @@ def residual_jacobian(problem, causes, values, *, h=None):
     J = np.column_stack([_fd_column(fun, z, r, i, h) for i in range(len(params))]) if params else \
         np.empty((r.size, 0))
     return r, J, params
+
+
+def prior_residuals(problem, values: dict) -> np.ndarray:
+    """The penalty residuals (θ − μ)/σ of the fitted ``values`` that the user knows
+    (``problem.priors``, {param: (μ, σ)} in SI, :mod:`moonraker_mj.diagnose.priors`; none
+    without): appended to a fit's noise-normalised residuals, a Gaussian prior's −2 ln p."""
+    priors = getattr(problem, "priors", None) or {}
+    return np.array([(values[k] - mu) / sig for k, (mu, sig) in priors.items() if k in values], float)
