@@ -220,6 +220,24 @@ def check_tables(path, meta, tables) -> None:
                 raise MoonrakerError(str(e) + hint) from None
 
 
+def meta_known(path, meta) -> dict:
+    """The optional ``[known]`` table: what the experimenter knows, ``NAME = [value, sd]`` each
+    (the diagnosis takes them as priors and checks the names); refused by key where a value is not
+    two finite numbers with an SD > 0."""
+    raw = meta.get("known", {})
+    if not isinstance(raw, dict):
+        raise MoonrakerError(f"{path} [known] must be a table of NAME = [value, sd]")
+    out = {}
+    for k, v in raw.items():
+        ok = isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                         and math.isfinite(x) for x in v)
+        if not ok or v[1] <= 0:
+            raise MoonrakerError(f"{path} [known] {k} = {v!r}: give [value, sd], two numbers with sd > 0 "
+                                 "(e.g. mass_kg = [12.2, 0.1])")
+        out[str(k)] = (float(v[0]), float(v[1]))
+    return out
+
+
 def model_preset(path, meta):
     """The optional ``[model] preset`` (a preset or option string), checked now."""
     return named(path, meta, "model", "preset", resolve_options,

@@ -25,14 +25,14 @@ from ..terramechanics import WheelSoilModel
 from ..terramechanics.kinematics import slip_ratio
 from ..terramechanics.options import options_made_for, resolve_options
 from ..units import LENGTH_UNITS, MAX_SPEED, SPEED_UNITS, typical, unit_guess
-from .common import (MAX_MEAN_PRESSURE, check_tables, column, duplicate_rows, fail, known_keys, meta_source, meta_str,
-                     model_preset, named, read_csv, read_toml)
+from .common import (MAX_MEAN_PRESSURE, check_tables, column, duplicate_rows, fail, known_keys, meta_known, meta_source,
+                     meta_str, model_preset, named, read_csv, read_toml)
 from .judges import (Finding, bearing_judge, length_hint, load_against_fz, radians, radius_judge, sd_scale, traction,
                      traction_rows, verdict)
 from .static import load_static_tests
 
 ONE_WHEEL_OUTPUTS = ("Fx_N", "Fy_N", "sinkage_m", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")
-ONE_WHEEL_TABLES = ("wheel", "soil", "model", "source", "static")
+ONE_WHEEL_TABLES = ("wheel", "soil", "model", "source", "static", "known")
 
 # a measured row's slip is eq 10 as it stands: the simulator's regularising speed (V_EPS, 2 mm/s)
 # would change the slip of a slow rig's rows; this floor only keeps 0/0 (a wheel at rest) finite
@@ -60,6 +60,7 @@ class OneWheelDataset:
     warnings: tuple = ()          # what the reader found suspicious, in words (the diagnosis reports it)
     excluded: tuple = ()          # rows left out: beyond what the model solves ({row, column, value, reason})
     duplicates: tuple = ()        # rows that repeat an earlier one ({row, repeats, merged})
+    known: dict = field(default_factory=dict)  # [known]: name -> (value, sd), the diagnosis's priors
 
     def __len__(self):
         return self.slip.size
@@ -129,7 +130,7 @@ def load_one_wheel(path, *, keep_duplicates=False) -> OneWheelDataset:
         name=csv_path.stem, path=str(csv_path), slip=slip, beta=np.radians(beta_deg), load=load,
         outputs=outputs, sd=sd, wheel=wheel, soil=soil, model=model,
         source=meta_source(toml_path, meta), speed=speed, rim_speed=rim,
-        groups=groups, lines=table.lines, warnings=table.warnings)
+        groups=groups, lines=table.lines, warnings=table.warnings, known=meta_known(toml_path, meta))
     measured = [j for j, h in enumerate(header) if h not in ("trial", "group")]  # a trial number is no measurement
     ds = merge_duplicates(ds, data[:, measured], keep=keep_duplicates)
     ds = checked(ds, wheel_file=toml_path)

@@ -14,7 +14,7 @@ twice are merged (a warning), a file that may be cut short is said.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -24,11 +24,11 @@ from ..parameters import load_rover, load_soil
 from ..sim import MAX_DURATION_S, rover_slip_radius
 from ..terramechanics.kinematics import V_EPS
 from ..units import MAX_SPEED, check_speed, check_wheel_rate, rate_beyond_cap
-from .common import (check_tables, column, duplicate_rows, fail, known_keys, meta_source, model_preset, named, read_csv,
-                     read_toml)
+from .common import (check_tables, column, duplicate_rows, fail, known_keys, meta_known, meta_source, model_preset,
+                     named, read_csv, read_toml)
 from .judges import radians, rim_against_travel, verdict
 
-TRAVERSE_TABLES = ("rover", "soil", "model", "source", "run")
+TRAVERSE_TABLES = ("rover", "soil", "model", "source", "run", "known")
 RUN_KEYS = ("file", "slope_deg", "heading_deg", "speed_m_s", "wheel_rate_rad_s")
 OMEGA_COLUMNS = tuple(f"omega_{i}_rad_s" for i in range(1, 5))  # the thesis's wheel numbering
 RUN_COLUMNS = ("time_s", "x_m", "y_m", "yaw_deg", *OMEGA_COLUMNS)
@@ -59,6 +59,7 @@ class TraverseDataset:
     source: str = ""
     warnings: tuple = ()          # what the reader found suspicious, in words (the diagnosis reports it)
     duplicates: tuple = ()        # runs that repeat an earlier one ({run, repeats, merged})
+    known: dict = field(default_factory=dict)  # [known]: name -> (value, sd), the diagnosis's priors
 
 
 def load_traverse(path, *, keep_duplicates=False) -> TraverseDataset:
@@ -88,7 +89,8 @@ def load_traverse(path, *, keep_duplicates=False) -> TraverseDataset:
     runs, dups, said = _merge_duplicate_runs(man, runs, keep_duplicates)
     return TraverseDataset(name=path.name if path.is_dir() else path.parent.name, path=str(path),
                            rover=rover, soil=soil, model=model, runs=runs,
-                           source=meta_source(man, meta), warnings=tuple(warnings + said), duplicates=dups)
+                           source=meta_source(man, meta), warnings=tuple(warnings + said), duplicates=dups,
+                           known=meta_known(man, meta))
 
 
 def _merge_duplicate_runs(man, runs, keep) -> tuple:
