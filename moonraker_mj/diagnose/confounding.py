@@ -18,7 +18,7 @@ import numpy as np
 
 from .catalogue import base_value, param_range
 from .fitting import Fit, fit_causes, residual_jacobian
-from .selection import DELTA_BIC_CONFOUNDED, OWN_RESIDUALS, SCREEN_FTOL, cross_validate_fit
+from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, OWN_RESIDUALS, SCREEN_FTOL, cross_validate_fit
 
 RHO_CONFOUNDED = 0.9              # |ρ| of two causes' parameters at or beyond which they are confounded
 DELTA_BIC_EQUIVALENT = DELTA_BIC_CONFOUNDED  # a replacement of the last cause within this ΔBIC is equivalent
@@ -29,14 +29,16 @@ FLAT_SHARE = 0.5                  # a parameter whose ±1σ spans this share of 
 class Identifiability:
     """What :func:`identifiability` found: ``pairs`` of the final set's causes that trade off,
     ``flat`` parameters, the ``equivalents`` of the last cause (each a fit of the set with it
-    replaced), ``within`` parameter pairs of one cause that trade off, and the causes that are
-    ``identifiable``."""
+    replaced), ``within`` parameter pairs of one cause that trade off, the causes that are
+    ``identifiable``, and per pair the set refitted ``without`` the one of it whose absence costs
+    least (:func:`without_one`)."""
 
     pairs: list
     flat: list
     equivalents: list
     within: list
     identifiable: list
+    without: list = dataclasses.field(default_factory=list)  # per pair: the set refitted without one of it
 
 
 def identifiability(problem, final: Fit | None, singles, causes, say=lambda m: None) -> Identifiability:
@@ -51,7 +53,21 @@ def identifiability(problem, final: Fit | None, singles, causes, say=lambda m: N
     bad = {p["cause"] for p in pairs} | {p["name"] for p in pairs} | {f["cause"] for f in flat}
     if equivalents:
         bad.add(final.causes[-1].name)
-    return Identifiability(pairs, flat, equivalents, within, [n for n in final.names if n not in bad])
+    without = [without_one(problem, final, p) for p in pairs]
+    return Identifiability(pairs, flat, equivalents, within, [n for n in final.names if n not in bad], without)
+
+
+def without_one(problem, final: Fit, pair) -> Fit:
+    """``final`` refitted without one of the two causes of a correlated ``pair`` (from the set's
+    other values): of the two, the fit with the lower BIC. Where it is within ΔBIC 10 of the set,
+    the data do not need the cause left out; either way it is the explanation the separating run
+    is to tell from the set's."""
+    fits = []
+    for name in (pair["cause"], pair["name"]):
+        drop = next(c for c in final.causes if c.name == name)
+        start = {k: v for k, v in final.values.items() if k not in {p.name for p in drop.params}}
+        fits.append(fit_causes(problem, [c for c in final.causes if c is not drop], start=start, max_nfev=40))
+    return min(fits, key=lambda f: f.bic)
 
 
 def correlated_pairs(final: Fit) -> tuple[list, list]:
@@ -158,9 +174,10 @@ def confounded_entries(problem, final: Fit, found: Identifiability, separate) ->
     """``confounded_with`` as the result holds it, one entry per confounded pair: ``cause`` (of the
     final set), ``name`` (its partner), ``rho`` (their parameters' correlation; for an equivalent
     the linearised one of the two fitted together), ``delta_bic`` (an equivalent's BIC − the
-    set's), ``fitted`` (an equivalent's values, display units), ``how`` (``equivalent`` or
-    ``correlated``) and ``separate_by`` (``separate(a, b)``: the run or measurement that would
-    separate them)."""
+    set's; for a correlated pair that of the set refitted ``without`` one of them), ``fitted`` (an
+    equivalent's values, display units), ``how`` (``equivalent`` or ``correlated``) and
+    ``separate_by`` (``separate(a, b)``: the run or measurement that would separate the two
+    explanations)."""
     out = []
     last = final.causes[-1].name if final is not None and final.causes else None
     for f in found.equivalents:
@@ -169,21 +186,11 @@ def confounded_entries(problem, final: Fit, found: Identifiability, separate) ->
                     "fitted": {k: v["value"] for k, v in f.display().items() if k in
                                {p.name for p in f.causes[-1].params}},
                     "chi2_per_dof": f.reduced_chi2, "held_out_error": f.cv_error, "separate_by": separate(final, f)})
-    for p in found.pairs:
-        out.append({**p, "how": "correlated", "delta_bic": None, "separate_by": separate(final, ridge_end(final, p))})
+    for p, alt in zip(found.pairs, found.without):
+        left_out = next(n for n in final.names if n not in alt.names)
+        out.append({**p, "how": "correlated", "without": left_out, "delta_bic": alt.bic - final.bic,
+                    "separate_by": separate(final, alt)})
     return out
-
-
-def ridge_end(final: Fit, pair) -> Fit:
-    """``final`` moved along the direction its two correlated parameters ``pair`` trade along, by
-    one standard deviation of that combination (the least determined one of the pair): an
-    explanation the data tell from ``final`` by about 1σ, for the separating run to tell apart."""
-    se_i, se_j = final.stderr[pair["param"]], final.stderr[pair["partner_param"]]
-    vals = dict(final.values)
-    if math.isfinite(se_i) and math.isfinite(se_j):  # ρ < 0: one up, the other down
-        vals[pair["param"]] += se_i
-        vals[pair["partner_param"]] += math.copysign(se_j, pair["rho"])
-    return dataclasses.replace(final, values=vals)
 
 
 def verdict_words(final: Fit, found: Identifiability, verdict: str) -> str:
@@ -230,7 +237,9 @@ def confounding_lines(result: dict) -> list[str]:
             head = (f"{c['name']} in place of {c['cause']} explains the data about as well (ΔBIC {c['delta_bic']:+.1f}"
                     f"{rho}{'; ' + vals if vals else ''})")
         else:
-            head = f"{c['cause']} and {c['name']} trade off ({c['param']} with {c['partner_param']}{rho})"
+            head = (f"{c['cause']} and {c['name']} trade off ({c['param']} with {c['partner_param']}{rho}); without "
+                    f"{c['without']} the rest explains the data with ΔBIC {c['delta_bic']:+.1f}"
+                    + (" (it is not needed)" if c["delta_bic"] < DELTA_BIC_SIGNIFICANT else ""))
         lines.append(head + (f"; {sep}" if sep else ""))
     for p in (result.get("identifiability") or {}).get("correlated", []):
         if p["cause"] == p["name"]:

@@ -16,8 +16,8 @@ from .problems.static_block import STATIC_NODES, STATIC_SIGMA_FLOOR_M
 
 
 SEPARATING_SLOPES_DEG = (10.0, 20.0, 30.0)    # the traverses the separating run is chosen from: slopes,
-SEPARATING_HEADINGS_DEG = (0.0, 45.0, 90.0)   # headings (0: straight up the slope, 90: across it)
-SEPARATING_DURATION_S = 30.0                  # ... each this long, at the speeds of the data's runs
+SEPARATING_HEADINGS_DEG = (0.0, 45.0, 90.0)   # headings (0: straight up the slope, 90: across it), at the
+# speeds of the data's runs, each as long as its longest run (a run like those the user makes)
 
 
 def separating_measurement(problem, a: Fit, b: Fit, say=None) -> dict:
@@ -29,15 +29,27 @@ def separating_measurement(problem, a: Fit, b: Fit, say=None) -> dict:
     where = ", ".join(f"{k.replace('_deg', '').replace('_N', '').replace('_', ' ')} {v:.3g}"
                       + ("°" if k.endswith("_deg") else " N" if k == "load_N" else "")
                       for k, v in best.items() if k not in ("measure", "difference_sigma"))
-    best["sentence"] = f"{best['measure']} at {where} separates them by {best['difference_sigma']:.1f}σ"
+    best["sentence"] = _said(f"{best['measure']} at {where}", best["difference_sigma"])
     return best
 
 
+WEAK_SIGMA = 2.0  # a separating run or measurement that tells the two apart by less is said to be weak
+
+
+def _said(what, sigma) -> str:
+    """The separating run in words, or that none of those tried separates them well."""
+    if sigma < WEAK_SIGMA:
+        return f"no run tried separates them by more than {sigma:.1f}σ (the best: {what})"
+    return f"{what} separates them by {sigma:.1f}σ"
+
+
 def _traverse_separation(problem, a: Fit, b: Fit, say) -> dict:
-    """The feasible traverse (slope, heading, speed of SEPARATING_* for SEPARATING_DURATION_S, both
-    explanations ending it with the rover upright and moving) whose end pose (x, y and yaw) differs
-    most between the two explanations, in σ of the position and yaw noise; its side slips too."""
+    """The feasible traverse (slope and heading of SEPARATING_*, at the data's slowest or fastest
+    speed, as long as its longest run; both explanations ending it with the rover upright and
+    moving) whose end pose (x, y and yaw) differs most between the two explanations, in σ of the
+    position and yaw noise; its side slips too."""
     speeds = sorted({r.speed for r in problem.data.runs if r.speed is not None}) or [0.03]
+    duration = round(max(float(r.t[-1]) for r in problem.data.runs), 1)
     grid = [(s, h, v) for s in SEPARATING_SLOPES_DEG for h in SEPARATING_HEADINGS_DEG for v in (speeds[0], speeds[-1])]
     grid = list(dict.fromkeys(grid))
     sims = [(apply_causes(problem.soil, list(f.causes), f.values)) for f in (a, b)]
@@ -46,7 +58,7 @@ def _traverse_separation(problem, a: Fit, b: Fit, say) -> dict:
         ends = []
         for soil, run in sims:
             cfg = dataclasses.replace(problem.configs(soil, run)[0], slope_deg=slope, heading_deg=heading, speed=speed,
-                                      wheel_rate=None, wheel_rate_profile=None, duration=SEPARATING_DURATION_S)
+                                      wheel_rate=None, wheel_rate_profile=None, duration=duration)
             res = simulate(cfg, table=problem.table(soil, run.get("mass_scale", 1.0)))
             problem.simulated_runs += 1
             ends.append(None if res.summary["status"] != "ok" else
@@ -59,14 +71,14 @@ def _traverse_separation(problem, a: Fit, b: Fit, say) -> dict:
         (xa, ya, wa, sa), (xb, yb, wb, sb) = ends
         diff = float(np.sqrt(((xa - xb) ** 2 + (ya - yb) ** 2) / problem.sig_pos ** 2 + (wa - wb) ** 2 / problem.sig_yaw ** 2))
         if best is None or diff > best["difference_sigma"]:
-            best = {"measure": f"end pose of a {SEPARATING_DURATION_S:g} s traverse", "slope_deg": slope,
-                    "heading_deg": heading, "speed_m_s": float(speed), "duration_s": SEPARATING_DURATION_S,
+            best = {"measure": f"end pose of a {duration:g} s traverse", "slope_deg": slope,
+                    "heading_deg": heading, "speed_m_s": float(speed), "duration_s": duration,
                     "difference_sigma": diff, "side_slip_difference_m": float(abs(sa - sb))}
     if best is None:
         return {"measure": "none of the traverses tried is feasible for both explanations", "difference_sigma": 0.0,
                 "sentence": "no feasible traverse of those tried separates them"}
-    best["sentence"] = (f"a {best['heading_deg']:g}° heading on {best['slope_deg']:g}° at {best['speed_m_s']:g} m/s for "
-                        f"{best['duration_s']:g} s separates them by {best['difference_sigma']:.1f}σ")
+    best["sentence"] = _said(f"a {best['heading_deg']:g}° heading on {best['slope_deg']:g}° at {best['speed_m_s']:g} m/s "
+                             f"for {best['duration_s']:g} s", best["difference_sigma"])
     return best
 
 

@@ -90,3 +90,85 @@ def test_known_quantities_are_checked_before_any_fit(tmp_path):
     toml.write_text(toml.read_text().replace("phi = [38.0, 0.3]", "phi = [38.0, -1]"))
     with pytest.raises(MoonrakerError, match=r"\[known\] phi"):
         load_dataset(path)
+
+
+def test_two_separable_causes_are_not_flagged_and_a_spurious_third_is(tmp_path):
+    """Proves no false alarm, and the issue's case: a cohesion of 800 Pa and a sinkage gauge
+    reading 4 mm deep, hidden together. The greedy search takes a sinkage exponent first, then both
+    true causes; the exponent and the offset then trade off (|ρ| ≥ 0.9, measured) and are reported,
+    the cohesion alone named, and the set without the exponent is found not worse. With the backward
+    check the exponent goes, both true causes are named and nothing is reported confounded."""
+    path = synth_one_wheel(tmp_path / "c", effect="cohesion", magnitude=800.0, seed=3)
+    rows = list(csv.DictReader(open(path)))
+    for r in rows:  # the gauge's zero error (the cause sinkage_offset): every reading 4 mm deeper
+        r["sinkage_m"] = repr(float(r["sinkage_m"]) + 0.004)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    greedy = diagnose(path, write_set=False, prune=False)
+    (c,) = greedy["confounded_with"]
+    assert c["how"] == "correlated" and "sinkage_offset" in {c["cause"], c["name"]} and abs(c["rho"]) >= 0.9
+    assert c["without"] != "sinkage_offset" and c["delta_bic"] < 10.0  # the spurious one is not needed
+    assert greedy["named"] == ["cohesion"] and "cannot separate" in greedy["verdict"]
+    res = diagnose(path, write_set=False, prune=True)
+    assert set(res["causes"]) == {"cohesion", "sinkage_offset"}, res["verdict"]
+    assert set(res["named"]) == {"cohesion", "sinkage_offset"} and res["confounded_with"] == []
+    assert "cannot separate" not in res["verdict"]
+
+
+# --- traverses: a slope offset on runs straight up one slope ------------------------------------
+# straight up the slope (heading 90°) a steeper slope and slower wheels both shorten the progress,
+# and nothing else: on one slope the two cannot be told apart. Two 10 s runs at two speeds; the
+# candidates cut to the three setup causes (no soil variant, so no force table is built per trial).
+UPHILL_RUNS = ((15.0, 90.0, 0.03), (15.0, 90.0, 0.06))
+SETUP_ONLY = [c for c in ("cohesion", "friction_angle", "pressure_sinkage_modulus", "sinkage_exponent", "slip_sinkage",
+                          "slip_angle_sinkage", "shear_modulus", "rim_friction", "rear_ratio", "max_stress_angle",
+                          "side_force_scale", "grouser_effectiveness", "speed_dependence", "sliding_sinkage",
+                          "skid_sinkage", "rover_weight")]
+
+
+def _uphill(tmp_path, runs=UPHILL_RUNS):
+    from moonraker_mj.synth import synth_traverse
+
+    return synth_traverse(tmp_path / "trav", effect="slope_offset", magnitude=2.0, seed=3, duration=10.0, runs=runs)
+
+
+@pytest.fixture(scope="module")
+def uphill(tmp_path_factory):
+    return diagnose(_uphill(tmp_path_factory.mktemp("uphill")), write_set=False, exclude=SETUP_ONLY)
+
+
+@pytest.mark.slow  # a traverse diagnosis with its separating-run search (about 30 s)
+def test_a_slope_offset_and_a_wheel_speed_bias_are_confounded_on_one_uphill_slope(uphill):
+    """Proves the traverse case: the pair is shown confounded (their ΔBIC and correlation measured,
+    not assumed), neither is named, and the separating run is proposed in words with its size."""
+    res = uphill
+    (c,) = res["confounded_with"]
+    assert {c["cause"], c["name"]} == {"slope_offset", "wheel_speed_bias"}
+    assert abs(c["delta_bic"]) < 6.0 and c["rho"] is not None and abs(c["rho"]) >= 0.9
+    assert res["named"] == [] and res["verdict"].startswith("one of {")
+    sep = c["separate_by"]
+    assert sep["difference_sigma"] > 5.0 and (sep["slope_deg"] != 15.0 or sep["heading_deg"] != 90.0)
+    assert "separates them by" in sep["sentence"] and "°" in sep["sentence"]
+
+
+@pytest.mark.slow  # a traverse diagnosis (about 20 s)
+def test_a_known_wheel_rate_names_the_slope_offset(tmp_path):
+    """Proves the priors on a traverse: with the wheel rates known to 0.5 % (an encoder check) the
+    same data name the slope offset, recovered, and say the knowledge decided."""
+    res = diagnose(_uphill(tmp_path), write_set=False, exclude=SETUP_ONLY, known="wheel_rate_scale=1+-0.005")
+    assert res["cause"] == "slope_offset" and res["named"] == ["slope_offset"], res["verdict"]
+    assert abs(res["fitted"]["slope_offset"]["value"] - 2.0) < 0.2
+    assert [d["cause"] for d in res["knowledge"]["decided"]] == ["wheel_speed_bias"]
+
+
+@pytest.mark.slow  # a traverse diagnosis of three runs (about 30 s)
+def test_the_separating_run_added_to_the_data_names_the_right_cause(tmp_path, uphill):
+    """Proves the proposal works: the run the confounded diagnosis proposes, simulated with the
+    truth and added to the data, makes the diagnosis name the slope offset alone."""
+    sep = uphill["confounded_with"][0]["separate_by"]
+    runs = UPHILL_RUNS + ((sep["slope_deg"], sep["heading_deg"], sep["speed_m_s"]),)
+    res = diagnose(_uphill(tmp_path, runs), write_set=False, exclude=SETUP_ONLY)
+    assert res["cause"] == "slope_offset" and res["named"] == ["slope_offset"], res["verdict"]
+    assert res["confounded_with"] == []
