@@ -200,12 +200,12 @@ def _select(problem, causes, singles, base, max_causes, beam, seed, swap, prune,
     significant = significant_over(base, best)
     sel = Selection(best if significant else None, [best] if significant else [], significant)
     if significant and not within_noise(best.chi2, best.n - best.k):
-        sel.final, sel.selected = forward_search(problem, causes, singles, base, max_causes, beam, say)
+        sel.final, sel.selected = forward_search(problem, causes, singles, base, max_causes, beam, say, tick=say)
     if seed is not None:
         sel.final, sel.selected, sel.started = refit_start(problem, seed, singles, base, sel.final, sel.selected, say)
         sel.significant = sel.significant or sel.started["taken"]
     if swap and sel.final is not None and not within_noise(sel.final.chi2, sel.final.n - sel.final.k):
-        sel.final, sel.swaps = swap_refine(problem, causes, sel.final, say)
+        sel.final, sel.swaps = swap_refine(problem, causes, sel.final, say, tick=say)
     _root_and_path(sel, singles)
     if prune and sel.final is not None:
         sel.final, sel.pruned = prune_set(problem, sel.final, say)

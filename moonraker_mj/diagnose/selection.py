@@ -5,6 +5,7 @@ swaps, the backward check)."""
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -130,21 +131,28 @@ def fit_singles(problem, causes, base: Fit, beam, say) -> list[Fit]:
     simulation per evaluation) a short screening fit ranks them and the leading ones are refitted
     to convergence."""
     screen = problem.kind == "traverse"
-    singles = []
+    singles, t0 = [], time.perf_counter()
     for i, c in enumerate(causes, start=1):
         f = fit_causes(problem, [c], max_nfev=8, ftol=SCREEN_FTOL) if screen else fit_causes(problem, [c])
         singles.append(f)
-        say(f"  [{i}/{len(causes)}] {c.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
+        say(f"  [{i}/{len(causes)}] {c.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}, "
+            f"{time.perf_counter() - t0:.0f} s")
     singles.sort(key=lambda f: f.bic)
     if screen:  # the leading screened fits (every single a path may start from, and any near the best)
         # refitted to convergence
         near = sum(f.bic - singles[0].bic < SCREEN_REFIT_BIC for f in singles)
         n_lead = max(3, beam, near if base.bic - singles[0].bic >= DELTA_BIC_SIGNIFICANT else 0)
-        lead = [fit_causes(problem, list(f.causes), start=f.values, max_nfev=40) for f in singles[:n_lead]]
+        lead = []
+        for i, f in enumerate(singles[:n_lead], start=1):
+            lead.append(fit_causes(problem, list(f.causes), start=f.values, max_nfev=40))
+            say(f"  converged [{i}/{n_lead}] {f.names[0]}: ΔBIC {base.bic - lead[-1].bic:+.1f}, "
+                f"{time.perf_counter() - t0:.0f} s")
         singles = sorted(lead + singles[n_lead:], key=lambda f: f.bic)
     # cross-validate the leading candidates, every single a path of the search may start from included
-    for f in singles[: max(beam, 2 if screen else 4)]:
+    n_cv = min(len(singles), max(beam, 2 if screen else 4))
+    for i, f in enumerate(singles[:n_cv], start=1):
         cross_validate_fit(problem, f)
+        say(f"  held out [{i}/{n_cv}] {f.names[0]}: error {f.cv_error:.4f}, {time.perf_counter() - t0:.0f} s")
     for f in singles:
         soil, run = apply_causes(problem.soil, list(f.causes), f.values)
         f.error_after = problem.errors(problem.predict(soil, run))
@@ -155,7 +163,7 @@ def _set_of(f: Fit) -> frozenset:
     return frozenset(f.names)
 
 
-def forward_search(problem, causes, singles, base, max_causes, beam, say):
+def forward_search(problem, causes, singles, base, max_causes, beam, say, tick=None):
     """Forward selection with a beam: the ``beam`` best cause sets of each size are extended by
     every other cause, each extension fitted from its parent's values. An extension is accepted
     when its ΔBIC over its parent is significant and it lowers the parent's held-out error; each
@@ -164,14 +172,15 @@ def forward_search(problem, causes, singles, base, max_causes, beam, say):
     from both starts and kept with the lower χ², tested against each parent as its own. With
     ``beam`` = 1 this is plain greedy forward selection, which follows one path and can end in a
     worse optimum than a path that took another cause first.
-    The singles in ``singles[:beam]`` must be cross-validated. Returns (final fit, selection path:
+    The singles in ``singles[:beam]`` must be cross-validated; ``say`` is told each set accepted,
+    ``tick`` each extension fitted (candidate k of n, elapsed). Returns (final fit, selection path:
     the final set's ancestors from its root single), or (None, []) when no single is significant."""
     frontier = [f for f in singles[:beam] if base.bic - f.bic >= DELTA_BIC_SIGNIFICANT]
     parent = {_set_of(f): None for f in frontier}  # set → the fit it was extended from
     accepted = list(frontier)
     size = 1
     while size < max_causes and frontier:
-        fits, own = _extensions(problem, causes, frontier)
+        fits, own = _extensions(problem, causes, frontier, tick or (lambda m: None))
         children = _children(problem, frontier, fits, own, parent)
         frontier = sorted(children.values(), key=lambda f: f.bic)[:beam]
         for f in frontier:
@@ -187,17 +196,23 @@ def forward_search(problem, causes, singles, base, max_causes, beam, say):
     return final, path[::-1]
 
 
-def _extensions(problem, causes, frontier):
+def _extensions(problem, causes, frontier, tick):
     """Every extension of every parent in ``frontier`` by one cause, fitted from the parent's
     values; each set kept once with its lowest-χ² fit (a set reached from two parents is fitted
-    from two starts). Returns ({set: fit}, per parent the sets of its extensions)."""
+    from two starts); each fit told to ``tick`` as it ends (candidate k of n, elapsed). Returns
+    ({set: fit}, per parent the sets of its extensions)."""
     fits, own = {}, []
+    todo = [(cur, c) for cur in frontier for c in causes if c not in cur.causes]
+    t0, k = time.perf_counter(), 0
     for cur in frontier:
         keys = []
         for c in causes:
             if c in cur.causes:
                 continue
             f = fit_causes(problem, list(cur.causes) + [c], start=cur.values)
+            k += 1
+            tick(f"  extend [{k}/{len(todo)}] {' + '.join(f.names)}: ΔBIC {cur.bic - f.bic:+.1f} over "
+                f"{' + '.join(cur.names)}, {time.perf_counter() - t0:.0f} s")
             keys.append(_set_of(f))
             if _set_of(f) not in fits or f.chi2 < fits[_set_of(f)].chi2 * (1.0 - 1e-6):
                 fits[_set_of(f)] = f
@@ -227,7 +242,7 @@ def _children(problem, frontier, fits, own, parent) -> dict:
     return children
 
 
-def swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
+def swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS, tick=None):
     """Swap refinement of the forward search's final set: each of its causes replaced in turn by
     each cause outside it, fitted from the set's values without the replaced cause's. Of the
     three best swaps by BIC, the first that lowers BIC by DELTA_BIC_SIGNIFICANT and does not raise
@@ -236,10 +251,12 @@ def swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
     stays; a swap can take it out. A cause that brings residuals of its own (``rig_load``: the
     readings) is neither swapped in nor out, so that every set compared is scored on the same
     residuals. Returns (final fit, the swaps made: ``out``, ``in``, ``delta_bic``,
-    ``held_out_error``)."""
+    ``held_out_error``); ``tick``: told each candidate swap as it is fitted."""
     cur, made = final, []
     for _ in range(rounds):
         tried = []
+        n_try = sum(c_out.name not in OWN_RESIDUALS for c_out in cur.causes) * \
+            sum(c not in cur.causes and c.name not in OWN_RESIDUALS for c in causes)
         for i, c_out in enumerate(cur.causes):
             if c_out.name in OWN_RESIDUALS:
                 continue
@@ -250,6 +267,9 @@ def swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
                 new = list(cur.causes)
                 new[i] = c_in
                 tried.append((fit_causes(problem, new, start=start), c_out, c_in))
+                if tick:
+                    tick(f"  swap [{len(tried)}/{n_try}] {c_out.name} → {c_in.name}: "
+                         f"ΔBIC {cur.bic - tried[-1][0].bic:+.1f}")
         tried.sort(key=lambda t: t[0].bic)
         if cur.cv_error is None:
             cross_validate_fit(problem, cur)
