@@ -13,13 +13,16 @@
    fitted for each model (:meth:`TraverseProblem.noise_fit`). Decision rules:
 
    * no candidate improves BIC by 10 or more (strong evidence, Kass & Raftery): ``none``;
-   * the best explains the data to within noise (χ² within 3σ of its distribution): that cause; candidates within
-     ΔBIC < 6 of it are reported as ``confounded_with``, with the measurement that would
-     separate them (where their fitted predictions differ most, in σ);
+   * the best explains the data to within noise (χ² within 3σ of its distribution): that cause;
    * otherwise causes are added while each improves BIC by 10 and the held-out error (or, moving no
      force, keeps the force error and lowers the held-out χ²: :func:`selection.helps_held_out`) (greedily, or
      keeping the ``beam`` best cause sets of each size: :func:`selection.forward_search`); if even that leaves
      χ² beyond noise, the verdict is ``unexplained`` (outside the catalogue).
+   After every fit, what the data cannot tell apart (:mod:`.confounding`): causes whose parameters
+   trade off (|ρ| ≥ 0.9), a parameter with a flat profile, or a candidate that replaces the last
+   cause within ΔBIC 6 are reported as ``confounded_with`` with the run that would separate them
+   (:mod:`.separation`), and only the identifiable causes are ``named``. What the user knows
+   (``known``) enters every fit as a prior (:mod:`.priors`).
 3. **Extension.** The selected causes with their fitted values become a new parameter set
    (kind ``fitted``, with provenance) in the user folder, usable by name.
 4. **Gain.** Error before and after, on the fitting data and held out (cross-validation): RMSE of
@@ -30,6 +33,7 @@ One module a job: :mod:`.catalogue` (the causes, what each changes, its domain),
 splits, the static tests as data), :mod:`.noise` (white noise plus AR(1) drift), :mod:`.residuals`
 (where they sit, by bin), :mod:`.fitting` (least squares, standard errors), :mod:`.selection` (BIC,
 cross-validation, the searches), :mod:`.start` (a previous diagnosis as the start),
+:mod:`.confounding` (what the data cannot tell apart), :mod:`.priors` (what the user knows),
 :mod:`.separation` (what would separate confounded causes), :mod:`.floor` and :mod:`.reference`
 (what a held-out error can be expected to reach), :mod:`.record` and :mod:`.extension` (the fitted
 sets, the gain), :mod:`.report`, :mod:`.plots` and :mod:`.summary` (what is written and printed),
@@ -38,6 +42,7 @@ and :mod:`.procedure` (:func:`diagnose`, the steps above in order).
 
 from .catalogue import CATALOGUE, DEG, PARAMS, RIG_LOAD_RANGE, Cause, Param, apply_causes, base_value, param_range, \
     rig_of, sinkage_offset_of
+from .confounding import DELTA_BIC_EQUIVALENT, RHO_CONFOUNDED, identifiability
 from .extension import RIG_LAWS, RIG_UNITS, write_extension
 from .fitting import FD_STEP_ONE_WHEEL, ROUGH_STEP_RATIO, ROUGH_TOLERANCE, Fit, fit_causes, rough_warning, \
     smoothness_check
@@ -47,6 +52,7 @@ from .problems.one_wheel import DATA_V_EPS_SHARE
 from .problems.sinkage_split import BEARING_OK
 from .problems.static_block import STATIC_LOAD_SHARES, STATIC_NODES, STATIC_SIGMA_FLOOR_M
 from .problems.traverse import CHANNELS, PREDICTIONS_KEPT
+from .priors import parse_known
 from .procedure import diagnose
 from .record import fit_domain
 from .reference import INTERPOLATION_METHODS, interpolation_reference
@@ -59,7 +65,8 @@ from .start import start_set
 from .summary import summary_lines
 
 __all__ = [
-    "BEARING_OK", "CATALOGUE", "CHANNELS", "DATA_V_EPS_SHARE", "DEG", "DELTA_BIC_CONFOUNDED", "DELTA_BIC_SIGNIFICANT",
+    "BEARING_OK", "CATALOGUE", "CHANNELS", "DATA_V_EPS_SHARE", "DEG", "DELTA_BIC_CONFOUNDED", "DELTA_BIC_EQUIVALENT",
+    "DELTA_BIC_SIGNIFICANT", "RHO_CONFOUNDED", "identifiability", "parse_known",
     "FAR_OFF", "FD_STEP_ONE_WHEEL", "INTERPOLATION_METHODS", "MAX_BEAM", "MAX_CAUSES", "MAX_CAUSES_CLI", "PARAMS",
     "PREDICTIONS_KEPT", "PRUNE_ROUNDS", "RIG_LAWS", "RIG_LOAD_RANGE", "RIG_UNITS", "ROUGH_STEP_RATIO",
     "ROUGH_TOLERANCE", "SCREEN_FTOL", "SCREEN_REFIT_BIC", "STATIC_LOAD_SHARES", "STATIC_NODES",
