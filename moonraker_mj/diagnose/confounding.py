@@ -225,6 +225,17 @@ def identifiability_record(found: Identifiability, cause) -> dict:
                                 "delta_bic_equivalent": DELTA_BIC_EQUIVALENT, "flat_share": FLAT_SHARE}}
 
 
+def ambiguity(confounded) -> str | None:
+    """The sentence a fitted set's record carries where the data cannot tell its causes from
+    others (``confounded``: the result's ``confounded_with``), None where they can."""
+    if not confounded:
+        return None
+    pairs = "; ".join(f"{c['cause']} with {c['name']}" + ("" if c.get("rho") is None else f" (ρ {c['rho']:+.2f})")
+                      for c in confounded)
+    return (f"confounded: {pairs}. These data cannot separate them: the fitted values are one explanation of "
+            "several (the diagnosis names the run that would separate them)")
+
+
 def confounding_lines(result: dict) -> list[str]:
     """The words on what the data cannot tell apart, a line per confounded pair (each with the
     run that would separate them), as the printed summary and ``report.md`` say them."""

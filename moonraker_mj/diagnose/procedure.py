@@ -16,7 +16,7 @@ from ..errors import MoonrakerError
 from ..measured import OneWheelDataset, load_dataset, load_static_tests
 from ..parameters import user_dir
 from .catalogue import CATALOGUE, apply_causes
-from .confounding import confounded_entries, identifiability, identifiability_record, verdict_words
+from .confounding import ambiguity, confounded_entries, identifiability, identifiability_record, verdict_words
 from .extension import gain, write_extension
 from .fitting import Fit, fit_causes, smoothness_check
 from .floor import model_family_floor
@@ -87,8 +87,8 @@ def diagnose(data, *, options=None, max_causes=MAX_CAUSES, write_set=True, set_d
     confounded = confounded_entries(problem, sel.final, found, lambda a, b: separating_measurement(problem, a, b, say))
     verdict = knowledge_verdict(verdict_words(sel.final, found, verdict), kn)
     # extend, where that helps held out; the result with the gain
-    extended = _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir) \
-        if write_set else None
+    extended = _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir,
+                          ambiguity(confounded)) if write_set else None
     result = _result(problem, data, base, base_err, singles, sel, cause, verdict, stderr_check, confounded, extended,
                      bins_before, bins_after, beam, max_causes, swap, prune, exclude)
     result.update(data_notes(data))  # the reader's warnings, rows left out or merged
@@ -258,7 +258,7 @@ def _verdict(base, final, root) -> tuple[str, str]:
     return root.causes[0].name, f"{' + '.join(final.names)} explains the data to within noise (χ²/dof = {final.reduced_chi2:.2f})"
 
 
-def _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir):
+def _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir, ambiguous=None):
     """The final set written as fitted sets where it helps on held-out data (a lower held-out
     force error, or, for a cause that moves no force such as the sinkage gauge's offset, the same
     one with a lower held-out χ²); None where it does not. The sets carry the verdict and the
@@ -269,7 +269,7 @@ def _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict,
         helps_held_out(final, base_cv_err["error"], held_out_chi2(problem, base_pred))
     if not improves:  # an extension that does not help on held-out data is not written
         return None
-    record = fit_record(cause, verdict, final, base_cv_err["error"], data, run_f)
+    record = fit_record(cause, verdict, final, base_cv_err["error"], data, run_f, ambiguous)
     return write_extension(problem, final, data, set_dir, record=record)
 
 

@@ -13,15 +13,17 @@ from ..measured import OneWheelDataset
 from ..parameters import domain_to_file
 
 
-def fit_record(cause, verdict, final, held_out_error_before, data, run) -> dict:
+def fit_record(cause, verdict, final, held_out_error_before, data, run, ambiguous=None) -> dict:
     """The record of the ``final`` fit: ``explained``, or ``unexplained`` where the ``cause`` is
     (the sets are then the catalogue's best approximation, not an explanation), the ``verdict``
-    sentence, χ²/dof, the held-out error after and before, and the data's range (:func:`fit_domain`;
-    ``run`` the fit's run overrides)."""
+    sentence, χ²/dof, the held-out error after and before, the data's range (:func:`fit_domain`;
+    ``run`` the fit's run overrides) and its ``warnings``: the reader's, and where the data cannot
+    tell the set's causes from others, that ``ambiguous`` sentence (the set is one explanation of
+    several)."""
     return {"verdict": "unexplained" if cause == "unexplained" else "explained", "summary": verdict,
             "chi2_per_dof": final.reduced_chi2, "held_out_error": final.cv_error,
             "held_out_error_before": held_out_error_before,
-            "domain": fit_domain(data, run), "warnings": list(data.warnings)}
+            "domain": fit_domain(data, run), "warnings": list(data.warnings) + ([ambiguous] if ambiguous else [])}
 
 
 def data_notes(data) -> dict:

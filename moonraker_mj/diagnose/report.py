@@ -53,7 +53,11 @@ def report_markdown(problem, result) -> list[str]:
 
 
 def _summary_markdown(result) -> list[str]:
-    return [f"# Diagnosis of {result['dataset']}", "", f"**Verdict:** {result['verdict']} (cause: `{result['cause']}`)",
+    named = result.get("named")
+    lead = (f"leading candidate: `{result['cause']}`, not named: the data cannot single it out"
+            if named is not None and result["cause"] not in named and result["cause"] not in ("none", "unexplained")
+            else f"cause: `{result['cause']}`")
+    return [f"# Diagnosis of {result['dataset']}", "", f"**Verdict:** {result['verdict']} ({lead})",
             "", f"Noise: {result['noise']}. Baseline error {result['baseline_error']['error']:.4f}, "
             f"χ² per point {result['baseline_chi2_per_point']:.2f}."
             + (f" Noise model: {result['noise_model']}." if "noise_model" in result else "")

@@ -48,6 +48,19 @@ def test_cohesion_and_friction_angle_are_confounded_over_a_narrow_load_range(nar
     assert "cannot separate: " in text and "friction_angle" in text and "cohesion" in text
 
 
+def test_the_set_fitted_to_confounded_data_carries_the_ambiguity(tmp_path):
+    """Proves the written set says it is one explanation of several: its fit record's warnings name
+    the confounded pair, and its summary is the verdict's "one of {…}"."""
+    from moonraker_mj.parameters import load_soil
+
+    path = _one_load(synth_one_wheel(tmp_path / "c", effect="cohesion", magnitude=800.0, seed=3,
+                                     slip_angles_deg=(0, 8)))
+    res = diagnose(path, set_dir=tmp_path / "sets")
+    fit = load_soil(res["extended_set"]["soil_path"]).meta.fit
+    assert any(w.startswith("confounded: cohesion with friction_angle") for w in fit["warnings"]), fit
+    assert fit["summary"].startswith("one of {cohesion, friction_angle}")
+
+
 def test_over_the_wide_load_range_cohesion_is_named_alone(tmp_path):
     """Proves the other side: the same cohesion over the default plan (three loads, 0–30°) is
     identifiable, named, and nothing is reported confounded (no false alarm)."""
