@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from .catalogue import base_value, param_range
+from .catalogue import apply_causes, base_value, param_range
 from .fitting import Fit, fit_causes, residual_jacobian
 from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, OWN_RESIDUALS, SCREEN_FTOL, cross_validate_fit
 
@@ -30,8 +30,8 @@ class Identifiability:
     """What :func:`identifiability` found: ``pairs`` of the final set's causes that trade off,
     ``flat`` parameters, the ``equivalents`` of the last cause (each a fit of the set with it
     replaced), ``within`` parameter pairs of one cause that trade off, the causes that are
-    ``identifiable``, and per pair the set refitted ``without`` the one of it whose absence costs
-    least (:func:`without_one`)."""
+    ``identifiable``, per pair the set refitted ``without`` the one of it whose absence costs
+    least (:func:`without_one`), and where cheap the parameters' ``profiles``."""
 
     pairs: list
     flat: list
@@ -39,6 +39,7 @@ class Identifiability:
     within: list
     identifiable: list
     without: list = dataclasses.field(default_factory=list)  # per pair: the set refitted without one of it
+    profiles: dict = dataclasses.field(default_factory=dict)  # where cheap, each parameter's profile (profiles())
 
 
 def identifiability(problem, final: Fit | None, singles, causes, say=lambda m: None) -> Identifiability:
@@ -48,13 +49,14 @@ def identifiability(problem, final: Fit | None, singles, causes, say=lambda m: N
     if final is None or not final.causes:
         return Identifiability([], [], [], [], [])
     pairs, within = correlated_pairs(final)
-    flat = flat_parameters(problem, final)
+    prof = profiles(problem, final)
+    flat = flat_parameters(problem, final, prof)
     equivalents = equivalent_explanations(problem, final, singles, causes, say)
     bad = {p["cause"] for p in pairs} | {p["name"] for p in pairs} | {f["cause"] for f in flat}
     if equivalents:
         bad.add(final.causes[-1].name)
     without = [without_one(problem, final, p) for p in pairs]
-    return Identifiability(pairs, flat, equivalents, within, [n for n in final.names if n not in bad], without)
+    return Identifiability(pairs, flat, equivalents, within, [n for n in final.names if n not in bad], without, prof)
 
 
 def without_one(problem, final: Fit, pair) -> Fit:
@@ -86,24 +88,83 @@ def correlated_pairs(final: Fit) -> tuple[list, list]:
     return pairs, within
 
 
-def flat_parameters(problem, final: Fit) -> list:
-    """The parameters of ``final`` whose profile is flat within the noise: undetermined (an
-    infinite standard error), or whose ±1σ (linearised) spans at least FLAT_SHARE of its range
-    (in the fit's coordinates: the log for a log parameter). Each ``{cause, param, share}``."""
-    wheel = getattr(problem.data, "wheel", None)
-    loads = getattr(problem.data, "load", None)
-    load = float(np.median(loads)) if loads is not None else None
+def flat_parameters(problem, final: Fit, profiles=None) -> list:
+    """The parameters of ``final`` whose profile is flat within the noise: where ``profiles`` has
+    one (:func:`profiles`), the share of the range over which it stays within Δχ² ≤ 1 of the
+    optimum; else, linearised, twice the standard error (infinite where the parameter moves no
+    residual) over the range, in the fit's coordinates (the log for a log parameter). Flat where
+    that share is at least FLAT_SHARE. Each ``{cause, param, share, by}``."""
     out = []
     for c in final.causes:
         for p in c.params:
-            lo, hi = param_range(p, problem.soil, wheel, load)
-            se, x = final.stderr[p.name], final.values[p.name]
-            span = math.log(hi / max(lo, 1e-12)) if p.log else hi - lo
-            width = se / max(abs(x), 1e-12) if p.log else se  # d(log x) = dx / x
-            share = 2.0 * width / span if math.isfinite(width) and span > 0 else math.inf
+            prof = (profiles or {}).get(p.name)
+            if prof is not None:
+                share, by = prof["flat_share"], "profile"
+            else:
+                lo, hi = _range(problem, p)
+                se, x = final.stderr[p.name], final.values[p.name]
+                span = math.log(hi / max(lo, 1e-12)) if p.log else hi - lo
+                width = se / max(abs(x), 1e-12) if p.log else se  # d(log x) = dx / x
+                share, by = (2.0 * width / span if math.isfinite(width) and span > 0 else math.inf), "linearised"
             if share >= FLAT_SHARE:
-                out.append({"cause": c.name, "param": p.name, "share": share})
+                out.append({"cause": c.name, "param": p.name, "share": share, "by": by})
     return out
+
+
+def _range(problem, p):
+    """The parameter's range for these data (:func:`param_range`)."""
+    loads = getattr(problem.data, "load", None)
+    return param_range(p, problem.soil, getattr(problem.data, "wheel", None),
+                       float(np.median(loads)) if loads is not None else None)
+
+
+PROFILE_POINTS = (0.1, 0.3, 0.5, 0.7, 0.9)  # where in its range (a share, the log for a log parameter) a profile is taken
+
+
+def profiles(problem, final: Fit) -> dict:
+    """The profile likelihood of each parameter of ``final`` where it is cheap (one-wheel data; a
+    cause of one parameter): the parameter held at PROFILE_POINTS of its range, the other causes
+    refitted (a short fit from the set's values), Δχ² against the optimum at each. ``flat_share``:
+    the share of the range between the outermost points within Δχ² ≤ 1 (the fitted value
+    included). {param: {"values", "delta_chi2", "flat_share"}} (values in display units)."""
+    if problem.kind != "one_wheel":
+        return {}
+    out = {}
+    for c in final.causes:
+        if len(c.params) != 1 or c.name in OWN_RESIDUALS:
+            continue
+        p = c.params[0]
+        lo, hi = _range(problem, p)
+        others = [x for x in final.causes if x is not c]
+        start = {k: v for k, v in final.values.items() if k != p.name}
+        zs, values, d = [], [], []
+        for z in PROFILE_POINTS:
+            v = math.exp(math.log(max(lo, 1e-12)) + z * math.log(hi / max(lo, 1e-12))) if p.log else lo + z * (hi - lo)
+            held = HeldProblem(problem, c, v)
+            f = fit_causes(held, others, start=start, max_nfev=15)
+            zs.append(z)
+            values.append(v * p.display)
+            d.append(f.chi2 - final.chi2)
+        z_fit = (math.log(final.values[p.name] / max(lo, 1e-12)) / math.log(hi / max(lo, 1e-12)) if p.log else
+                 (final.values[p.name] - lo) / (hi - lo))
+        within = [z for z, dz in zip(zs, d) if dz <= 1.0] + [z_fit]
+        out[p.name] = {"values": values, "delta_chi2": d, "flat_share": float(max(within) - min(within))}
+    return out
+
+
+class HeldProblem:
+    """A problem with one cause's parameter held at a value (its soil or run overrides carry
+    it), so that the other causes are fitted around it: a point of a profile likelihood."""
+
+    def __init__(self, problem, cause, value):
+        self.problem = problem
+        self.soil, self.held_run = apply_causes(problem.soil, [cause], {cause.params[0].name: value})
+
+    def predict(self, soil, run=None):
+        return self.problem.predict(soil, {**self.held_run, **(run or {})})
+
+    def __getattr__(self, name):  # everything else is the problem's own
+        return getattr(self.problem, name)
 
 
 def equivalent_explanations(problem, final: Fit, singles, causes, say=lambda m: None) -> list:
@@ -216,12 +277,12 @@ def verdict_words(final: Fit, found: Identifiability, verdict: str) -> str:
 def identifiability_record(found: Identifiability, cause) -> dict:
     """The result's ``named`` (the identifiable causes of a verdict that names causes: none for
     ``none`` and ``unexplained``) and ``identifiability``: the causes that are identifiable, the
-    parameter pairs that trade off (of two causes and within one), the flat parameters and the
-    thresholds used."""
+    parameter pairs that trade off (of two causes and within one), the flat parameters, the
+    profiles taken and the thresholds used."""
     named = [] if cause in ("none", "unexplained") else list(found.identifiable)
     return {"named": named,
             "identifiability": {"identifiable": list(found.identifiable), "correlated": found.pairs + found.within,
-                                "flat": found.flat, "rho_confounded": RHO_CONFOUNDED,
+                                "flat": found.flat, "profiles": found.profiles, "rho_confounded": RHO_CONFOUNDED,
                                 "delta_bic_equivalent": DELTA_BIC_EQUIVALENT, "flat_share": FLAT_SHARE}}
 
 
@@ -257,6 +318,7 @@ def confounding_lines(result: dict) -> list[str]:
             lines.append(f"{p['param']} and {p['partner_param']} of {p['cause']} trade off (ρ = {p['rho']:+.2f}): the "
                          "data set their combination")
     for f in (result.get("identifiability") or {}).get("flat", []):
-        lines.append(f"{f['param']} of {f['cause']}: its ±1σ spans {100 * min(f['share'], 9.99):.0f} % of its range "
+        how = "its profile stays within Δχ² ≤ 1 over" if f["by"] == "profile" else "its ±1σ spans"
+        lines.append(f"{f['param']} of {f['cause']}: {how} {100 * min(f['share'], 9.99):.0f} % of its range "
                      "(a flat profile: the data do not set it)")
     return lines
