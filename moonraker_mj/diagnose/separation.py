@@ -16,7 +16,7 @@ from .problems.static_block import STATIC_NODES, STATIC_SIGMA_FLOOR_M
 
 
 SEPARATING_SLOPES_DEG = (10.0, 20.0, 30.0)    # the traverses the separating run is chosen from: slopes,
-SEPARATING_HEADINGS_DEG = (0.0, 45.0, 90.0)   # headings (0: straight up the slope, 90: across it), at the
+SEPARATING_HEADINGS_DEG = (0.0, 45.0, 90.0)   # headings (0: across the slope, 90: straight up it), at the
 # speeds of the data's runs, each as long as its longest run (a run like those the user makes)
 
 

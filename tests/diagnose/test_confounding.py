@@ -130,6 +130,24 @@ def test_two_separable_causes_are_not_flagged_and_a_spurious_third_is(tmp_path):
     assert "cannot separate" not in res["verdict"]
 
 
+def test_physical_known_quantities_become_the_causes_scales(tmp_path):
+    """Proves the physical names: a weighed mass is the rover set's mass × mass_scale, a measured
+    radius the dataset's [wheel] radius × radius_scale, both with their SDs scaled alike (no
+    simulation: the problems only read their sets)."""
+    from moonraker_mj.diagnose import OneWheelProblem, TraverseProblem
+    from moonraker_mj.diagnose.priors import priors_of
+    from moonraker_mj.measured import load_dataset
+    from moonraker_mj.synth import synth_traverse
+
+    trav = TraverseProblem(load_dataset(synth_traverse(tmp_path / "t", duration=1.0, runs=((10.0, 0.0, 0.03),))))
+    m = trav.rover.values.total_mass
+    mu, sd = priors_of({"mass_kg": (1.1 * m, 0.01 * m), "slope_offset": (0.0, 0.2)}, trav)["mass_scale"]
+    assert mu == pytest.approx(1.1) and sd == pytest.approx(0.01)
+    one = OneWheelProblem(load_dataset(synth_one_wheel(tmp_path / "w", slip_angles_deg=(0,))))
+    r = one.data.wheel.values.r
+    assert priors_of({"radius_m": (0.9 * r, 0.001)}, one)["radius_scale"] == pytest.approx((0.9, 0.001 / r))
+
+
 # --- traverses: a slope offset on runs straight up one slope ------------------------------------
 # straight up the slope (heading 90°) a steeper slope and slower wheels both shorten the progress,
 # and nothing else: on one slope the two cannot be told apart. Two 10 s runs at two speeds; the
