@@ -157,6 +157,7 @@ SETUP_ONLY = [c for c in ("cohesion", "friction_angle", "pressure_sinkage_modulu
                           "slip_angle_sinkage", "shear_modulus", "rim_friction", "rear_ratio", "max_stress_angle",
                           "side_force_scale", "grouser_effectiveness", "speed_dependence", "sliding_sinkage",
                           "skid_sinkage", "rover_weight")]
+THE_PAIR_ONLY = SETUP_ONLY + ["heading_offset"]  # where the test is about the pair alone: two candidates
 
 
 def _uphill(tmp_path, runs=UPHILL_RUNS):
@@ -184,22 +185,22 @@ def test_a_slope_offset_and_a_wheel_speed_bias_are_confounded_on_one_uphill_slop
     assert "separates them by" in sep["sentence"] and "°" in sep["sentence"]
 
 
-@pytest.mark.slow  # a traverse diagnosis (about 20 s)
+@pytest.mark.slow  # a traverse diagnosis of two candidates (about 15 s)
 def test_a_known_wheel_rate_names_the_slope_offset(tmp_path):
     """Proves the priors on a traverse: with the wheel rates known to 0.5 % (an encoder check) the
     same data name the slope offset, recovered, and say the knowledge decided."""
-    res = diagnose(_uphill(tmp_path), write_set=False, exclude=SETUP_ONLY, known="wheel_rate_scale=1+-0.005")
+    res = diagnose(_uphill(tmp_path), write_set=False, exclude=THE_PAIR_ONLY, known="wheel_rate_scale=1+-0.005")
     assert res["cause"] == "slope_offset" and res["named"] == ["slope_offset"], res["verdict"]
     assert abs(res["fitted"]["slope_offset"]["value"] - 2.0) < 0.2
     assert [d["cause"] for d in res["knowledge"]["decided"]] == ["wheel_speed_bias"]
 
 
-@pytest.mark.slow  # a traverse diagnosis of three runs (about 30 s)
+@pytest.mark.slow  # a traverse diagnosis of three runs, two candidates (about 25 s)
 def test_the_separating_run_added_to_the_data_names_the_right_cause(tmp_path, uphill):
     """Proves the proposal works: the run the confounded diagnosis proposes, simulated with the
     truth and added to the data, makes the diagnosis name the slope offset alone."""
     sep = uphill["confounded_with"][0]["separate_by"]
     runs = UPHILL_RUNS + ((sep["slope_deg"], sep["heading_deg"], sep["speed_m_s"]),)
-    res = diagnose(_uphill(tmp_path, runs), write_set=False, exclude=SETUP_ONLY)
+    res = diagnose(_uphill(tmp_path, runs), write_set=False, exclude=THE_PAIR_ONLY)
     assert res["cause"] == "slope_offset" and res["named"] == ["slope_offset"], res["verdict"]
     assert res["confounded_with"] == []
