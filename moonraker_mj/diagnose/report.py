@@ -10,9 +10,9 @@ import numpy as np
 from .._io import check_output_dir, write_json_atomic, write_text_atomic
 from .confounding import confounding_lines
 from .fitting import rough_warning
-from .priors import knowledge_lines
 from .floor import floor_table_markdown
 from .plots import report_figures
+from .priors import knowledge_lines
 from .residuals import bin_name, bin_outputs, fmt_residual
 
 

@@ -139,10 +139,14 @@ def test_physical_known_quantities_become_the_causes_scales(tmp_path):
     from moonraker_mj.measured import load_dataset
     from moonraker_mj.synth import synth_traverse
 
-    trav = TraverseProblem(load_dataset(synth_traverse(tmp_path / "t", duration=1.0, runs=((10.0, 0.0, 0.03),))))
+    folder = synth_traverse(tmp_path / "t", duration=1.0, runs=((10.0, 0.0, 0.03),))
+    trav = TraverseProblem(load_dataset(folder))
     m = trav.rover.values.total_mass
     mu, sd = priors_of({"mass_kg": (1.1 * m, 0.01 * m), "slope_offset": (0.0, 0.2)}, trav)["mass_scale"]
     assert mu == pytest.approx(1.1) and sd == pytest.approx(0.01)
+    with open(folder / "manifest.toml", "a") as f:  # the manifest's [known] table
+        f.write("\n[known]\nmass_kg = [7.0, 0.1]\n")
+    assert load_dataset(folder).known == {"mass_kg": (7.0, 0.1)}
     one = OneWheelProblem(load_dataset(synth_one_wheel(tmp_path / "w", slip_angles_deg=(0,))))
     r = one.data.wheel.values.r
     assert priors_of({"radius_m": (0.9 * r, 0.001)}, one)["radius_scale"] == pytest.approx((0.9, 0.001 / r))
