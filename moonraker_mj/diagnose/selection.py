@@ -181,7 +181,7 @@ def forward_search(problem, causes, singles, base, max_causes, beam, say, tick=N
     size = 1
     while size < max_causes and frontier:
         fits, own = _extensions(problem, causes, frontier, tick or (lambda m: None))
-        children = _children(problem, frontier, fits, own, parent)
+        children = _children(problem, frontier, fits, own, parent, tick or (lambda m: None))
         frontier = sorted(children.values(), key=lambda f: f.bic)[:beam]
         for f in frontier:
             say(f"  + {' + '.join(f.names)}: ΔBIC {parent[_set_of(f)].bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
@@ -220,9 +220,10 @@ def _extensions(problem, causes, frontier, tick):
     return fits, own
 
 
-def _children(problem, frontier, fits, own, parent) -> dict:
+def _children(problem, frontier, fits, own, parent, tick) -> dict:
     """Each parent's one accepted extension: the first of its three best new sets by BIC that is
-    significant over it and helps held out (:func:`helps_held_out`); ``parent`` records it."""
+    significant over it and helps held out (:func:`helps_held_out`); ``parent`` records it; each
+    held-out check told to ``tick``."""
     children = {}
     for cur, keys in zip(frontier, own):
         tried = 0
@@ -235,6 +236,7 @@ def _children(problem, frontier, fits, own, parent) -> dict:
             tried += 1
             if f.cv_error is None:
                 cross_validate_fit(problem, f)
+                tick(f"  held out {' + '.join(f.names)}: error {f.cv_error:.4f}")
             if cur.cv_error is None or helps_held_out(f, cur.cv_error, cur.cv_chi2):
                 children[k] = f
                 parent[k] = cur
