@@ -119,11 +119,15 @@ def knowledge(problem, final, singles, found, say=lambda m: None) -> dict:
     """What the knowledge did: ``decided``, the candidates the data alone would have left equivalent
     to the last cause of ``final`` (ΔBIC < 6) that the priors ruled out, each with its ΔBIC with
     and without them and the known quantities behind it; ``contradicted``, the causes of ``final``
-    fitted beyond CONTRADICTS_SIGMA of a prior (removed from ``found.identifiable``: not named).
-    Empty without priors."""
+    fitted beyond CONTRADICTS_SIGMA of a prior (removed from ``found.identifiable``: not named);
+    ``known``, the priors in display units. Empty without priors."""
     priors = getattr(problem, "priors", None) or {}
-    if not priors or final is None or not final.causes:
+    if not priors:
         return {}
+    known = {k: {"value": mu * PARAMS[k].display, "sd": sig * PARAMS[k].display,
+                 "unit": PARAMS[k].display_unit or PARAMS[k].unit} for k, (mu, sig) in priors.items()}
+    if final is None or not final.causes:
+        return {"known": known, "decided": [], "contradicted": []}
     contradicted = []
     for c in final.causes:
         for p in c.params:
@@ -135,9 +139,7 @@ def knowledge(problem, final, singles, found, say=lambda m: None) -> dict:
                                          "known": mu * p.display, "sd": sig * p.display, "sigma": float(z)})
     found.identifiable = [n for n in found.identifiable if n not in {x["cause"] for x in contradicted}]
     decided = _decided(problem, final, singles, found, priors, say)
-    return {"known": {k: {"value": mu * PARAMS[k].display, "sd": sig * PARAMS[k].display,
-                          "unit": PARAMS[k].display_unit or PARAMS[k].unit} for k, (mu, sig) in priors.items()},
-            "decided": decided, "contradicted": contradicted}
+    return {"known": known, "decided": decided, "contradicted": contradicted}
 
 
 def _decided(problem, final, singles, found, priors, say) -> list:
@@ -190,5 +192,6 @@ def knowledge_verdict(verdict: str, kn: dict) -> str:
     bad = (kn or {}).get("contradicted") or []
     if not bad:
         return verdict
-    return verdict + "; not named, as it contradicts what is known: " + ", ".join(
-        f"{c['cause']} ({c['param']} {c['fitted']:.4g} against {c['known']:.4g} ± {c['sd']:.2g})" for c in bad)
+    return ("not named, as the fit contradicts what is known: " + ", ".join(
+        f"{c['cause']} ({c['param']} {c['fitted']:.4g} against the known {c['known']:.4g} ± {c['sd']:.2g}, "
+        f"{abs(c['sigma']):.1f}σ)" for c in bad) + f"; the fit: {verdict}")

@@ -63,10 +63,16 @@ def test_the_set_fitted_to_confounded_data_carries_the_ambiguity(tmp_path):
 
 def test_over_the_wide_load_range_cohesion_is_named_alone(tmp_path):
     """Proves the other side: the same cohesion over the default plan (three loads, 0–30°) is
-    identifiable, named, and nothing is reported confounded (no false alarm)."""
-    res = diagnose(synth_one_wheel(tmp_path / "c", effect="cohesion", magnitude=800.0, seed=3), write_set=False)
+    identifiable, named, and nothing is reported confounded (no false alarm); told a cohesion the
+    data contradict (600 ± 20 Pa against their 800), the fit is said and the cause is not named."""
+    path = synth_one_wheel(tmp_path / "c", effect="cohesion", magnitude=800.0, seed=3)
+    res = diagnose(path, write_set=False)
     assert res["cause"] == "cohesion" and res["named"] == ["cohesion"]
     assert res["confounded_with"] == [] and "cannot separate" not in res["verdict"]
+    told = diagnose(path, write_set=False, known="c=600+-20")
+    (c,) = told["knowledge"]["contradicted"]
+    assert c["cause"] == "cohesion" and c["sigma"] > 3.0 and told["named"] == []
+    assert told["verdict"].startswith("not named, as the fit contradicts what is known: cohesion")
 
 
 def test_a_known_friction_angle_decides_for_the_cohesion(tmp_path):
