@@ -116,7 +116,8 @@ def test_two_separable_causes_are_not_flagged_and_a_spurious_third_is(tmp_path):
     reading 4 mm deep, hidden together. The greedy search takes a sinkage exponent first, then both
     true causes; the exponent and the offset then trade off (|ρ| ≥ 0.9, measured) and are reported,
     the cohesion alone named, and the set without the exponent is found not worse. With the backward
-    check the exponent goes, both true causes are named and nothing is reported confounded."""
+    check the exponent goes, both true causes are named and nothing is reported confounded. Every
+    stage of the search says where it is."""
     path = synth_one_wheel(tmp_path / "c", effect="cohesion", magnitude=800.0, seed=3)
     rows = list(csv.DictReader(open(path)))
     for r in rows:  # the gauge's zero error (the cause sinkage_offset): every reading 4 mm deeper
@@ -125,7 +126,11 @@ def test_two_separable_causes_are_not_flagged_and_a_spurious_third_is(tmp_path):
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    greedy = diagnose(path, write_set=False, prune=False)
+    said = []
+    greedy = diagnose(path, write_set=False, prune=False, progress=said.append)
+    # progress through the whole search: every stage says candidate k of n and the time elapsed
+    for stage in ("  [1/", "  held out [1/", "  extend [1/", "  equivalents of "):
+        assert any(m.startswith(stage) and m.endswith(" s") for m in said), (stage, said[:5])
     (c,) = greedy["confounded_with"]
     assert c["how"] == "correlated" and "sinkage_offset" in {c["cause"], c["name"]} and abs(c["rho"]) >= 0.9
     assert c["without"] != "sinkage_offset" and c["delta_bic"] < 10.0  # the spurious one is not needed
