@@ -40,6 +40,8 @@ def parse_known(text: str) -> dict:
         if not m:
             raise MoonrakerError(f"--known {item.strip()!r}: give NAME=VALUE+-SD, e.g. mass_kg=12.2+-0.1 (several "
                                  "separated by commas)")
+        if m.group(1) in out:
+            raise MoonrakerError(f"--known {m.group(1)}: given twice; give each known quantity once")
         try:
             out[m.group(1)] = (float(m.group(2)), float(m.group(3)))
         except ValueError:
@@ -66,6 +68,8 @@ def priors_of(known: dict, problem, where="--known") -> dict:
         if not lo <= mu <= hi:
             raise MoonrakerError(f"{where} {name} = {value:g}: outside what the cause {_cause_of(pname)} can fit "
                                  f"([{lo * p.display:g}, {hi * p.display:g}] {p.display_unit or p.unit})")
+        if pname in out:  # mass_kg and mass_scale, or one name twice: which would be meant?
+            raise MoonrakerError(f"{where} {name}: {pname} is given twice; give each known quantity once")
         out[pname] = (mu, sig)
     return out
 

@@ -99,7 +99,8 @@ def test_known_quantities_are_checked_before_any_fit(tmp_path):
 
     path = synth_one_wheel(tmp_path / "c", effect="cohesion", magnitude=800.0, seed=3, slip_angles_deg=(0,))
     for known, words in (("phi=38", "NAME=VALUE+-SD"), ("phi=38+-0", "SD > 0"), ("mass=7+-1", "not a known quantity"),
-                         ("mass_kg=7+-0.1", "not of these data"), ("phi=80+-1", "outside what the cause")):
+                         ("mass_kg=7+-0.1", "not of these data"), ("phi=80+-1", "outside what the cause"),
+                         ("phi=38+-1,phi=39+-1", "given twice")):
         with pytest.raises(MoonrakerError, match=re.escape(words)):
             diagnose(path, write_set=False, known=known)
     toml = path.with_suffix(".toml")
