@@ -32,7 +32,9 @@ One module a job: :mod:`.catalogue` (the causes, what each changes, its domain),
 (one-wheel rows and traverses against the model: residuals and errors; the sinkage and force
 splits, the static tests as data), :mod:`.noise` (white noise plus AR(1) drift), :mod:`.residuals`
 (where they sit, by bin), :mod:`.fitting` (least squares, standard errors), :mod:`.selection` (BIC,
-cross-validation, the searches), :mod:`.start` (a previous diagnosis as the start),
+cross-validation, the searches), :mod:`.search` (the search's plan: passes, stages),
+:mod:`.linearised` (Gauss–Newton screening of the searches' candidates), :mod:`.start` (a previous
+diagnosis as the start),
 :mod:`.confounding` (what the data cannot tell apart), :mod:`.priors` (what the user knows),
 :mod:`.separation` (what would separate confounded causes), :mod:`.floor` and :mod:`.reference`
 (what a held-out error can be expected to reach), :mod:`.record` and :mod:`.extension` (the fitted
@@ -40,8 +42,8 @@ sets, the gain), :mod:`.report`, :mod:`.plots` and :mod:`.summary` (what is writ
 and :mod:`.procedure` (:func:`diagnose`, the steps above in order).
 """
 
-from .catalogue import CATALOGUE, DEG, PARAMS, RIG_LOAD_RANGE, Cause, Param, apply_causes, base_value, param_range, \
-    rig_of, sinkage_offset_of
+from .catalogue import CATALOGUE, DEG, PARAMS, RIG_LOAD_RANGE, WHEEL_AND_TEST_CAUSES, Cause, Param, apply_causes, \
+    base_value, param_range, rig_of, sinkage_offset_of
 from .confounding import DELTA_BIC_EQUIVALENT, RHO_CONFOUNDED, identifiability
 from .extension import RIG_LAWS, RIG_UNITS, write_extension
 from .fitting import FD_STEP_ONE_WHEEL, ROUGH_STEP_RATIO, ROUGH_TOLERANCE, Fit, fit_causes, rough_warning, \
@@ -58,21 +60,23 @@ from .record import fit_domain
 from .reference import INTERPOLATION_METHODS, interpolation_reference
 from .report import write_report
 from .residuals import locked_wheel, residual_reading
-from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, MAX_BEAM, MAX_CAUSES, MAX_CAUSES_CLI, \
-    PRUNE_ROUNDS, SCREEN_FTOL, SCREEN_REFIT_BIC, SWAP_ROUNDS, cross_validate, within_noise
+from .search import MAX_PASSES, ONE_WHEEL_PLAN, QUICK, TRAVERSE_PLAN, SearchPlan, search_plan
+from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, MAX_BEAM, PRUNE_ROUNDS, SCREEN_FITS, SCREEN_FTOL, \
+    SCREEN_REFIT_BIC, SWAP_ROUNDS, cross_validate, within_noise
 from .separation import separating_measurement
 from .start import start_set
 from .summary import summary_lines
 
 __all__ = [
     "BEARING_OK", "CATALOGUE", "CHANNELS", "DATA_V_EPS_SHARE", "DEG", "DELTA_BIC_CONFOUNDED", "DELTA_BIC_EQUIVALENT",
-    "DELTA_BIC_SIGNIFICANT", "RHO_CONFOUNDED", "identifiability", "parse_known",
-    "FAR_OFF", "FD_STEP_ONE_WHEEL", "INTERPOLATION_METHODS", "MAX_BEAM", "MAX_CAUSES", "MAX_CAUSES_CLI", "PARAMS",
-    "PREDICTIONS_KEPT", "PRUNE_ROUNDS", "RIG_LAWS", "RIG_LOAD_RANGE", "RIG_UNITS", "ROUGH_STEP_RATIO",
-    "ROUGH_TOLERANCE", "SCREEN_FTOL", "SCREEN_REFIT_BIC", "STATIC_LOAD_SHARES", "STATIC_NODES",
-    "STATIC_SIGMA_FLOOR_M", "SWAP_ROUNDS", "Cause", "Fit", "OneWheelProblem", "Param", "TraverseProblem",
+    "DELTA_BIC_SIGNIFICANT", "FAR_OFF", "FD_STEP_ONE_WHEEL", "INTERPOLATION_METHODS", "MAX_BEAM", "MAX_PASSES",
+    "ONE_WHEEL_PLAN", "PARAMS", "PREDICTIONS_KEPT", "PRUNE_ROUNDS", "QUICK", "RHO_CONFOUNDED", "RIG_LAWS",
+    "RIG_LOAD_RANGE", "RIG_UNITS", "ROUGH_STEP_RATIO", "ROUGH_TOLERANCE", "SCREEN_FITS", "SCREEN_FTOL",
+    "SCREEN_REFIT_BIC", "STATIC_LOAD_SHARES", "STATIC_NODES", "STATIC_SIGMA_FLOOR_M", "SWAP_ROUNDS", "TRAVERSE_PLAN",
+    "WHEEL_AND_TEST_CAUSES", "Cause", "Fit", "OneWheelProblem", "Param", "SearchPlan", "TraverseProblem",
     "apply_causes", "base_value", "cross_validate", "diagnose", "fit_causes", "fit_domain", "floor_pooled",
-    "floor_table_markdown", "interpolation_reference", "locked_wheel", "model_family_floor", "param_range",
-    "residual_reading", "rig_of", "rough_warning", "separating_measurement", "sinkage_offset_of",
-    "smoothness_check", "start_set", "summary_lines", "within_noise", "write_extension", "write_report",
+    "floor_table_markdown", "identifiability", "interpolation_reference", "locked_wheel", "model_family_floor",
+    "param_range", "parse_known", "residual_reading", "rig_of", "rough_warning", "search_plan",
+    "separating_measurement", "sinkage_offset_of", "smoothness_check", "start_set", "summary_lines", "within_noise",
+    "write_extension", "write_report",
 ]

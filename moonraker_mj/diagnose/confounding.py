@@ -16,9 +16,11 @@ import time
 
 import numpy as np
 
-from .catalogue import apply_causes, base_value, param_range
-from .fitting import Fit, fit_causes, residual_jacobian
-from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, OWN_RESIDUALS, SCREEN_FTOL, cross_validate_fit
+from .catalogue import apply_causes, param_range
+from .fitting import FD_STEP_ONE_WHEEL, Fit, fit_causes
+from .linearised import can_screen, held_chi2, neighbour_start, refine, screen
+from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, OWN_RESIDUALS, SCREEN_FTOL, cross_validate_fit, \
+    fit_from
 
 RHO_CONFOUNDED = 0.9              # |ρ| of two causes' parameters at or beyond which they are confounded
 DELTA_BIC_EQUIVALENT = DELTA_BIC_CONFOUNDED  # a replacement of the last cause within this ΔBIC is equivalent
@@ -55,21 +57,27 @@ def identifiability(problem, final: Fit | None, singles, causes, say=lambda m: N
     bad = {p["cause"] for p in pairs} | {p["name"] for p in pairs} | {f["cause"] for f in flat}
     if equivalents:
         bad.add(final.causes[-1].name)
-    without = [without_one(problem, final, p) for p in pairs]
+    dropped = {}  # the set without each cause, refitted once however many pairs it is in
+    without = [without_one(problem, final, p, dropped) for p in pairs]
     return Identifiability(pairs, flat, equivalents, within, [n for n in final.names if n not in bad], without, prof)
 
 
-def without_one(problem, final: Fit, pair) -> Fit:
+def without_one(problem, final: Fit, pair, dropped=None) -> Fit:
     """``final`` refitted without one of the two causes of a correlated ``pair`` (from the set's
-    other values): of the two, the fit with the lower BIC. Where it is within ΔBIC 10 of the set,
-    the data do not need the cause left out; either way it is the explanation the separating run
-    is to tell from the set's."""
-    fits = []
+    other values; screened from its fit and refined where it can be, as the searches refit a
+    drop: :func:`selection.fit_from`): of the two, the fit with the lower BIC. Where it is within
+    ΔBIC 10 of the set, the data do not need the cause left out; either way it is the explanation
+    the separating run is to tell from the set's. ``dropped``: {cause name: fit without it},
+    filled as they are made."""
+    dropped = {} if dropped is None else dropped
     for name in (pair["cause"], pair["name"]):
-        drop = next(c for c in final.causes if c.name == name)
-        start = {k: v for k, v in final.values.items() if k not in {p.name for p in drop.params}}
-        fits.append(fit_causes(problem, [c for c in final.causes if c is not drop], start=start, max_nfev=40))
-    return min(fits, key=lambda f: f.bic)
+        if name not in dropped:
+            drop = next(c for c in final.causes if c.name == name)
+            rest = tuple(c for c in final.causes if c is not drop)
+            start = {k: v for k, v in final.values.items() if k not in {p.name for p in drop.params}}
+            dropped[name] = fit_from(problem, rest, final) if can_screen(problem, final) else \
+                fit_causes(problem, list(rest), start=start, max_nfev=40)
+    return min((dropped[pair["cause"]], dropped[pair["name"]]), key=lambda f: f.bic)
 
 
 def correlated_pairs(final: Fit) -> tuple[list, list]:
@@ -124,7 +132,8 @@ PROFILE_POINTS = (0.1, 0.3, 0.5, 0.7, 0.9)  # where in its range (a share, the l
 def profiles(problem, final: Fit) -> dict:
     """The profile likelihood of each parameter of ``final`` where it is cheap (one-wheel data; a
     cause of one parameter): the parameter held at PROFILE_POINTS of its range, the other causes
-    refitted (a short fit from the set's values), Δχ² against the optimum at each. ``flat_share``:
+    refitted (quickly from the set's fit where it can be screened, :func:`linearised.held_chi2`;
+    else a short fit from its values), Δχ² against the optimum at each. ``flat_share``:
     the share of the range between the outermost points within Δχ² ≤ 1 (the fitted value
     included). {param: {"values", "delta_chi2", "flat_share"}} (values in display units)."""
     if problem.kind != "one_wheel":
@@ -137,14 +146,15 @@ def profiles(problem, final: Fit) -> dict:
         lo, hi = _range(problem, p)
         others = [x for x in final.causes if x is not c]
         start = {k: v for k, v in final.values.items() if k != p.name}
+        i = [q.name for x in final.causes for q in x.params].index(p.name)  # its column (z: a share of the range)
         zs, values, d = [], [], []
         for z in PROFILE_POINTS:
             v = math.exp(math.log(max(lo, 1e-12)) + z * math.log(hi / max(lo, 1e-12))) if p.log else lo + z * (hi - lo)
-            held = HeldProblem(problem, c, v)
-            f = fit_causes(held, others, start=start, max_nfev=15)
+            chi2 = held_chi2(problem, final, i, z) if can_screen(problem, final) else \
+                fit_causes(HeldProblem(problem, c, v), others, start=start, max_nfev=15).chi2
             zs.append(z)
             values.append(v * p.display)
-            d.append(f.chi2 - final.chi2)
+            d.append(chi2 - final.chi2)
         z_fit = (math.log(final.values[p.name] / max(lo, 1e-12)) / math.log(hi / max(lo, 1e-12)) if p.log else
                  (final.values[p.name] - lo) / (hi - lo))
         within = [z for z, dz in zip(zs, d) if dz <= 1.0] + [z_fit]
@@ -196,14 +206,25 @@ def _replacements(problem, final: Fit, causes, say) -> list:
     others = [c for c in causes if c not in final.causes and c.name not in OWN_RESIDUALS]
     t0, near = time.perf_counter(), []
     for k, c in enumerate(others, start=1):  # a short screening fit; the near ones converged
-        f = fit_causes(problem, rest + [c], start=start, max_nfev=8, ftol=SCREEN_FTOL)
-        if f.bic - final.bic < 4 * DELTA_BIC_EQUIVALENT:
+        f = _replaced(problem, final, rest + [c], start)
+        if f.bic - final.bic < 4 * DELTA_BIC_EQUIVALENT and not isinstance(f, Fit):
+            f = refine(problem, f)
+        elif f.bic - final.bic < 4 * DELTA_BIC_EQUIVALENT:
             f = fit_causes(problem, rest + [c], start=f.values, max_nfev=40)
         say(f"  equivalents of {last.name}: [{k}/{len(others)}] {c.name}: ΔBIC {f.bic - final.bic:+.1f} "
             f"against the set, {time.perf_counter() - t0:.0f} s")
         if f.bic - final.bic < DELTA_BIC_EQUIVALENT:
             near.append(f)
     return near
+
+
+def _replaced(problem, final: Fit, causes, start):
+    """The set ``causes`` (``final`` with its last cause replaced) screened from ``final``'s fit
+    (:func:`linearised.screen`: a BIC that is an upper bound) where it can be, else a short
+    screening fit from ``start``."""
+    if can_screen(problem, final):
+        return screen(problem, final, causes)
+    return fit_causes(problem, causes, start=start, max_nfev=8, ftol=SCREEN_FTOL)
 
 
 def joint_correlation(problem, final: Fit, alt: Fit) -> float | None:
@@ -214,10 +235,10 @@ def joint_correlation(problem, final: Fit, alt: Fit) -> float | None:
     last, other = final.causes[-1], alt.causes[-1]
     if not last.params or not other.params:
         return None
-    values = dict(final.values)
-    values.update({p.name: base_value(p.name, problem.soil, getattr(problem, "start_values", None))
-                   for p in other.params})
-    _, J, params = residual_jacobian(problem, list(final.causes) + [other], values)
+    causes = (*final.causes, other)
+    params = [p for c in causes for p in c.params]
+    # the final fit's own columns, the other cause's differenced (linearised.neighbour_start)
+    J = neighbour_start(problem, final, causes, 2e-3 if problem.kind == "traverse" else FD_STEP_ONE_WHEEL)[2]
     A = np.linalg.pinv(J.T @ J)
     cov = A if final.noise is None else A @ problem.noise_quadratic_form(J, final.noise) @ A
     sd = np.sqrt(np.maximum(np.diag(cov), 1e-300))

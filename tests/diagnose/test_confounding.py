@@ -8,7 +8,7 @@ import re
 
 import pytest
 
-from moonraker_mj.diagnose import diagnose, summary_lines
+from moonraker_mj.diagnose import QUICK, diagnose, summary_lines
 from moonraker_mj.synth import PLAN_LOAD_N, synth_one_wheel
 
 
@@ -114,11 +114,11 @@ def test_known_quantities_are_checked_before_any_fit(tmp_path):
 
 def test_two_separable_causes_are_not_flagged_and_a_spurious_third_is(tmp_path):
     """Proves no false alarm, and the issue's case: a cohesion of 800 Pa and a sinkage gauge
-    reading 4 mm deep, hidden together. The greedy search takes a sinkage exponent first, then both
-    true causes; the exponent and the offset then trade off (|ρ| ≥ 0.9, measured) and are reported,
-    the cohesion alone named, and the set without the exponent is found not worse. With the backward
-    check the exponent goes, both true causes are named and nothing is reported confounded. Every
-    stage of the search says where it is."""
+    reading 4 mm deep, hidden together. The greedy search (``--quick``) takes a sinkage exponent
+    first, then both true causes; the exponent and the offset then trade off (|ρ| ≥ 0.9, measured)
+    and are reported, the cohesion alone named, and the set without the exponent is found not
+    worse. The default procedure (its backward check) drops the exponent, both true causes are
+    named and nothing is reported confounded. Every stage of both searches says where it is."""
     path = synth_one_wheel(tmp_path / "c", effect="cohesion", magnitude=800.0, seed=3)
     rows = list(csv.DictReader(open(path)))
     for r in rows:  # the gauge's zero error (the cause sinkage_offset): every reading 4 mm deeper
@@ -128,7 +128,7 @@ def test_two_separable_causes_are_not_flagged_and_a_spurious_third_is(tmp_path):
         w.writeheader()
         w.writerows(rows)
     said = []
-    greedy = diagnose(path, write_set=False, prune=False, progress=said.append)
+    greedy = diagnose(path, write_set=False, progress=said.append, **QUICK)
     # progress through the whole search: every stage says candidate k of n and the time elapsed
     for stage in ("  [1/", "  held out [1/", "  extend [1/", "  equivalents of "):
         assert any(m.startswith(stage) and m.endswith(" s") for m in said), (stage, said[:5])
@@ -136,8 +136,11 @@ def test_two_separable_causes_are_not_flagged_and_a_spurious_third_is(tmp_path):
     assert c["how"] == "correlated" and "sinkage_offset" in {c["cause"], c["name"]} and abs(c["rho"]) >= 0.9
     assert c["without"] != "sinkage_offset" and c["delta_bic"] < 10.0  # the spurious one is not needed
     assert greedy["named"] == ["cohesion"] and "cannot separate" in greedy["verdict"]
-    res = diagnose(path, write_set=False, prune=True)
+    said = []
+    res = diagnose(path, write_set=False, progress=said.append)
     assert set(res["causes"]) == {"cohesion", "sinkage_offset"}, res["verdict"]
+    for stage in ("  extend: ", "  drop [1/"):  # the screening, the backward check's refits
+        assert any(m.startswith(stage) and m.endswith(" s") for m in said), (stage, said)
     assert set(res["named"]) == {"cohesion", "sinkage_offset"} and res["confounded_with"] == []
     assert "cannot separate" not in res["verdict"]
 
