@@ -71,6 +71,9 @@ def add_diagnose_parser(sub) -> None:
                          "data name a fitted soil); "
                          "or a previous diagnosis (its --json output or a report's diagnosis.json), whose causes "
                          "are refitted to these data from its values and kept where that lowers BIC")
+    dg.add_argument("--known", default=None, metavar="NAME=VALUE+-SD,...",
+                    help="what you know, as priors of the fit: mass_kg=12.2+-0.1 (weighed), radius_m, or a cause's "
+                         "parameter in display units (slope_offset=0+-0.2 for a surveyed slope, c, phi, ...)")
     dg.add_argument("--keep-duplicates", action="store_true",
                     help="keep rows (or runs) that repeat an earlier one; by default they are merged and counted, "
                          "as each would count as an independent measurement")
@@ -144,7 +147,7 @@ def cmd_diagnose(args) -> int:
     res = diagnose(data, write_set=not args.no_write, set_dir=args.sets_dir, report_dir=args.report,
                    progress=progress_printer(args.quiet), workers=args.workers, floor=args.floor,
                    static_tests=args.static_tests, exclude=name_list(args.exclude) if args.exclude else (),
-                   start_from=args.start_from, select=args.select, **search)
+                   start_from=args.start_from, select=args.select, known=args.known, **search)
     print(json.dumps(jsonable(res)) if args.json else "\n".join(summary_lines(res, sets_dir=args.sets_dir)))
     return 0
 

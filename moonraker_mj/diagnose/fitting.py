@@ -183,22 +183,52 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
 
     def fun(z):
         soil, run = apply_causes(problem.soil, causes, values_of(z))
-        return problem.residuals(problem.predict(soil, run), rows)
+        r = problem.residuals(problem.predict(soil, run), rows)
+        return np.concatenate([r, prior_residuals(problem, values_of(z))])  # what the user knows (priors.py)
 
     correlated = hasattr(problem, "noise_fit")
+    n_pri = n_priors(problem, causes)
+    lik = PenalisedNoise(problem, n_pri) if correlated and n_pri else problem
     if not params:
         r = fun(z0)
         if not correlated:  # one-wheel rows: no Jacobian kept, nothing to screen from (linearised.can_screen)
             return fit_at(problem, causes, z0, r, None)
-        return fit_at(problem, causes, z0, r, np.zeros((r.size, 0)), problem.noise_fit(r, rows), rows)
+        return fit_at(lik, causes, z0, r, np.zeros((r.size, 0)), lik.noise_fit(r, rows), rows)
     # a simulation per evaluation (traverses, summary tables) needs the larger step
     h = FD_STEP_TRAVERSE if problem.kind in ("traverse", "summary") else FD_STEP_ONE_WHEEL
     if correlated:
-        z, r, J, noise = _fit_likelihood(problem, fun, z0, z_of(x0), h, max_nfev, rows)
+        z, r, J, noise = _fit_likelihood(lik, fun, z0, z_of(x0), h, max_nfev, rows)
     else:
         sol = _least_squares(fun, z0, h, max_nfev, ftol)
         z, r, J, noise = sol.x, sol.fun, sol.jac, None
-    return fit_at(problem, causes, z, r, J, noise, rows)
+    return fit_at(lik, causes, z, r, J, noise, rows)
+
+
+class PenalisedNoise:
+    """A problem with correlated noise (a traverse) whose fit's residuals end with the priors'
+    ``n_priors`` penalty residuals (:func:`prior_residuals`): its noise model is fitted on the
+    data's residuals alone, and −2 ln L gains the penalty's sum of squares (kept as the noise
+    fit's ``penalty``, which :func:`fit_at` takes out again so as to add it once); whitening
+    leaves the penalty rows as they are (already divided by their σ). Everything else is the
+    problem's, so that the likelihood's steps (:func:`likelihood_step`) count the priors exactly
+    as the least squares of one-wheel data do."""
+
+    def __init__(self, problem, n_priors: int):
+        self.problem, self.n_priors = problem, n_priors
+
+    def __getattr__(self, name):
+        return getattr(self.problem, name)
+
+    def noise_fit(self, r, mask=None):
+        data, pen = r[: r.size - self.n_priors], r[r.size - self.n_priors:]
+        noise = dict(self.problem.noise_fit(data, mask))
+        noise["penalty"] = float(pen @ pen)
+        noise["m2ll"] += noise["penalty"]
+        return noise
+
+    def whiten(self, x, noise, mask=None):
+        n = x.shape[0] - self.n_priors
+        return np.concatenate([self.problem.whiten(x[:n], noise, mask), x[n:]], axis=0)
 
 
 def fit_at(problem, causes, z, r, J, noise=None, mask=None, *, screened="") -> Fit:
@@ -208,11 +238,14 @@ def fit_at(problem, causes, z, r, J, noise=None, mask=None, *, screened="") -> F
     with ``mask``): values, standard errors, χ², BIC and AIC as :func:`fit_causes` defines them.
     The point is an optimum (of :func:`fit_causes`, or of the quick refinement the one-wheel
     searches make, :func:`linearised.refine`) or, ``screened``, a traverse cause's screening
-    (:func:`traverse_screen.screen_causes`; its Jacobian not kept)."""
+    (:func:`traverse_screen.screen_causes`; its Jacobian not kept). r ends with the priors'
+    penalty residuals (:func:`prior_residuals`, J with their rows): their sum of squares enters
+    −2 ln L (BIC, AIC) and the covariance, not the χ² that tests the noise."""
     params, span, _, values_of = z_space(problem, causes)
-    chi2 = float(r @ r)
-    n, k = r.size, len(params)
-    m2 = noise["m2ll"] if noise else chi2
+    n_data = r.size - n_priors(problem, causes)
+    chi2, penalty = float(r[:n_data] @ r[:n_data]), float(r[n_data:] @ r[n_data:])
+    n, k = n_data, len(params)
+    m2 = (noise["m2ll"] - noise.get("penalty", 0.0) if noise else chi2) + penalty
     vals = values_of(z)
     se, corr = _standard_errors(problem, params, span, vals, J, _covariance_z(problem, J, chi2, n, k, noise, mask)) \
         if k else ({}, [])
@@ -373,3 +406,31 @@ def _standard_errors(problem, params, span, vals, J, cov_z):
     sd = np.sqrt(np.maximum(np.diag(cov_z), 1e-300))
     corr = (cov_z / np.outer(sd, sd)).tolist() if k > 1 else []
     return se, corr
+
+
+def prior_residuals(problem, values: dict) -> np.ndarray:
+    """The penalty residuals (θ − μ)/σ of the fitted ``values`` that the user knows
+    (``problem.priors``, {param: (μ, σ)} in SI, :mod:`moonraker_mj.diagnose.priors`; none
+    without): appended to a fit's noise-normalised residuals, a Gaussian prior's −2 ln p."""
+    priors = getattr(problem, "priors", None) or {}
+    return np.array([(values[k] - mu) / sig for k, (mu, sig) in priors.items() if k in values], float)
+
+
+def n_priors(problem, causes) -> int:
+    """How many penalty residuals the priors add to a fit of ``causes`` (:func:`prior_residuals`)."""
+    priors = getattr(problem, "priors", None) or {}
+    return sum(p.name in priors for c in causes for p in c.params)
+
+
+def prior_jacobian(problem, causes, z) -> np.ndarray:
+    """The rows of the priors' penalty residuals (:func:`prior_residuals`, in its order) in the
+    Jacobian of a fit of ``causes`` at z, exactly: d((θ − μ)/σ)/dz = (dθ/dz)/σ, dθ/dz the span of
+    θ's range (θ × the span for a log parameter, :func:`z_space`)."""
+    priors = getattr(problem, "priors", None) or {}
+    params, span, _, values_of = z_space(problem, causes)
+    vals, col = values_of(z), {p.name: i for i, p in enumerate(params)}
+    J = np.zeros((n_priors(problem, causes), len(params)))
+    for row, (name, (_, sig)) in enumerate((k, v) for k, v in priors.items() if k in col):
+        i = col[name]
+        J[row, i] = span[i] * (vals[name] if params[i].log else 1.0) / sig
+    return J

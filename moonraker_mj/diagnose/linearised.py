@@ -22,7 +22,8 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from .catalogue import apply_causes, base_value
-from .fitting import FD_STEP_ONE_WHEEL, fd_column, fit_at, fit_causes, z_space
+from .fitting import FD_STEP_ONE_WHEEL, fd_column, fit_at, fit_causes, n_priors, prior_jacobian, prior_residuals, \
+    z_space
 
 LM_DAMPING = 1e-3    # Marquardt's damping of the first step (× each column's squared norm)
 LM_FACTOR = 10.0     # ... × this after a step that raises χ², ÷ it after one that lowers it
@@ -89,13 +90,16 @@ def descend(fun, z, r, J, evals=SCREEN_EVALS, rtol=SCREEN_RTOL):
 
 
 def residual_function(problem, causes):
-    """(z → the residuals of ``causes`` at z, the fit's coordinates :func:`~.fitting.z_space`)."""
+    """(z → the residuals of ``causes`` at z, the fit's coordinates :func:`~.fitting.z_space`),
+    the priors' penalty residuals after the data's, as :func:`~.fitting.fit_causes` minimises them
+    (what the user knows counts in every screening and refinement as in every fit)."""
     space = z_space(problem, causes)
     values_of = space[3]
 
     def fun(z):
-        soil, run = apply_causes(problem.soil, list(causes), values_of(z))
-        return problem.residuals(problem.predict(soil, run))
+        values = values_of(z)
+        soil, run = apply_causes(problem.soil, list(causes), values)
+        return np.concatenate([problem.residuals(problem.predict(soil, run)), prior_residuals(problem, values)])
 
     return fun, space
 
@@ -114,10 +118,26 @@ def screen(problem, parent, causes) -> Screened:
     """The neighbour ``causes`` of the fitted set ``parent`` screened (see the module's text):
     the parameters it shares with ``parent`` start at its optimum, the others at their no-change
     values (as :func:`~.fitting.fit_causes` starts them); the shared columns of the Jacobian are
-    ``parent``'s (all are differenced where the residuals differ in number: a cause with residuals
-    of its own came in or went out)."""
+    ``parent``'s (all are differenced where the data's residuals differ in number: a cause with
+    residuals of its own came in or went out), the priors' rows exact (:func:`~.fitting.prior_jacobian`)."""
     causes = tuple(causes)
     fun, (params, _, z_of, values_of) = residual_function(problem, causes)
+    z, r, J, evals = neighbour_start(problem, parent, causes)
+    if not np.all(np.isfinite(r)):
+        return Screened(causes, values_of(z), math.inf, math.inf, evals, z, r, J)
+    z, r, n, J = descend(fun, z, r, J)
+    chi2 = float(r @ r)  # the priors' penalty included: −2 ln L, as a fit's BIC has it
+    n_data = r.size - n_priors(problem, causes)
+    return Screened(causes, values_of(z), chi2, chi2 + len(params) * math.log(n_data), evals + n, z, r, J)
+
+
+def neighbour_start(problem, parent, causes, h=FD_STEP_ONE_WHEEL):
+    """Where the neighbour ``causes`` of the fitted set ``parent`` starts (see :func:`screen`): z
+    (the shared parameters at ``parent``'s optimum, the others at their no-change values), the
+    residuals there, their Jacobian (``parent``'s columns for the shared parameters where the
+    data's residuals are as many, the others differenced by step ``h``; the priors' rows exact:
+    :func:`~.fitting.prior_jacobian`) and the model evaluations that took."""
+    fun, (params, _, z_of, _) = residual_function(problem, causes)
     x0 = {p.name: base_value(p.name, problem.soil, getattr(problem, "start_values", None)) for p in params}
     z = np.clip(z_of(x0), 0.01, 0.99)
     known = {p.name: i for i, p in enumerate(p for c in parent.causes for p in c.params)}
@@ -125,19 +145,16 @@ def screen(problem, parent, causes) -> Screened:
         if p.name in known:
             z[i] = parent.z[known[p.name]]
     r = fun(z)
-    same_rows = r.size == parent.resid.size
+    n_data = r.size - n_priors(problem, causes)  # the data's rows; the priors' follow
+    same_rows = n_data == parent.n
     new = [i for i, p in enumerate(params) if not (same_rows and p.name in known)]
     J = np.empty((r.size, len(params)))
-    J[:, new] = jacobian_at(fun, z, r, new)
+    J[:, new] = jacobian_at(fun, z, r, new, h)
     for i, p in enumerate(params):
         if i not in new:
-            J[:, i] = parent.jac[:, known[p.name]]
-    evals = 1 + len(new)
-    if not np.all(np.isfinite(r)):
-        return Screened(causes, values_of(z), math.inf, math.inf, evals, z, r, J)
-    z, r, n, J = descend(fun, z, r, J)
-    chi2 = float(r @ r)
-    return Screened(causes, values_of(z), chi2, chi2 + len(params) * math.log(r.size), evals + n, z, r, J)
+            J[:n_data, i] = parent.jac[:n_data, known[p.name]]
+    J[n_data:] = prior_jacobian(problem, causes, z)
+    return z, r, J, 1 + len(new)
 
 
 REFINE_ROUNDS = 3    # a refinement: at most this many rounds of a fresh Jacobian and
@@ -195,24 +212,50 @@ def quick_folds(problem, fit, evals=FOLD_EVALS, polish=FOLD_POLISH):
     params, _, _, values_of = z_space(problem, fit.causes)
 
     def evaluate(z):
-        soil, run = apply_causes(problem.soil, list(fit.causes), values_of(z))
+        values = values_of(z)
+        soil, run = apply_causes(problem.soil, list(fit.causes), values)
         pred = problem.predict(soil, run)
-        return problem.residuals(pred), pred
+        return problem.residuals(pred), pred, prior_residuals(problem, values)
 
-    r0, pred0 = evaluate(fit.z)
+    r0, pred0, p0 = evaluate(fit.z)
     _, g = problem.groups
     held, chi2 = [], 0.0
     for lev in np.unique(g):
         test = g == lev
-        rows = problem.residual_rows(pred0, ~test)
+        rows = np.flatnonzero(problem.residual_rows(pred0, ~test))
+        rows = np.concatenate([rows, r0.size + np.arange(p0.size)])  # the priors count in every fold's fit
 
         def fun(z):
-            return evaluate(z)[0][rows]
+            r, _, p = evaluate(z)
+            return np.concatenate([r, p])[rows]
 
-        z, r, _, _ = descend(fun, fit.z, r0[rows], fit.jac[rows], evals=evals, rtol=1e-6)
+        z, r, _, _ = descend(fun, fit.z, np.concatenate([r0, p0])[rows], fit.jac[rows], evals=evals, rtol=1e-6)
         z, _, _, _ = descend(fun, z, r, jacobian_at(fun, z, r, range(len(params))), evals=polish, rtol=1e-6)
         pred = evaluate(z)[1]
         rt = problem.held_out_residuals(pred, test)
         chi2 += float(rt @ rt)
         held.append((test, pred))
     return held, chi2
+
+
+def held_chi2(problem, fit, i, z_i, evals=FOLD_EVALS, polish=FOLD_POLISH) -> float:
+    """The data's χ² with parameter i of ``fit`` held at z_i (its coordinates) and the others
+    refitted quickly, as a quick fold refits (:func:`quick_folds`): from ``fit``'s optimum,
+    Levenberg–Marquardt steps on its Jacobian without column i (Broyden-updated), then on one
+    differenced afresh. A point of a profile likelihood (:mod:`.confounding`), at about a
+    twentieth of a trust-region refit's cost on the CMU rows; never below that refit's χ² by more
+    than its own convergence."""
+    fun_all, _ = residual_function(problem, fit.causes)
+    keep = [j for j in range(fit.z.size) if j != i]
+
+    def fun(zo):
+        z = fit.z.copy()
+        z[keep], z[i] = zo, z_i
+        return fun_all(z)
+
+    zo = fit.z[keep]
+    r = fun(zo)
+    if keep and np.all(np.isfinite(r)):
+        zo, r, _, _ = descend(fun, zo, r, fit.jac[:, keep], evals=evals, rtol=1e-6)
+        zo, r, _, _ = descend(fun, zo, r, jacobian_at(fun, zo, r, range(len(keep))), evals=polish, rtol=1e-6)
+    return float(r[:fit.n] @ r[:fit.n])

@@ -17,23 +17,24 @@ from ..errors import MoonrakerError
 from ..measured import OneWheelDataset, load_dataset, load_static_tests, select_rows
 from ..parameters import load_soil, user_dir
 from .catalogue import CATALOGUE, apply_causes
+from .confounding import ambiguity, confounded_entries, identifiability, identifiability_record, verdict_words
 from .extension import gain, write_extension
 from .fitting import Fit, fit_causes, smoothness_check
 from .floor import model_family_floor
+from .priors import knowledge, knowledge_verdict, known_priors
 from .problems import problem_for
 from .record import command_line, data_notes, fit_record, provenance
 from .report import write_report
 from .residuals import residual_reading
 from .search import MAX_PASSES, Selection, run_search, search_plan, stage_names, stages_for
-from .selection import DELTA_BIC_CONFOUNDED, MAX_BEAM, cross_validate_fit, fit_singles, held_out_chi2, helps_held_out, \
-    within_noise
+from .selection import MAX_BEAM, cross_validate_fit, fit_singles, held_out_chi2, helps_held_out, within_noise
 from .separation import separating_measurement
 from .start import start_set
 
 
 def diagnose(data, *, options=None, max_causes=None, write_set=True, set_dir=None, report_dir=None,
              progress=None, workers=None, beam=None, floor=False, static_tests=None, swap=None, exclude=(),
-             start_from=None, prune=None, passes=None, select=None, screen=None) -> dict:
+             start_from=None, prune=None, passes=None, select=None, screen=None, known=None) -> dict:
     """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result.
     ``static_tests``: a file of the wheel pushed straight down (:func:`measured.load_static_tests`)
     to fit with one-wheel data, in place of the dataset's own ``[static]`` file.
@@ -60,16 +61,17 @@ def diagnose(data, *, options=None, max_causes=None, write_set=True, set_dir=Non
     ``select``: the rows to diagnose, by their conditions (one-wheel data; e.g. ``"slip_angle_deg <=
     75"``: :func:`measured.select_rows`); the others are left out of the fit, the errors and the
     fitted set's domain, and counted (``selection`` in the result).
+    ``known``: what the user knows, the priors of every fit (:func:`priors.known_priors`).
     ``floor``: also the model family's floor (:func:`model_family_floor`, one-wheel data), from the
     data's soil set and the extension, written or not."""
-    t0 = time.perf_counter()
-    say = progress or (lambda m: None)
+    t0, say = time.perf_counter(), progress or (lambda m: None)
     exclude = _checked_search(beam, max_causes, floor, swap, prune, passes, exclude)
     start_soil, start_from = _start_soil(start_from)
     data = _dataset(data, static_tests, floor, swap, prune, start_soil)
     data, selection = select_rows(data, select) if select else (data, None)
     problem = problem_for(data, options, workers)
     data = problem.data  # the rows the model solves (those beyond it left out and listed: data.excluded)
+    problem.priors = known_priors(known, data, problem)  # what the user knows, as priors of every fit
     causes = _candidate_causes(problem, data, exclude)
     plan = search_plan(problem.kind, beam=beam, max_causes=max_causes, swap=swap, prune=prune, passes=passes,
                        stages=stages_for(problem, causes), screen=screen)
@@ -84,7 +86,7 @@ def diagnose(data, *, options=None, max_causes=None, write_set=True, set_dir=Non
     base_err = problem.errors(base_pred)
     with _kernel_threads(1 if problem.kind == "one_wheel" else None):  # candidate causes, fit and select
         singles = fit_singles(problem, causes, base, plan.beam, say)
-        sel = run_search(problem, causes, singles, base, plan, seed, say)
+        sel = run_search(problem, causes, singles, base, plan, seed, say, tick=say)
     if sel.started is not None:
         sel.started["source"] = str(start_from) if isinstance(start_from, (str, Path)) else None
     final = sel.final
@@ -92,16 +94,15 @@ def diagnose(data, *, options=None, max_causes=None, write_set=True, set_dir=Non
     # one-wheel data: whether the standard errors rest on a smooth model (a traverse's would cost a fit)
     stderr_check = smoothness_check(problem, final) if final is not None and problem.kind == "one_wheel" else None
     cause, verdict = _verdict(base, final, sel.root)
-    # where the residuals sit, before and after; what would separate the confounded causes
-    bins_before = problem.bins(base_pred)
+    bins_before = problem.bins(base_pred)  # where the residuals sit, before and after
     bins_after = problem.bins(final_pred) if final_pred is not None else None
-    confounded = _confounded(problem, singles, sel, cause)
+    ident, verdict = _identifiability(problem, final, singles, causes, cause, verdict, say)  # only these are named
     # extend, where that helps held out; the result with the gain
     command = command_line(data.path, plan, search_plan(problem.kind), select=select, exclude=exclude,
                            start_from=start_soil or start_from, static_tests=static_tests)
     extended = _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir,
-                          provenance(data, command, selection, _empirical(final))) if write_set else None
-    result = _result(problem, data, base, base_err, singles, sel, cause, verdict, stderr_check, confounded, extended,
+                          provenance(data, command, selection, _empirical(final)), ident) if write_set else None
+    result = _result(problem, data, base, base_err, singles, sel, cause, verdict, stderr_check, ident, extended,
                      bins_before, bins_after, plan, exclude)
     result.update(_records(problem, base, base_pred, base_err, final, final_pred, soil_f, run_f), selection=selection)
     if floor:  # from the data's soil set and the extension, written or not
@@ -129,6 +130,19 @@ def _kernel_threads(n):
         yield
     finally:
         numba.set_num_threads(before)
+
+
+def _identifiability(problem, final, singles, causes, cause, verdict, say):
+    """What the data cannot tell apart after the ``final`` fit (:mod:`.confounding`): only the
+    identifiable causes are named, with what would separate the others; which knowledge decided
+    and which it contradicts (:mod:`.priors`). Returns (the result's ``confounded_with``,
+    ``named``, ``identifiability`` and ``knowledge``; the verdict in those words)."""
+    with _kernel_threads(1 if problem.kind == "one_wheel" else None):
+        found = identifiability(problem, final, singles, causes, say)
+        kn = knowledge(problem, final, singles, found, say)
+        confounded = confounded_entries(problem, final, found, lambda a, b: separating_measurement(problem, a, b, say))
+    record = {"confounded_with": confounded, **identifiability_record(found, cause), "knowledge": kn}
+    return record, knowledge_verdict(verdict_words(final, found, verdict), kn)
 
 
 def _checked_search(beam, max_causes, floor, swap, prune, passes, exclude) -> tuple:
@@ -239,31 +253,21 @@ def _verdict(base, final, root) -> tuple[str, str]:
     return root.causes[0].name, f"{' + '.join(final.names)} explains the data to within noise (χ²/dof = {final.reduced_chi2:.2f})"
 
 
-def _confounded(problem, singles, sel: Selection, cause) -> list:
-    """The singles within ΔBIC < DELTA_BIC_CONFOUNDED of the root, each with the measurement that
-    would separate it from the root."""
-    confounded = []
-    if sel.significant and cause not in ("none",):
-        for f in singles:
-            if f is not sel.root and abs(f.bic - sel.root.bic) < DELTA_BIC_CONFOUNDED:
-                confounded.append({"name": f.causes[0].name, "delta_bic": f.bic - sel.root.bic,
-                                   "separate_by": separating_measurement(problem, sel.root, f)})
-    return confounded
-
-
-def _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir, origin):
+def _extension(problem, data, final, run_f, base_err, base_pred, cause, verdict, set_dir, origin, ident):
     """The final set written as fitted sets where it helps on held-out data (a lower held-out
     force error, or, for a cause that moves no force such as the sinkage gauge's offset, the same
     one with a lower held-out χ²); None where it does not. The sets carry the verdict and the
     data's range: an unexplained residual makes them the catalogue's best approximation, not an
     explanation, and beyond the range they extrapolate; ``origin``: where they come from
-    (:func:`record.provenance`)."""
+    (:func:`record.provenance`); ``ident``: what the data cannot tell the set's causes from
+    (:func:`_identifiability`), said among its warnings (:func:`confounding.ambiguity`)."""
     base_cv_err = base_err  # nothing fitted: held out = overall
     improves = final is not None and final.cv_error is not None and \
         helps_held_out(final, base_cv_err["error"], held_out_chi2(problem, base_pred))
     if not improves:  # an extension that does not help on held-out data is not written
         return None
-    record = fit_record(cause, verdict, final, base_cv_err["error"], data, run_f, origin)
+    record = fit_record(cause, verdict, final, base_cv_err["error"], data, run_f, origin,
+                        ambiguity(ident["confounded_with"]))
     return write_extension(problem, final, data, set_dir, record=record)
 
 
@@ -273,10 +277,11 @@ def _empirical(final) -> tuple:
     return tuple(c.name for c in final.causes if "empirical" in c.description) if final is not None else ()
 
 
-def _result(problem, data, base, base_err, singles, sel: Selection, cause, verdict, stderr_check, confounded,
+def _result(problem, data, base, base_err, singles, sel: Selection, cause, verdict, stderr_check, ident,
             extended, bins_before, bins_after, plan, exclude) -> dict:
     """The result's main part: the data, the base model, where it is wrong, the verdict, the
-    search, the candidates and the selection path, the gain and the extension."""
+    search, the candidates and the selection path, what the data cannot tell apart (``ident``:
+    :func:`_identifiability`), the gain and the extension."""
     final = sel.final
     return {
         "dataset": data.name, "kind": problem.kind, "rows": problem.n_rows, "noise": problem.noise_source,
@@ -294,7 +299,7 @@ def _result(problem, data, base, base_err, singles, sel: Selection, cause, verdi
         "stderr_check": stderr_check,
         "candidates": [_candidate(f, base) for f in singles],
         "selection_path": [_candidate(f, base) for f in sel.selected],
-        "confounded_with": confounded,
+        **ident,
         "gain": gain(problem, base_err, final),
         "extended_set": extended,
     }

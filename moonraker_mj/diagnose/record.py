@@ -19,20 +19,22 @@ from ..parameters import FIT_TEXTS, domain_to_file
 from ..terramechanics.model import MODEL_REVISION
 
 
-def fit_record(cause, verdict, final, held_out_error_before, data, run, provenance=None) -> dict:
+def fit_record(cause, verdict, final, held_out_error_before, data, run, provenance=None, ambiguous=None) -> dict:
     """The record of the ``final`` fit: ``explained``, or ``unexplained`` where the ``cause`` is
     (the sets are then the catalogue's best approximation, not an explanation), the ``verdict``
     sentence, χ²/dof, the held-out error after and before, the data's range (:func:`fit_domain`;
     ``run`` the fit's run overrides), where given its ``provenance`` (:func:`provenance`: the
-    data, the command, the version, the wheel, the conditions it is valid for); and what
-    reproduces the fit: its ``causes``, their fitted ``values`` (SI, every parameter, run overrides
-    such as the sinkage gauge's offset too) and the ``base_set`` they were applied to (the data's
-    soil set), so that a command can refit the same causes on part of the data
-    (``moonraker scorecard``: each slip angle held out)."""
+    data, the command, the version, the wheel, the conditions it is valid for) and its
+    ``warnings``: the reader's, and where the data cannot tell the set's causes from others, that
+    ``ambiguous`` sentence (the set is one explanation of several); and what reproduces the fit:
+    its ``causes``, their fitted ``values`` (SI, every parameter, run overrides such as the sinkage
+    gauge's offset too) and the ``base_set`` they were applied to (the data's soil set), so that a
+    command can refit the same causes on part of the data (``moonraker scorecard``: each slip
+    angle held out)."""
     return {"verdict": "unexplained" if cause == "unexplained" else "explained", "summary": verdict,
             "chi2_per_dof": final.reduced_chi2, "held_out_error": final.cv_error,
             "held_out_error_before": held_out_error_before, **(provenance or {}),
-            "domain": fit_domain(data, run), "warnings": list(data.warnings),
+            "domain": fit_domain(data, run), "warnings": list(data.warnings) + ([ambiguous] if ambiguous else []),
             "causes": list(final.names), "values": {k: float(v) for k, v in final.values.items()},
             "base_set": str(data.soil)}
 

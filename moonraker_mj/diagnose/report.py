@@ -8,9 +8,11 @@ from pathlib import Path
 import numpy as np
 
 from .._io import check_output_dir, write_json_atomic, write_text_atomic
+from .confounding import confounding_lines
 from .fitting import rough_warning
 from .floor import floor_table_markdown
 from .plots import report_figures
+from .priors import knowledge_lines
 from .residuals import bin_name, bin_outputs, fmt_residual
 
 
@@ -37,6 +39,9 @@ def report_markdown(problem, result) -> list[str]:
     rough = rough_warning(result.get("stderr_check"))
     if rough:
         md += [f"**Standard errors:** {rough}", ""]
+    conf = confounding_lines(result) + knowledge_lines(result)
+    if conf:  # what the data cannot tell apart, and the run that would
+        md += ["## What these data cannot separate", ""] + [f"* {line}" for line in conf] + [""]
     md += _where_markdown(result)
     if result.get("static_tests"):
         md += _static_markdown(result["static_tests"], problem.static["sinkage_m"])
@@ -48,7 +53,11 @@ def report_markdown(problem, result) -> list[str]:
 
 
 def _summary_markdown(result) -> list[str]:
-    return [f"# Diagnosis of {result['dataset']}", "", f"**Verdict:** {result['verdict']} (cause: `{result['cause']}`)",
+    named = result.get("named")
+    lead = (f"leading candidate: `{result['cause']}`, not named: the data cannot single it out"
+            if named is not None and result["cause"] not in named and result["cause"] not in ("none", "unexplained")
+            else f"cause: `{result['cause']}`")
+    return [f"# Diagnosis of {result['dataset']}", "", f"**Verdict:** {result['verdict']} ({lead})",
             "", f"Noise: {result['noise']}. Baseline error {result['baseline_error']['error']:.4f}, "
             f"χ² per point {result['baseline_chi2_per_point']:.2f}."
             + (f" Noise model: {result['noise_model']}." if "noise_model" in result else "")

@@ -94,12 +94,13 @@ class Selection:
     passes: list = field(default_factory=list)
 
 
-def run_search(problem, causes, singles, base, plan: SearchPlan, seed, say) -> Selection:
+def run_search(problem, causes, singles, base, plan: SearchPlan, seed, say, tick=None) -> Selection:
     """Fit and select: the stages of ``plan`` in turn (one, the whole catalogue, by default), each
     from its best single where that is significant (and the set alone where it explains the data
     to within noise), else in passes (:func:`run_passes`); a later stage continues from the set
     the earlier left, unless that set explains the data to within noise. Then the start set
-    (``seed``: causes and values of a previous diagnosis) where given.
+    (``seed``: causes and values of a previous diagnosis) where given. ``say`` is told each step
+    taken, ``tick`` each candidate screened, fitted and held out on the way.
 
     A cause needs strong evidence (ΔBIC) and something to explain: where the base model is already
     within the noise, a BIC gain is the residuals' correlation taken for evidence. A traverse's
@@ -133,7 +134,7 @@ def run_search(problem, causes, singles, base, plan: SearchPlan, seed, say) -> S
             break
         else:
             roots = [final]
-        final, sel.selected = run_passes(problem, allowed, roots, base, plan, sel, say, stage)
+        final, sel.selected = run_passes(problem, allowed, roots, base, plan, sel, say, stage, tick)
     sel.final = final
     if seed is not None:
         sel.final, sel.selected, sel.started = refit_start(problem, seed, singles, base, sel.final, sel.selected, say)
@@ -142,19 +143,19 @@ def run_search(problem, causes, singles, base, plan: SearchPlan, seed, say) -> S
     return sel
 
 
-def run_passes(problem, causes, roots, base, plan: SearchPlan, sel: Selection, say, stage=None):
+def run_passes(problem, causes, roots, base, plan: SearchPlan, sel: Selection, say, stage=None, tick=None):
     """Passes of the search over ``causes`` from ``roots`` (singles in BIC order, or a set found
     before): the forward search, then the swaps (where the set is beyond noise) and the backward
     check, as ``plan`` asks; the next pass searches forward from the set the last one left, until
     a pass adds nothing, the set is within noise, or it is a set seen before. Continues the
-    selection path ``sel.selected`` and extends ``sel.swaps``, ``sel.pruned`` and ``sel.passes``.
-    Returns (final, the selection path)."""
+    selection path ``sel.selected`` and extends ``sel.swaps``, ``sel.pruned`` and ``sel.passes``;
+    ``tick``: each candidate on the way. Returns (final, the selection path)."""
     path = list(sel.selected)
     limit = max(plan.max_causes or len(causes), len(roots[0].causes))
     final, seen = None, set()
     for _ in range(plan.passes):
         found, forward = forward_search(problem, causes, [final] if final is not None else roots, base, limit,
-                                        plan.beam, say)
+                                        plan.beam, say, tick)
         if found is None:
             break
         path += forward if not path else forward[1:]
@@ -163,10 +164,10 @@ def run_passes(problem, causes, roots, base, plan: SearchPlan, sel: Selection, s
         final = found
         n_swaps, n_pruned = len(sel.swaps), len(sel.pruned)
         if plan.swap and not _within_noise(final):
-            final, made = swap_refine(problem, causes, final, say)
+            final, made = swap_refine(problem, causes, final, say, tick=tick)
             sel.swaps += made
         if plan.prune:
-            final, made = prune_set(problem, final, say)
+            final, made = prune_set(problem, final, say, tick=tick)
             sel.pruned += made
         if len(sel.swaps) > n_swaps or len(sel.pruned) > n_pruned:
             path.append(final)

@@ -5,6 +5,7 @@ swaps, the backward check)."""
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -20,9 +21,10 @@ DELTA_BIC_CONFOUNDED = 6.0
 # it, are fitted to convergence, so that a cause confounded with the best (ΔBIC < 6) is not missed
 # for a screen that understates it
 SCREEN_REFIT_BIC = 30.0
-# a summary table's single causes (a simulation per evaluation, independent noise) are screened by
-# a short fit (8 evaluations to this tolerance) and the leading ones refitted to convergence alike
-SUMMARY_SCREEN_FTOL = 2e-3
+# a short fit (8 evaluations to this tolerance) screens what a simulation per evaluation makes
+# dear and no linearised screen covers (a summary table's single causes, a traverse's with priors,
+# a confounding check's replacements there); the leading ones are then refitted to convergence
+SHORT_FIT_FTOL = 2e-3
 MAX_BEAM = 8        # the most cause sets of each size the forward search keeps (`--beam`)
 SWAP_ROUNDS = 3     # the most swaps the refinement after the forward search makes (`--swap`)
 PRUNE_ROUNDS = 4    # the most causes the backward check after the search drops (`--prune`)
@@ -66,7 +68,8 @@ def cross_validate(problem, causes, fit: Fit, predictions=False):
         train = ~test
         if not causes:
             values = fit.values
-        elif problem.kind == "traverse" and fit.jac is not None:  # one Gauss–Newton step from the fit
+        elif problem.kind == "traverse" and fit.jac is not None and not getattr(problem, "priors", None):
+            # one Gauss–Newton step from the fit (its linearised step leaves priors out: with them, fitted)
             values = fold_values(problem, causes, fit, train)
         else:
             values = fit_causes(problem, causes, mask=train, start=fit.values,
@@ -164,27 +167,36 @@ def fit_singles(problem, causes, base: Fit, beam, say) -> list[Fit]:
     path of the search may start from), and each one's errors after it. For traverses (a
     simulation per evaluation) one Gauss–Newton step each ranks them, the causes the runs cannot
     move are left out (:func:`traverse_screen.screen_causes`), and the leading ones are fitted
-    to convergence."""
-    traverse = problem.kind == "traverse"
-    summary = problem.kind == "summary"  # a simulation per evaluation, no correlated noise to screen by
+    to convergence; with priors, and for a table of runs, a short fit each ranks them."""
+    # a traverse's singles screened by one Gauss–Newton step each; with priors (which the screen's
+    # linearised steps leave out) each fitted, as a summary table's by a short fit
+    traverse = problem.kind == "traverse" and not getattr(problem, "priors", None)
+    short = problem.kind in ("traverse", "summary") and not traverse  # a simulation per evaluation
+    singles, t0 = [], time.perf_counter()
     if traverse:
         singles = screen_causes(problem, causes, base, say, keep=max(2, beam))
     else:
-        singles = []
         for i, c in enumerate(causes, start=1):
-            f = fit_causes(problem, [c], max_nfev=8, ftol=SUMMARY_SCREEN_FTOL) if summary else fit_causes(problem, [c])
+            f = fit_causes(problem, [c], max_nfev=8, ftol=SHORT_FIT_FTOL) if short else fit_causes(problem, [c])
             singles.append(f)
-            say(f"  [{i}/{len(causes)}] {c.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
+            say(f"  [{i}/{len(causes)}] {c.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}, "
+                f"{time.perf_counter() - t0:.0f} s")
     singles.sort(key=lambda f: f.bic)
-    if (traverse or summary) and singles:  # the leading screened fits (every single a path may start from, and any near the best)
-        # refitted to convergence
+    if (traverse or short) and singles:  # the leading screened fits (every single a path may start from, and any
+        # near the best) refitted to convergence
         near = sum(f.bic - singles[0].bic < SCREEN_REFIT_BIC for f in singles if f.screened != "prediction")
         n_lead = max(2, beam, near if base.bic - singles[0].bic >= DELTA_BIC_SIGNIFICANT else 0)
-        lead = [fit_causes(problem, list(f.causes), start=f.values, max_nfev=40) for f in singles[:n_lead]]
+        lead = []
+        for i, f in enumerate(singles[:n_lead], start=1):
+            lead.append(fit_causes(problem, list(f.causes), start=f.values, max_nfev=40))
+            say(f"  converged [{i}/{min(n_lead, len(singles))}] {f.names[0]}: ΔBIC {base.bic - lead[-1].bic:+.1f}, "
+                f"{time.perf_counter() - t0:.0f} s")
         singles = sorted(lead + singles[n_lead:], key=lambda f: f.bic)
     # cross-validate the leading candidates, every single a path of the search may start from included
-    for f in singles[: max(beam, 2 if traverse else 4)]:
+    n_cv = min(len(singles), max(beam, 2 if problem.kind == "traverse" else 4))
+    for i, f in enumerate(singles[:n_cv], start=1):
         cross_validate_fit(problem, f)
+        say(f"  held out [{i}/{n_cv}] {f.names[0]}: error {f.cv_error:.4f}, {time.perf_counter() - t0:.0f} s")
     for f in singles:
         soil, run = apply_causes(problem.soil, list(f.causes), f.values)
         f.error_after = problem.errors(problem.predict(soil, run))
@@ -195,7 +207,7 @@ def _set_of(f: Fit) -> frozenset:
     return frozenset(f.names)
 
 
-def forward_search(problem, causes, singles, base, max_causes, beam, say):
+def forward_search(problem, causes, singles, base, max_causes, beam, say, tick=None):
     """Forward selection with a beam: the ``beam`` best cause sets of each size are extended by
     every other cause. An extension is accepted when its ΔBIC over its parent is significant and it
     lowers the parent's held-out error; each parent contributes the first of its extensions that
@@ -209,13 +221,15 @@ def forward_search(problem, causes, singles, base, max_causes, beam, say):
     The search starts from the significant sets among ``singles[:beam]`` (single causes, or a
     set found before: a search continued), which must be cross-validated. Returns (final fit: the
     lowest BIC reached, selection path: the final set's ancestors from its root), or (None, [])
-    when no root is significant."""
+    when no root is significant. ``say`` is told each set accepted, ``tick`` each candidate screened,
+    fitted and held out (candidate k of n, the time elapsed: :func:`timed`)."""
+    tell = timed(tick)
     frontier = [f for f in singles[:beam] if base.bic - f.bic >= DELTA_BIC_SIGNIFICANT]
     parent = {_set_of(f): None for f in frontier}  # set → the fit it was extended from
     accepted = list(frontier)
     size = min((len(f.causes) for f in frontier), default=max_causes)
     while size < max_causes and frontier:
-        children = _children(problem, causes, frontier, parent, beam)
+        children = _children(problem, causes, frontier, parent, beam, tell)
         frontier = sorted(children.values(), key=lambda f: f.bic)[:beam]
         for f in frontier:
             say(f"  + {' + '.join(f.names)}: ΔBIC {parent[_set_of(f)].bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}")
@@ -230,14 +244,14 @@ def forward_search(problem, causes, singles, base, max_causes, beam, say):
     return final, path[::-1]
 
 
-def _children(problem, causes, frontier, parent, beam) -> dict:
+def _children(problem, causes, frontier, parent, beam, tell=lambda m: None) -> dict:
     """The parents' accepted extensions by one cause, at most ``beam``, in rounds: in each, every
     parent tries its extensions best first (:func:`ranked_neighbours`), each fitted when its turn
     comes (:func:`fit_from`, from every parent in ``frontier`` it extends, the lower χ² kept), and
     takes the next that is significant over it and helps held out (:func:`helps_held_out`; a set
     another parent already took is passed over), giving up after :data:`TRIES` that fail in all;
     another round while the beam is short and a round added a set. ``parent`` records each child's
-    parent."""
+    parent; ``tell`` each candidate fitted and held out."""
     fits, children = {}, {}
 
     def fitted(cs, done, by):
@@ -251,8 +265,9 @@ def _children(problem, causes, frontier, parent, beam) -> dict:
             fits[key] = min(tried, key=lambda f: f.chi2)
         return key, fits[key]
 
-    queue = [ranked_neighbours(problem, cur, [cur.causes + (c,) for c in causes if c not in cur.causes])
+    queue = [ranked_neighbours(problem, cur, [cur.causes + (c,) for c in causes if c not in cur.causes], tell)
              for cur in frontier]
+    n_of = [len(q) for q in queue]
     failed = [0] * len(frontier)
     for _ in range(beam):
         grown = False
@@ -260,11 +275,14 @@ def _children(problem, causes, frontier, parent, beam) -> dict:
             while len(children) < beam and queue[i] and failed[i] < TRIES:
                 cs, start = queue[i].pop(0)
                 key, f = fitted(cs, start, cur)
+                if not isinstance(start, Fit):  # a fit made now (a ranked fit was told as it ended)
+                    tell(f"  extend [{n_of[i] - len(queue[i])}/{n_of[i]}] {_change(cur, f)}: ΔBIC {cur.bic - f.bic:+.1f}")
                 if key in children:
                     continue  # another parent's set already: this parent tries its next
                 if cur.bic - f.bic >= DELTA_BIC_SIGNIFICANT:
                     searched_held_out(problem, f)
                     searched_held_out(problem, cur)
+                    tell(f"  held out {_change(cur, f)}: error {f.cv_error:.4f} against {cur.cv_error:.4f}")
                     if helps_held_out(f, cur.cv_error, cur.cv_chi2):
                         children[key], parent[key], grown = f, cur, True
                         break
@@ -274,15 +292,45 @@ def _children(problem, causes, frontier, parent, beam) -> dict:
     return children
 
 
-def ranked_neighbours(problem, parent: Fit, neighbours) -> list:
+def ranked_neighbours(problem, parent: Fit, neighbours, tell=lambda m: None, label="extend") -> list:
     """The neighbour cause sets ``neighbours`` (tuples of causes) of the fitted set ``parent``, in
     the order to try them, as (causes, its screening or fit): by their screening's BIC
     (:func:`linearised.screen`) where ``parent`` can be screened (:func:`linearised.can_screen`),
-    else by their fits' BIC (each fitted from ``parent``'s values)."""
+    else by their fits' BIC (each fitted from ``parent``'s values). ``tell``: the screening, or
+    each fit as it ends (``label`` [k/n])."""
     if can_screen(problem, parent):
-        return [(s.causes, s) for s in sorted((screen(problem, parent, n) for n in neighbours), key=lambda s: s.bic)]
-    fits = sorted((fit_causes(problem, list(n), start=parent.values) for n in neighbours), key=lambda f: f.bic)
-    return [(f.causes, f) for f in fits]
+        ranked = sorted((screen(problem, parent, n) for n in neighbours), key=lambda s: s.bic)
+        if ranked:
+            tell(f"  {label}: {len(ranked)} screened, the best {_change(parent, ranked[0])} "
+                 f"(ΔBIC ≥ {parent.bic - ranked[0].bic:+.1f})")
+        return [(s.causes, s) for s in ranked]
+    fits = []
+    for k, n in enumerate(neighbours, start=1):
+        fits.append(fit_causes(problem, list(n), start=parent.values))
+        tell(f"  {label} [{k}/{len(neighbours)}] {_change(parent, fits[-1])}: ΔBIC {parent.bic - fits[-1].bic:+.1f}")
+    return [(f.causes, f) for f in sorted(fits, key=lambda f: f.bic)]
+
+
+def _change(parent: Fit, f) -> str:
+    """How the fit or screening ``f`` differs from its ``parent``, in words: ``A + B`` (the parent
+    ``A`` of up to three causes extended by ``B``; a larger one: ``… + B``), ``− A`` (a drop),
+    ``A → B`` (a swap)."""
+    out = [c.name for c in parent.causes if c not in f.causes]
+    new = [c.name for c in f.causes if c not in parent.causes]
+    if out and new:
+        return f"{', '.join(out)} → {', '.join(new)}"
+    if out:
+        return "− " + ", ".join(out)
+    return " + ".join(parent.names if len(parent.causes) <= 3 else ["…"]) + " + " + " + ".join(new)
+
+
+def timed(tick):
+    """``tick`` (a progress callable, or None: nothing said) with the time elapsed since this call
+    added to each line: a stage's progress, "candidate k of n, 12 s"."""
+    if tick is None:
+        return lambda m: None
+    t0 = time.perf_counter()
+    return lambda m: tick(f"{m}, {time.perf_counter() - t0:.0f} s")
 
 
 def fit_from(problem, start, parent: Fit) -> Fit:
@@ -298,16 +346,24 @@ def fit_from(problem, start, parent: Fit) -> Fit:
     return refine(problem, start)
 
 
-def fitted_neighbours(problem, parent: Fit, neighbours, n_fit=SCREEN_FITS) -> list[Fit]:
+def fitted_neighbours(problem, parent: Fit, neighbours, n_fit=SCREEN_FITS, tell=lambda m: None,
+                      label="candidate") -> list[Fit]:
     """The neighbour cause sets ``neighbours`` (tuples of causes) of the fitted set ``parent``
     fitted, each from ``parent``'s values (:func:`fit_from`): where there are more than ``n_fit``,
-    only the ``n_fit`` best (:func:`ranked_neighbours`)."""
-    ranked = ranked_neighbours(problem, parent, neighbours) if len(neighbours) > n_fit else \
+    only the ``n_fit`` best (:func:`ranked_neighbours`); ``tell``: each fit as it ends (``label``
+    [k/n])."""
+    ranked = ranked_neighbours(problem, parent, neighbours, tell, label) if len(neighbours) > n_fit else \
         [(n, n) for n in neighbours]
-    return [fit_from(problem, start, parent) for _, start in ranked[:n_fit]]
+    out = []
+    for k, (_, start) in enumerate(ranked[:n_fit], start=1):
+        out.append(fit_from(problem, start, parent))
+        if not isinstance(start, Fit):  # a fit made now (a ranked fit was told as it ended)
+            tell(f"  {label} [{k}/{min(n_fit, len(ranked))}] {_change(parent, out[-1])}: "
+                 f"ΔBIC {parent.bic - out[-1].bic:+.1f}")
+    return out
 
 
-def swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
+def swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS, tick=None):
     """Swap refinement of the forward search's final set: each of its causes replaced in turn by
     each cause outside it, fitted from the set's values without the replaced cause's. Of the
     three best swaps by BIC, the first that lowers BIC by DELTA_BIC_SIGNIFICANT and does not raise
@@ -316,8 +372,8 @@ def swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
     stays; a swap can take it out. A cause that brings residuals of its own (``rig_load``: the
     readings) is neither swapped in nor out, so that every set compared is scored on the same
     residuals. Returns (final fit, the swaps made: ``out``, ``in``, ``delta_bic``,
-    ``held_out_error``)."""
-    cur, made = final, []
+    ``held_out_error``); ``tick``: told each candidate swap screened and fitted (:func:`timed`)."""
+    cur, made, tell = final, [], timed(tick)
     for _ in range(rounds):
         swaps = []
         for i, c_out in enumerate(cur.causes):
@@ -328,7 +384,7 @@ def swap_refine(problem, causes, final, say, rounds=SWAP_ROUNDS):
                     continue
                 swaps.append(cur.causes[:i] + (c_in,) + cur.causes[i + 1:])
         # the swapped cause's parameters start from their no-change values, the others from the set's
-        fitted = fitted_neighbours(problem, cur, swaps)
+        fitted = fitted_neighbours(problem, cur, swaps, tell=tell, label="swap")
         tried = sorted(((f, *_swapped(cur, f)) for f in fitted), key=lambda t: t[0].bic)
         searched_held_out(problem, cur)
         step = None
@@ -354,7 +410,7 @@ def _swapped(cur: Fit, f: Fit):
     return next(c for c in cur.causes if c not in f.causes), next(c for c in f.causes if c not in cur.causes)
 
 
-def prune(problem, final, say, rounds=PRUNE_ROUNDS):
+def prune(problem, final, say, rounds=PRUNE_ROUNDS, tick=None):
     """Backward check of the final set: each cause dropped in turn, the others refitted from the
     set's values. A cause stays on the terms the forward search took it on: without it the set is
     worse by ΔBIC ≥ DELTA_BIC_SIGNIFICANT and predicts held-out data worse (:func:`helps_held_out`).
@@ -368,14 +424,15 @@ def prune(problem, final, say, rounds=PRUNE_ROUNDS):
     drops). ``rig_load``, which brings residuals of its own (the readings), is not dropped, so that
     the sets compared are scored on the same residuals; a single cause is not (the search's
     significance test is its own). Returns (final fit, the drops: ``out``, ``delta_bic`` (BIC
-    without it − with it), ``held_out_error`` without it and ``held_out_error_before``)."""
-    cur, made = final, []
+    without it − with it), ``held_out_error`` without it and ``held_out_error_before``); ``tick``:
+    told each drop screened and fitted (:func:`timed`)."""
+    cur, made, tell = final, [], timed(tick)
     for _ in range(rounds):
         if len(cur.causes) < 2:
             break
         drops = [tuple(x for x in cur.causes if x is not c) for c in cur.causes if c.name not in OWN_RESIDUALS]
         without = [(f, next(c for c in cur.causes if c not in f.causes))
-                   for f in fitted_neighbours(problem, cur, drops, n_fit=PRUNE_CHECKS)]
+                   for f in fitted_neighbours(problem, cur, drops, n_fit=PRUNE_CHECKS, tell=tell, label="drop")]
         searched_held_out(problem, cur)
         weak = [t for t in without if t[0].bic - cur.bic < DELTA_BIC_SIGNIFICANT]
         if weak:

@@ -56,3 +56,40 @@ def test_without_screening_every_neighbour_is_fitted():
     ranked = ranked_neighbours(p, parent, [(PHI, N), (PHI, C)])
     assert all(hasattr(f, "stderr") for _, f in ranked)
     assert np.isfinite([f.bic for _, f in ranked]).all()
+
+
+def test_what_the_user_knows_counts_in_the_screening_as_in_the_fit():
+    """A prior on the exponent (0.1 above toyoura's ± 2e-5, the data asking 0.27) enters the
+    screening and the refinement as it enters the fit (penalty residuals after the data's, their
+    Jacobian rows exact): on the linear problem the screened BIC is the prior-penalised fit's, the
+    refinement lands on its values, and those are pulled to the prior (not the data's optimum)."""
+    p = _problem()
+    free = fit_causes(p, [PHI, N])
+    n0 = p.base["n"]
+    p.priors = {"n": (n0 + 0.1, 2e-5)}
+    parent = fit_causes(p, [PHI])  # no prior on φ: its fit is as before
+    full = fit_causes(p, [PHI, N])
+    assert abs(full.values["n"] - free.values["n"]) > 5 * free.stderr["n"] and abs(full.values["n"] - n0 - 0.1) < 0.05
+    assert full.bic > full.chi2 + 2 * np.log(full.n) + 1.0  # the penalty is in −2 ln L, not in χ²
+    s = screen(p, parent, (PHI, N))
+    assert s.bic >= full.bic - 1e-6 and s.bic == pytest.approx(full.bic, rel=1e-6)
+    f = refine(p, s)
+    assert f.values["n"] == pytest.approx(full.values["n"], rel=1e-6) and f.bic == pytest.approx(full.bic, rel=1e-6)
+
+
+def test_a_profile_point_from_the_fit_is_the_refit_with_the_parameter_held():
+    """The quick profile point (``linearised.held_chi2``: the exponent held at 0.3 of its range,
+    the friction angle refitted by steps from the pair's fit) is the χ² of the friction angle
+    refitted with the exponent held there (linear: to 1e-6)."""
+    from moonraker_mj.diagnose.confounding import HeldProblem
+    from moonraker_mj.diagnose.fitting import z_space
+    from moonraker_mj.diagnose.linearised import held_chi2
+
+    p = _problem()
+    pair = fit_causes(p, [PHI, N])
+    _, _, z_of, values_of = z_space(p, [PHI, N])
+    z = z_of(pair.values)
+    z[1] = 0.3
+    held = fit_causes(HeldProblem(p, N, values_of(z)["n"]), [PHI])
+    assert held_chi2(p, pair, 1, 0.3) == pytest.approx(held.chi2, rel=1e-6)
+    assert held.chi2 > pair.chi2
