@@ -13,7 +13,7 @@ import difflib
 import io
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -70,6 +70,22 @@ def read_toml(path) -> dict:
         return tomllib.loads(read_text(path))
     except tomllib.TOMLDecodeError as e:
         raise MoonrakerError(f"{path}: not valid TOML ({e})") from None
+
+
+@dataclass
+class RunsDataset:
+    """What a dataset of rover runs holds whatever its form (a trajectory per run, or a table of
+    runs' outcomes): its rover, soil and model, the ``runs`` and what the reader said of them."""
+    name: str
+    path: str
+    rover: str
+    soil: str
+    model: str | None
+    runs: list
+    source: str = ""
+    warnings: tuple = ()          # what the reader found suspicious, in words (the diagnosis reports it)
+    duplicates: tuple = ()        # runs (rows) that repeat an earlier one ({run, repeats, merged})
+    known: dict = field(default_factory=dict)  # [known]: name -> (value, sd), the diagnosis's priors
 
 
 @dataclass(frozen=True)

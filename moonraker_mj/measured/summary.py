@@ -28,8 +28,8 @@ import numpy as np
 
 from ..parameters import load_rover, load_soil
 from ..units import MAX_SPEED
-from .common import (check_tables, column, duplicate_rows, fail, known_keys, meta_source, meta_str, model_preset,
-                     named, read_csv, read_toml)
+from .common import (RunsDataset, check_tables, column, duplicate_rows, fail, known_keys, meta_source, meta_str,
+                     model_preset, named, read_csv, read_toml)
 from .judges import radians, verdict
 
 SUMMARY_TABLES = ("rover", "soil", "model", "source", "summary")
@@ -56,16 +56,8 @@ class SummaryRun:
 
 
 @dataclass
-class SummaryDataset:
-    name: str
-    path: str
-    rover: str
-    soil: str
-    model: str | None
-    runs: list
-    source: str = ""
-    warnings: tuple = ()          # what the reader found suspicious, in words (the diagnosis reports it)
-    duplicates: tuple = ()        # rows that repeat an earlier one ({run, repeats, merged})
+class SummaryDataset(RunsDataset):
+    """A table of runs: each run's conditions and measured outcomes (:class:`SummaryRun`)."""
     assumed_sd: tuple = ()        # the outcomes without a measured SD (the diagnosis assumes one)
 
 

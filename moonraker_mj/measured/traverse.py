@@ -14,7 +14,7 @@ twice are merged (a warning), a file that may be cut short is said.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -24,8 +24,8 @@ from ..parameters import load_rover, load_soil
 from ..sim import MAX_DURATION_S, rover_slip_radius
 from ..terramechanics.kinematics import V_EPS
 from ..units import MAX_SPEED, check_speed, check_wheel_rate, rate_beyond_cap
-from .common import (check_tables, column, duplicate_rows, fail, known_keys, meta_known, meta_source, model_preset,
-                     named, read_csv, read_toml)
+from .common import (RunsDataset, check_tables, column, duplicate_rows, fail, known_keys, meta_known, meta_source,
+                     model_preset, named, read_csv, read_toml)
 from .judges import radians, rim_against_travel, verdict
 
 TRAVERSE_TABLES = ("rover", "soil", "model", "source", "run", "known")
@@ -49,17 +49,8 @@ class TraverseRun:
 
 
 @dataclass
-class TraverseDataset:
-    name: str
-    path: str
-    rover: str
-    soil: str
-    model: str | None
-    runs: list
-    source: str = ""
-    warnings: tuple = ()          # what the reader found suspicious, in words (the diagnosis reports it)
-    duplicates: tuple = ()        # runs that repeat an earlier one ({run, repeats, merged})
-    known: dict = field(default_factory=dict)  # [known]: name -> (value, sd), the diagnosis's priors
+class TraverseDataset(RunsDataset):
+    """Traverses: a trajectory per run (:class:`TraverseRun`)."""
 
 
 def load_traverse(path, *, keep_duplicates=False) -> TraverseDataset:
