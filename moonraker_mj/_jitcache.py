@@ -65,11 +65,7 @@ def step_jit(fn=None, **options):
     refuses to compile ``np.zeros`` in it), so the arrays it uses live in its caller. NumPy's error
     model gives inf or NaN on a division by zero, where Python's raises: no raise path in every
     division (the loop's finite checks stop a run on a non-finite wrench or state)."""
-    opts = {"cache": True, "error_model": "numpy", **_NO_REFCOUNT, **options}
-
-    def wrap(f):
-        return numba.njit(**opts)(f)
-    return wrap(fn) if fn is not None else wrap
+    return _njit(fn, {"cache": True, "error_model": "numpy", **_NO_REFCOUNT, **options})
 
 
 def default_jit(fn=None, **options):
@@ -80,8 +76,11 @@ def default_jit(fn=None, **options):
     it under its signature alone: without this, the kernel's laws would compile with or without
     reference counting and raise or not on a division by zero depending on which caller compiled
     them first (and the kernel's allocations would not compile under a step function)."""
-    opts = {"cache": True, "error_model": "python", **_REFCOUNT, **options}
+    return _njit(fn, {"cache": True, "error_model": "python", **_REFCOUNT, **options})
 
-    def wrap(f):
-        return numba.njit(**opts)(f)
-    return wrap(fn) if fn is not None else wrap
+
+def _njit(fn, opts: dict):
+    """``numba.njit(**opts)`` applied to ``fn``, or the decorator itself when ``fn`` is None (used
+    as ``@step_jit(nogil=True)``)."""
+    decorate = numba.njit(**opts)
+    return decorate(fn) if fn is not None else decorate
