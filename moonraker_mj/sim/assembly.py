@@ -93,12 +93,11 @@ def assemble(cfg, *, progress=True, table=None, scene=None) -> Assembly:
 def model_table(cfg, rover, scene, model, wheel_set, progress):
     """The force table of one model over the loads its wheels meet: of a rover set of Moonraker's
     geometry as ever (from the set), else from the scene (:func:`wheel_loads`)."""
-    if moonraker_geometry(rover, scene):
-        # the table's load axis covers the rover as simulated (mass_scale included)
-        return get_table(model.soil, model.wheel, model.options, rover=scaled_rover(rover, cfg.mass_scale),
-                         directory=cfg.table_dir, gravity=cfg.gravity, progress=progress)[0]
-    return get_table(model.soil, model.wheel, model.options, loads=wheel_loads(scene, wheel_set, cfg),
-                     directory=cfg.table_dir, gravity=cfg.gravity, progress=progress)[0]
+    # the table's load axis covers the rover as simulated (mass_scale included)
+    over = ({"rover": scaled_rover(rover, cfg.mass_scale)} if moonraker_geometry(rover, scene)
+            else {"loads": wheel_loads(scene, wheel_set, cfg)})
+    return get_table(model.soil, model.wheel, model.options, **over, directory=cfg.table_dir, gravity=cfg.gravity,
+                     progress=progress)[0]
 
 
 def moonraker_geometry(rover, scene) -> bool:
