@@ -267,7 +267,7 @@ def control_vector(cfg: RunConfig, scene) -> np.ndarray:
     cp[L.CP_GREF] = math.radians(cfg.hold_heading_deg) if cfg.hold_heading_deg is not None else g0
     cp[L.CP_KP], cp[L.CP_KD], cp[L.CP_KI] = cfg.kp, cfg.kd, cfg.ki
     cp[L.CP_IMPLICIT] = cfg.implicit_slip
-    cp[L.CP_IMPL_EVERY] = 10 if cfg.direct else 5  # the slip damping changes slowly
+    cp[L.CP_IMPL_EVERY] = implicit_every(cfg)
     cp[L.CP_VEPS] = cfg.v_eps
     cp[L.CP_DT] = cfg.dt
     cp[L.CP_STALL_T] = 3.0
@@ -287,6 +287,12 @@ def control_vector(cfg: RunConfig, scene) -> np.ndarray:
     x_lo, x_hi, y_lo, y_hi = scene.ground.bounds()
     cp[L.CP_X_LO:L.CP_Y_HI + 1] = (x_lo + reach, x_hi - reach, y_lo + reach, y_hi - reach)
     return cp
+
+
+def implicit_every(cfg: RunConfig) -> int:
+    """Every how many steps the implicit slip damping is updated: it changes slowly (the direct
+    mode's kernel evaluations cost more, so it updates less often)."""
+    return 10 if cfg.direct else 5
 
 
 def check_servos(scene, cfg) -> None:

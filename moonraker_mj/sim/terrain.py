@@ -34,9 +34,10 @@ from ..errors import MoonrakerError
 from ..parameters import load_rover
 from ..terramechanics.kinematics import V_EPS
 from . import coupling as CP
-from .assembly import assemble, damping_arrays, model_arrays, table_arrays, wheel_arrays
+from .assembly import assemble, wheel_arrays
 from .ground import Ground
-from .run import RunConfig
+from .loop import loop_work
+from .run import RunConfig, compiled_arrays, implicit_every
 from .scene import Scene, home_pose, soil_sensor_addresses
 from .wheels import find_wheels, root_of
 
@@ -62,14 +63,12 @@ class Terrain:
         self.wheel_names = self.scene.wheel_names
         self.soils = asm.soil_map.names()
         self._wi, self._wf, self._ws, self._chain = wheel_arrays(asm, self.config, np.zeros(self.scene.n_wheels))
-        cdofs, is_wheel, own, base = damping_arrays(self.scene, self.config)
-        PF, GLX, GLW = model_arrays(asm.models)
-        self._fixed = (self._wi, self._wf, self._ws, self._chain, cdofs, is_wheel, own, base,
-                       CP.MODE_DIRECT if direct else CP.MODE_TABLE, PF, GLX, GLW,
-                       *table_arrays(asm.tables, len(asm.models)), asm.model_of(),
-                       np.ascontiguousarray(asm.soil_map.codes), asm.soil_map.geometry(), float(v_eps),
-                       float(implicit_slip), 10 if direct else 5)
-        self._scratch = (np.zeros(model.nv), np.zeros(2), np.zeros((4, max(7 + self._chain.shape[1], 64))))
+        before, after = compiled_arrays(asm, self.config, self.scene)  # the compiled loop's (the links aside)
+        self._fixed = (self._wi, self._wf, self._ws, self._chain, *before[:4],
+                       CP.MODE_DIRECT if direct else CP.MODE_TABLE, *after, float(v_eps), float(implicit_slip),
+                       implicit_every(self.config))
+        work, _cmd, _tau, dmp, cb = loop_work(self.scene.n_wheels, self._chain.shape[1], model.nv)
+        self._scratch = (dmp, cb, work)
         self._data = None
         self._args = None
         self.steps = 0
