@@ -316,13 +316,6 @@ def check_servos(scene, cfg) -> None:
                                  '(<velocity kv="..."/>); --input velocity commands wheel rates (or use --input torque)')
 
 
-def check_profile_fits(cfg, scene) -> None:
-    prof = cfg.profile_array()
-    if prof.shape[0] and prof.shape[1] != scene.n_wheels + 1:
-        raise MoonrakerError(f"wheel_rate_profile has {prof.shape[1] - 1} wheel rates per row but rover "
-                             f"{cfg.rover!r} has {scene.n_wheels} wheels")
-
-
 def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) -> RunResult:
     """Run one traverse. Keyword arguments override fields of ``cfg`` (or the defaults)."""
     cfg = dataclasses.replace(cfg or RunConfig(), **kw)
@@ -331,7 +324,6 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
     scene, rover = asm.scene, asm.rover
     m, d = scene.model, scene.data
     check_servos(scene, cfg)
-    check_profile_fits(cfg, scene)
     omega0 = wheel_rates(cfg, [asm.models[j].slip_radius for j in asm.wheel_set_index()])
     v0 = cfg.speed if cfg.initial_speed is None else cfg.initial_speed
     omega_init = omega0 * (v0 / cfg.speed) if cfg.input == "velocity" else v0 / asm.model.slip_radius
