@@ -267,7 +267,7 @@ def control_vector(cfg: RunConfig, scene) -> np.ndarray:
     cp[L.CP_GREF] = math.radians(cfg.hold_heading_deg) if cfg.hold_heading_deg is not None else g0
     cp[L.CP_KP], cp[L.CP_KD], cp[L.CP_KI] = cfg.kp, cfg.kd, cfg.ki
     cp[L.CP_IMPLICIT] = cfg.implicit_slip
-    cp[L.CP_IMPL_EVERY] = 10 if cfg.direct else 5  # the slip damping changes slowly
+    cp[L.CP_IMPL_EVERY] = implicit_every(cfg)
     cp[L.CP_VEPS] = cfg.v_eps
     cp[L.CP_DT] = cfg.dt
     cp[L.CP_STALL_T] = 3.0
@@ -287,6 +287,12 @@ def control_vector(cfg: RunConfig, scene) -> np.ndarray:
     x_lo, x_hi, y_lo, y_hi = scene.ground.bounds()
     cp[L.CP_X_LO:L.CP_Y_HI + 1] = (x_lo + reach, x_hi - reach, y_lo + reach, y_hi - reach)
     return cp
+
+
+def implicit_every(cfg: RunConfig) -> int:
+    """Every how many steps the implicit slip damping is updated: it changes slowly (the direct
+    mode's kernel evaluations cost more, so it updates less often)."""
+    return 10 if cfg.direct else 5
 
 
 def check_servos(scene, cfg) -> None:
@@ -310,13 +316,6 @@ def check_servos(scene, cfg) -> None:
                                  '(<velocity kv="..."/>); --input velocity commands wheel rates (or use --input torque)')
 
 
-def check_profile_fits(cfg, scene) -> None:
-    prof = cfg.profile_array()
-    if prof.shape[0] and prof.shape[1] != scene.n_wheels + 1:
-        raise MoonrakerError(f"wheel_rate_profile has {prof.shape[1] - 1} wheel rates per row but rover "
-                             f"{cfg.rover!r} has {scene.n_wheels} wheels")
-
-
 def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) -> RunResult:
     """Run one traverse. Keyword arguments override fields of ``cfg`` (or the defaults)."""
     cfg = dataclasses.replace(cfg or RunConfig(), **kw)
@@ -325,7 +324,6 @@ def simulate(cfg: RunConfig | None = None, *, progress=False, table=None, **kw) 
     scene, rover = asm.scene, asm.rover
     m, d = scene.model, scene.data
     check_servos(scene, cfg)
-    check_profile_fits(cfg, scene)
     omega0 = wheel_rates(cfg, [asm.models[j].slip_radius for j in asm.wheel_set_index()])
     v0 = cfg.speed if cfg.initial_speed is None else cfg.initial_speed
     omega_init = omega0 * (v0 / cfg.speed) if cfg.input == "velocity" else v0 / asm.model.slip_radius
