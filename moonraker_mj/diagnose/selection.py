@@ -12,7 +12,7 @@ import numpy as np
 from .catalogue import apply_causes
 from .fitting import Fit, fit_causes
 from .linearised import Screened, can_quick_fold, can_screen, quick_folds, refine, screen
-from .traverse_screen import fold_values, screen_causes
+from .traverse_screen import can_step, fold_values, screen_causes
 
 DELTA_BIC_SIGNIFICANT = 10.0
 DELTA_BIC_CONFOUNDED = 6.0
@@ -68,8 +68,7 @@ def cross_validate(problem, causes, fit: Fit, predictions=False):
         train = ~test
         if not causes:
             values = fit.values
-        elif problem.kind == "traverse" and fit.jac is not None and not getattr(problem, "priors", None):
-            # one Gauss–Newton step from the fit (its linearised step leaves priors out: with them, fitted)
+        elif can_step(problem) and fit.jac is not None:  # one Gauss–Newton step from the fit
             values = fold_values(problem, causes, fit, train)
         else:
             values = fit_causes(problem, causes, mask=train, start=fit.values,
@@ -168,22 +167,21 @@ def fit_singles(problem, causes, base: Fit, beam, say) -> list[Fit]:
     simulation per evaluation) one Gauss–Newton step each ranks them, the causes the runs cannot
     move are left out (:func:`traverse_screen.screen_causes`), and the leading ones are fitted
     to convergence; with priors, and for a table of runs, a short fit each ranks them."""
-    # a traverse's singles screened by one Gauss–Newton step each; with priors (which the screen's
-    # linearised steps leave out) each fitted, as a summary table's by a short fit
-    traverse = problem.kind == "traverse" and not getattr(problem, "priors", None)
-    short = problem.kind in ("traverse", "summary") and not traverse  # a simulation per evaluation
+    # a simulation per evaluation: each single screened (by one Gauss–Newton step where the
+    # traverse's steps apply, else by a short fit), the leading ones then fitted to convergence
+    dear = problem.kind in ("traverse", "summary")
     singles, t0 = [], time.perf_counter()
-    if traverse:
+    if can_step(problem):
         singles = screen_causes(problem, causes, base, say, keep=max(2, beam))
     else:
         for i, c in enumerate(causes, start=1):
-            f = fit_causes(problem, [c], max_nfev=8, ftol=SHORT_FIT_FTOL) if short else fit_causes(problem, [c])
+            f = fit_causes(problem, [c], max_nfev=8, ftol=SHORT_FIT_FTOL) if dear else fit_causes(problem, [c])
             singles.append(f)
             say(f"  [{i}/{len(causes)}] {c.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}, "
                 f"{time.perf_counter() - t0:.0f} s")
     singles.sort(key=lambda f: f.bic)
-    if (traverse or short) and singles:  # the leading screened fits (every single a path may start from, and any
-        # near the best) refitted to convergence
+    if dear and singles:  # the leading screened fits (every single a path may start from, and any near the
+        # best) refitted to convergence
         near = sum(f.bic - singles[0].bic < SCREEN_REFIT_BIC for f in singles if f.screened != "prediction")
         n_lead = max(2, beam, near if base.bic - singles[0].bic >= DELTA_BIC_SIGNIFICANT else 0)
         lead = []

@@ -34,6 +34,12 @@ HALVINGS = 2             # the most times a screening step that does not raise t
 PREDICTED_SHARE = 1 / 3  # a screened cause's step is evaluated where its predicted gain is this share of the best's
 
 
+def can_step(problem) -> bool:
+    """Whether the traverse's cheap steps apply (:func:`screen_causes`, :func:`fold_values`): a
+    traverse without priors (the steps' residuals leave the priors' penalty out; with them, fitted)."""
+    return problem.kind == "traverse" and not getattr(problem, "priors", None)
+
+
 def screen_causes(problem, causes, base: Fit, say, keep=2) -> list[Fit]:
     """Every cause in ``causes`` screened from the ``base`` fit (the base model: its residuals and
     noise), in the order given; the causes the runs cannot move are left out of the list and
