@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 
-from .catalogue import apply_causes, param_range
-from .fitting import FD_STEP_ONE_WHEEL, FD_STEP_TRAVERSE, Fit, PenalisedNoise, fit_causes
+from .catalogue import apply_causes
+from .fitting import FD_STEP_ONE_WHEEL, FD_STEP_TRAVERSE, Fit, PenalisedNoise, fit_causes, z_space
 from .linearised import can_screen, held_chi2, neighbour_start, refine, screen
 from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, OWN_RESIDUALS, SHORT_FIT_FTOL, cross_validate_fit, \
     fit_from
@@ -104,26 +104,17 @@ def flat_parameters(problem, final: Fit, profiles=None) -> list:
     that share is at least FLAT_SHARE. Each ``{cause, param, share, by}``."""
     out = []
     for c in final.causes:
-        for p in c.params:
+        for p, span in zip(c.params, z_space(problem, [c])[1]):  # the range's width (of the log for a log parameter)
             prof = (profiles or {}).get(p.name)
             if prof is not None:
                 share, by = prof["flat_share"], "profile"
             else:
-                lo, hi = _range(problem, p)
                 se, x = final.stderr[p.name], final.values[p.name]
-                span = math.log(hi / max(lo, 1e-12)) if p.log else hi - lo
                 width = se / max(abs(x), 1e-12) if p.log else se  # d(log x) = dx / x
                 share, by = (2.0 * width / span if math.isfinite(width) and span > 0 else math.inf), "linearised"
             if share >= FLAT_SHARE:
                 out.append({"cause": c.name, "param": p.name, "share": share, "by": by})
     return out
-
-
-def _range(problem, p):
-    """The parameter's range for these data (:func:`param_range`)."""
-    loads = getattr(problem.data, "load", None)
-    return param_range(p, problem.soil, getattr(problem.data, "wheel", None),
-                       float(np.median(loads)) if loads is not None else None)
 
 
 PROFILE_POINTS = (0.1, 0.3, 0.5, 0.7, 0.9)  # where in its range (a share, the log for a log parameter) a profile is taken
@@ -143,21 +134,19 @@ def profiles(problem, final: Fit) -> dict:
         if len(c.params) != 1 or c.name in OWN_RESIDUALS:
             continue
         p = c.params[0]
-        lo, hi = _range(problem, p)
+        _, _, z_of, values_of = z_space(problem, [c])
         others = [x for x in final.causes if x is not c]
         start = {k: v for k, v in final.values.items() if k != p.name}
         i = [q.name for x in final.causes for q in x.params].index(p.name)  # its column (z: a share of the range)
         zs, values, d = [], [], []
         for z in PROFILE_POINTS:
-            v = math.exp(math.log(max(lo, 1e-12)) + z * math.log(hi / max(lo, 1e-12))) if p.log else lo + z * (hi - lo)
+            v = values_of([z])[p.name]
             chi2 = held_chi2(problem, final, i, z) if can_screen(problem, final) else \
                 fit_causes(HeldProblem(problem, c, v), others, start=start, max_nfev=15).chi2
             zs.append(z)
             values.append(v * p.display)
             d.append(chi2 - final.chi2)
-        z_fit = (math.log(final.values[p.name] / max(lo, 1e-12)) / math.log(hi / max(lo, 1e-12)) if p.log else
-                 (final.values[p.name] - lo) / (hi - lo))
-        within = [z for z, dz in zip(zs, d) if dz <= 1.0] + [z_fit]
+        within = [z for z, dz in zip(zs, d) if dz <= 1.0] + [float(z_of(final.values)[0])]  # the fitted value's z
         out[p.name] = {"values": values, "delta_chi2": d, "flat_share": float(max(within) - min(within))}
     return out
 
