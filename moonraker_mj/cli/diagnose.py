@@ -61,9 +61,13 @@ def add_diagnose_parser(sub) -> None:
     dg.add_argument("--floor", action="store_true",
                     help="also the model family's floor (one-wheel data): each held-out group fitted alone with "
                          "every soil cause free, the best the laws can do; says whether an error target is in reach")
-    dg.add_argument("--static-tests", default=None, metavar="FILE",
+    st = dg.add_mutually_exclusive_group()
+    st.add_argument("--static-tests", default=None, metavar="FILE",
                     help="the wheel pushed straight down (test, load_N, sinkage_m; or the CMU static file), fitted "
-                         "with one-wheel data: they test the pressure-sinkage law apart from slip and slip angle")
+                         "with one-wheel data: they test the pressure-sinkage law apart from slip and slip angle "
+                         "(default: the data's own, a manifest's [static] file or the CMU folder's static file)")
+    st.add_argument("--no-static-tests", dest="static_tests", action="store_false",
+                    help="leave the data's own static tests out of the fit (the rows alone)")
     dg.add_argument("--start-from", default=None, metavar="SET_OR_JSON",
                     help="a soil set (name or .toml) in place of the data's; where it is a fitted one, e.g. fitted "
                          "on another wheel's data on the same sand, the diagnosis fits the wheel's and the test's "

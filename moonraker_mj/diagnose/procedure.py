@@ -37,7 +37,8 @@ def diagnose(data, *, options=None, max_causes=None, write_set=True, set_dir=Non
              start_from=None, prune=None, passes=None, select=None, screen=None, known=None) -> dict:
     """Run the whole procedure on a dataset (path or loaded); returns the JSON-able result.
     ``static_tests``: a file of the wheel pushed straight down (:func:`measured.load_static_tests`)
-    to fit with one-wheel data, in place of the dataset's own ``[static]`` file.
+    to fit with one-wheel data, in place of the dataset's own (its ``[static]`` file, the CMU
+    folder's static file; None: those, fitted by default; False: none).
     The search (:mod:`.search`; None: the default for the data's kind, on one-wheel data the
     project's whole procedure, :data:`search.ONE_WHEEL_PLAN`; the options only make it cheaper):
     ``max_causes`` the most causes combined (None on one-wheel data: as many as the evidence
@@ -78,9 +79,7 @@ def diagnose(data, *, options=None, max_causes=None, write_set=True, set_dir=Non
     problem.screening = plan.screen
     seed = start_set(start_from, problem, exclude, plan.max_causes) if start_from is not None else None
     _check_places(problem, data, report_dir, write_set, set_dir)
-    say(f"diagnose {data.name}: {problem.n_rows} {'rows' if problem.kind == 'one_wheel' else 'samples'}, "
-        f"{len(causes)} candidate causes, noise {problem.noise_source}"
-        + (f"; from the fitted soil {problem.soil.name}: the wheel's and the test's causes first" if plan.stages else ""))
+    say(_opening_line(problem, data, causes, plan, static_tests))
     base_pred = problem.predict(problem.soil)  # compare: the base model against the data
     base = fit_causes(problem, [])
     base_err = problem.errors(base_pred)
@@ -145,6 +144,19 @@ def _identifiability(problem, final, singles, causes, cause, verdict, say):
     return record, knowledge_verdict(verdict_words(final, found, verdict), kn)
 
 
+def _opening_line(problem, data, causes, plan, static_tests) -> str:
+    """What the diagnosis runs on: the rows, the candidate causes, the noise, the stages from a
+    fitted soil, and the static tests fitted with the rows (the data's own by default: how to
+    leave them out)."""
+    line = (f"diagnose {data.name}: {problem.n_rows} {'rows' if problem.kind == 'one_wheel' else 'samples'}, "
+            f"{len(causes)} candidate causes, noise {problem.noise_source}"
+            + (f"; from the fitted soil {problem.soil.name}: the wheel's and the test's causes first" if plan.stages else ""))
+    if getattr(data, "static", ()):
+        line += (f"\n  with {len(data.static)} static tests (the wheel pushed straight down) as data, in every fold's "
+                 "training data" + ("" if static_tests else "; --no-static-tests leaves them out"))
+    return line
+
+
 def _checked_search(beam, max_causes, floor, swap, prune, passes, exclude) -> tuple:
     """The search's options checked before anything is read (None: the default); returns
     ``exclude`` as a tuple."""
@@ -175,11 +187,14 @@ def _start_soil(start_from):
 
 
 def _dataset(data, static_tests, floor, swap, prune, start_soil=None):
-    """The dataset read (a path) with its ``static_tests`` file and, where given, the soil set
-    ``start_soil`` in place of its own; refused where a one-wheel option is given for traverses."""
+    """The dataset read (a path) with its ``static_tests`` file (False: without static tests) and,
+    where given, the soil set ``start_soil`` in place of its own; refused where a one-wheel option
+    is given for traverses."""
     if isinstance(data, (str, Path)):
         data = load_dataset(data)
-    if static_tests is not None:
+    if static_tests is False and isinstance(data, OneWheelDataset):  # the data's own static tests left out
+        data = dataclasses.replace(data, static=())
+    elif static_tests not in (None, False):
         if not isinstance(data, OneWheelDataset):
             raise MoonrakerError(f"{data.name}: static tests (--static-tests) go with one-wheel data, not traverses")
         data = dataclasses.replace(data, static=load_static_tests(static_tests, data.wheel))

@@ -61,8 +61,13 @@ def provenance(data, command, selection=None, empirical=()) -> dict:
     rows = f"{len(data)} rows" if isinstance(data, OneWheelDataset) else f"{len(data.runs)} runs"
     kept = f" ({selection['expression']}: {selection['rows_kept']} of " \
            f"{selection['rows_kept'] + selection['rows_left_out']} rows)" if selection else ""
-    out = {"data": f"{data.path}, {rows}{kept}; sha256 {data_hash(data)}", "command": command,
+    static = getattr(data, "static", ())
+    also = f" and {len(static)} static tests" if static else ""
+    out = {"data": f"{data.path}, {rows}{kept}{also}; sha256 {data_hash(data)}", "command": command,
            "version": f"moonraker_mj {__version__}, model revision {MODEL_REVISION}"}
+    if static:  # the wheel pushed straight down, fitted with the rows: a refit of the set takes them too
+        out["static_tests"] = (f"{len(static)} tests of the wheel pushed straight down ({', '.join(t.name for t in static)}), "
+                               "in the fit's data and in every held-out fold's training data")
     where = "the data's range below"
     if isinstance(data, OneWheelDataset):
         w = data.wheel
@@ -79,8 +84,9 @@ def provenance(data, command, selection=None, empirical=()) -> dict:
 
 def command_line(path, plan, default, *, select=None, exclude=(), start_from=None, static_tests=None) -> str:
     """The ``moonraker diagnose`` command that reproduces a diagnosis of ``path``: its selection of
-    rows, excluded causes, start, static tests, and the search options where ``plan`` differs
-    from the data kind's ``default`` (:class:`~.search.SearchPlan`)."""
+    rows, excluded causes, start, static tests (a file given, or ``False``: the data's own left
+    out), and the search options where ``plan`` differs from the data kind's ``default``
+    (:class:`~.search.SearchPlan`)."""
     parts = ["moonraker", "diagnose", str(path)]
     for flag, v in (("--select", select), ("--exclude", ",".join(exclude)),
                     ("--start-from", start_from if isinstance(start_from, (str, Path)) else None),
@@ -92,6 +98,7 @@ def command_line(path, plan, default, *, select=None, exclude=(), start_from=Non
             parts += [flag, str(getattr(plan, name))]
     parts += [flag for name, flag in (("swap", "--no-swap"), ("prune", "--no-prune"))
               if getattr(default, name) and not getattr(plan, name)]
+    parts += ["--no-static-tests"] if static_tests is False else []
     return " ".join(shlex.quote(p) for p in parts)
 
 

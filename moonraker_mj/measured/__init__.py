@@ -52,7 +52,9 @@ __all__ = ["OneWheelDataset", "TraverseRun", "TraverseDataset", "StaticTest", "l
 
 def load_dataset(path, *, keep_duplicates=False):
     """A one-wheel dataset (NAME.csv/.toml), a traverse or summary folder, or the CMU data folder/file;
-    rows (or runs) that repeat an earlier one are merged unless ``keep_duplicates``."""
+    rows (or runs) that repeat an earlier one are merged unless ``keep_duplicates``. A dataset's static
+    tests (the wheel pushed straight down) come with it: a one-wheel manifest's ``[static]`` file, the
+    CMU folder's ``plate_and_wheel_sinkage_tests.csv``."""
     p = Path(path)
     kw = {"keep_duplicates": keep_duplicates}
     if is_summary(p):  # a manifest with a [summary] table: a table of runs, not trajectories
@@ -60,9 +62,9 @@ def load_dataset(path, *, keep_duplicates=False):
     if p.is_dir() and (p / "manifest.toml").is_file():
         return load_traverse(p, **kw)
     if p.is_dir() and (p / "single_wheel_slip_angle_condition_means_smooth.csv").is_file():
-        return read_cmu_single_wheel(p, **kw)
+        return read_cmu_single_wheel(p, static=None, **kw)
     if p.name.startswith("single_wheel_slip_angle") and p.suffix == ".csv":
-        return read_cmu_single_wheel(p, **kw)
+        return read_cmu_single_wheel(p, static=None, **kw)
     if p.suffix in (".csv", ".toml", "") and (p.with_suffix(".toml").is_file() or p.with_suffix(".csv").is_file()):
         return load_one_wheel(p, **kw)
     if not p.exists() and not p.with_suffix(".csv").exists():

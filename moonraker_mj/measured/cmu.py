@@ -16,6 +16,7 @@ from .common import cmu_rows, fail, number
 from .one_wheel import OneWheelDataset, checked, eq10_slip, merge_duplicates
 from .static import load_static_tests
 
+CMU_STATIC_FILE = "plate_and_wheel_sinkage_tests.csv"  # the static tests beside the driving files
 CMU_SOURCE = "CMU Robomechanics Lab (Pavlov & Johnson), github.com/robomechanics/3d-terramechanics @ 55a6e92, MIT"
 CMU_NEEDS = ("cmd_beta_deg", "cmd_Vry_mm_s", "meas_Vx_mm_s", "meas_Vry_mm_s", "Fx_long_N", "Fy_lat_N",
              "Fz_load_N", "sinkage_mm")
@@ -73,8 +74,9 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
         lines=np.arange(len(rows)) + 2, warnings=cut)
     measured = np.column_stack([beta_deg, V, rw, load, *outputs.values(), *sd.values()])
     ds = checked(merge_duplicates(ds, measured, keep=keep_duplicates), names=names)
-    if static:
-        ds = dataclasses.replace(ds, static=load_static_tests(path.parent / "plate_and_wheel_sinkage_tests.csv", wheel))
+    beside = path.parent / CMU_STATIC_FILE
+    if static or (static is None and beside.is_file()):
+        ds = dataclasses.replace(ds, static=load_static_tests(beside, wheel))
     return ds
 
 

@@ -91,7 +91,7 @@ def domain_to_file(domain: dict) -> dict:
 
 FIT_VERDICTS = ("explained", "unexplained")
 # a fitted set's [fit] texts on where it comes from and what it is valid for (moonraker_mj.diagnose.record)
-FIT_TEXTS = ("data", "command", "version", "wheel", "valid_for")
+FIT_TEXTS = ("data", "command", "version", "wheel", "valid_for", "static_tests")
 
 _BUILTIN = Path(__file__).parent / "data"
 
@@ -314,7 +314,8 @@ def parse_fit_record(raw, path) -> dict:
     ``chi2_per_dof``, ``held_out_error`` / ``held_out_error_before`` (force RMSE over the load,
     or the traverse metric), ``warnings`` (what the reader found suspicious in the data), ``causes``
     (the catalogue's names), ``[fit.values]`` (their fitted parameters, SI) and ``base_set`` (the
-    set they were applied to): what reproduces the fit; and ``[fit.domain]``: the range of the data,
+    set they were applied to): what reproduces the fit, with ``static_tests`` where static tests
+    were fitted with the rows (a refit takes them too); and ``[fit.domain]``: the range of the data,
     ``key = [min, max]`` with the keys of :data:`DOMAIN_KEYS`. Returns the same with the domain in SI."""
     where = f"{path}: [fit]"
     if not isinstance(raw, dict):

@@ -12,7 +12,7 @@ from moonraker_mj import MoonrakerError
 from moonraker_mj.cli import main
 from moonraker_mj.diagnose import (CATALOGUE, FAR_OFF, STATIC_LOAD_SHARES, OneWheelProblem, apply_causes,
                                    cross_validate, diagnose, fit_causes)
-from moonraker_mj.measured import load_one_wheel, load_static_tests, read_cmu_single_wheel
+from moonraker_mj.measured import load_dataset, load_one_wheel, load_static_tests, read_cmu_single_wheel
 from moonraker_mj.parameters import load_soil, load_wheel
 from moonraker_mj.synth import synth_one_wheel, truth_of
 from moonraker_mj.terramechanics import WheelSoilModel
@@ -250,3 +250,35 @@ def test_cmu_rolling_rows_alone_choose_the_static_exponent_with_a_mid_contact_st
     assert n_mid > 1.25 and static_mid < 5e-3, out
     assert a0_free > 0.99 and n_free < 0.8 and static_free > 9e-3, out
 
+
+
+def test_a_datasets_own_static_tests_are_fitted_by_default_and_named_in_the_fit_record(tmp_path, capsys):
+    """The static tests a dataset names (a manifest's [static]; the CMU folder's static file) are
+    data of ``moonraker diagnose`` without a flag: the fitted set's [fit] record names them (its
+    data, a refit takes them too) and its command reproduces the fit; --no-static-tests leaves
+    them out and says so in the command. The library's CMU reader keeps them out unless asked
+    (``static=True``, or ``None``: where the file is beside; what load_dataset asks). A hidden
+    cohesion (which the static curve does not see), one cause: seconds a diagnosis."""
+    p = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=3)
+    _static_csv(tmp_path / "d_static.csv", WheelSoilModel("toyoura", WHEEL))
+    toml = p.with_suffix(".toml")
+    toml.write_text(toml.read_text() + '\n[static]\nfile = "d_static.csv"\n')
+    runs = {}
+    for label, extra in (("own", []), ("without", ["--no-static-tests"])):
+        sets = tmp_path / f"sets-{label}"
+        assert main(["diagnose", str(p), "--max-causes", "1", "--json", "--sets-dir", str(sets), *extra]) == 0
+        out = json.loads(capsys.readouterr().out)
+        runs[label] = (out, load_soil(out["extended_set"]["soil_path"]).meta.fit if out.get("extended_set") else None)
+    (own, fit_own), (without, fit_without) = runs["own"], runs["without"]
+    assert own["static_tests"]["tests"] == ["d_static/1", "d_static/2"] and "static_tests" not in without
+    assert fit_own is not None and fit_without is not None
+    assert "and 2 static tests" in fit_own["data"] and "d_static/1" in fit_own["static_tests"]
+    assert "--static-tests" not in fit_own["command"] and "--no-static-tests" not in fit_own["command"]
+    assert "static tests" not in fit_without["data"] and "static_tests" not in fit_without
+    assert fit_without["command"].endswith("--no-static-tests")
+    assert main(["diagnose", str(p), "--no-static-tests", "--static-tests", "x.csv"]) == 2  # one or the other
+    capsys.readouterr()
+    cmu = shared_data_or_skip("cmu-3d-terramechanics")
+    assert read_cmu_single_wheel(cmu).static == ()
+    for where in (cmu, cmu / "single_wheel_slip_angle_condition_means_smooth.csv"):
+        assert [t.indenter for t in load_dataset(where).static] == ["wheel_smooth"] * 3
