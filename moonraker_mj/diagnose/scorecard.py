@@ -145,7 +145,10 @@ def scorecard(data, fitted=None, *, select=None, progress=None) -> dict:
     ``"slip_angle_deg <= 75"`` for a set fitted on that range, whose held-out folds should not be
     refitted with rows it never saw). Returns ``{"wheel", "rows", "mae_N", "rmse_over_load"}``
     (the ``--json``); every set is scored on the same rows (those the model solves under every
-    set's options)."""
+    set's options). Where the data carry static tests (the wheel pushed straight down) also
+    ``static_tests``: their count, whether the folds were refitted with them (as the set's own
+    diagnosis did, :func:`_fold_problem`) and the static sinkage RMSE [mm] of the base set and the
+    fitted set (the same set at rest and rolling; no fold holds a static test out)."""
     say = progress or (lambda m: None)
     data = load_dataset(data) if isinstance(data, (str, Path)) else data
     if select:
@@ -156,15 +159,35 @@ def scorecard(data, fitted=None, *, select=None, progress=None) -> dict:
     d = problems["baseline"].data
     beta = np.degrees(d.beta)
     preds = {"baseline": problems["baseline"].predict(problems["baseline"].soil)}
+    static = {"baseline": problems["baseline"].errors(preds["baseline"]).get("static_sinkage_rmse_m")}
     if fitted is not None:
         fp, soil_f, causes, values = problems["fitted"]
+        folds = _fold_problem(fp, soil_f, say)
         say(f"scorecard {d.name}: {len(d)} condition means, {soil_f.meta.name} ({', '.join(c.name for c in causes)})")
         preds["in_sample"] = fp.predict(soil_f, apply_causes(fp.soil, causes, values)[1])
-        preds["held_out"] = held_out_by_slip_angle(fp, causes, values, say)[0]
+        static["in_sample"] = fp.errors(preds["in_sample"]).get("static_sinkage_rmse_m")
+        preds["held_out"] = held_out_by_slip_angle(folds, causes, values, say)[0]
     rows = [r for k, p in preds.items() for r in per_slip_angle(authors_errors(p, d), beta, k)]
-    return {"wheel": d.wheel.meta.name or "the [wheel] table", "rows": rows,
+    card = {"wheel": d.wheel.meta.name or "the [wheel] table", "rows": rows,
             "mae_N": {k: {q: v for q, v in mean_absolute_errors(p, d).items() if q != "n"} for k, p in preds.items()},
             "rmse_over_load": {k: rmse_over_load(p, d) for k, p in preds.items()}}
+    if d.static:  # the wheel pushed straight down: the same set at rest (a set, not a fold: never held out)
+        card["static_tests"] = {"tests": len(d.static), "in_folds": fitted is not None and bool(folds.static),
+                                "sinkage_rmse_mm": {k: None if v is None else 1e3 * v for k, v in static.items()}}
+    return card
+
+
+def _fold_problem(fp: OneWheelProblem, soil_f: ParameterSet, say) -> OneWheelProblem:
+    """The problem the held-out folds are refitted on: ``fp`` with the data's static tests where
+    the set was fitted with static tests (its record's ``static_tests``: every fold of its
+    diagnosis had them), without them where it was not (its folds then refit what it was fitted to)."""
+    fitted_static = bool(soil_f.meta.fit.get("static_tests"))
+    if fitted_static and not fp.data.static:
+        say(f"  {soil_f.meta.name} was fitted with static tests; these data carry none: its folds are refitted on the "
+            "rows alone")
+    if fitted_static or not fp.data.static:
+        return fp
+    return OneWheelProblem(dataclasses.replace(fp.data, static=()), fp.options)
 
 
 def _condition_means(data):
@@ -266,6 +289,12 @@ def scorecard_lines(card: dict, anchors: dict | None = None) -> list[str]:
             lines.append(f"  anchor: {m['title']}: {_num(a.get('Fx'))}  {_num(a.get('Fy'))}  {_num(a.get('sinkage_mm'))}")
     lines.append("RMSE over the load, every row (Fx/W, Fy/W): " + "; ".join(
         f"{SET_TITLES[s]} {card['rmse_over_load'][s]['Fx']:.3f}, {card['rmse_over_load'][s]['Fy']:.3f}" for s in sets))
+    st = card.get("static_tests")
+    if st:
+        rm = st["sinkage_rmse_mm"]
+        lines.append(f"the wheel pushed straight down ({st['tests']} static tests"
+                     + (", in every held-out fold's training data" if st["in_folds"] else "") + "), sinkage RMSE: "
+                     + "; ".join(f"{SET_TITLES[s].split(',')[0]} {_num(rm[s], '.1f')} mm" for s in rm))
     return lines
 
 

@@ -169,3 +169,38 @@ def test_the_scorecard_scores_the_rows_selected_and_refuses_a_bad_selection(fitt
     assert {r["beta_deg"] for r in card["rows"]} == {0.0, 8.0, 16.0}
     assert main(["scorecard", str(path), "--select", "depth_m < 1"]) == 2
     assert "'depth_m' is not a condition of these rows" in capsys.readouterr().err
+
+
+def test_the_scorecard_scores_the_set_at_rest_and_refits_its_folds_as_its_diagnosis_did(fitted, tmp_path, monkeypatch):
+    """Data with static tests (the wheel pushed straight down; here the base soil's own curve,
+    named in the manifest): the card adds the static sinkage RMSE of the base and the fitted set,
+    and the held-out folds are refitted with the static tests exactly where the set's diagnosis
+    had them (its record's ``static_tests``): a set fitted on the rows alone is refitted on them
+    alone, one fitted with them (one cause, seconds) with them."""
+    from moonraker_mj.diagnose import scorecard as sc
+    from moonraker_mj.terramechanics import WheelSoilModel
+
+    path, _, soil_rows = fitted
+    data = load_one_wheel(path)
+    loads = np.linspace(1.0, 3.0 * float(np.median(data.load)), 30)
+    z = WheelSoilModel(load_soil(data.soil), data.wheel).static_sinkages(loads)[0]
+    (tmp_path / "d_static.csv").write_text("test,load_N,sinkage_m\n" + "".join(
+        f"{t},{W:.6g},{h + 1e-4 * t:.8g}\n" for t in (1, 2) for W, h in zip(loads, z)))
+    for ext in (".csv", ".toml"):
+        (tmp_path / f"d{ext}").write_text(path.with_suffix(ext).read_text())
+    toml = tmp_path / "d.toml"
+    toml.write_text(toml.read_text() + '\n[static]\nfile = "d_static.csv"\n')
+    soil_static = diagnose(tmp_path / "d.csv", max_causes=1, set_dir=tmp_path / "sets")["extended_set"]["soil_path"]
+    assert "static_tests" in load_soil(soil_static).meta.fit and "static_tests" not in load_soil(soil_rows).meta.fit
+    seen = []
+    real = sc.held_out_by_slip_angle
+    monkeypatch.setattr(sc, "held_out_by_slip_angle", lambda p, *a, **k: (seen.append(p.static), real(p, *a, **k))[1])
+    cards = {label: sc.scorecard(tmp_path / "d.csv", s) for label, s in (("rows", soil_rows), ("static", soil_static))}
+    assert seen[0] is None and seen[1] is not None  # the folds' problem: without, then with the static tests
+    for label, card in cards.items():
+        st = card["static_tests"]
+        assert st["tests"] == 2 and st["in_folds"] is (label == "static")
+        assert set(st["sinkage_rmse_mm"]) == {"baseline", "in_sample"} and st["sinkage_rmse_mm"]["baseline"] < 0.2
+    assert "static_tests" not in sc.scorecard(path, soil_rows)  # data without static tests: the issue's keys alone
+    lines = sc.scorecard_lines(cards["static"])
+    assert lines[-1].startswith("the wheel pushed straight down (2 static tests, in every held-out fold's training data)")
