@@ -96,12 +96,14 @@ def test_a_fitted_set_records_what_reproduces_its_fit(fitted):
 
 def test_the_shipped_fitted_set_can_be_scored():
     """The shipped cmu-lab-sand-fitted carries one record: main's provenance and domain beside the
-    causes, values and base set the scorecard refits; its soil values are the ones its causes give
-    from the base set (the record reproduces the set, not a copy of other numbers)."""
+    causes, values and base set the scorecard refits; its data are the rows up to 75° and the
+    static tests (which the scorecard's folds then take too); its soil values are the ones its
+    causes give from the base set (the record reproduces the set, not a copy of other numbers)."""
     soil = load_soil("cmu-lab-sand-fitted")
     causes, values, base = fitted_causes(soil)
-    assert base == "cmu-lab-sand" and len(causes) == len(soil.meta.fit["causes"]) == 14
-    assert {"data", "command", "version", "wheel", "valid_for", "domain"} <= set(soil.meta.fit)
+    assert base == "cmu-lab-sand" and len(causes) == len(soil.meta.fit["causes"]) == 15
+    assert {"data", "command", "version", "wheel", "valid_for", "domain", "static_tests"} <= set(soil.meta.fit)
+    assert "and 3 static tests" in soil.meta.fit["data"] and "--static-tests" not in soil.meta.fit["command"]
     rebuilt, _ = apply_causes(load_soil(base), causes, values)
     for k in ("c", "phi", "k_phi", "k_iso", "n1", "kappa"):
         assert getattr(rebuilt.values, k) == pytest.approx(getattr(soil.values, k), rel=1e-12)

@@ -55,7 +55,7 @@ def test_the_fitted_cmu_sand_ships_as_a_named_set_beside_the_literature_one(caps
     assert fit["wheel"].startswith("cmu-k10-smooth") and "another wheel" in fit["valid_for"]
     assert fit["domain"]["slip_angle"][1] == pytest.approx(math.radians(75.0)) and fit["held_out_error"] < 0.06
     assert s.meta.made_for["side_wall"] == "passive_segment" and s.meta.made_for["sinkage_limit"] == "buried"
-    assert s.values.c != lit.values.c and s.values.kappa != lit.values.kappa
+    assert s.values.c != lit.values.c and s.values.a0 != lit.values.a0
     assert main(["sets"]) == 0
     listed = capsys.readouterr().out
     assert f"{FITTED}  fitted" in listed and "cmu-lab-sand         literature" in listed
