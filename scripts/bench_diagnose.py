@@ -9,7 +9,10 @@ The CMU case is what a user types, `moonraker diagnose DATA --select 'slip_angle
 whole procedure (the number of causes decided by the evidence, beam 3, swaps, the backward check,
 passes), with its wall and CPU time, the machine's load before and after, and its held-out errors
 (one slip angle at a time) next to the report's (`scripts/cmu_report.py`, docs/findings/cmu.md:
-Fx/W 0.051, Fy/W 0.050, sinkage 1.5 mm; target: within 0.005 in at most 3 min on 2 cores).
+Fx/W 0.051, Fy/W 0.050, sinkage 1.5 mm; target: within 0.005 in at most 3 min on 2 cores), on
+the driving rows alone as the report's pass was (`--no-static-tests`); beside it, in the same run,
+the command's default with the folder's static tests as data (`with_static_tests`: its time, its
+held-out errors and the static sinkage RMSE; its CPU over the rows-alone case's, `cpu_ratio`).
 `--reference` also runs the same search unscreened (every candidate fitted to convergence and held
 out by folds fitted so, as the report's searches did; tens of minutes), side by side in this run.
 Without the CMU data the one-wheel cases are synthetic.
@@ -65,12 +68,17 @@ def held_out(r) -> dict:
 
 def cmu_case(data_dir, reference, say) -> dict:
     """The default on the CMU rows up to 75° (and, with ``reference``, the unscreened search)."""
-    data = load_dataset(data_dir)
-    r, wall, cpu, load = timed(diagnose, data, select=SELECT, write_set=False, progress=say)
+    data = load_dataset(data_dir)  # with the folder's static tests: the default's data
+    r, wall, cpu, load = timed(diagnose, data, select=SELECT, write_set=False, progress=say, static_tests=False)
     out = {"rows": r["rows"], "select": SELECT, "candidate_causes": len(r["candidates"]), "wall_s": wall,
            "cpu_s": cpu, "load_1min_before_after": load, **held_out(r), "report": REPORT}
     out["within_target"] = bool(all(out[k] <= REPORT[k] + WITHIN for k in ("Fx_over_load", "Fy_over_load"))
                                 and wall <= 60 * MINUTES)
+    if data.static:
+        r, wall, cpu, load = timed(diagnose, data, select=SELECT, write_set=False, progress=say)
+        out["with_static_tests"] = {"wall_s": wall, "cpu_s": cpu, "load_1min_before_after": load, **held_out(r),
+                                    "static_sinkage_rmse_mm": 1e3 * r["static_tests"]["sinkage_rmse_after_m"],
+                                    "cpu_ratio": cpu / out["cpu_s"]}
     if reference:
         r, wall, cpu, load = timed(diagnose, data, select=SELECT, write_set=False, progress=say, screen=False)
         out["unscreened"] = {"wall_s": wall, "cpu_s": cpu, "load_1min_before_after": load, **held_out(r)}
