@@ -137,6 +137,10 @@ class SoilParameters:
     side_face_shear: float = _f("", "1", "side-face shear: scale of the shear the leading side face carries, the rim's "
                                 "interface strength c + p tanδ under the side wall's push p, against the face's sliding "
                                 "in its plane (CMU data; default 0: off)", 0.0, 10.0, required=False)
+    skid_side_wall: float = _f("k_w", "1", "skid side wall: a rim that does not roll with its travel pushes its side "
+                               "wall across at F_s|sin β| (Pavlov & Johnson) rather than F_s sin²β (Ishigami), k_w × "
+                               "its sliding share w of the way (side wall ishigami_code only; empirical, CMU data; "
+                               "default 0: off)", 0.0, 10.0, required=False)
     passive_mobilisation: float = _f("ε_p", "1", "sideways ploughing: the share of the sinkage the soil ahead must "
                                      "be pushed to mobilise the normal stresses' fore–aft resistance, which is "
                                      "1 − exp(−3b|cot β|/(ε_p h)) of it (passive earth pressure, Δ/H ≈ 0.04 for a "
@@ -163,7 +167,7 @@ class SoilParameters:
         if self.X_c is None:
             object.__setattr__(self, "X_c", math.pi / 4 - self.phi / 2)
         for k, default in (("n1", 0.0), ("n_beta", 0.0), ("n_beta_s", 0.0), ("n_w", 0.0), ("bulldozing_scale", 1.0), ("front_wall_scale", 0.0),
-                           ("side_wall_relief", 0.0), ("side_face_shear", 0.0), ("passive_mobilisation", 0.0), ("grouser_scale", 1.0),
+                           ("side_wall_relief", 0.0), ("side_face_shear", 0.0), ("skid_side_wall", 0.0), ("passive_mobilisation", 0.0), ("grouser_scale", 1.0),
                            ("shear_residual_ratio", 1.0), ("shear_softening_length", 0.05),
                            ("k_speed", 0.0), ("v_ref", 0.03)):
             if getattr(self, k) is None:

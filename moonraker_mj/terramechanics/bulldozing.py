@@ -88,6 +88,28 @@ def skid_bulldozing(F_w, w, beta):
     return -w * F_w * np.cos(beta), -w * F_w * np.sin(beta)
 
 
+def skid_side_wall(F_s, w, beta, k_w):
+    r"""Skid side wall (deriv.; empirical in its scale, CMU data): the extra lateral push of the side
+    wall on a wheel whose rim does not roll with its travel. Ishigami's combination
+    (:func:`bulldozing_ishigami_code`) projects the face onto the travel, F_s|sin β|, and turns the
+    force along the travel, so only F_s sin²β of it pushes across; Pavlov & Johnson's side wall for
+    skid pushes across with the projected force itself, F_s|sin β|. The sliding share w ∈ [0, 1]
+    (:func:`kinematics.sliding_share`: 1 locked, 0 once the rim turns at the travel speed) moves the
+    lateral part from the first toward the second,
+
+    .. math:: \Delta F_{by} = -\operatorname{sgn}(\beta)\,k_w\,w\,F_s\,|\sin\beta|\,(1 - |\sin\beta|)
+
+    (k_w = 1: the whole sliding share at Pavlov & Johnson's |sin β|). Zero straight ahead and
+    sliding along the axle (where the two forms agree), zero for a rim that turns at least at the
+    travel speed, continuous, odd in β; the longitudinal part F_s|sin β| cos β is unchanged. Why: in
+    the CMU smooth-wheel data the locked wheel at 15–60° meets a force turned 3–6° further across
+    its heading than the travel-aligned sled laws give, its side force 20–30 % of the load too
+    small while its drawbar pull is too large (docs/findings/cmu.md). Returns ΔF_by [N].
+    """
+    sb = np.abs(np.sin(beta))
+    return -np.sign(beta) * k_w * w * F_s * sb * (1.0 - sb)
+
+
 def bulldozing_ishigami_code(F_s, beta):
     r"""Bulldozing force components, Ishigami's Terradyn combination (spec §1 row 26):
     the projected side area scales the force by |sinβ| and it acts against the travel

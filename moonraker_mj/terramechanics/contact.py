@@ -30,6 +30,7 @@ from .compiled import (
     lateral_travel_share, longitudinal_shear_displacement, max_stress_angle, mohr_coulomb_shear_strength,
     passive_side_wall_force, pressure_sinkage, rankine_front_wall_force, rear_ratio_slip_dependent,
     rim_excess_speed_ratio, rolling_travel_share, side_face_shear, side_wall_relief, skid_bulldozing, skid_share,
+    skid_side_wall,
     sliding_share, sliding_travel_share, strain_softening, sutoh_grouser_force, sutoh_grouser_moment, total_slip,
     wong_reece_front_depth, wong_reece_rear_depth)
 
@@ -85,6 +86,7 @@ class KernelParams(NamedTuple):
     fw_scale: float   # skid bulldozing: scale of the front wall's passive force (0: off)
     k_relief: float   # side-wall relief: rate k_r of the x part's fade with the rim's slip speed (0: off)
     face_shear: float  # side-face shear: scale of the leading side face's interface strength (0: off)
+    k_skid_wall: float  # skid side wall: share k_w of the sliding share's side wall pushing across at F_s|sin β| (0: off)
     eps_p: float      # fore–aft mobilisation: the passive mobilisation strain ε_p of the normal stresses' x part (0: off)
     k_res: float      # strain softening: residual share K_r of the shear strength (1: off)
     j_soft: float     # its softening length j_s [m]
@@ -391,6 +393,10 @@ def evaluate_contact(P, s, ab, mu, muy, h, out, full):
         fbx, fby = bulldozing_jfr07(fs_tot, ab, P.beta0)
     elif P.bulldozing == 2:
         fbx, fby = bulldozing_thesis_eq26(fs_tot, ab)
+    if P.k_skid_wall != 0.0 and P.bulldozing == 0:
+        # skid side wall: a rim that does not roll with its travel pushes its side wall across at
+        # the projected force F_s|sin β| (Pavlov & Johnson) rather than F_s sin²β, by its sliding share
+        fby += skid_side_wall(fs_tot, sliding_share(mu, muy, P.r_e), ab, P.k_skid_wall)
     fby_wall = fby  # the side wall's push on the face, without the skid wall's
     if P.k_relief != 0.0:
         # side-wall relief: the x part fades as a driven rim carries the soil back
