@@ -282,7 +282,7 @@ def default_magnitude(effect):
     """A clearly detectable but realistic magnitude per effect (display units)."""
     return {"cohesion": 800.0, "friction_angle": 33.0, "pressure_sinkage_modulus": 0.4, "sinkage_exponent": 1.45,
             "slip_sinkage": 0.6, "rig_load": (20.0, 0.15), "slip_angle_sinkage": 2.8, "sliding_sinkage": 2.7, "skid_sinkage": 1.2, "rim_friction": 28.0, "skid_bulldozing": 12.0, "side_wall_relief": 5.0,
-            "side_face_shear": 1.0, "shear_softening": (0.6, 30.0), "sideways_ploughing": (), "shear_modulus": 2.5, "rear_ratio": 0.9, "max_stress_angle": (0.25, 0.3),
+            "side_face_shear": 1.0, "skid_side_wall": 1.0, "shear_softening": (0.6, 30.0), "sideways_ploughing": (), "shear_modulus": 2.5, "rear_ratio": 0.9, "max_stress_angle": (0.25, 0.3),
             "side_force_scale": 3.5, "grouser_effectiveness": 0.5, "speed_dependence": 0.2,
             "wheel_radius": 0.6, "wheel_width": 0.6, "slip_radius": 1.15, "rover_weight": 0.8, "slope_offset": 2.0, "heading_offset": 3.0, "wheel_speed_bias": 0.9,
             "sinkage_offset": 4.0, "fx_offset": 1.5, "fy_offset": 1.5}.get(effect, 0.0)

@@ -129,6 +129,11 @@ CATALOGUE = {c.name: c for c in (
           "caveat 1); the rows' sinkage only, not that of static tests, which is reckoned from the first contact; "
           "for one-wheel data with measured sinkage",
           (Param("sinkage_offset", "m", -0.02, 0.02, display=1e3, display_unit="mm"),), "setup", ("one_wheel",)),
+    Cause("skid_side_wall", "skid side wall: a braked or locked rim pushes its side wall across at the projected "
+          "force F_s|sin β| (Pavlov & Johnson's skid side wall) rather than the rolling wheel's F_s sin²β (Ishigami), "
+          "k_w × the sliding share w = 1 − rω/|v| of the way; zero straight ahead, sliding along the axle and once the "
+          "rim turns at the travel speed (empirical, CMU data)",
+          (Param("skid_side_wall", "1", 0.0, 5.0),), "soil", ("one_wheel",)),
     Cause("rover_weight", "rover mass (all masses and inertias), as a factor",
           (Param("mass_scale", "1", 0.5, 1.6),), "rover", ("traverse",)),
     Cause("slope_offset", "slope different from the recorded one",
@@ -163,6 +168,7 @@ def base_value(pname, soil: ParameterSet, run_defaults=None):
               "delta": v.rim_friction_angle, "kappa": v.kappa, "a0": v.a0, "a1": v.a1,
               "bulldozing_scale": v.bulldozing_scale, "front_wall_scale": v.front_wall_scale,
               "side_wall_relief": v.side_wall_relief, "side_face_shear": v.side_face_shear,
+              "skid_side_wall": v.skid_side_wall,
               "shear_residual_ratio": v.shear_residual_ratio, "shear_softening_length": v.shear_softening_length,
               "grouser_scale": v.grouser_scale, "k_speed": v.k_speed}
     if pname in direct:

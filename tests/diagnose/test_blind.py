@@ -58,6 +58,10 @@ DRAWS = {
     "rig_load": [((18.0, 24.0), (0.2, 0.4))],
     # the sinkage gauge's zero error [mm]: 4–10 × the sinkage noise (0.5 mm) on every row, either way
     "sinkage_offset": [(2.0, 5.0), (-5.0, -2.0)],
+    # the skid side wall moves the lateral push of the braked rows (w ≤ 0.5 at s = −0.5, 1 − cos β free)
+    # by at most F_s |sin β|(1 − |sin β|) × k_w w: hidden in data like the CMU rig's, at 0.5 % force
+    # noise (PLANS), k_w = 2–3 moves the forces by about twice the noise
+    "skid_side_wall": [(2.0, 3.0)],
     # a law without a fitted parameter (no magnitude to draw): the normal stresses' fore–aft resistance
     # of a wheel sliding along its axle, hidden in data like the CMU rig's with a 90° slip angle (PLANS)
     "sideways_ploughing": [None],
@@ -77,6 +81,8 @@ PLANS = {
     "rig_load": {"noise": 0.01, "load_noise": 0.1},
     "sideways_ploughing": {"soil": "cmu-lab-sand", "wheel": "cmu-k10-smooth", "slip_angles_deg": (0, 30, 60, 90),
                            "noise": 0.01},
+    "skid_side_wall": {"soil": "cmu-lab-sand", "wheel": "cmu-k10-smooth", "slip_angles_deg": (0, 15, 30, 45, 60),
+                       "noise": 0.005},
 }
 ONE_WHEEL = [c for c in CATALOGUE.values() if "one_wheel" in c.applies]
 
@@ -155,6 +161,15 @@ def test_sideways_ploughing_is_not_named_on_data_without_it(tmp_path):
         res = diagnose(synth_one_wheel(tmp_path / f"null{seed}", effect="none", seed=seed, **plan), write_set=False)
         assert res["cause"] == "none", res["verdict"]
         assert "sideways_ploughing" not in [c["name"] for c in res["candidates"][:3]]
+
+
+def test_skid_side_wall_is_not_named_on_data_without_it(tmp_path):
+    """The plan that shows the skid side wall (a CMU-like wheel and sand, slip angles to 60°, 0.5 %
+    noise) without it: no cause, and the skid side wall not among the leading candidates."""
+    res = diagnose(synth_one_wheel(tmp_path / "null", effect="none", seed=3, **PLANS["skid_side_wall"]),
+                   write_set=False)
+    assert res["cause"] == "none", res["verdict"]
+    assert "skid_side_wall" not in [c["name"] for c in res["candidates"][:3]]
 
 
 def test_residual_beyond_noise_that_no_cause_reduces_is_unexplained(tmp_path):
