@@ -665,7 +665,14 @@ def test_sideways_ploughing_keeps_the_invariants():
     mirror and rate independence."""
     from moonraker_mj.variants import soil_variant
 
-    soil = soil_variant(SOIL, {"passive_mobilisation": 0.04})
+    # nearly sideways (89.7°, above v_ε): m(β) < 1
+    assert_submodel_keeps_invariants(soil_variant(SOIL, {"passive_mobilisation": 0.04}), 0.0025, 0.5, 0.03)
+
+
+def assert_submodel_keeps_invariants(soil, vx, vy, rim_speed):
+    """The invariants of a submodel switched on in ``soil``, rim and buried, smooth and grousered
+    wheels: every output finite and the load balanced, Fx, Fz, My even and Fy, Mx, Mz odd in β;
+    at the velocity (vx, vy) with the rim at ``rim_speed``, the reverse mirror and rate independence."""
     s, b = np.meshgrid(S, B, indexing="ij")
     for wheel in ("pfm2-smooth", "pfm2"):
         for opts in ("b0", "b0,sinkage_limit=buried,shear=isotropic,side_wall=passive_segment"):
@@ -678,7 +685,7 @@ def test_sideways_ploughing_keeps_the_invariants():
                 assert np.array_equal(getattr(p, even), getattr(n, even)), (opts, even)
             for odd in ("Fy", "Mx", "Mz"):
                 assert np.array_equal(getattr(p, odd), -getattr(n, odd)), (opts, odd)
-            vx, vy, om = 0.0025, 0.5, 0.03 / m.slip_radius  # nearly sideways (89.7°, above v_ε): m(β) < 1
+            om = rim_speed / m.slip_radius
             a = m.at_velocity(vx, vy, om, W=W_NOMINAL)[0]
             c = m.at_velocity(-vx, vy, -om, W=W_NOMINAL)[0]
             big = m.at_velocity(10 * vx, 10 * vy, 10 * om, W=W_NOMINAL)[0]

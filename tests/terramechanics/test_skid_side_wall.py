@@ -14,8 +14,7 @@ from moonraker_mj.terramechanics import WheelSoilModel
 from moonraker_mj.terramechanics import bulldozing as bd
 from moonraker_mj.variants import soil_variant
 
-from ..conftest import W_NOMINAL
-from .test_invariants import B, S, SOIL
+from .test_invariants import SOIL, assert_submodel_keeps_invariants
 
 K_W = 0.7
 
@@ -90,24 +89,5 @@ def test_skid_side_wall_keeps_the_invariants():
     """With the skid side wall on, rim and buried, smooth and grousered wheels: every output finite
     and the load balanced, Fx, Fz, My even and Fy, Mx, Mz odd in β, the reverse mirror and rate
     independence of a braked wheel at a slip angle."""
-    soil = soil_variant(SOIL, {"skid_side_wall": 1.5})
-    s, b = np.meshgrid(S, B, indexing="ij")
-    for wheel in ("pfm2-smooth", "pfm2"):
-        for opts in ("b0", "b0,sinkage_limit=buried,shear=isotropic,side_wall=passive_segment"):
-            m = WheelSoilModel(soil, wheel, opts)
-            p, n = m.at_load(s, b, W_NOMINAL), m.at_load(s, -b, W_NOMINAL)
-            for name in ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "sinkage_m"):
-                assert np.all(np.isfinite(getattr(p, name))), (opts, name)
-            assert np.allclose(p.Fz, W_NOMINAL, rtol=1e-9) and np.all(p.status == 0), opts
-            for even in ("Fx", "Fz", "My", "sinkage_m"):
-                assert np.array_equal(getattr(p, even), getattr(n, even)), (opts, even)
-            for odd in ("Fy", "Mx", "Mz"):
-                assert np.array_equal(getattr(p, odd), -getattr(n, odd)), (opts, odd)
-            vx, vy, om = 0.04, 0.03, 0.02 / m.slip_radius  # braked at 37°: w = 0.6
-            a = m.at_velocity(vx, vy, om, W=W_NOMINAL)[0]
-            c = m.at_velocity(-vx, vy, -om, W=W_NOMINAL)[0]
-            big = m.at_velocity(10 * vx, 10 * vy, 10 * om, W=W_NOMINAL)[0]
-            for name in ("Fx", "My", "Mz"):
-                assert float(getattr(c, name)) == pytest.approx(-float(getattr(a, name)), rel=1e-12, abs=1e-15)
-            for name in ("Fx", "Fy", "My", "Mz", "sinkage_m"):
-                assert float(getattr(big, name)) == pytest.approx(float(getattr(a, name)), rel=1e-12, abs=1e-15)
+    # braked at 37°: w = 0.6
+    assert_submodel_keeps_invariants(soil_variant(SOIL, {"skid_side_wall": 1.5}), 0.04, 0.03, 0.02)
