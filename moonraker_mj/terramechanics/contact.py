@@ -397,7 +397,7 @@ def evaluate_contact(P, s, ab, mu, muy, h, out, full):
         # skid side wall: a rim that does not roll with its travel pushes its side wall across at
         # the projected force F_s|sin β| (Pavlov & Johnson) rather than F_s sin²β, by its sliding share
         fby += skid_side_wall(fs_tot, sliding_share(mu, muy, P.r_e), ab, P.k_skid_wall)
-    fby_wall = fby  # the side wall's push on the face, without the skid wall's
+    fby_wall = fby  # the side wall's push on the face (the skid side wall's with it), without the front wall's
     if P.k_relief != 0.0:
         # side-wall relief: the x part fades as a driven rim carries the soil back
         fbx *= side_wall_relief(rim_excess_speed_ratio(mu, muy, P.r_e), P.k_relief)
