@@ -58,9 +58,10 @@ DRAWS = {
     "rig_load": [((18.0, 24.0), (0.2, 0.4))],
     # the sinkage gauge's zero error [mm]: 4–10 × the sinkage noise (0.5 mm) on every row, either way
     "sinkage_offset": [(2.0, 5.0), (-5.0, -2.0)],
-    # the skid side wall moves the lateral push of the braked rows (w ≤ 0.5 at s = −0.5, 1 − cos β free)
-    # by at most F_s |sin β|(1 − |sin β|) × k_w w: hidden in data like the CMU rig's, at 0.5 % force
-    # noise (PLANS), k_w = 2–3 moves the forces by about twice the noise
+    # the skid side wall moves the lateral push of the rows whose rim turns slower than they travel
+    # (w = 1 − (1 + s) cos β: 0.5–0.75 braked at s = −0.5, 1 − cos β rolling freely) by k_w w F_s
+    # |sin β|(1 − |sin β|): hidden in data like the CMU rig's at 0.5 % force noise (PLANS), where
+    # k_w = 2–3 moves the forces by about twice the noise (k_w = 1 at 1 % noise: 0.4 σ)
     "skid_side_wall": [(2.0, 3.0)],
     # a law without a fitted parameter (no magnitude to draw): the normal stresses' fore–aft resistance
     # of a wheel sliding along its axle, hidden in data like the CMU rig's with a 90° slip angle (PLANS)
