@@ -18,6 +18,13 @@ first_run_cold_s (``moonraker run`` in a new process with empty numba and force-
 after ``pip install``), first_run_cold_with_table_s (empty numba cache, the default table present),
 first_run_warm_s (both caches filled), each with its CPU seconds (``*_cpu_s``, the figure free of
 the machine's load).
+
+coupling_split (Moonraker and Sojourner, 20°, thread CPU time, interleaved): the compiled loop, a
+minimal compiled loop that only writes MuJoCo's inputs (``xfrc_applied``, ``qfrc_applied``, ``ctrl``,
+``dof_damping``) recorded step by step from the coupled run and replayed, so MuJoCo does the same work
+on the same trajectory (checked: the same final state to the bit), and bare ``mj_step`` from the same
+state: ``*_own_us`` = loop − replay is the coupling's own cost, ``*_mujoco_extra_us`` = replay − bare
+MuJoCo's different work; ``*_to_bare_ratio_cpu`` is bare over loop.
 """
 
 from __future__ import annotations
@@ -30,6 +37,8 @@ import subprocess
 import sys
 import tempfile
 import time
+from inspect import signature
+from unittest import mock
 
 import mujoco
 import numba as nb
@@ -38,6 +47,9 @@ import numpy as np
 from moonraker_mj import benchmarks
 from moonraker_mj.forcetable import get_table
 from moonraker_mj.sim import RunConfig, Terrain, rover_slip_radius, simulate
+from moonraker_mj.sim import _mujoco_c as C
+from moonraker_mj.sim import loop as L
+from moonraker_mj.sim import run as R
 from moonraker_mj.sim.run import open_loop_rate
 from moonraker_mj.sim.scene import load_scene, place_rover
 from moonraker_mj.terramechanics import WheelSoilModel
@@ -184,6 +196,107 @@ def bench_user_loop(repeats, n=5000):
     return out
 
 
+@nb.njit(cache=True, nogil=True)
+def _replay(mp, dp, n, xfrc, qfrc, ctrl, dof_damping, X, Q, U, D):
+    """n steps of mj_step1, MuJoCo's inputs of step k (X, Q, U, D) written, mj_step2: the coupled
+    loop's trajectory without the coupling."""
+    for k in range(n):
+        C.mj_step1(mp, dp)
+        for b in range(xfrc.shape[0]):
+            for c in range(6):
+                xfrc[b, c] = X[k, b, c]
+        for j in range(qfrc.shape[0]):
+            qfrc[j] = Q[k, j]
+            dof_damping[j] = D[k, j]
+        for a in range(ctrl.shape[0]):
+            ctrl[a] = U[k, a]
+        C.mj_step2(mp, dp)
+
+
+def _captured_loop(cfg):
+    """(scene, the compiled loop's arguments by name) of ``simulate(cfg)``'s last loop call, the
+    scene at the run's end: simulate's own setup, taken by wrapping what it calls."""
+    got = {}
+    assemble, loop = R.assemble, L.simulate_loop
+
+    def grab_assembly(*a, **k):
+        got["asm"] = assemble(*a, **k)
+        return got["asm"]
+
+    def grab_args(*a):
+        got["args"] = signature(loop.py_func).bind(*a).arguments
+        return loop(*a)
+
+    with mock.patch.object(R, "assemble", grab_assembly), mock.patch.object(L, "simulate_loop", grab_args):
+        simulate(cfg)
+    return got["asm"].scene, dict(got["args"])
+
+
+def _record_inputs(m, d, args, n):
+    """MuJoCo's inputs at each of n loop steps (run one step a call), as the replay takes them."""
+    X, Q = np.zeros((n, m.nbody, 6)), np.zeros((n, m.nv))
+    U, D = np.zeros((n, m.nu)), np.zeros((n, m.nv))
+    one = {**args, "n_steps": 1, "rec": np.zeros((2, args["rec"].shape[1]))}
+    for k in range(n):
+        one["t0"] = args["t0"] + k * args["cp"][L.CP_DT]
+        status, _, _ = L.simulate_loop(*one.values())
+        if status != L.OK:
+            raise RuntimeError(f"coupling split: the recorded run stopped ({L.STATUS_NAMES[status]})")
+        X[k], Q[k], U[k], D[k] = d.xfrc_applied, d.qfrc_applied, d.ctrl, m.dof_damping
+    return X, Q, U, D
+
+
+def coupling_split(rover, soil, repeats, seconds=10.0):
+    """The compiled loop, the replay of its inputs and bare mj_step over ``seconds`` from one state
+    (1 s into a 20° traverse), thread CPU time, interleaved: per-step µs (medians) and ratios."""
+    cfg = RunConfig(rover=rover, soil=soil, slope_deg=20.0, duration=1.0)
+    sc, args = _captured_loop(cfg)
+    m, d = sc.model, sc.data
+    n = int(round(seconds / cfg.dt))
+    start = (mujoco.MjData(m), m.dof_damping.copy(), args["ws"].copy(), args["st"].copy())
+    mujoco.mj_copyData(start[0], m, d)
+
+    def restore():
+        mujoco.mj_copyData(d, m, start[0])
+        m.dof_damping[:], args["ws"][:], args["st"][:] = start[1:]
+
+    restore()
+    inputs = _record_inputs(m, d, args, n)
+    q_end = d.qpos.copy()
+    args.update(n_steps=n, rec=np.zeros((n // args["rec_every"] + 2, args["rec"].shape[1])))
+    runs = {"loop": lambda: L.simulate_loop(*args.values()),
+            "replay": lambda: _replay(m._address, d._address, n, d.xfrc_applied, d.qfrc_applied, d.ctrl,
+                                      m.dof_damping, *inputs),
+            "bare": lambda: mujoco.mj_step(m, d, nstep=n)}
+    t = {k: [] for k in runs}
+    same = True
+    for _ in range(repeats):
+        for k, run in runs.items():
+            restore()
+            if k == "bare":  # no soil: no wrenches, the model's own damping
+                d.xfrc_applied[:], d.qfrc_applied[:] = 0.0, 0.0
+                m.dof_damping[:] = args["model_damping"]
+            c0 = time.thread_time()
+            run()
+            t[k].append(1e6 * (time.thread_time() - c0) / n)
+            same = same and (k == "bare" or np.array_equal(d.qpos, q_end))
+    us = {k: statistics.median(v) for k, v in t.items()}
+    ratio = statistics.median(b / lo for b, lo in zip(t["bare"], t["loop"]))
+    return {f"{rover}_loop_step_us": us["loop"], f"{rover}_replay_step_us": us["replay"],
+            f"{rover}_bare_step_us": us["bare"], f"{rover}_own_us": us["loop"] - us["replay"],
+            f"{rover}_mujoco_extra_us": us["replay"] - us["bare"], f"{rover}_to_bare_ratio_cpu": ratio,
+            f"{rover}_replay_to_bare_ratio_cpu": statistics.median(b / r for b, r in zip(t["bare"], t["replay"])),
+            f"{rover}_replay_same_trajectory": bool(same)}
+
+
+def bench_coupling_split(repeats):
+    """:func:`coupling_split` for Moonraker and Sojourner, with the load average."""
+    out = {"split_load_average_1min": os.getloadavg()[0]}
+    out.update(coupling_split("moonraker", "toyoura", max(repeats, 5)))
+    out.update(coupling_split("sojourner", "jsme2005-regolith", max(repeats, 5)))
+    return {"coupling_split": out}
+
+
 def _run_command(env) -> tuple:
     """(wall, CPU) seconds of one ``moonraker run --json`` in a new process with ``env``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -230,14 +343,17 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--skip-compensate", action="store_true", help="skip the 45 s compensation benchmark")
     ap.add_argument("--skip-first-run", action="store_true", help="skip the cold first runs (about a minute each)")
+    ap.add_argument("--only-split", action="store_true", help="only the coupling split (about 30 s)")
     args = ap.parse_args(argv)
     out = {"machine": benchmarks.machine()}
     jobs = [("table", lambda: bench_table(args.repeats)), ("direct", bench_direct),
-            ("sim", lambda: bench_sim(args.repeats)), ("six-wheel", lambda: bench_six_wheel(args.repeats)),
+            ("sim", lambda: bench_sim(args.repeats)), ("coupling split", lambda: bench_coupling_split(args.repeats)), ("six-wheel", lambda: bench_six_wheel(args.repeats)),
             ("heightfield", lambda: bench_heightfield(args.repeats)), ("user loop", lambda: bench_user_loop(args.repeats))]
-    if not args.skip_first_run:
+    if args.only_split:
+        jobs = [("coupling split", lambda: bench_coupling_split(args.repeats))]
+    elif not args.skip_first_run:
         jobs.append(("first run", lambda: bench_first_run(1)))
-    if not args.skip_compensate:
+    if not (args.skip_compensate or args.only_split):
         jobs.append(("compensate", bench_compensate))
     for name, fn in jobs:
         print(f"bench: {name} ...", file=sys.stderr)
