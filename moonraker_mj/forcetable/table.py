@@ -64,13 +64,30 @@ def lookup_point(s_ax, b_ax, w_ax, vals, odd, s, beta, W, out):
     clipped = int(c1) + int(c2) + int(c3)
     sg = -1.0 if beta < 0.0 else 1.0
     for c in range(vals.shape[3]):
-        v00 = vals[i, j, k, c] * (1 - tw) + vals[i, j, k + 1, c] * tw
-        v01 = vals[i, j + 1, k, c] * (1 - tw) + vals[i, j + 1, k + 1, c] * tw
-        v10 = vals[i + 1, j, k, c] * (1 - tw) + vals[i + 1, j, k + 1, c] * tw
-        v11 = vals[i + 1, j + 1, k, c] * (1 - tw) + vals[i + 1, j + 1, k + 1, c] * tw
-        v = (v00 * (1 - tb) + v01 * tb) * (1 - ts) + (v10 * (1 - tb) + v11 * tb) * ts
+        v = _trilinear(vals, i, j, k, ts, tb, tw, c)
         out[c] = sg * v if odd[c] else v
     return clipped
+
+
+@step_jit
+def lookup_output(s_ax, b_ax, w_ax, vals, odd, s, beta, W, c):
+    """Output ``c`` alone of :func:`lookup_point` at (s, β, W), the same value to the bit: a sixth of
+    its interpolation where a caller needs one output."""
+    i, ts, _ = _cell(s_ax, s)
+    j, tb, _ = _cell(b_ax, abs(beta))
+    k, tw, _ = _cell(w_ax, W)
+    v = _trilinear(vals, i, j, k, ts, tb, tw, c)
+    return -v if odd[c] and beta < 0.0 else v
+
+
+@step_jit
+def _trilinear(vals, i, j, k, ts, tb, tw, c):
+    """Output c interpolated in the cell (i, j, k) at the fractions (ts, tb, tw): along W, β, then s."""
+    v00 = vals[i, j, k, c] * (1 - tw) + vals[i, j, k + 1, c] * tw
+    v01 = vals[i, j + 1, k, c] * (1 - tw) + vals[i, j + 1, k + 1, c] * tw
+    v10 = vals[i + 1, j, k, c] * (1 - tw) + vals[i + 1, j, k + 1, c] * tw
+    v11 = vals[i + 1, j + 1, k, c] * (1 - tw) + vals[i + 1, j + 1, k + 1, c] * tw
+    return (v00 * (1 - tb) + v01 * tb) * (1 - ts) + (v10 * (1 - tb) + v11 * tb) * ts
 
 
 @nb.njit(cache=True)

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from .._jitcache import guard_module, step_jit
-from ..forcetable.table import lookup_point
+from ..forcetable.table import T_FX, T_FY, lookup_output, lookup_point
 from ..terramechanics import kernel as K
 
 # The mode travels as None (table) or MODE_DIRECT. numba compiles a function once per argument type
@@ -101,7 +101,7 @@ def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev,
         out[5] = tab[K.I_H]
         bogged = tab[K.I_STATUS] == K.BOGGED
         return s, beta, clipped, bogged
-    mirror, lat, s, ab, mu, muy, wgt, q = K.velocity_kinematics(P, vx, vy, omega, v_eps)
+    mirror, lat, s, ab, wgt, q = K.velocity_slip(P, vx, vy, omega, v_eps)
     beta = -ab if lat else ab
     if q > 0.0:
         # over-spinning quadrant, outside the table's s axis: blend spinning in place (s = 1)
@@ -130,34 +130,32 @@ def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev,
 
 
 @step_jit
-def slip_damping(mode, P, s_ax, b_ax, w_ax, vals, odd, s, beta, W, h, tab):
+def slip_damping(mode, P, s_ax, b_ax, w_ax, vals, odd, s, beta, W, h, at_state, work):
     """(∂Fx/∂s, ∂Fy/∂β) at the current wheel state, by a one-sided difference away from
-    the nearer bound (table lookups, or the kernel at the current sinkage)."""
+    the nearer bound (table lookups, or the kernel at the current sinkage into ``work``).
+    ``at_state``: the table's outputs at (s, β, W), :func:`wheel_wrench`'s lookup (table mode)."""
     ds = 0.01 if s < 0.99 else -0.01
     db = 0.01 if abs(beta) < 1.5 else -0.01
     sb = beta if beta >= 0.0 else -beta
     if mode is not None and mode == MODE_DIRECT:
-        fx0, fy0, fx1, fy1 = kernel_slip_forces(P, s, sb, h, ds, db, tab)
+        fx0, fy0, fx1, fy1 = kernel_slip_forces(P, s, sb, h, ds, db, work)
     else:  # the lookups in a function of their own: inlined here, LLVM made them 3x slower
-        fx0, fy0, fx1, fy1 = table_slip_forces(s_ax, b_ax, w_ax, vals, odd, s, sb, W, ds, db, tab)
+        fx0 = at_state[T_FX]
+        fy0 = at_state[T_FY] if beta >= 0.0 else -at_state[T_FY]  # Fy at |β| (odd in β)
+        fx1, fy1 = table_slip_forces(s_ax, b_ax, w_ax, vals, odd, s, sb, W, ds, db)
     return abs((fx1 - fx0) / ds), abs((fy1 - fy0) / db)
 
 
 @step_jit
-def table_slip_forces(s_ax, b_ax, w_ax, vals, odd, s, sb, W, ds, db, tab):
-    """(Fx, Fy) at (s, |β|), Fx at s + ds and Fy at |β| + db, from the table at load W."""
-    lookup_point(s_ax, b_ax, w_ax, vals, odd, s, sb, W, tab)
-    fx0 = tab[0]
-    fy0 = tab[1]
-    lookup_point(s_ax, b_ax, w_ax, vals, odd, s + ds, sb, W, tab)
-    fx1 = tab[0]
-    lookup_point(s_ax, b_ax, w_ax, vals, odd, s, sb + db, W, tab)
-    return fx0, fy0, fx1, tab[1]
+def table_slip_forces(s_ax, b_ax, w_ax, vals, odd, s, sb, W, ds, db):
+    """(Fx at s + ds, Fy at |β| + db) from the table at load W, each output looked up alone."""
+    return (lookup_output(s_ax, b_ax, w_ax, vals, odd, s + ds, sb, W, T_FX),
+            lookup_output(s_ax, b_ax, w_ax, vals, odd, s, sb + db, W, T_FY))
 
 
 @step_jit
 def kernel_slip_forces(P, s, sb, h, ds, db, tab):
-    """:func:`table_slip_forces` from the kernel at sinkage h."""
+    """(Fx, Fy) at (s, |β|), Fx at s + ds and Fy at |β| + db, from the kernel at sinkage h."""
     K.point_at_sinkage(P, s, sb, h, tab)
     fx0 = tab[K.I_FX]
     fy0 = tab[K.I_FY]
@@ -379,7 +377,7 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
         sum_b += abs(b_i)
         if update_d:
             # linearly implicit slip forces (implicit_slip): stable where the explicit step is not
-            dfx, dfy = slip_damping(mode, P, sa, ba, wa, va, odd, s_i, b_i, W, wr[5], free)
+            dfx, dfy = slip_damping(mode, P, sa, ba, wa, va, odd, s_i, b_i, W, wr[5], tab, free)
             frame = (xcx, xcy, xcz, ycx, ycy, ycz, nx, ny, nz, ax, ay, az)
             implicit_slip(dmp, implicit * dfx / max(max(abs(P.r_e * om), abs(vx)), v_eps),
                           implicit * dfy / max(abs(vx), v_eps), P.r_e, frame, b, root, root_dof, wi[i, WI_DOF],

@@ -65,8 +65,9 @@ def _profile_rate(prof, t, i, st):
 
 
 @step_jit
-def horizon_attitude(xmat, root, qvel, root_dof, cp):
-    """(γ, v_long): yaw from x_h toward y_h of the chassis's forward axis, and the speed along it."""
+def horizon_attitude(xmat, root, qvel, root_dof, cp, with_yaw):
+    """(γ, v_long): yaw from x_h toward y_h of the chassis's forward axis, and the speed along it;
+    γ = 0 unless ``with_yaw`` (the open loop without a record needs none: an atan2 saved)."""
     R0 = xmat[root, 0]
     R3 = xmat[root, 3]
     R6 = xmat[root, 6]
@@ -74,7 +75,13 @@ def horizon_attitude(xmat, root, qvel, root_dof, cp):
     fy = R0 * cp[CP_YH0] + R3 * cp[CP_YH1] + R6 * cp[CP_YH2]
     vxh = qvel[root_dof] * cp[CP_XH0] + qvel[root_dof + 1] * cp[CP_XH1] + qvel[root_dof + 2] * cp[CP_XH2]
     vyh = qvel[root_dof] * cp[CP_YH0] + qvel[root_dof + 1] * cp[CP_YH1] + qvel[root_dof + 2] * cp[CP_YH2]
-    return math.atan2(fy, fx), vxh * fx + vyh * fy
+    return math.atan2(fy, fx) if with_yaw else 0.0, vxh * fx + vyh * fy
+
+
+@step_jit
+def needs_yaw(cp):
+    """Whether the commands use the yaw γ: a feedback law, the heading hold or a turn."""
+    return cp[CP_LAW] != LAW_OPEN_LOOP or cp[CP_HOLD] > 0.0 or cp[CP_TURN_MODE] != TURN_NONE
 
 
 @step_jit
@@ -83,7 +90,7 @@ def wheel_commands(k, t, gamma, cp, st, wi, wf, ws, prof, qvel, cmd):
     hold, a turn manoeuvre, then the motor's acceleration limit; into ``cmd``."""
     dt = cp[CP_DT]
     n = wi.shape[0]
-    cg = max(abs(math.cos(_wrap(gamma))), 0.5)
+    cg = max(abs(math.cos(_wrap(gamma))), 0.5) if cp[CP_LAW] != LAW_OPEN_LOOP else 1.0  # the open loop: no γ
     # the feedback laws use the slip filtered over CP_SLIP_TAU (a rover's slip estimate)
     a_f = dt / (cp[CP_SLIP_TAU] + dt)
     for i in range(n):
@@ -262,15 +269,16 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
     steps = 0
     impl_every = max(1, int(cp[CP_IMPL_EVERY]))
     torque = cp[CP_INPUT] == INPUT_TORQUE
+    steer = not torque and needs_yaw(cp)
     for k in range(n_steps):
         C.mj_step1(mp, dp)
         t = t0 + k * dt
-        gamma, vlong = horizon_attitude(xmat, root, qvel, root_dof, cp)
+        record = (k % rec_every) == 0 and n_rec < rec.shape[0]
+        gamma, vlong = horizon_attitude(xmat, root, qvel, root_dof, cp, record or steer)
         update_d = cp[CP_IMPLICIT] > 0.0 and ((int(st[ST_STEPS]) + k) % impl_every) == 0
         if update_d:
             for j in range(cdofs.shape[0]):
                 dmp[cdofs[j]] = 0.0
-        record = (k % rec_every) == 0 and n_rec < rec.shape[0]
         ok, sum_s, sum_b, jump, wmax = soil_step(
             k, k == 0, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com, sensordata, xfrc,
             jnt_type, jnt_dofadr, root, root_dof, wi, wf, ws, chain, mode, PF, GLX, GLW, s_ax, b_ax, w_ax, vals, odd,

@@ -63,6 +63,18 @@ def velocity_kinematics(P, vx, vy, omega, v_eps):
     In the over-spinning quadrant (ω > 0, vx < 0 after the mirror) q > 0 and s = 1: the
     callers blend the s = 1 and the mirrored s = −1 states (:func:`kinematics.over_spin_weight`).
     """
+    mirror, lat, s, ab, wgt, q = velocity_slip(P, vx, vy, omega, v_eps)
+    if mirror:
+        omega = -omega
+    mu, muy_slip = kinematic_lengths(s, ab, P.r_e)
+    muy = max(abs(vy) / max(omega, v_eps / P.r_e), muy_slip)
+    return mirror, lat, s, ab, mu, muy, wgt, q
+
+
+@step_jit
+def velocity_slip(P, vx, vy, omega, v_eps):
+    """:func:`velocity_kinematics` without the kinematic lengths (what a table lookup needs):
+    (mirror, lateral_flip, s, |β|, standstill weight, q)."""
     mirror = needs_mirror(omega, vx)
     if mirror:
         vx = -vx
@@ -74,10 +86,8 @@ def velocity_kinematics(P, vx, vy, omega, v_eps):
         s = 1.0
     else:
         s = slip_ratio(P.r_e * omega, vx, v_eps)
-    mu, muy_slip = kinematic_lengths(s, ab, P.r_e)
-    muy = max(abs(vy) / max(omega, v_eps / P.r_e), muy_slip)
     wgt = standstill_factor(vx, P.r_e * omega, v_eps, vy)
-    return mirror, vy < 0.0, s, ab, mu, muy, wgt, q
+    return mirror, vy < 0.0, s, ab, wgt, q
 
 
 @default_jit
