@@ -248,7 +248,9 @@ def _record_inputs(m, d, args, n):
 
 def coupling_split(rover, soil, repeats, seconds=10.0):
     """The compiled loop, the replay of its inputs and bare mj_step over ``seconds`` from one state
-    (1 s into a 20° traverse), thread CPU time, interleaved: per-step µs (medians) and ratios."""
+    (1 s into a 20° traverse), thread CPU time, interleaved: per-step µs (medians) and ratios (the
+    median of the repeats' ratios, and ``*_min`` from the fastest of each: the least disturbed by
+    other work on a shared machine)."""
     cfg = RunConfig(rover=rover, soil=soil, slope_deg=20.0, duration=1.0)
     sc, args = _captured_loop(cfg)
     m, d = sc.model, sc.data
@@ -286,14 +288,16 @@ def coupling_split(rover, soil, repeats, seconds=10.0):
             f"{rover}_bare_step_us": us["bare"], f"{rover}_own_us": us["loop"] - us["replay"],
             f"{rover}_mujoco_extra_us": us["replay"] - us["bare"], f"{rover}_to_bare_ratio_cpu": ratio,
             f"{rover}_replay_to_bare_ratio_cpu": statistics.median(b / r for b, r in zip(t["bare"], t["replay"])),
-            f"{rover}_replay_same_trajectory": bool(same)}
+            f"{rover}_replay_same_trajectory": bool(same),
+            f"{rover}_own_us_min": min(t["loop"]) - min(t["replay"]), f"{rover}_to_bare_ratio_cpu_min":
+            min(t["bare"]) / min(t["loop"]), f"{rover}_repeats": repeats}
 
 
-def bench_coupling_split(repeats):
+def bench_coupling_split(repeats, seconds=10.0):
     """:func:`coupling_split` for Moonraker and Sojourner, with the load average."""
-    out = {"split_load_average_1min": os.getloadavg()[0]}
-    out.update(coupling_split("moonraker", "toyoura", max(repeats, 5)))
-    out.update(coupling_split("sojourner", "jsme2005-regolith", max(repeats, 5)))
+    out = {"split_load_average_1min": os.getloadavg()[0], "split_seconds": seconds}
+    out.update(coupling_split("moonraker", "toyoura", max(repeats, 5), seconds))
+    out.update(coupling_split("sojourner", "jsme2005-regolith", max(repeats, 5), seconds))
     return {"coupling_split": out}
 
 
@@ -344,13 +348,16 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-compensate", action="store_true", help="skip the 45 s compensation benchmark")
     ap.add_argument("--skip-first-run", action="store_true", help="skip the cold first runs (about a minute each)")
     ap.add_argument("--only-split", action="store_true", help="only the coupling split (about 30 s)")
+    ap.add_argument("--split-seconds", type=float, default=10.0,
+                    help="simulated seconds of each timed run of the split (shorter runs, more repeats: more of "
+                         "them undisturbed on a busy machine)")
     args = ap.parse_args(argv)
     out = {"machine": benchmarks.machine()}
     jobs = [("table", lambda: bench_table(args.repeats)), ("direct", bench_direct),
-            ("sim", lambda: bench_sim(args.repeats)), ("coupling split", lambda: bench_coupling_split(args.repeats)), ("six-wheel", lambda: bench_six_wheel(args.repeats)),
+            ("sim", lambda: bench_sim(args.repeats)), ("coupling split", lambda: bench_coupling_split(args.repeats, args.split_seconds)), ("six-wheel", lambda: bench_six_wheel(args.repeats)),
             ("heightfield", lambda: bench_heightfield(args.repeats)), ("user loop", lambda: bench_user_loop(args.repeats))]
     if args.only_split:
-        jobs = [("coupling split", lambda: bench_coupling_split(args.repeats))]
+        jobs = [("coupling split", lambda: bench_coupling_split(args.repeats, args.split_seconds))]
     elif not args.skip_first_run:
         jobs.append(("first run", lambda: bench_first_run(1)))
     if not (args.skip_compensate or args.only_split):

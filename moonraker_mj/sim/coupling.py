@@ -86,22 +86,34 @@ params_at = _generate_params_at()
 def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev, v_eps, out, tab, free):
     """Soil wrench on one wheel in its contact frame: out = (Fx, Fy, Mx, My, Mz, h).
 
-    Returns (s, β, clipped, bogged). Table mode looks up (s, β, W) and applies the same
-    reverse mirror and standstill treatment as the direct (velocity-form) evaluation.
-    """
-    clipped = 0
-    bogged = False
+    Returns (s, β, clipped, bogged): :func:`direct_wrench` or :func:`table_wrench` by the mode."""
     if mode is not None and mode == MODE_DIRECT:
-        s, beta = K.point_velocity(P, vx, vy, omega, W, h_prev, v_eps, tab)
-        out[0] = tab[K.I_FX]
-        out[1] = tab[K.I_FY]
-        out[2] = tab[K.I_MX]
-        out[3] = tab[K.I_MY]
-        out[4] = tab[K.I_MZ]
-        out[5] = tab[K.I_H]
-        bogged = tab[K.I_STATUS] == K.BOGGED
-        return s, beta, clipped, bogged
-    mirror, lat, s, ab, wgt, q = K.velocity_slip(P, vx, vy, omega, v_eps)
+        return direct_wrench(P, vx, vy, omega, W, h_prev, v_eps, out, tab)
+    return table_wrench(P.r_e, P.k_speed, P.v_ref, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, v_eps, out, tab,
+                        free)
+
+
+@step_jit
+def direct_wrench(P, vx, vy, omega, W, h_prev, v_eps, out, tab):
+    """:func:`wheel_wrench` from the kernel (velocity form, sinkage solved from h_prev); ``tab``
+    receives the kernel's outputs."""
+    s, beta = K.point_velocity(P, vx, vy, omega, W, h_prev, v_eps, tab)
+    out[0] = tab[K.I_FX]
+    out[1] = tab[K.I_FY]
+    out[2] = tab[K.I_MX]
+    out[3] = tab[K.I_MY]
+    out[4] = tab[K.I_MZ]
+    out[5] = tab[K.I_H]
+    return s, beta, 0, tab[K.I_STATUS] == K.BOGGED
+
+
+@step_jit
+def table_wrench(r_e, k_speed, v_ref, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, v_eps, out, tab, free):
+    """:func:`wheel_wrench` from the table at (s, β, W), with the same reverse mirror and standstill
+    treatment as the direct (velocity-form) evaluation; ``tab`` keeps the lookup at (s, β, W).
+    The model's three numbers it needs (slip radius, rate factor), not the model: a call passes
+    its arguments one by one, and the model has 58."""
+    mirror, lat, s, ab, wgt, q = K.velocity_slip(r_e, vx, vy, omega, v_eps)
     beta = -ab if lat else ab
     if q > 0.0:
         # over-spinning quadrant, outside the table's s axis: blend spinning in place (s = 1)
@@ -120,13 +132,13 @@ def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev,
         lookup_point(s_ax, b_ax, w_ax, vals, odd, 0.0, 0.0, W, free)
         out[0] -= (1.0 - wgt) * free[0]
         out[3] -= (1.0 - wgt) * free[3]
-    if P.k_speed != 0.0:
-        K.apply_rate_factor(P, out, math.sqrt(vx * vx + vy * vy), v_eps, 1, 2, 4, -1)
+    if k_speed != 0.0:
+        K.apply_rate_factor(v_ref, k_speed, out, math.sqrt(vx * vx + vy * vy), v_eps, 1, 2, 4, -1)
     if mirror:
         out[0] = -out[0]
         out[3] = -out[3]
         out[4] = -out[4]
-    return s, beta, clipped, bogged
+    return s, beta, clipped, False
 
 
 @step_jit
@@ -149,8 +161,9 @@ def slip_damping(mode, P, s_ax, b_ax, w_ax, vals, odd, s, beta, W, h, at_state, 
 @step_jit
 def table_slip_forces(s_ax, b_ax, w_ax, vals, odd, s, sb, W, ds, db):
     """(Fx at s + ds, Fy at |β| + db) from the table at load W, each output looked up alone."""
-    return (lookup_output(s_ax, b_ax, w_ax, vals, odd, s + ds, sb, W, T_FX),
-            lookup_output(s_ax, b_ax, w_ax, vals, odd, s, sb + db, W, T_FY))
+    i_fx, i_fy = np.int64(T_FX), np.int64(T_FY)  # not literals: numba would compile lookup_output for each
+    return (lookup_output(s_ax, b_ax, w_ax, vals, odd, s + ds, sb, W, i_fx),
+            lookup_output(s_ax, b_ax, w_ax, vals, odd, s, sb + db, W, i_fy))
 
 
 @step_jit
@@ -169,6 +182,8 @@ def kernel_slip_forces(P, s, sb, h, ds, db, tab):
 def soil_at(codes, geo, x, y):
     """The soil code of the raster ``codes`` (rows along y from y0, columns along x from x0, cells
     dx × dy: ``geo`` = x0, y0, dx, dy, default) at (x, y); the default outside it."""
+    if codes.shape[0] == 1 and codes.shape[1] == 1 and codes[0, 0] == int(geo[4]):
+        return codes[0, 0]  # one soil everywhere (the common case): two divisions a wheel saved
     fx = (x - geo[0]) / geo[2]
     fy = (y - geo[1]) / geo[3]
     if fx >= 0.0 and fy >= 0.0 and fx < codes.shape[1] and fy < codes.shape[0]:
@@ -312,6 +327,13 @@ def implicit_slip(dmp, cx, cy, r_e, frame, b, root, root_dof, wdof, chain, xpos,
 
 
 @step_jit
+def finite_wrench(wr):
+    """Whether the forces and moments of a wrench (Fx, Fy, Mx, My, Mz, …) are finite."""
+    return (math.isfinite(wr[0]) and math.isfinite(wr[1]) and math.isfinite(wr[2]) and math.isfinite(wr[3])
+            and math.isfinite(wr[4]))
+
+
+@step_jit
 def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com, sensordata, xfrc,
               jnt_type, jnt_dofadr, root, root_dof, wi, wf, ws, chain, mode, PF, GLX, GLW, s_ax, b_ax, w_ax, vals, odd,
               model_of, codes, soil_geo, v_eps, implicit, update_d, dmp, st_clip_bogged, work):
@@ -355,10 +377,12 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
             P = params_at(PF[m], GLX[m], GLW[m])
             sa, ba, wa, va = s_ax[m], b_ax[m], w_ax[m], vals[m]
             m_prev = m
-        s_i, b_i, clipped, bogged = wheel_wrench(mode, P, sa, ba, wa, va, odd, vx, vy, om, W,
-                                                 ws[i, WS_H], v_eps, wr, tab, free)
-        if not (math.isfinite(wr[0]) and math.isfinite(wr[1]) and math.isfinite(wr[2])
-                and math.isfinite(wr[3]) and math.isfinite(wr[4])):
+        if mode is not None and mode == MODE_DIRECT:  # (not wheel_wrench: the model passes as 58 arguments)
+            s_i, b_i, clipped, bogged = direct_wrench(P, vx, vy, om, W, ws[i, WS_H], v_eps, wr, tab)
+        else:
+            s_i, b_i, clipped, bogged = table_wrench(P.r_e, P.k_speed, P.v_ref, sa, ba, wa, va, odd, vx, vy, om, W,
+                                                     v_eps, wr, tab, free)
+        if not finite_wrench(wr):
             for j in range(wi.shape[0]):  # a non-finite soil wrench (bad table or state): stop, never record it
                 for c in range(6):
                     xfrc[wi[j, WI_BODY], c] = 0.0
@@ -368,8 +392,7 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
         if bogged or wr[5] > wf[i, WF_HMAX]:
             st_clip_bogged[1] = 1.0
         ws[i, WS_H] = wr[5]
-        if not first:
-            jump += abs(s_i - ws[i, WS_S])
+        jump += 0.0 if first else abs(s_i - ws[i, WS_S])
         ws[i, WS_S] = s_i
         ws[i, WS_B] = b_i
         ws[i, WS_W] = W

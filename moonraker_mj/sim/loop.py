@@ -270,12 +270,17 @@ def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
     impl_every = max(1, int(cp[CP_IMPL_EVERY]))
     torque = cp[CP_INPUT] == INPUT_TORQUE
     steer = not torque and needs_yaw(cp)
+    # k % rec_every and (steps + k) % impl_every as counters: an integer division each saved a step
+    to_record = 0
+    to_update = (impl_every - int(st[ST_STEPS]) % impl_every) % impl_every  # steps to the next update
     for k in range(n_steps):
         C.mj_step1(mp, dp)
         t = t0 + k * dt
-        record = (k % rec_every) == 0 and n_rec < rec.shape[0]
+        record = to_record == 0 and n_rec < rec.shape[0]
+        to_record = to_record + 1 if to_record + 1 < rec_every else 0
         gamma, vlong = horizon_attitude(xmat, root, qvel, root_dof, cp, record or steer)
-        update_d = cp[CP_IMPLICIT] > 0.0 and ((int(st[ST_STEPS]) + k) % impl_every) == 0
+        update_d = cp[CP_IMPLICIT] > 0.0 and to_update == 0
+        to_update = to_update - 1 if to_update > 0 else impl_every - 1
         if update_d:
             for j in range(cdofs.shape[0]):
                 dmp[cdofs[j]] = 0.0

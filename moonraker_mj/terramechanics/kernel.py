@@ -63,7 +63,7 @@ def velocity_kinematics(P, vx, vy, omega, v_eps):
     In the over-spinning quadrant (ω > 0, vx < 0 after the mirror) q > 0 and s = 1: the
     callers blend the s = 1 and the mirrored s = −1 states (:func:`kinematics.over_spin_weight`).
     """
-    mirror, lat, s, ab, wgt, q = velocity_slip(P, vx, vy, omega, v_eps)
+    mirror, lat, s, ab, wgt, q = velocity_slip(P.r_e, vx, vy, omega, v_eps)
     if mirror:
         omega = -omega
     mu, muy_slip = kinematic_lengths(s, ab, P.r_e)
@@ -72,9 +72,9 @@ def velocity_kinematics(P, vx, vy, omega, v_eps):
 
 
 @step_jit
-def velocity_slip(P, vx, vy, omega, v_eps):
-    """:func:`velocity_kinematics` without the kinematic lengths (what a table lookup needs):
-    (mirror, lateral_flip, s, |β|, standstill weight, q)."""
+def velocity_slip(r_e, vx, vy, omega, v_eps):
+    """:func:`velocity_kinematics` without the kinematic lengths (what a table lookup needs), for a
+    slip radius r_e: (mirror, lateral_flip, s, |β|, standstill weight, q)."""
     mirror = needs_mirror(omega, vx)
     if mirror:
         vx = -vx
@@ -82,11 +82,11 @@ def velocity_slip(P, vx, vy, omega, v_eps):
     ab = abs(slip_angle(vx, vy, v_eps))
     q = 0.0
     if vx < 0.0:
-        q = over_spin_weight(vx, P.r_e * omega)
+        q = over_spin_weight(vx, r_e * omega)
         s = 1.0
     else:
-        s = slip_ratio(P.r_e * omega, vx, v_eps)
-    wgt = standstill_factor(vx, P.r_e * omega, v_eps, vy)
+        s = slip_ratio(r_e * omega, vx, v_eps)
+    wgt = standstill_factor(vx, r_e * omega, v_eps, vy)
     return mirror, vy < 0.0, s, ab, wgt, q
 
 
@@ -220,9 +220,9 @@ def point_at_sinkage(P, s, beta, h, out):
 
 
 @step_jit
-def apply_rate_factor(P, out, speed, v_eps, i_fy, i_mx, i_mz, i_fu):
-    """Multiply the lateral outputs by :func:`kinematics.lateral_rate_factor`."""
-    f = lateral_rate_factor(speed, P.v_ref, P.k_speed, v_eps)
+def apply_rate_factor(v_ref, k_speed, out, speed, v_eps, i_fy, i_mx, i_mz, i_fu):
+    """Multiply the lateral outputs by :func:`kinematics.lateral_rate_factor` (P.v_ref, P.k_speed)."""
+    f = lateral_rate_factor(speed, v_ref, k_speed, v_eps)
     out[i_fy] *= f
     out[i_mx] *= f
     out[i_mz] *= f
@@ -274,7 +274,7 @@ def point_velocity(P, vx, vy, omega, W, h, v_eps, out):
         for i in (I_FX, I_MY, I_FXSIG):
             out[i] -= (1.0 - wgt) * free[i]
     if P.k_speed != 0.0:
-        apply_rate_factor(P, out, math.sqrt(vx * vx + vy * vy), v_eps, I_FY, I_MX, I_MZ, I_FU)
+        apply_rate_factor(P.v_ref, P.k_speed, out, math.sqrt(vx * vx + vy * vy), v_eps, I_FY, I_MX, I_MZ, I_FU)
     _flip(out, lat, mirror)
     # reported slip: eq 10 clipped to [-1, 1] (the over-spinning quadrant has s > 1 -> 1)
     return (1.0 if q > 0.0 else s), (ab if not lat else -ab)
