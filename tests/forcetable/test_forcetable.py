@@ -159,3 +159,22 @@ def test_soil_that_cannot_carry_the_load_range(tmp_path):
     grid = TableGrid(np.array([-1.0, 0.0, 1.0]), np.array([0.0, 0.5]), np.array([0.0, 5000.0]))
     with pytest.raises(MoonrakerError, match="beyond what soil 'toyoura' can carry"):
         build_force_table(m, grid, progress=False)
+
+
+def test_lookup_output_is_lookup_points_output_to_the_bit(built):
+    """One output looked up alone (the implicit slip damping's offset points) is the same number as
+    that output of the full lookup: inside the table, clamped outside it, at ±β and on its nodes."""
+    from moonraker_mj.forcetable.table import lookup_output, lookup_point
+
+    table = built[0]
+    arrays = table.arrays
+    g = table.grid
+    rng = np.random.default_rng(3)
+    s = np.concatenate([rng.uniform(-1.2, 1.2, 300), g.slip_ratio[::7][:7]])
+    beta = np.concatenate([rng.uniform(-1.7, 1.7, 300), -g.slip_angle_rad[::5][:7]])
+    W = np.concatenate([rng.uniform(-5.0, 1.2 * g.load_N[-1], 300), g.load_N[::2][:7]])
+    out = np.zeros(6)
+    for x, b, w in zip(s, beta, W):
+        lookup_point(*arrays, x, b, w, out)
+        alone = [lookup_output(*arrays, x, b, w, c) for c in range(6)]
+        assert np.array_equal(alone, out), (x, b, w)

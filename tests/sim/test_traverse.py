@@ -154,6 +154,16 @@ def test_deterministic():
     assert np.array_equal(a.data, b.data)
 
 
+def test_the_trajectory_does_not_depend_on_the_record_rate():
+    """The loop runs in chunks of whole records (994 steps at 70 Hz, not a multiple of the implicit
+    damping's 5-step update) and computes the yaw only where it records: at the times both records
+    share (every 70 ms), the states of a 70 Hz and a 100 Hz run are the same to the bit."""
+    a = simulate(RunConfig(slope_deg=20, duration=3, record_hz=100))
+    b = simulate(RunConfig(slope_deg=20, duration=3, record_hz=70))
+    body = [a.columns.index(c) for c in ("time_s", "x_m", "y_m", "z_m", "qw", "qx", "qy", "qz", "vx_m_s")]
+    assert np.array_equal(a.data[::7, body][:40], b.data[::5, body][:40])
+
+
 def test_statuses_slide_and_stall_stop_cleanly():
     slide = run(slope_deg=45, duration=20).summary
     assert slide["status"] == "slid_away" and slide["duration_s"] < 10
