@@ -377,7 +377,7 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
             P = params_at(PF[m], GLX[m], GLW[m])
             sa, ba, wa, va = s_ax[m], b_ax[m], w_ax[m], vals[m]
             m_prev = m
-        if mode is not None and mode == MODE_DIRECT:  # (not wheel_wrench: the model passes as 58 arguments)
+        if mode is not None and mode == MODE_DIRECT:  # not wheel_wrench: it takes the model, field by field
             s_i, b_i, clipped, bogged = direct_wrench(P, vx, vy, om, W, ws[i, WS_H], v_eps, wr, tab)
         else:
             s_i, b_i, clipped, bogged = table_wrench(P.r_e, P.k_speed, P.v_ref, sa, ba, wa, va, odd, vx, vy, om, W,
