@@ -353,11 +353,12 @@ def main(argv=None) -> int:
                          "them undisturbed on a busy machine)")
     args = ap.parse_args(argv)
     out = {"machine": benchmarks.machine()}
+    split = ("coupling split", lambda: bench_coupling_split(args.repeats, args.split_seconds))
     jobs = [("table", lambda: bench_table(args.repeats)), ("direct", bench_direct),
-            ("sim", lambda: bench_sim(args.repeats)), ("coupling split", lambda: bench_coupling_split(args.repeats, args.split_seconds)), ("six-wheel", lambda: bench_six_wheel(args.repeats)),
+            ("sim", lambda: bench_sim(args.repeats)), split, ("six-wheel", lambda: bench_six_wheel(args.repeats)),
             ("heightfield", lambda: bench_heightfield(args.repeats)), ("user loop", lambda: bench_user_loop(args.repeats))]
     if args.only_split:
-        jobs = [("coupling split", lambda: bench_coupling_split(args.repeats, args.split_seconds))]
+        jobs = [split]
     elif not args.skip_first_run:
         jobs.append(("first run", lambda: bench_first_run(1)))
     if not (args.skip_compensate or args.only_split):
