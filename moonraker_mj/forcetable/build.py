@@ -20,6 +20,7 @@ from ..terramechanics import WheelSoilModel
 from ..terramechanics.kernel import BOGGED
 from ..terramechanics.model import MODEL_REVISION
 from .grid import TableGrid, rover_load_range
+from .packaged import packaged_table_path
 from .table import FORMAT, TABLE_OUTPUTS, UNITS, ForceTable, table_id
 
 # The region a slope traverse visits (measured on 0–30° traverses, docs/model.md, "Force tables"):
@@ -159,25 +160,40 @@ def default_grid_for(model: WheelSoilModel, rover="moonraker", loads=None) -> tu
     return TableGrid.default(w_max), nominal
 
 
-def get_table(soil="toyoura", wheel="pfm2", options=None, *, rover="moonraker", directory=None,
-              rebuild=False, progress=True, gravity=None, grid=None, loads=None):
-    """The force table for this model, from the cache or freshly built (and saved).
-
-    Returns (table, path, built). A cached file that fails verification is refused with a
-    message (rebuild=True replaces it). ``loads`` (W_nominal, W_max) replaces the rover's.
-    """
+def table_request(soil="toyoura", wheel="pfm2", options=None, *, rover="moonraker", gravity=None, grid=None,
+                  loads=None) -> tuple:
+    """(model, grid, nominal load or None, table id) of the table :func:`get_table` gives for these
+    arguments, without building it."""
     kw = {} if gravity is None else {"gravity": gravity}
     model = WheelSoilModel(soil, wheel, options, **kw)
     nominal = None
     if grid is None:
         grid, nominal = default_grid_for(model, rover, loads)
+    return model, grid, nominal, table_id(table_spec(model, grid))
+
+
+def get_table(soil="toyoura", wheel="pfm2", options=None, *, rover="moonraker", directory=None,
+              rebuild=False, progress=True, gravity=None, grid=None, loads=None):
+    """The force table for this model, from the cache, the package's shipped tables or freshly
+    built (and saved).
+
+    Returns (table, path, built). The cache is ``directory``, else :func:`default_table_dir`;
+    without a ``directory`` a table the package ships under the same id is used next
+    (:mod:`.packaged`; a given folder is the only place looked in). A file that fails
+    verification is refused with a message (rebuild=True replaces it). ``loads`` (W_nominal,
+    W_max) replaces the rover's.
+    """
+    model, grid, nominal, tid = table_request(soil, wheel, options, rover=rover, gravity=gravity, grid=grid,
+                                              loads=loads)
     env = None if directory or not os.environ.get("MOONRAKER_MJ_TABLES") else "MOONRAKER_MJ_TABLES"
+    shipped = None if directory or rebuild else packaged_table_path(tid)
     directory = Path(directory) if directory else default_table_dir()
-    tid = table_id(table_spec(model, grid))
     path = directory / f"{tid}.npz"
     with _BUILD_LOCK:  # threads asking for the same table build it once
         if not rebuild and (path.exists() or path.with_suffix(".json").exists()):
             return ForceTable.load(path), path, False
+        if shipped is not None:
+            return ForceTable.load(shipped), shipped, False
         check_output_dir(directory, "table folder", env=env, create=False)  # before the build, not after it
         table = build_force_table(model, grid, progress=progress, nominal_load=nominal)
         return table, table.save(directory), True

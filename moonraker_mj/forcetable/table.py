@@ -134,13 +134,15 @@ class ForceTable:
     def data_hash(self) -> str:
         return _data_hash(self.grid, self.values)
 
-    def save(self, directory) -> Path:
-        """Write ``<id>.npz`` then ``<id>.json`` atomically; the sidecar marks completeness."""
+    def save(self, directory, *, compressed=False) -> Path:
+        """Write ``<id>.npz`` then ``<id>.json`` atomically; the sidecar marks completeness.
+        ``compressed``: a zip-deflated npz (the tables the package ships; about 15 % smaller)."""
         directory = Path(directory)
         npz = directory / f"{self.table_id}.npz"
+        write = np.savez_compressed if compressed else np.savez
         with atomic_path(npz, suffix=".npz") as tmp:
             with open(tmp, "wb") as f:
-                np.savez(f, values=self.values, **self.grid.axes())
+                write(f, values=self.values, **self.grid.axes())
         meta = dict(self.meta)
         meta["data_sha256"] = self.data_hash()
         write_json_atomic(directory / f"{self.table_id}.json", meta)

@@ -65,6 +65,22 @@ def scaled_rover(rover, scale: float):
 def assemble(cfg, *, progress=True, table=None, scene=None) -> Assembly:
     """Everything a run of ``cfg`` needs (``table``: a force table, or one per model, to use;
     ``scene``: a user's compiled model, :class:`moonraker_mj.sim.Terrain`'s, instead of the rover's)."""
+    asm = assemble_models(cfg, scene)
+    rover, scene, soil_map, sets, models = asm.rover, asm.scene, asm.soil_map, asm.wheel_sets, asm.models
+    if cfg.direct:
+        tables = None  # the direct mode evaluates the models; a table given for the batch is not used
+    elif table is not None:
+        tables = list(table) if isinstance(table, (list, tuple)) else [table] * len(models)
+        if len(tables) != len(models):
+            raise MoonrakerError(f"{len(tables)} force tables given for {len(models)} models (soils × wheel sets)")
+    else:
+        tables = [get_table(**req, progress=progress)[0] for req in table_requests(cfg, asm)]
+    return Assembly(rover, scene, soil_map, sets, models, tables)
+
+
+def assemble_models(cfg, scene=None) -> Assembly:
+    """The rover, scene, soils and models of a run of ``cfg``, without tables (:func:`assemble`'s
+    first half: what decides which tables a run needs)."""
     rover = load_rover(cfg.rover)
     if scene is None:
         scene = load_scene(math.radians(cfg.slope_deg + cfg.slope_offset_deg), gravity=cfg.gravity, timestep=cfg.dt,
@@ -79,25 +95,21 @@ def assemble(cfg, *, progress=True, table=None, scene=None) -> Assembly:
     if len({len(mo.params.gl_x) for mo in models}) > 1:
         raise MoonrakerError("the soils of the soil map are made for different quadrature nodes (model option "
                              "nodes); give --model nodes=N so that they share one")
-    if cfg.direct:
-        tables = None  # the direct mode evaluates the models; a table given for the batch is not used
-    elif table is not None:
-        tables = list(table) if isinstance(table, (list, tuple)) else [table] * len(models)
-        if len(tables) != len(models):
-            raise MoonrakerError(f"{len(tables)} force tables given for {len(models)} models (soils × wheel sets)")
-    else:
-        tables = [model_table(cfg, rover, scene, mo, w, progress) for mo, w in zip(models, sets * len(soil_map.soils))]
-    return Assembly(rover, scene, soil_map, sets, models, tables)
+    return Assembly(rover, scene, soil_map, sets, models, None)
 
 
-def model_table(cfg, rover, scene, model, wheel_set, progress):
-    """The force table of one model over the loads its wheels meet: of a rover set of Moonraker's
-    geometry as ever (from the set), else from the scene (:func:`wheel_loads`)."""
-    # the table's load axis covers the rover as simulated (mass_scale included)
-    over = ({"rover": scaled_rover(rover, cfg.mass_scale)} if moonraker_geometry(rover, scene)
-            else {"loads": wheel_loads(scene, wheel_set, cfg)})
-    return get_table(model.soil, model.wheel, model.options, **over, directory=cfg.table_dir, gravity=cfg.gravity,
-                     progress=progress)[0]
+def table_requests(cfg, asm: Assembly) -> list[dict]:
+    """The :func:`moonraker_mj.forcetable.get_table` arguments of each model's table, in model
+    order: over the loads its wheels meet, of a rover set of Moonraker's geometry as ever (from the
+    set), else from the scene (:func:`wheel_loads`)."""
+    reqs = []
+    for model, wheel_set in zip(asm.models, asm.wheel_sets * len(asm.soil_map.soils)):
+        # the table's load axis covers the rover as simulated (mass_scale included)
+        over = ({"rover": scaled_rover(asm.rover, cfg.mass_scale)} if moonraker_geometry(asm.rover, asm.scene)
+                else {"loads": wheel_loads(asm.scene, wheel_set, cfg)})
+        reqs.append({"soil": model.soil, "wheel": model.wheel, "options": model.options, **over,
+                     "directory": cfg.table_dir, "gravity": cfg.gravity})
+    return reqs
 
 
 def moonraker_geometry(rover, scene) -> bool:
