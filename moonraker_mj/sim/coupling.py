@@ -418,7 +418,7 @@ def set_damping(cdofs, base_damping, dmp, dof_damping):
         dof_damping[d] = base_damping[d] + dmp[d]
 
 
-@step_jit
+@step_jit(python_entry=True)
 def couple(k, xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com, sensordata, qvel, xfrc, qfrc, dof_damping,
            jnt_type, jnt_dofadr, root, root_dof, wi, wf, ws, chain, cdofs, wheel_dof, model_damping, base_damping,
            mode, PF, GLX, GLW, s_ax, b_ax, w_ax, vals, odd, model_of, codes, soil_geo, v_eps, implicit, impl_every,

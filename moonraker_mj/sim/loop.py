@@ -235,7 +235,7 @@ def loop_work(n_wheels: int, chain_depth: int, nv: int) -> tuple:
             np.zeros(2))
 
 
-@step_jit(nogil=True)
+@step_jit(nogil=True, python_entry=True)
 def simulate_loop(mp, dp, n_steps, rec_every, t0, rec,
                   xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com, sensordata, qpos, qvel, ctrl, xfrc, qfrc,
                   dof_damping, jnt_type, jnt_dofadr, root, root_qpos, root_dof, wi, wf, ws, chain, cdofs, wheel_dof,
