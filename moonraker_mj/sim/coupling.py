@@ -76,7 +76,7 @@ def _generate_params_at():
     src = f"def params_at(row, gl_x, gl_w):\n    return K.KernelParams({', '.join(args)})\n"
     ns = {"K": K}
     exec(src, ns)  # noqa: S102 - the source is built from KernelParams's field names only
-    return step_jit(ns["params_at"], cache=False)  # generated source: nothing to cache it by
+    return step_jit(ns["params_at"], cache=False, inline="always")  # no source to cache by; inlined (1 s less compile)
 
 
 params_at = _generate_params_at()
