@@ -15,9 +15,10 @@ heightfield_to_plane_ratio (Moonraker on ramp:20 against the tilted plane of 20Â
 traverse), user_loop_to_compiled_ratio and user_loop_apply_us (a Python loop calling
 ``Terrain.apply`` between mj_step1 and mj_step2, against the compiled loop, same model);
 first_run_cold_s (``moonraker run`` in a new process with empty numba and force-table caches, as
-after ``pip install``), first_run_cold_with_table_s (empty numba cache, the default table present),
-first_run_warm_s (both caches filled), each with its CPU seconds (``*_cpu_s``, the figure free of
-the machine's load).
+after ``pip install``: the package's shipped table is used), first_run_cold_without_shipped_table_s
+(the same with ``--table-dir`` an empty folder: the table is built, as for a soil or rover whose
+table does not ship), first_run_warm_s (both caches filled), each with its CPU seconds
+(``*_cpu_s``, the figure freer of the machine's load) and the 1-minute load before it (``*_load``).
 """
 
 from __future__ import annotations
@@ -184,32 +185,37 @@ def bench_user_loop(repeats, n=5000):
     return out
 
 
-def _run_command(env) -> tuple:
-    """(wall, CPU) seconds of one ``moonraker run --json`` in a new process with ``env``."""
+def _run_command(env, *args) -> tuple:
+    """(wall, CPU, 1-min load before) of one ``moonraker run --json`` in a new process with ``env``."""
+    load = os.getloadavg()[0]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "moonraker_mj", "run", "--json"], env=env, check=True,
+    subprocess.run([sys.executable, "-m", "moonraker_mj", "run", "--json", *args], env=env, check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), load
 
 
 def bench_first_run(repeats):
-    """The default ``moonraker run`` cold (fresh numba and table caches), cold with the default
-    table present, and warm; the medians of ``repeats`` fresh cache folders."""
-    res = {k: [] for k in ("cold", "cold_with_table", "warm")}
+    """The default ``moonraker run`` after ``pip install`` (fresh numba and table caches: the shipped
+    table is found, the loop compiles), the same without the shipped table (``--table-dir`` an
+    empty folder: the kernel compiles and the table is built too), and warm (both caches filled);
+    the medians of ``repeats`` fresh cache folders."""
+    res = {k: [] for k in ("cold", "cold_without_shipped_table", "warm")}
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as nb_dir, tempfile.TemporaryDirectory() as tab_dir:
             env = {**os.environ, "NUMBA_CACHE_DIR": nb_dir, "MOONRAKER_MJ_TABLES": tab_dir}
             res["cold"].append(_run_command(env))
-            with tempfile.TemporaryDirectory() as nb2:
-                res["cold_with_table"].append(_run_command({**env, "NUMBA_CACHE_DIR": nb2}))
             res["warm"].append(_run_command(env))
+            with tempfile.TemporaryDirectory() as nb2, tempfile.TemporaryDirectory() as own:
+                res["cold_without_shipped_table"].append(_run_command({**env, "NUMBA_CACHE_DIR": nb2},
+                                                                      "--table-dir", own))
     out = {}
     for k, v in res.items():
-        out[f"first_run_{k}_s"] = statistics.median(w for w, _ in v)
-        out[f"first_run_{k}_cpu_s"] = statistics.median(c for _, c in v)
+        out[f"first_run_{k}_s"] = statistics.median(w for w, _, _ in v)
+        out[f"first_run_{k}_cpu_s"] = statistics.median(c for _, c, _ in v)
+        out[f"first_run_{k}_load"] = statistics.median(ld for _, _, ld in v)
     out["load_average_1min"] = os.getloadavg()[0]
     return out
 
@@ -229,7 +235,7 @@ def main(argv=None) -> int:
     ap = benchmarks.parser(__doc__)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--skip-compensate", action="store_true", help="skip the 45 s compensation benchmark")
-    ap.add_argument("--skip-first-run", action="store_true", help="skip the cold first runs (about a minute each)")
+    ap.add_argument("--skip-first-run", action="store_true", help="skip the cold first runs (about half a minute each)")
     args = ap.parse_args(argv)
     out = {"machine": benchmarks.machine()}
     jobs = [("table", lambda: bench_table(args.repeats)), ("direct", bench_direct),
