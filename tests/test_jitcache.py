@@ -40,3 +40,28 @@ def test_a_step_function_gives_inf_on_a_division_by_zero():
     """step_jit's NumPy error model: no raise path in every division; the loop's finite checks stop
     a run on the non-finite value instead."""
     assert _step_divides(1.0, 0.0) == np.inf
+
+
+@step_jit
+def _inner(x):
+    return 2.0 * x
+
+
+@step_jit(python_entry=True)
+def _entry(x):
+    return _inner(x) + 1.0
+
+
+def test_per_step_functions_compile_without_a_python_wrapper_and_python_calls_reach_a_twin():
+    """A step_jit function is compiled for compiled callers only (no Python wrapper: half the
+    table-mode loop's compile); a call from Python, which numba would crash on, goes to a twin
+    compiled with the wrapper, with the same result. The functions Python calls every chunk or
+    step, the loop and the user-loop step, keep their wrapper (``python_entry``)."""
+    from moonraker_mj.sim import coupling, loop
+
+    assert _entry(1.5) == 4.0
+    assert _inner(1.5) == 3.0
+    assert _inner.targetoptions["no_cpython_wrapper"] and _inner.python_twin.py_func.__qualname__ == "_inner_python"
+    assert coupling.soil_step.targetoptions["no_cpython_wrapper"]
+    for entry in (_entry, loop.simulate_loop, coupling.couple):
+        assert "no_cpython_wrapper" not in entry.targetoptions
