@@ -5,7 +5,7 @@
 Builds the table of each run in ``moonraker_mj.sim.packaged.PACKAGED_RUNS`` (the default
 ``moonraker run``) with the current code, writes it compressed into the package's folder and
 removes the tables no packaged run asks for. Run it after any change to the wheel–soil model's
-sources, a shipped run's parameter sets or the table grid (``tests/forcetable/test_packaged.py``
+sources, a shipped run's parameter sets or the table grid (``tests/sim/test_packaged.py``
 fails until then). Prints one JSON object: the files written with their sizes.
 """
 
