@@ -159,3 +159,17 @@ def test_soil_that_cannot_carry_the_load_range(tmp_path):
     grid = TableGrid(np.array([-1.0, 0.0, 1.0]), np.array([0.0, 0.5]), np.array([0.0, 5000.0]))
     with pytest.raises(MoonrakerError, match="beyond what soil 'toyoura' can carry"):
         build_force_table(m, grid, progress=False)
+
+
+def test_the_shipped_table_holds_what_this_code_builds(built):
+    """The package's copy of the default table (found by the same id) holds the values a build
+    with the current code gives, to rounding (the id hashes what determines the values, not the
+    values themselves; another machine's libm may differ in the last bits)."""
+    from moonraker_mj.forcetable.packaged import packaged_table_path
+
+    table = built[0]
+    path = packaged_table_path(table.table_id)
+    assert path is not None, "no shipped table of this id: python scripts/package_tables.py"
+    shipped = ForceTable.load(path)
+    assert np.allclose(shipped.values, table.values, rtol=1e-12, atol=1e-12 * np.abs(table.values).max())
+    assert shipped.meta["spec"] == table.meta["spec"]
