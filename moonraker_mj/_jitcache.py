@@ -31,6 +31,7 @@ def guard(module_file: str, dispatchers, sources) -> None:
     if not caches or not hasattr(caches[0], "_cache_path"):
         return
     h = hashlib.sha256(numba.__version__.encode())
+    h.update(Path(__file__).read_bytes())  # the compile options: numba's cache keys ignore them
     for src in sorted(str(s) for s in sources):
         h.update(Path(src).read_bytes())
     digest = h.hexdigest()
@@ -76,8 +77,8 @@ def step_jit(fn=None, *, python_entry=False, **options):
     its optimisation and machine code) for the function: half the compile time of the table-mode
     loop, whose ~30 per-step functions only the loop calls (:class:`StepDispatcher`)."""
     opts = {"cache": True, "error_model": "numpy", **_NO_REFCOUNT, **options}
-    if python_entry:
-        return _njit(fn, opts)
+    if python_entry:  # Python's wrapper only: numba's C-ABI one (for cfunc pointers) is never used
+        return _njit(fn, {**opts, "no_cfunc_wrapper": True})
     decorate = functools.partial(_step_dispatcher, opts=opts)
     return decorate(fn) if fn is not None else decorate
 
