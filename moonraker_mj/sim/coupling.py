@@ -76,7 +76,7 @@ def _generate_params_at():
     src = f"def params_at(row, gl_x, gl_w):\n    return K.KernelParams({', '.join(args)})\n"
     ns = {"K": K}
     exec(src, ns)  # noqa: S102 - the source is built from KernelParams's field names only
-    return step_jit(ns["params_at"], cache=False)  # generated source: nothing to cache it by
+    return step_jit(ns["params_at"], cache=False, inline="always")  # no source to cache by; inlined (1 s less compile)
 
 
 params_at = _generate_params_at()
@@ -439,7 +439,7 @@ def set_damping(cdofs, base_damping, dmp, dof_damping):
         dof_damping[d] = base_damping[d] + dmp[d]
 
 
-@step_jit
+@step_jit(python_entry=True)
 def couple(k, xpos, xquat, xmat, xaxis, xanchor, cvel, subtree_com, sensordata, qvel, xfrc, qfrc, dof_damping,
            jnt_type, jnt_dofadr, root, root_dof, wi, wf, ws, chain, cdofs, wheel_dof, model_damping, base_damping,
            mode, PF, GLX, GLW, s_ax, b_ax, w_ax, vals, odd, model_of, codes, soil_geo, v_eps, implicit, impl_every,

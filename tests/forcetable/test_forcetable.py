@@ -178,3 +178,17 @@ def test_lookup_output_is_lookup_points_output_to_the_bit(built):
         lookup_point(*arrays, x, b, w, out)
         alone = [lookup_output(*arrays, x, b, w, c) for c in range(6)]
         assert np.array_equal(alone, out), (x, b, w)
+
+
+def test_the_shipped_table_holds_what_this_code_builds(built):
+    """The package's copy of the default table (found by the same id) holds the values a build
+    with the current code gives, to rounding (the id hashes what determines the values, not the
+    values themselves; another machine's libm may differ in the last bits)."""
+    from moonraker_mj.forcetable.packaged import packaged_table_path
+
+    table = built[0]
+    path = packaged_table_path(table.table_id)
+    assert path is not None, "no shipped table of this id: python scripts/package_tables.py"
+    shipped = ForceTable.load(path)
+    assert np.allclose(shipped.values, table.values, rtol=1e-12, atol=1e-12 * np.abs(table.values).max())
+    assert shipped.meta["spec"] == table.meta["spec"]
