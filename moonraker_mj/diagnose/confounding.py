@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from .catalogue import apply_causes
-from .fitting import FD_STEP_ONE_WHEEL, FD_STEP_TRAVERSE, Fit, PenalisedNoise, fit_causes, z_space
+from .fitting import Fit, PenalisedNoise, fit_causes, z_space
 from .linearised import can_screen, held_chi2, neighbour_start, refine, screen
 from .selection import DELTA_BIC_CONFOUNDED, DELTA_BIC_SIGNIFICANT, OWN_RESIDUALS, SHORT_FIT_FTOL, cross_validate_fit, \
     fit_from
@@ -227,8 +227,7 @@ def joint_correlation(problem, final: Fit, alt: Fit) -> float | None:
     causes = (*final.causes, other)
     params = [p for c in causes for p in c.params]
     # the final fit's own columns, the other cause's differenced (linearised.neighbour_start)
-    h = FD_STEP_TRAVERSE if problem.kind == "traverse" else FD_STEP_ONE_WHEEL
-    J = neighbour_start(problem, final, causes, h)[2]
+    J = neighbour_start(problem, final, causes)[2]
     if final.noise is not None:  # generalised least squares: the data's rows whitened, the priors' as they are
         J = PenalisedNoise(problem, J.shape[0] - final.n).whiten(J, final.noise)
     cov = np.linalg.pinv(J.T @ J)

@@ -111,10 +111,25 @@ def fd_column(fun, z, f0, i, h):
     return (fun(zi) - f0) / step
 
 
-FD_STEP_ONE_WHEEL = 1e-5  # fit_causes's finite-difference step in z for one-wheel data (a share of the range)
-FD_STEP_TRAVERSE = 2e-3   # ... and for traverses
+FD_STEP_ONE_WHEEL = 1e-5  # the finite-difference step in z for one-wheel rows (a share of the range)
+FD_STEP_TRAVERSE = 2e-3   # ... and for data simulated through the co-simulation (traverses, tables of runs)
+FD_STEPS = {"one_wheel": FD_STEP_ONE_WHEEL, "traverse": FD_STEP_TRAVERSE, "summary": FD_STEP_TRAVERSE}
 ROUGH_STEP_RATIO = 10.0   # smoothness_check: the second step, × the fit's
 ROUGH_TOLERANCE = 0.25    # ... and the relative disagreement of the two derivatives that flags a parameter
+
+
+def fd_step(problem) -> float:
+    """The finite-difference step in z (a share of each parameter's range) for ``problem``'s kind:
+    the one place that knows it, for every Jacobian a diagnosis differences (fits, screenings,
+    refinements, quick folds, profiles, the confounding check, the smoothness check). One-wheel
+    rows are steady solutions, smooth to far below 1e-5 of a range; a traverse or a table of runs is
+    a co-simulation per evaluation, whose outcome moves by the integration's own noise under so
+    small a change (a side slip's derivative by 1e-5 is mostly that noise), hence 2e-3."""
+    try:
+        return FD_STEPS[problem.kind]
+    except KeyError:
+        raise ValueError(f"fd_step: no finite-difference step for a problem of kind {problem.kind!r} "
+                         f"(known: {', '.join(FD_STEPS)})") from None
 
 
 def smoothness_check(problem, fit: Fit) -> dict:
@@ -126,7 +141,7 @@ def smoothness_check(problem, fit: Fit) -> dict:
     error means little; so it does where a derivative is not finite (d = ∞). Returns
     {"steps": [h, ratio h], "disagreement": {name: d}, "rough": [names]} (steps as shares of each
     parameter's range)."""
-    h = FD_STEP_ONE_WHEEL
+    h = fd_step(problem)
     steps = [h, ROUGH_STEP_RATIO * h]
     params, _, z_of, values_of = z_space(problem, fit.causes)
     if not params:
@@ -194,8 +209,7 @@ def fit_causes(problem, causes, *, mask=None, start=None, max_nfev=60, ftol=1e-8
         if not correlated:  # one-wheel rows: no Jacobian kept, nothing to screen from (linearised.can_screen)
             return fit_at(problem, causes, z0, r, None)
         return fit_at(lik, causes, z0, r, np.zeros((r.size, 0)), lik.noise_fit(r, rows), rows)
-    # a simulation per evaluation (traverses, summary tables) needs the larger step
-    h = FD_STEP_TRAVERSE if problem.kind in ("traverse", "summary") else FD_STEP_ONE_WHEEL
+    h = fd_step(problem)
     if correlated:
         z, r, J, noise = _fit_likelihood(lik, fun, z0, z_of(x0), h, max_nfev, rows)
     else:

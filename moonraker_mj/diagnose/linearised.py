@@ -22,8 +22,7 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from .catalogue import apply_causes, base_value
-from .fitting import FD_STEP_ONE_WHEEL, fd_column, fit_at, fit_causes, n_priors, prior_jacobian, prior_residuals, \
-    z_space
+from .fitting import fd_column, fd_step, fit_at, fit_causes, n_priors, prior_jacobian, prior_residuals, z_space
 
 LM_DAMPING = 1e-3    # Marquardt's damping of the first step (× each column's squared norm)
 LM_FACTOR = 10.0     # ... × this after a step that raises χ², ÷ it after one that lowers it
@@ -104,9 +103,9 @@ def residual_function(problem, causes):
     return fun, space
 
 
-def jacobian_at(fun, z, r, columns, h=FD_STEP_ONE_WHEEL):
+def jacobian_at(fun, z, r, columns, h):
     """The columns ``columns`` of the Jacobian of ``fun`` at z (residuals r there), by one-sided
-    differences of step ``h`` (:func:`~.fitting.fd_column`)."""
+    differences of step ``h`` (:func:`~.fitting.fd_column`; the problem's :func:`~.fitting.fd_step`)."""
     columns = list(columns)
     J = np.empty((r.size, len(columns)))
     for j, i in enumerate(columns):
@@ -131,11 +130,12 @@ def screen(problem, parent, causes) -> Screened:
     return Screened(causes, values_of(z), chi2, chi2 + len(params) * math.log(n_data), evals + n, z, r, J)
 
 
-def neighbour_start(problem, parent, causes, h=FD_STEP_ONE_WHEEL):
+def neighbour_start(problem, parent, causes):
     """Where the neighbour ``causes`` of the fitted set ``parent`` starts (see :func:`screen`): z
     (the shared parameters at ``parent``'s optimum, the others at their no-change values), the
     residuals there, their Jacobian (``parent``'s columns for the shared parameters where the
-    data's residuals are as many, the others differenced by step ``h``; the priors' rows exact:
+    data's residuals are as many, the others differenced by the problem's step, :func:`~.fitting.fd_step`;
+    the priors' rows exact:
     :func:`~.fitting.prior_jacobian`) and the model evaluations that took."""
     fun, (params, _, z_of, _) = residual_function(problem, causes)
     x0 = {p.name: base_value(p.name, problem.soil, getattr(problem, "start_values", None)) for p in params}
@@ -149,7 +149,7 @@ def neighbour_start(problem, parent, causes, h=FD_STEP_ONE_WHEEL):
     same_rows = n_data == parent.n
     new = [i for i, p in enumerate(params) if not (same_rows and p.name in known)]
     J = np.empty((r.size, len(params)))
-    J[:, new] = jacobian_at(fun, z, r, new, h)
+    J[:, new] = jacobian_at(fun, z, r, new, fd_step(problem))
     for i, p in enumerate(params):
         if i not in new:
             J[:n_data, i] = parent.jac[:n_data, known[p.name]]
@@ -171,15 +171,15 @@ def refine(problem, s: Screened):
     the same point; its χ² is at least that fit's (a conservative BIC). Returns a
     :class:`~.fitting.Fit` (:func:`~.fitting.fit_at`)."""
     fun, (params, _, _, _) = residual_function(problem, s.causes)
-    z, r = s.z, s.resid
+    z, r, h = s.z, s.resid, fd_step(problem)
     if not np.all(np.isfinite(r)):
         return fit_causes(problem, list(s.causes), start=s.values)
     for _ in range(REFINE_ROUNDS):
         chi2 = float(r @ r)
-        z, r, _, _ = descend(fun, z, r, jacobian_at(fun, z, r, range(len(params))), evals=REFINE_STEPS, rtol=1e-7)
+        z, r, _, _ = descend(fun, z, r, jacobian_at(fun, z, r, range(len(params)), h), evals=REFINE_STEPS, rtol=1e-7)
         if chi2 - float(r @ r) < REFINE_RTOL * chi2:
             break
-    return fit_at(problem, s.causes, z, r, jacobian_at(fun, z, r, range(len(params))))
+    return fit_at(problem, s.causes, z, r, jacobian_at(fun, z, r, range(len(params)), h))
 
 
 def can_screen(problem, fit) -> bool:
@@ -230,7 +230,8 @@ def quick_folds(problem, fit, evals=FOLD_EVALS, polish=FOLD_POLISH):
             return np.concatenate([r, p])[rows]
 
         z, r, _, _ = descend(fun, fit.z, np.concatenate([r0, p0])[rows], fit.jac[rows], evals=evals, rtol=1e-6)
-        z, _, _, _ = descend(fun, z, r, jacobian_at(fun, z, r, range(len(params))), evals=polish, rtol=1e-6)
+        z, _, _, _ = descend(fun, z, r, jacobian_at(fun, z, r, range(len(params)), fd_step(problem)), evals=polish,
+                             rtol=1e-6)
         pred = evaluate(z)[1]
         rt = problem.held_out_residuals(pred, test)
         chi2 += float(rt @ rt)
@@ -257,5 +258,6 @@ def held_chi2(problem, fit, i, z_i, evals=FOLD_EVALS, polish=FOLD_POLISH) -> flo
     r = fun(zo)
     if keep and np.all(np.isfinite(r)):
         zo, r, _, _ = descend(fun, zo, r, fit.jac[:, keep], evals=evals, rtol=1e-6)
-        zo, r, _, _ = descend(fun, zo, r, jacobian_at(fun, zo, r, range(len(keep))), evals=polish, rtol=1e-6)
+        zo, r, _, _ = descend(fun, zo, r, jacobian_at(fun, zo, r, range(len(keep)), fd_step(problem)), evals=polish,
+                              rtol=1e-6)
     return float(r[:fit.n] @ r[:fit.n])

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from .catalogue import Cause, apply_causes, base_value
-from .fitting import (FD_STEP_TRAVERSE, STATIONARY, Fit, fd_column, fit_at, fit_causes,
+from .fitting import (STATIONARY, Fit, fd_column, fd_step, fit_at, fit_causes,
                       gauss_newton_step, likelihood_step, z_space)
 
 INFORMATION_FLOOR = 1.0  # Σ (∂r/∂z)² over the whole range below which the runs cannot determine a parameter
@@ -92,7 +92,7 @@ def contenders(screens, keep) -> list:
 
 class CauseScreen:
     """One cause screened from the base model (:func:`screen_causes`): its probes (a step of
-    FD_STEP_TRAVERSE from the base model per parameter), then its next point (the Gauss–Newton
+    :func:`~.fitting.fd_step` from the base model per parameter), then its next point (the Gauss–Newton
     step's end, or where no parameter carries information at the base model the far end of the
     range), then the screened :class:`Fit`, or where the runs cannot move it the record of why."""
 
@@ -112,10 +112,10 @@ class CauseScreen:
 
     def probes(self) -> list:
         """The points of the derivative at the base model (one-sided, away from the upper bound)."""
-        out = []
+        out, h = [], fd_step(self.problem)
         for i in range(self.zb.size):
             z = self.zb.copy()
-            z[i] += FD_STEP_TRAVERSE if z[i] + FD_STEP_TRAVERSE <= 1.0 else -FD_STEP_TRAVERSE
+            z[i] += h if z[i] + h <= 1.0 else -h
             out.append(z)
         return out
 
@@ -126,7 +126,7 @@ class CauseScreen:
             if not self.zb.size:  # a law without a free parameter
                 self._jac = np.zeros((self.base.resid.size, 0)), np.zeros(0)
             else:
-                J = np.column_stack([fd_column(self.fun, self.zb, self.base.resid, i, FD_STEP_TRAVERSE)
+                J = np.column_stack([fd_column(self.fun, self.zb, self.base.resid, i, fd_step(self.problem))
                                      for i in range(self.zb.size)])
                 self._jac = J, np.sum(J * J, axis=0)
         return self._jac
