@@ -60,17 +60,26 @@ def bounded_step(J, r, z, damping):
     return lsq_linear(A, b, bounds=(lo, np.maximum(hi, lo + 1e-12)), method="bvls").x
 
 
-def descend(fun, z, r, J, evals=SCREEN_EVALS, rtol=SCREEN_RTOL):
+def descend(fun, z, r, J, evals=SCREEN_EVALS, rtol=SCREEN_RTOL, floor=0.0, stationary=0.0):
     """Levenberg–Marquardt steps of ``fun`` (z → residuals) from z (residuals r, Jacobian J
     there), at most ``evals`` evaluations: the damping grows after a step that raises χ² and falls
     after one that lowers it, and J follows Broyden's rank-one update after every evaluation (so
-    a step costs one). Stops once an accepted step lowers χ² by less than ``rtol``. Returns (z,
-    residuals there, evaluations made, the Jacobian as updated)."""
+    a step costs one). Stops once an accepted step lowers χ² by less than ``rtol``, once the bounds
+    leave no step (every parameter on a bound the descent points past: a larger damping cannot
+    move it either), and where asked once χ² is at most ``floor`` (the residuals meet the data:
+    nothing is left to fit) or the next step is predicted (by J) to lower χ² by less than
+    ``stationary`` × χ², before it is evaluated. Returns (z, residuals there, evaluations made,
+    the Jacobian as updated)."""
     chi2 = float(r @ r)
     lam = LM_DAMPING
     for n in range(1, evals + 1):
+        if chi2 <= floor:
+            return z, r, n - 1, J
         dz = bounded_step(J, r, z, lam)
         z_new = np.clip(z + dz, 0.0, 1.0)
+        predicted = r + J @ (z_new - z)
+        if np.array_equal(z_new, z) or chi2 - float(predicted @ predicted) < stationary * chi2:
+            return z, r, n - 1, J
         r_new = fun(z_new)
         if not np.all(np.isfinite(r_new)):
             lam *= LM_FACTOR
