@@ -323,9 +323,11 @@ def _candidate(f: Fit, base: Fit) -> dict:
 def _records(problem, base, base_pred, base_err, final, final_pred, soil_f, run_f) -> dict:
     """The result's parts for the data: the reader's warnings and the rows it left out or merged
     (:func:`record.data_notes`), a traverse's noise record, the static tests, the sinkage split
-    (:func:`_traverse_record`, :func:`_static_tests`, :func:`_sinkage_split`)."""
+    (:func:`_traverse_record`, :func:`_static_tests`, :func:`_sinkage_split`); a table of runs',
+    the simulations run (its cost, free of the machine's load)."""
     return {**data_notes(problem.data), **_traverse_record(problem, base, final), **_static_tests(problem, base_pred, base_err, final, final_pred),
-            **_sinkage_split(problem, base_pred, final_pred, soil_f, run_f)}
+            **_sinkage_split(problem, base_pred, final_pred, soil_f, run_f),
+            **({"simulated_runs": problem.simulated_runs} if problem.kind == "summary" else {})}
 
 
 def _traverse_record(problem, base, final) -> dict:

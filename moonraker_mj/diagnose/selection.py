@@ -12,6 +12,7 @@ import numpy as np
 from .catalogue import apply_causes
 from .fitting import Fit, fit_causes
 from .linearised import Screened, can_quick_fold, can_screen, quick_folds, refine, screen
+from .table_steps import can_descend, refit_fold, screen_single
 from .traverse_screen import can_step, fold_values, screen_causes
 
 DELTA_BIC_SIGNIFICANT = 10.0
@@ -70,6 +71,8 @@ def cross_validate(problem, causes, fit: Fit, predictions=False):
             values = fit.values
         elif can_step(problem) and fit.jac is not None:  # one Gauss–Newton step from the fit
             values = fold_values(problem, causes, fit, train)
+        elif can_descend(problem) and fit.jac is not None:  # a table of runs: bounded steps from the fit
+            values = refit_fold(problem, causes, fit, train)
         else:
             values = fit_causes(problem, causes, mask=train, start=fit.values,
                                 max_nfev=FOLD_NFEV[problem.kind]).values
@@ -166,16 +169,19 @@ def fit_singles(problem, causes, base: Fit, beam, say) -> list[Fit]:
     path of the search may start from), and each one's errors after it. For traverses (a
     simulation per evaluation) one Gauss–Newton step each ranks them, the causes the runs cannot
     move are left out (:func:`traverse_screen.screen_causes`), and the leading ones are fitted
-    to convergence; with priors, and for a table of runs, a short fit each ranks them."""
+    to convergence; for a table of runs Levenberg–Marquardt steps from the base model each
+    (:func:`table_steps.screen_single`), with priors on a traverse a short fit each."""
     # a simulation per evaluation: each single screened (by one Gauss–Newton step where the
-    # traverse's steps apply, else by a short fit), the leading ones then fitted to convergence
+    # traverse's steps apply, by Levenberg–Marquardt steps for a table of runs, else by a short
+    # fit), the leading ones then fitted to convergence
     dear = problem.kind in ("traverse", "summary")
     singles, t0 = [], time.perf_counter()
     if can_step(problem):
         singles = screen_causes(problem, causes, base, say, keep=max(2, beam))
     else:
         for i, c in enumerate(causes, start=1):
-            f = fit_causes(problem, [c], max_nfev=8, ftol=SHORT_FIT_FTOL) if dear else fit_causes(problem, [c])
+            f = screen_single(problem, c, base) if can_descend(problem) else \
+                fit_causes(problem, [c], max_nfev=8, ftol=SHORT_FIT_FTOL) if dear else fit_causes(problem, [c])
             singles.append(f)
             say(f"  [{i}/{len(causes)}] {c.name}: ΔBIC {base.bic - f.bic:+.1f}, χ²/dof {f.reduced_chi2:.2f}, "
                 f"{time.perf_counter() - t0:.0f} s")

@@ -108,6 +108,12 @@ class SummaryProblem:
                     parts.append(FAR_OFF if p is None else (p[key] - m) / self.sigma[key][i])
         return np.asarray(parts, float)
 
+    def run_rows(self, mask):
+        """Which entries of :meth:`residuals` (all runs) belong to the runs ``mask``: each run's
+        given outcomes, in the same order."""
+        return np.array([bool(mask[i]) for i, r in enumerate(self.data.runs) for key, _, _, _ in OUTCOMES
+                         if getattr(r, key) is not None], bool)
+
     def errors(self, pred, mask=None):
         """The thesis's metric per run, |side slip sim − test| / distance (where only the drift
         angle is given, |tan δ_sim − tan δ_test|, its equivalent over the distance along the axis),
