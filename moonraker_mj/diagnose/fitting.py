@@ -121,10 +121,12 @@ ROUGH_TOLERANCE = 0.25    # ... and the relative disagreement of the two derivat
 def fd_step(problem) -> float:
     """The finite-difference step in z (a share of each parameter's range) for ``problem``'s kind:
     the one place that knows it, for every Jacobian a diagnosis differences (fits, screenings,
-    refinements, quick folds, profiles, the confounding check, the smoothness check). One-wheel
-    rows are steady solutions, smooth to far below 1e-5 of a range; a traverse or a table of runs is
-    a co-simulation per evaluation, whose outcome moves by the integration's own noise under so
-    small a change (a side slip's derivative by 1e-5 is mostly that noise), hence 2e-3."""
+    refinements, quick folds, profiles, the confounding check, the smoothness check), so that a
+    fit's standard errors and the checks made from its Jacobian rest on the same derivative.
+    One-wheel rows are steady solutions (1e-5 of a range); a traverse or a table of runs is a
+    co-simulation per evaluation (2e-3, a secant over 0.2 % of the range; on Table 5's two 60 s
+    runs every cause's derivative by steps of 1e-6 to 2e-3 agrees to 3 %: the simulation is
+    smooth there, and the step decides little)."""
     try:
         return FD_STEPS[problem.kind]
     except KeyError:
