@@ -2,7 +2,7 @@
 base model, and a held-out run's fold refitted by such steps from the fit on all runs.
 
 A table of runs (:class:`~.problems.SummaryProblem`) simulates every run at every evaluation and
-builds a force table for every soil value tried (about 1 s of CPU each: most of an evaluation), so
+builds a force table for every soil value tried (on Table 5 about 0.5 s of CPU each, the two 60 s runs 1 s), so
 a diagnosis pays per evaluation; its residuals are independent (one per run and outcome), so the
 one-wheel rows' steps (:mod:`.linearised`) apply to it. Two places spent most of its evaluations
 on the thesis's Table 5:
@@ -18,7 +18,9 @@ on the thesis's Table 5:
   below MET_CHI2 (the runs met: nothing is left to fit);
 * **the singles**: each cause is screened from the base model by :func:`~.linearised.screen`
   (its derivative, then Levenberg–Marquardt steps) instead of a short trust-region fit; the
-  leading ones are then fitted to convergence as before (:func:`.selection.fit_singles`).
+  leading ones are then fitted to convergence as before (:func:`.selection.fit_singles`; from
+  the screened point a trust-region fit costs no more CPU than rounds of
+  :func:`~.linearised.refine`, its repeated points being predictions kept).
 """
 
 from __future__ import annotations
