@@ -1,26 +1,26 @@
-"""A table of runs' cheap steps: every single cause screened by Levenberg–Marquardt steps from the
-base model, and a held-out run's fold refitted by such steps from the fit on all runs.
+"""A table of runs' cheap steps: every single cause screened by Levenberg–Marquardt steps from the base
+model, and a held-out run's fold refitted by such steps from the fit on all runs.
 
 A table of runs (:class:`~.problems.SummaryProblem`) simulates every run at every evaluation and
-builds a force table for every soil value tried (on Table 5 about 0.5 s of CPU each, the two 60 s runs 1 s), so
-a diagnosis pays per evaluation; its residuals are independent (one per run and outcome), so the
-one-wheel rows' steps (:mod:`.linearised`) apply to it. Two places spent most of its evaluations
-on the thesis's Table 5:
+builds a force table for every soil value tried (on Table 5 about 0.5 s of CPU each, the two 60 s
+runs 1 s), so a diagnosis pays per evaluation; its residuals are independent (one per run and
+outcome), so the one-wheel rows' steps (:mod:`.linearised`) apply to it. Two places spent most of
+its evaluations on the thesis's Table 5:
 
-* **the folds**: each held-out run's fit, a trust-region fit from the fit on all runs, took 14–18
-  evaluations where one run is left to fit: a fold whose parameters meet its one run exactly kept
-  converging towards a χ² of 1e-21, and one whose optimum is on a bound (cohesion 0 for the 10°
-  run alone) approached it by interior steps, a factor at a time. Here a fold starts from the
-  fit's optimum and its Jacobian restricted to the training runs, takes bounded
+* **the folds**: each held-out run's fit, a trust-region fit from the fit on all runs, took 10–16
+  simulated evaluations (1–5 here) where one run is left to fit: a fold whose parameters meet its
+  one run exactly kept converging towards a χ² of 1e-21, and one whose optimum is on a bound
+  (cohesion 0 for the 10° run alone) approached it by interior steps, a factor at a time. Here a
+  fold starts from the fit's optimum and its Jacobian restricted to the training runs, takes bounded
   Levenberg–Marquardt steps (a bound is reached in one step; Broyden's update keeps a step at one
   evaluation), then rounds of a Jacobian differenced afresh and steps on it, as
-  :func:`~.linearised.refine` does, until a round lowers χ² by less than REFINE_RTOL or χ² is
-  below MET_CHI2 (the runs met: nothing is left to fit);
-* **the singles**: each cause is screened from the base model by :func:`~.linearised.screen`
-  (its derivative, then Levenberg–Marquardt steps) instead of a short trust-region fit; the
-  leading ones are then fitted to convergence as before (:func:`.selection.fit_singles`; from
-  the screened point a trust-region fit costs no more CPU than rounds of
-  :func:`~.linearised.refine`, its repeated points being predictions kept).
+  :func:`~.linearised.refine` does, until a round lowers χ² by less than REFINE_RTOL or χ² is below
+  MET_CHI2 (the runs met: nothing is left to fit);
+* **the singles**: each cause is screened from the base model by :func:`~.linearised.screen` (its
+  derivative, then Levenberg–Marquardt steps) instead of a short trust-region fit; the leading ones
+  are then fitted to convergence as before (:func:`.selection.fit_singles`; from the screened point
+  a trust-region fit costs no more CPU than rounds of :func:`~.linearised.refine`, its repeated
+  points being predictions kept).
 """
 
 from __future__ import annotations
