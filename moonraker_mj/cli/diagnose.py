@@ -80,7 +80,8 @@ def add_diagnose_parser(sub) -> None:
     dg.add_argument("--no-write", action="store_true", help="do not write the fitted parameter set")
     dg.add_argument("--sets-dir", default=None, help="where fitted sets go (default ~/.moonraker_mj)")
     dg.add_argument("--workers", type=int, default=None,
-                    help="traverses: threads simulating the runs (default: one per CPU); one-wheel data: unused")
+                    help="traverses and tables of runs: threads simulating the runs (default: one per CPU); "
+                         "one-wheel data: unused")
     dg.add_argument("--quiet", action="store_true")
     dg.add_argument("--json", action="store_true")
     dg.set_defaults(func=cmd_diagnose)

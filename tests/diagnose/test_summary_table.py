@@ -23,7 +23,7 @@ def _exclude():
     return [n for n, c in CATALOGUE.items() if "traverse" in c.applies and n not in KEEP]
 
 
-@pytest.mark.slow  # every fit simulates the two runs (about 150 runs in all): 14 s at load 3, 70 s at load 7 on 2 cores
+@pytest.mark.slow  # every evaluation simulates the two runs (about 75 runs in all): 5 s CPU, 20 s at load 7 on 2 cores
 def test_a_hidden_slope_error_in_a_table_of_runs_is_named_and_measured(tmp_path):
     """A slope 3° steeper than recorded, in two runs' side slips (0.2 percentage points of noise):
     the diagnosis names slope_offset over the heading's offset (which cannot meet both runs),
