@@ -77,8 +77,8 @@ def descend(fun, z, r, J, evals=SCREEN_EVALS, rtol=SCREEN_RTOL, floor=0.0, stati
             return z, r, n - 1, J
         dz = bounded_step(J, r, z, lam)
         z_new = np.clip(z + dz, 0.0, 1.0)
-        predicted = r + J @ (z_new - z)
-        if np.array_equal(z_new, z) or chi2 - float(predicted @ predicted) < stationary * chi2:
+        predicted = r + J @ (z_new - z)  # (asked only: rounding can make a nil prediction "negative")
+        if np.array_equal(z_new, z) or (stationary > 0.0 and chi2 - float(predicted @ predicted) < stationary * chi2):
             return z, r, n - 1, J
         r_new = fun(z_new)
         if not np.all(np.isfinite(r_new)):
@@ -143,9 +143,9 @@ def neighbour_start(problem, parent, causes):
     """Where the neighbour ``causes`` of the fitted set ``parent`` starts (see :func:`screen`): z
     (the shared parameters at ``parent``'s optimum, the others at their no-change values), the
     residuals there, their Jacobian (``parent``'s columns for the shared parameters where the
-    data's residuals are as many, the others differenced by the problem's step, :func:`~.fitting.fd_step`;
-    the priors' rows exact:
-    :func:`~.fitting.prior_jacobian`) and the model evaluations that took."""
+    data's residuals are as many, the others differenced by the problem's step,
+    :func:`~.fitting.fd_step`; the priors' rows exact: :func:`~.fitting.prior_jacobian`) and the
+    model evaluations that took."""
     fun, (params, _, z_of, _) = residual_function(problem, causes)
     x0 = {p.name: base_value(p.name, problem.soil, getattr(problem, "start_values", None)) for p in params}
     z = np.clip(z_of(x0), 0.01, 0.99)
