@@ -13,6 +13,12 @@ class MoonrakerError(ValueError):
     """A user's mistake or an impossible request (bad input, unknown set, bad file)."""
 
 
+class SoilCannotCarry(MoonrakerError):
+    """The soil cannot carry the load asked of it (the sinkage would pass its limit): a request
+    that is impossible on physics, as opposed to a bad input or a missing file. A diagnosis trying
+    soil values takes it to mean "far off" and goes on; any other error stops it."""
+
+
 def check_range(name, value, lo, hi, *, unit="", where="", lo_open=False, hi_open=False):
     """Return ``float(value)`` if it is finite and inside [lo, hi], else raise.
 

@@ -14,7 +14,7 @@ import numpy as np
 from .. import __version__
 from .._io import check_output_dir
 from .._progress import Progress
-from ..errors import MoonrakerError
+from ..errors import MoonrakerError, SoilCannotCarry
 from ..parameters import load_rover
 from ..terramechanics import WheelSoilModel
 from ..terramechanics.kernel import BOGGED
@@ -97,7 +97,7 @@ def _build(model, grid, progress, nominal_load):
         r = model.at_load(s[idx], b[idx], W[idx])
         if np.any(r.status == BOGGED):
             k = idx[np.argmax(r.status == BOGGED)]
-            raise MoonrakerError(
+            raise SoilCannotCarry(
                 f"load W = {W[k]:g} N (at s = {s[k]:g}, beta = {math.degrees(b[k]):g} deg) is beyond what soil "
                 f"{model.soil.name!r} can carry under wheel {model.wheel.name!r} (the table covers the loads of the "
                 f"rover on 0–30° slopes with load transfer and a 1.6 margin): the rover is too heavy for this "
@@ -173,9 +173,10 @@ def table_request(soil="toyoura", wheel="pfm2", options=None, *, rover="moonrake
 
 
 def get_table(soil="toyoura", wheel="pfm2", options=None, *, rover="moonraker", directory=None,
-              rebuild=False, progress=True, gravity=None, grid=None, loads=None):
+              rebuild=False, progress=True, gravity=None, grid=None, loads=None, save=True):
     """The force table for this model, from the cache, the package's shipped tables or freshly
-    built (and saved).
+    built (and saved, unless ``save`` is False: a diagnosis trying soil values keeps its tables in
+    memory rather than fill the cache with tables nobody asks for again; path is then None).
 
     Returns (table, path, built). The cache is ``directory``, else :func:`default_table_dir`;
     without a ``directory`` a table the package ships under the same id is used next
@@ -194,6 +195,7 @@ def get_table(soil="toyoura", wheel="pfm2", options=None, *, rover="moonraker", 
             return ForceTable.load(path), path, False
         if shipped is not None:
             return ForceTable.load(shipped), shipped, False
-        check_output_dir(directory, "table folder", env=env, create=False)  # before the build, not after it
+        if save:
+            check_output_dir(directory, "table folder", env=env, create=False)  # before the build, not after it
         table = build_force_table(model, grid, progress=progress, nominal_load=nominal)
-        return table, table.save(directory), True
+        return table, (table.save(directory) if save else None), True

@@ -62,9 +62,10 @@ def scaled_rover(rover, scale: float):
     return dataclasses.replace(rover, values=values)
 
 
-def assemble(cfg, *, progress=True, table=None, scene=None) -> Assembly:
+def assemble(cfg, *, progress=True, table=None, scene=None, save_tables=True) -> Assembly:
     """Everything a run of ``cfg`` needs (``table``: a force table, or one per model, to use;
-    ``scene``: a user's compiled model, :class:`moonraker_mj.sim.Terrain`'s, instead of the rover's)."""
+    ``scene``: a user's compiled model, :class:`moonraker_mj.sim.Terrain`'s, instead of the rover's;
+    ``save_tables``: whether tables built for it go to the cache)."""
     asm = assemble_models(cfg, scene)
     rover, scene, soil_map, sets, models = asm.rover, asm.scene, asm.soil_map, asm.wheel_sets, asm.models
     if cfg.direct:
@@ -74,7 +75,7 @@ def assemble(cfg, *, progress=True, table=None, scene=None) -> Assembly:
         if len(tables) != len(models):
             raise MoonrakerError(f"{len(tables)} force tables given for {len(models)} models (soils × wheel sets)")
     else:
-        tables = [get_table(**req, progress=progress)[0] for req in table_requests(cfg, asm)]
+        tables = [get_table(**req, progress=progress, save=save_tables)[0] for req in table_requests(cfg, asm)]
     return Assembly(rover, scene, soil_map, sets, models, tables)
 
 

@@ -226,12 +226,13 @@ def record_columns(n_wheels: int = 4, links=(), link_joints=()) -> tuple:
     return tuple(cols)
 
 
-def prepare(cfg: RunConfig, *, progress=True, table=None):
+def prepare(cfg: RunConfig, *, progress=True, table=None, save_tables=True):
     """(rover, model, table, scene) of a run (shared by single and batched runs): ``model`` the first
     wheel's on the default soil, ``table`` its force table, or one per model (soils × wheel sets)
-    where a run has several; None in direct mode."""
+    where a run has several; None in direct mode. ``save_tables``: whether tables built go to the
+    cache."""
     cfg.validate()
-    asm = assemble(cfg, progress=progress, table=table)
+    asm = assemble(cfg, progress=progress, table=table, save_tables=save_tables)
     tables = None if asm.tables is None else (asm.tables[0] if len(asm.tables) == 1 else tuple(asm.tables))
     return asm.rover, asm.model, tables, asm.scene
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..errors import MoonrakerError
+from ..errors import MoonrakerError, SoilCannotCarry
 from ..parameters import ParameterSet, load_soil, load_wheel
 from . import kernel as K
 from .bulldozing import hegedus_bulldozing_coefficients
@@ -221,7 +221,7 @@ class WheelSoilModel:
             Wmax = float(self.max_load(float(np.ravel(sf)[0]), float(np.ravel(bf)[0])))
             load = f"load W = {float(np.max(Wf)):g} N" if P.k_load == 0.0 else (
                 f"rig load W − k h = {float(rig_load_law(P.h_max, np.max(Wf), P.k_load)):g} N at the deepest sinkage")
-            raise MoonrakerError(
+            raise SoilCannotCarry(
                 f"{load} is beyond what soil {self.soil.name!r} can carry under wheel "
                 f"{self.wheel.name!r} (sinkage would exceed {self.h_max_fraction:g} r; maximum ≈ {Wmax:.4g} N)")
         return res

@@ -71,3 +71,30 @@ def test_a_soil_that_cannot_carry_the_rover_is_far_off_not_an_error():
     p = SummaryProblem(load_summary(Path(__file__).parents[2] / "docs" / "examples" / "thesis-table5"))
     pred = p.predict(soil_variant(p.soil, {"k_scale": 0.02}))
     assert pred == [None, None] and list(p.residuals(pred)) == [50.0, 50.0] and p.errors(pred)["error"] == 1.0
+
+
+def test_a_soil_tried_leaves_no_table_behind_and_other_errors_are_not_taken_for_far_off(tmp_path, monkeypatch):
+    """The table of a soil value a diagnosis tries is kept in memory, not written to the table
+    cache (a diagnosis of Table 5 tries about fifty); and only the soil's own inability to carry
+    the rover counts as "far off": any other error of the set-up (here a missing file) stops the
+    diagnosis instead of scoring every cause as a miss."""
+    from moonraker_mj.diagnose.problems import summary as summary_problem
+    from moonraker_mj.errors import MoonrakerError
+    from moonraker_mj.variants import soil_variant
+
+    cache = tmp_path / "tables"
+    cache.mkdir()
+    monkeypatch.setenv("MOONRAKER_MJ_TABLES", str(cache))
+    path = synth_summary(tmp_path / "t", effect="slope_offset", magnitude=0.0, seed=1, noise_pct=0.2,
+                         runs=((10.0, 0.0, 0.05, 1.0),))
+    p = SummaryProblem(load_summary(path))
+    before = sorted(cache.iterdir())  # the data's own soil's table, made by synth's simulation
+    pred = p.predict(soil_variant(p.soil, {"k_scale": 1.3}))
+    assert pred[0] is not None and sorted(cache.iterdir()) == before
+
+    def broken(*a, **k):
+        raise MoonrakerError("models/moonraker.xml: no such file")
+
+    monkeypatch.setattr(summary_problem, "prepare", broken)
+    with pytest.raises(MoonrakerError, match="no such file"):
+        p.predict(soil_variant(p.soil, {"k_scale": 1.4}))

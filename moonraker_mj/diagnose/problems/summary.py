@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ...batch import run_batch
-from ...errors import MoonrakerError
+from ...errors import SoilCannotCarry
 from ...measured import SummaryDataset
 from ...parameters import load_rover, load_soil, load_wheel
 from ...sim import RunConfig, prepare, setup_overrides
@@ -82,8 +82,9 @@ class SummaryProblem:
         key = (soil.content_hash, cfgs[0].mass_scale)  # every run of a prediction shares its model and rover
         if key not in self._tables:
             try:
-                self._tables = {key: prepare(cfgs[0], progress=False)[2]}  # the latest soil's table alone
-            except MoonrakerError:  # this variant of the soil cannot carry the rover: far off
+                # the latest soil's table alone, kept in memory: a soil value tried is not asked for again
+                self._tables = {key: prepare(cfgs[0], progress=False, save_tables=False)[2]}
+            except SoilCannotCarry:  # this variant of the soil cannot carry the rover: far off
                 return [None] * len(cfgs)
         results = run_batch(cfgs, workers=self.workers, progress=False, tables=[self._tables[key]] * len(cfgs))
         self.simulated_runs += len(cfgs)

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ...batch import run_batch
-from ...errors import MoonrakerError
+from ...errors import MoonrakerError, SoilCannotCarry
 from ...forcetable import build_force_table
 from ...forcetable.build import default_grid_for
 from ...measured import TraverseDataset, rate_profile
@@ -141,7 +141,7 @@ class TraverseProblem:
         """The force table for a model, or None where its soil cannot carry the rover."""
         try:
             return self.table(soil, (run or {}).get("mass_scale", 1.0))
-        except MoonrakerError:  # this variant of the soil cannot carry the rover: far off
+        except SoilCannotCarry:  # this variant of the soil cannot carry the rover: far off
             return None
 
     def _simulate(self, soil, run, table):
