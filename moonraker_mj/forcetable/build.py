@@ -193,9 +193,9 @@ def get_table(soil="toyoura", wheel="pfm2", options=None, *, rover="moonraker", 
     with _BUILD_LOCK:  # threads asking for the same table build it once
         if not rebuild and (path.exists() or path.with_suffix(".json").exists()):
             return ForceTable.load(path), path, False
+        if save and (env or shipped is None):  # before a build; a folder the user named even where a table ships
+            check_output_dir(directory, "table folder", env=env, create=False)
         if shipped is not None:
             return ForceTable.load(shipped), shipped, False
-        if save:
-            check_output_dir(directory, "table folder", env=env, create=False)  # before the build, not after it
         table = build_force_table(model, grid, progress=progress, nominal_load=nominal)
         return table, (table.save(directory) if save else None), True
