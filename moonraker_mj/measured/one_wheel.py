@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MoonrakerError
+from ..errors import MoonrakerError, notice
 from ..parameters import load_soil, parse_set
 from ..terramechanics import WheelSoilModel
 from ..terramechanics.kinematics import slip_ratio
@@ -137,8 +137,15 @@ def load_one_wheel(path, *, keep_duplicates=False) -> OneWheelDataset:
 
 
 def _static_of(toml_path, meta, wheel) -> tuple:
-    """The optional ``[static] file``: the wheel pushed straight down, a CSV beside the TOML."""
+    """The optional ``[static] file``: the wheel pushed straight down, a CSV beside the TOML. A
+    ``NAME_static.csv`` beside it that the TOML does not name is not read, with a notice (the
+    data's own static tests are fitted by default: one the manifest forgot would be left out
+    silently)."""
     if "static" not in meta:
+        beside = toml_path.with_name(f"{toml_path.stem}_static.csv")
+        if beside.is_file():
+            notice(f"{toml_path}: {beside.name} beside it is not named in a [static] table, so its static tests are "
+                   f"not fitted; add [static] file = \"{beside.name}\" to fit them")
         return ()
     f = meta_str(toml_path, meta, "static", "file")
     known_keys(toml_path, "[static]", meta["static"], ("file",))

@@ -282,3 +282,27 @@ def test_a_datasets_own_static_tests_are_fitted_by_default_and_named_in_the_fit_
     assert read_cmu_single_wheel(cmu).static == ()
     for where in (cmu, cmu / "single_wheel_slip_angle_condition_means_smooth.csv"):
         assert [t.indenter for t in load_dataset(where).static] == ["wheel_smooth"] * 3
+
+
+def test_a_static_file_beside_the_dataset_that_its_toml_does_not_name_is_said(tmp_path):
+    """``NAME_static.csv`` beside ``NAME.toml`` without a ``[static]`` table: not fitted (the TOML
+    says what the data are), but a notice names the file and the table that would fit it; named,
+    it is read without a notice; another CSV beside the data says nothing."""
+    import warnings
+
+    from moonraker_mj.errors import MoonrakerNotice
+
+    p = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=3)
+    (tmp_path / "other.csv").write_text("a,b\n1,2\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MoonrakerNotice)
+        assert load_one_wheel(p).static == ()  # nothing beside: silent
+    _static_csv(tmp_path / "d_static.csv", WheelSoilModel("toyoura", WHEEL))
+    with pytest.warns(MoonrakerNotice, match=r"d\.toml: d_static\.csv beside it is not named in a \[static\] table, "
+                                             r"so its static tests are not fitted; add \[static\] file = \"d_static\.csv\""):
+        assert load_one_wheel(p).static == ()
+    toml = p.with_suffix(".toml")
+    toml.write_text(toml.read_text() + '\n[static]\nfile = "d_static.csv"\n')
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MoonrakerNotice)
+        assert len(load_one_wheel(p).static) == 2
