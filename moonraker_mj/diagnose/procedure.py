@@ -192,11 +192,13 @@ def _dataset(data, static_tests, floor, swap, prune, start_soil=None):
     is given for traverses."""
     if isinstance(data, (str, Path)):
         data = load_dataset(data)
-    if static_tests is False and isinstance(data, OneWheelDataset):  # the data's own static tests left out
+    if static_tests is not None and not isinstance(data, OneWheelDataset):
+        flag = "--no-static-tests" if static_tests is False else "--static-tests"
+        raise MoonrakerError(f"{data.name}: static tests ({flag}) go with one-wheel data (NAME.csv + NAME.toml, the "
+                             "CMU folder), not traverses or tables of runs")
+    if static_tests is False:  # the data's own static tests left out
         data = dataclasses.replace(data, static=())
-    elif static_tests not in (None, False):
-        if not isinstance(data, OneWheelDataset):
-            raise MoonrakerError(f"{data.name}: static tests (--static-tests) go with one-wheel data, not traverses")
+    elif static_tests is not None:
         data = dataclasses.replace(data, static=load_static_tests(static_tests, data.wheel))
     if floor and not isinstance(data, OneWheelDataset):
         raise MoonrakerError(f"{data.name}: the model family's floor (--floor) is for one-wheel data, not traverses")

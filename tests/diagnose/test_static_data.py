@@ -306,3 +306,16 @@ def test_a_static_file_beside_the_dataset_that_its_toml_does_not_name_is_said(tm
     with warnings.catch_warnings():
         warnings.simplefilter("error", MoonrakerNotice)
         assert len(load_one_wheel(p).static) == 2
+
+
+def test_static_test_flags_on_a_table_of_runs_are_refused_before_anything_runs(capsys):
+    """--static-tests and --no-static-tests go with one-wheel data: on a table of runs (the
+    thesis's Table 5 example) either is refused in one line naming the flag, not ignored (a
+    --no-static-tests that did nothing would still be written into the fitted set's command)."""
+    from pathlib import Path
+
+    table5 = Path(__file__).parents[2] / "docs" / "examples" / "thesis-table5"
+    for extra in (["--no-static-tests"], ["--static-tests", "x.csv"]):
+        assert main(["diagnose", str(table5), *extra]) == 2
+        err = capsys.readouterr().err.strip()
+        assert f"static tests ({extra[0]}) go with one-wheel data" in err and "\n" not in err, err
