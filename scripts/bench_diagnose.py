@@ -80,7 +80,9 @@ def cmu_case(data_dir, reference, say) -> dict:
                                     "static_sinkage_rmse_mm": 1e3 * r["static_tests"]["sinkage_rmse_after_m"],
                                     "cpu_ratio": cpu / out["cpu_s"]}
     if reference:
-        r, wall, cpu, load = timed(diagnose, data, select=SELECT, write_set=False, progress=say, screen=False)
+        # the rows alone as the screened case above (and the report's searches): side by side
+        r, wall, cpu, load = timed(diagnose, data, select=SELECT, write_set=False, progress=say, screen=False,
+                                   static_tests=False)
         out["unscreened"] = {"wall_s": wall, "cpu_s": cpu, "load_1min_before_after": load, **held_out(r)}
     return out
 
