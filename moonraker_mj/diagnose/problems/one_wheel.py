@@ -258,9 +258,11 @@ class OneWheelProblem:
 
     def applicable(self, cause: Cause) -> bool:
         """Whether these rows can show ``cause``: it applies to one-wheel data, what it needs is
-        measured (the load's SD, the sinkage, grousers, speeds) and its parameters have room. The
-        wheel's geometry (radius, width) is a cause only where it was typed into the dataset's
-        ``[wheel]`` table: a literature wheel set's (the CMU reader's) was measured."""
+        measured (the load's SD, the sinkage, grousers, speeds), the model's options let it act (the
+        skid side wall: Ishigami's side wall, rows at a slip angle between 0 and 90°) and its
+        parameters have room. The wheel's geometry (radius, width) is a cause only where it was
+        typed into the dataset's ``[wheel]`` table: a literature wheel set's (the CMU reader's) was
+        measured."""
         if "one_wheel" not in cause.applies:
             return False
         if cause.name in GEOMETRY_CAUSES and self.data.wheel.meta.kind == "literature":
@@ -271,6 +273,10 @@ class OneWheelProblem:
             return self.data.wheel.values.grouser_count > 0
         if cause.name == "sinkage_offset":
             return "sinkage_m" in self.outputs
+        if cause.name == "skid_side_wall":  # Ishigami's side wall only, on rows at a slip angle short of 90°
+            at_an_angle = np.abs(np.sin(2.0 * self.data.beta)) > 1e-6
+            return (self.options["bulldozing"] == "ishigami_code" and bool(np.any(at_an_angle))
+                    and has_range(cause, self.soil, self.data.wheel))
         if cause.name == "speed_dependence":
             return self.data.speed is not None and np.ptp(np.log(np.maximum(self.data.speed, 1e-6))) > 0.3
         return has_range(cause, self.soil, self.data.wheel)
