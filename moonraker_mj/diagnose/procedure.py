@@ -154,6 +154,8 @@ def _opening_line(problem, data, causes, plan, static_tests) -> str:
     if getattr(data, "static", ()):
         line += (f"\n  with {len(data.static)} static tests (the wheel pushed straight down) as data, in every fold's "
                  "training data" + ("" if static_tests else "; --no-static-tests leaves them out"))
+    elif static_tests is False:
+        line += "\n  on the rows alone: the data's own static tests left out (--no-static-tests)"
     return line
 
 

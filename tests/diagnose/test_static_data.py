@@ -256,8 +256,9 @@ def test_a_datasets_own_static_tests_are_fitted_by_default_and_named_in_the_fit_
     """The static tests a dataset names (a manifest's [static]; the CMU folder's static file) are
     data of ``moonraker diagnose`` without a flag: the fitted set's [fit] record names them (its
     data, a refit takes them too) and its command reproduces the fit; --no-static-tests leaves
-    them out and says so in the command. The library's CMU reader keeps them out unless asked
-    (``static=True``, or ``None``: where the file is beside; what load_dataset asks). A hidden
+    them out and says so in the opening line and the command. The library's CMU reader keeps
+    them out unless asked (``static=True``, or ``None``: where the file is beside; what
+    load_dataset asks). A hidden
     cohesion (which the static curve does not see), one cause: seconds a diagnosis."""
     p = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=3)
     _static_csv(tmp_path / "d_static.csv", WheelSoilModel("toyoura", WHEEL))
@@ -267,8 +268,13 @@ def test_a_datasets_own_static_tests_are_fitted_by_default_and_named_in_the_fit_
     for label, extra in (("own", []), ("without", ["--no-static-tests"])):
         sets = tmp_path / f"sets-{label}"
         assert main(["diagnose", str(p), "--max-causes", "1", "--json", "--sets-dir", str(sets), *extra]) == 0
-        out = json.loads(capsys.readouterr().out)
+        said = capsys.readouterr()
+        out = json.loads(said.out)
         runs[label] = (out, load_soil(out["extended_set"]["soil_path"]).meta.fit if out.get("extended_set") else None)
+        opening = said.err.split("\n")[1]  # the opening line's second line says which data are fitted
+        assert opening == ("  with 2 static tests (the wheel pushed straight down) as data, in every fold's training "
+                           "data; --no-static-tests leaves them out" if label == "own" else
+                           "  on the rows alone: the data's own static tests left out (--no-static-tests)"), said.err
     (own, fit_own), (without, fit_without) = runs["own"], runs["without"]
     assert own["static_tests"]["tests"] == ["d_static/1", "d_static/2"] and "static_tests" not in without
     assert fit_own is not None and fit_without is not None
