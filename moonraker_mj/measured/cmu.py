@@ -30,7 +30,8 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
                           static=False, keep_duplicates=False) -> OneWheelDataset:
     """The CMU single-wheel files (shared/data/cmu-3d-terramechanics), mapped to our conventions.
     With ``static`` the smooth wheel pushed straight down (``plate_and_wheel_sinkage_tests.csv``
-    beside the file; :func:`load_static_tests`) comes with the rows as data (``static``).
+    beside the file; :func:`load_static_tests`) comes with the rows as data (``static``); with
+    ``static=None`` where that file is beside (none, with a notice, if it has no test of the wheel).
 
     * slip recomputed for eq 10 with the longitudinal speed: s = (rω − V cosβ)/max(rω, V cosβ);
     * Fy: the authors' Fy is positive for β > 0 (opposing the sliding); ours is negative;
@@ -76,7 +77,7 @@ def read_cmu_single_wheel(path, *, wheel="cmu-k10-smooth", soil="cmu-lab-sand", 
     ds = checked(merge_duplicates(ds, measured, keep=keep_duplicates), names=names)
     beside = path.parent / CMU_STATIC_FILE
     if static or (static is None and beside.is_file()):
-        ds = dataclasses.replace(ds, static=load_static_tests(beside, wheel))
+        ds = dataclasses.replace(ds, static=load_static_tests(beside, wheel, beside=not static))
     return ds
 
 

@@ -81,14 +81,16 @@ def _indenter_radius(path, ind, n):
     fail(path, f"unknown indenter {ind!r} (plate_d<mm> or wheel_*)", row=n, col="indenter")
 
 
-def load_static_tests(path, wheel) -> tuple:
+def load_static_tests(path, wheel, *, beside=False) -> tuple:
     """Static tests of a one-wheel dataset's wheel pushed straight down (its ``[static] file``, or
     ``moonraker diagnose --static-tests``), as :class:`StaticTest` s: a CSV with the columns
     ``test`` (a number per test), ``load_N``, ``sinkage_m`` and optionally ``time_s``, each test's
     rows in loading order (in time order where given); or the CMU file
     ``plate_and_wheel_sinkage_tests.csv``, whose wheel tests of the wheel's kind (smooth or
     grousered) are taken. ``wheel`` is the dataset's wheel set: a sinkage must lie within
-    [−r/2, 2r], a load below the mean-pressure ceiling of the driving rows."""
+    [−r/2, 2r], a load below the mean-pressure ceiling of the driving rows. ``beside``: the CMU
+    file found beside the data, not asked for: without a test of the wheel's kind it gives none,
+    with a notice, where a file asked for is refused."""
     path = Path(path)
     if not path.is_file():
         raise MoonrakerError(f"static tests {path}: not found")
@@ -100,7 +102,7 @@ def load_static_tests(path, wheel) -> tuple:
              "wheel: the wrong unit or the wrong wheel")
     first = read_text(path, header_line=True).split("\n", 1)[0]
     if "indenter" in first.split(","):  # the CMU file: plates and both wheels
-        tests = _cmu_wheel_tests(path, wheel, r, top, deep, heavy)
+        tests = _cmu_wheel_tests(path, wheel, r, top, deep, heavy, beside)
     else:
         tests = _own_static_tests(path, r, top, deep, heavy)
     for t in tests:
@@ -112,11 +114,15 @@ def load_static_tests(path, wheel) -> tuple:
     return tests
 
 
-def _cmu_wheel_tests(path, wheel, r, top, deep, heavy) -> tuple:
-    """The CMU file's tests of the dataset's wheel kind, each within the sinkage and load bounds."""
+def _cmu_wheel_tests(path, wheel, r, top, deep, heavy, beside=False) -> tuple:
+    """The CMU file's tests of the dataset's wheel kind, each within the sinkage and load bounds
+    (none, with a notice, in a file ``beside`` the data that has no test of that kind)."""
     kind = "wheel_grouser" if wheel.values.grouser_count > 0 else "wheel_smooth"
     tests = tuple(t for t in read_cmu_static_tests(path) if t.plate_radius is None and t.indenter == kind)
-    if not tests:
+    if not tests and beside:
+        notice(f"{path}: no {kind} test (the wheel of the dataset) among the static tests beside the data; "
+               "the rows are fitted without static tests")
+    elif not tests:
         raise MoonrakerError(f"{path}: no {kind} test (the wheel of the dataset) among the static tests")
     for t in tests:
         if np.any((t.sinkage < -0.5 * r) | (t.sinkage > 2 * r)):

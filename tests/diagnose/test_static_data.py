@@ -325,3 +325,23 @@ def test_static_test_flags_on_a_table_of_runs_are_refused_before_anything_runs(c
         assert main(["diagnose", str(table5), *extra]) == 2
         err = capsys.readouterr().err.strip()
         assert f"static tests ({extra[0]}) go with one-wheel data" in err and "\n" not in err, err
+
+
+def test_a_cmu_static_file_beside_without_the_wheels_tests_gives_none_with_a_notice(tmp_path):
+    """The CMU condition means beside a static file with only plate tests: read as the default
+    does (``load_dataset``, the file found beside, not asked for) the rows come without static
+    tests and a notice says why, instead of a refusal the user never asked for; asked for
+    (``static=True``, as --static-tests would) the same file is refused, naming it."""
+    from moonraker_mj.errors import MoonrakerNotice
+
+    cmu = shared_data_or_skip("cmu-3d-terramechanics")
+    means = "single_wheel_slip_angle_condition_means_smooth.csv"
+    (tmp_path / means).write_text((cmu / means).read_text())
+    lines = (cmu / "plate_and_wheel_sinkage_tests.csv").read_text().splitlines()
+    plates = [ln for ln in lines[1:] if ",plate_d60," in ln][:40]
+    assert len(plates) == 40
+    (tmp_path / "plate_and_wheel_sinkage_tests.csv").write_text("\n".join([lines[0], *plates]) + "\n")
+    with pytest.warns(MoonrakerNotice, match="no wheel_smooth test .* beside the data; the rows are fitted without"):
+        assert load_dataset(tmp_path / means).static == ()
+    with pytest.raises(MoonrakerError, match=r"plate_and_wheel_sinkage_tests\.csv: no wheel_smooth test"):
+        read_cmu_single_wheel(tmp_path / means, static=True)
