@@ -139,7 +139,7 @@ class SoilParameters:
                                 "in its plane (CMU data; default 0: off)", 0.0, 10.0, required=False)
     skid_side_wall: float = _f("k_w", "1", "skid side wall: a rim that does not roll with its travel pushes its side "
                                "wall across at F_s|sin β| (Pavlov & Johnson) rather than F_s sin²β (Ishigami), k_w × "
-                               "its sliding share w of the way (side wall ishigami_code only; empirical, CMU data; "
+                               "its sliding share w of the way (bulldozing = ishigami_code only; empirical, CMU data; "
                                "default 0: off)", 0.0, 10.0, required=False)
     passive_mobilisation: float = _f("ε_p", "1", "sideways ploughing: the share of the sinkage the soil ahead must "
                                      "be pushed to mobilise the normal stresses' fore–aft resistance, which is "

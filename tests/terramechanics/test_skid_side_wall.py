@@ -91,3 +91,16 @@ def test_skid_side_wall_keeps_the_invariants():
     independence of a braked wheel at a slip angle."""
     # braked at 37°: w = 0.6
     assert_submodel_keeps_invariants(soil_variant(SOIL, {"skid_side_wall": 1.5}), 0.04, 0.03, 0.02)
+
+
+def test_the_parameter_names_the_option_it_needs():
+    """The soil field's description names the model option it acts under as the option table
+    spells it (``bulldozing = ishigami_code``), not a value of another option."""
+    import re
+
+    from moonraker_mj.parameters.schema import SoilParameters, field_specs
+    from moonraker_mj.terramechanics.options import OPTIONS
+
+    text = field_specs(SoilParameters)["skid_side_wall"].description
+    named = re.findall(r"(\w+) = (\w+) only", text)
+    assert named == [("bulldozing", "ishigami_code")] and named[0][1] in OPTIONS[named[0][0]], text
