@@ -16,15 +16,26 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from ..errors import notice
 from .table import ForceTable
 
 PACKAGED_DIR = Path(__file__).resolve().parent / "data"
 
 
 def packaged_table_path(tid: str, directory=None) -> Path | None:
-    """The shipped table ``tid`` (its ``.npz``), or None when the package has none by that id."""
+    """The shipped table ``tid`` (its ``.npz``), or None when the package has none by that id, or
+    one this user cannot read (an install with other permissions: a notice, and the run builds
+    its table as without it)."""
     npz = Path(directory or PACKAGED_DIR) / f"{tid}.npz"
-    return npz if npz.is_file() and npz.with_suffix(".json").is_file() else None
+    files = (npz, npz.with_suffix(".json"))
+    if not all(f.is_file() for f in files):
+        return None
+    unreadable = [f.name for f in files if not os.access(f, os.R_OK)]
+    if unreadable:
+        notice(f"{npz.parent}: the shipped force table {', '.join(unreadable)} cannot be read by this user (the "
+               "install's file permissions); the table is built into the cache instead")
+        return None
+    return npz
 
 
 def packaged_ids(directory=None) -> list[str]:

@@ -64,3 +64,21 @@ class _Built(Exception):
 
 def _no_build(*args, **kwargs):
     raise _Built
+
+
+def test_a_shipped_table_this_user_cannot_read_is_built_instead(tmp_path, monkeypatch):
+    """An install whose data files this user may not read (another user's umask): the shipped
+    table is passed over with a notice naming the file, and the run builds its table into the
+    cache, instead of a PermissionError from the sidecar's read. (As root every file reads, so
+    the check is given the answer a non-root user gets.)"""
+    from moonraker_mj.errors import MoonrakerNotice
+
+    monkeypatch.setenv("MOONRAKER_MJ_TABLES", str(tmp_path))
+    monkeypatch.setattr(B, "build_force_table", _no_build)
+    (tid,) = run_table_ids(PACKAGED_RUNS["the default moonraker run"])
+    real = FP.os.access
+    monkeypatch.setattr(FP.os, "access", lambda p, mode: not str(p).endswith(".json") and real(p, mode))
+    with pytest.warns(MoonrakerNotice, match=rf"the shipped force table {tid}\.json cannot be read by this user"):
+        assert FP.packaged_table_path(tid) is None
+        with pytest.raises(_Built):
+            get_table(progress=False)
