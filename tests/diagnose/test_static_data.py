@@ -256,8 +256,9 @@ def test_a_datasets_own_static_tests_are_fitted_by_default_and_named_in_the_fit_
     """The static tests a dataset names (a manifest's [static]; the CMU folder's static file) are
     data of ``moonraker diagnose`` without a flag: the fitted set's [fit] record names them (its
     data, a refit takes them too) and its command reproduces the fit; --no-static-tests leaves
-    them out and says so in the command. The library's CMU reader keeps them out unless asked
-    (``static=True``, or ``None``: where the file is beside; what load_dataset asks). A hidden
+    them out and says so in the opening line and the command. The library's CMU reader keeps
+    them out unless asked (``static=True``, or ``None``: where the file is beside; what
+    load_dataset asks). A hidden
     cohesion (which the static curve does not see), one cause: seconds a diagnosis."""
     p = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=3)
     _static_csv(tmp_path / "d_static.csv", WheelSoilModel("toyoura", WHEEL))
@@ -267,8 +268,13 @@ def test_a_datasets_own_static_tests_are_fitted_by_default_and_named_in_the_fit_
     for label, extra in (("own", []), ("without", ["--no-static-tests"])):
         sets = tmp_path / f"sets-{label}"
         assert main(["diagnose", str(p), "--max-causes", "1", "--json", "--sets-dir", str(sets), *extra]) == 0
-        out = json.loads(capsys.readouterr().out)
+        said = capsys.readouterr()
+        out = json.loads(said.out)
         runs[label] = (out, load_soil(out["extended_set"]["soil_path"]).meta.fit if out.get("extended_set") else None)
+        opening = said.err.split("\n")[1]  # the opening line's second line says which data are fitted
+        assert opening == ("  with 2 static tests (the wheel pushed straight down) as data, in every fold's training "
+                           "data; --no-static-tests leaves them out" if label == "own" else
+                           "  on the rows alone: the data's own static tests left out (--no-static-tests)"), said.err
     (own, fit_own), (without, fit_without) = runs["own"], runs["without"]
     assert own["static_tests"]["tests"] == ["d_static/1", "d_static/2"] and "static_tests" not in without
     assert fit_own is not None and fit_without is not None
@@ -282,3 +288,60 @@ def test_a_datasets_own_static_tests_are_fitted_by_default_and_named_in_the_fit_
     assert read_cmu_single_wheel(cmu).static == ()
     for where in (cmu, cmu / "single_wheel_slip_angle_condition_means_smooth.csv"):
         assert [t.indenter for t in load_dataset(where).static] == ["wheel_smooth"] * 3
+
+
+def test_a_static_file_beside_the_dataset_that_its_toml_does_not_name_is_said(tmp_path):
+    """``NAME_static.csv`` beside ``NAME.toml`` without a ``[static]`` table: not fitted (the TOML
+    says what the data are), but a notice names the file and the table that would fit it; named,
+    it is read without a notice; another CSV beside the data says nothing."""
+    import warnings
+
+    from moonraker_mj.errors import MoonrakerNotice
+
+    p = synth_one_wheel(tmp_path / "d", effect="cohesion", magnitude=800.0, seed=3)
+    (tmp_path / "other.csv").write_text("a,b\n1,2\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MoonrakerNotice)
+        assert load_one_wheel(p).static == ()  # nothing beside: silent
+    _static_csv(tmp_path / "d_static.csv", WheelSoilModel("toyoura", WHEEL))
+    with pytest.warns(MoonrakerNotice, match=r"d\.toml: d_static\.csv beside it is not named in a \[static\] table, "
+                                             r"so its static tests are not fitted; add \[static\] file = \"d_static\.csv\""):
+        assert load_one_wheel(p).static == ()
+    toml = p.with_suffix(".toml")
+    toml.write_text(toml.read_text() + '\n[static]\nfile = "d_static.csv"\n')
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MoonrakerNotice)
+        assert len(load_one_wheel(p).static) == 2
+
+
+def test_static_test_flags_on_a_table_of_runs_are_refused_before_anything_runs(capsys):
+    """--static-tests and --no-static-tests go with one-wheel data: on a table of runs (the
+    thesis's Table 5 example) either is refused in one line naming the flag, not ignored (a
+    --no-static-tests that did nothing would still be written into the fitted set's command)."""
+    from pathlib import Path
+
+    table5 = Path(__file__).parents[2] / "docs" / "examples" / "thesis-table5"
+    for extra in (["--no-static-tests"], ["--static-tests", "x.csv"]):
+        assert main(["diagnose", str(table5), *extra]) == 2
+        err = capsys.readouterr().err.strip()
+        assert f"static tests ({extra[0]}) go with one-wheel data" in err and "\n" not in err, err
+
+
+def test_a_cmu_static_file_beside_without_the_wheels_tests_gives_none_with_a_notice(tmp_path):
+    """The CMU condition means beside a static file with only plate tests: read as the default
+    does (``load_dataset``, the file found beside, not asked for) the rows come without static
+    tests and a notice says why, instead of a refusal the user never asked for; asked for
+    (``static=True``, as --static-tests would) the same file is refused, naming it."""
+    from moonraker_mj.errors import MoonrakerNotice
+
+    cmu = shared_data_or_skip("cmu-3d-terramechanics")
+    means = "single_wheel_slip_angle_condition_means_smooth.csv"
+    (tmp_path / means).write_text((cmu / means).read_text())
+    lines = (cmu / "plate_and_wheel_sinkage_tests.csv").read_text().splitlines()
+    plates = [ln for ln in lines[1:] if ",plate_d60," in ln][:40]
+    assert len(plates) == 40
+    (tmp_path / "plate_and_wheel_sinkage_tests.csv").write_text("\n".join([lines[0], *plates]) + "\n")
+    with pytest.warns(MoonrakerNotice, match="no wheel_smooth test .* beside the data; the rows are fitted without"):
+        assert load_dataset(tmp_path / means).static == ()
+    with pytest.raises(MoonrakerError, match=r"plate_and_wheel_sinkage_tests\.csv: no wheel_smooth test"):
+        read_cmu_single_wheel(tmp_path / means, static=True)
