@@ -177,6 +177,9 @@ class ForceTable:
             meta = json.loads(side.read_text(encoding="utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError) as e:
             raise MoonrakerError(f"force table sidecar {side} is not valid JSON ({e}); rebuild the table") from None
+        except OSError as e:  # unreadable (permissions, a folder of that name)
+            raise MoonrakerError(f"force table sidecar {side} cannot be read ({e.strerror or e}); fix its "
+                                 "permissions or rebuild it (moonraker table --rebuild)") from None
         if not isinstance(meta, dict):
             raise MoonrakerError(f"force table sidecar {side} is not a JSON object; rebuild the table")
         if meta.get("format") != FORMAT:
@@ -195,6 +198,9 @@ class ForceTable:
         if _data_hash(grid, values) != meta.get("data_sha256"):
             raise MoonrakerError(f"force table {npz}: data hash does not match its sidecar (modified or mixed "
                                  "files); rebuild it (moonraker table --rebuild)")
+        if not isinstance(meta.get("spec"), dict):
+            raise MoonrakerError(f"force table sidecar {side}: no \"spec\" object (what the table was built "
+                                 "from); rebuild it (moonraker table --rebuild)")
         if table_id(meta["spec"]) != meta.get("table_id") or npz.stem != meta.get("table_id"):
             raise MoonrakerError(f"force table {npz}: id {meta.get('table_id')!r} does not match its content "
                                  f"or file name; rebuild it")

@@ -4,6 +4,8 @@ import json
 import math
 import shutil
 import time
+from pathlib import Path
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -137,6 +139,19 @@ def test_mismatched_sidecar_is_refused(built, tmp_path):
         ForceTable.load(p)
     side.write_text("{not json")
     with pytest.raises(MoonrakerError, match="not valid JSON"):
+        ForceTable.load(p)
+    del meta["spec"]
+    side.write_text(json.dumps(meta))
+    with pytest.raises(MoonrakerError, match='no "spec" object'):
+        ForceTable.load(p)
+    real_read = Path.read_text
+
+    def unreadable(self, *a, **k):  # what a user without read permission gets (the tests may run as root)
+        if self == side:
+            raise PermissionError(13, "Permission denied")
+        return real_read(self, *a, **k)
+
+    with mock.patch.object(Path, "read_text", unreadable), pytest.raises(MoonrakerError, match="cannot be read"):
         ForceTable.load(p)
     side.unlink()
     with pytest.raises(MoonrakerError, match="need both"):
