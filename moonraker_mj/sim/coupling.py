@@ -141,20 +141,32 @@ def table_wrench(r_e, k_speed, v_ref, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega
     return s, beta, clipped, False
 
 
+@step_jit(inline="always")
+def slip_steps(s, beta):
+    """(ds, dβ) of the implicit slip damping's one-sided differences, away from the nearer bound."""
+    return (0.01 if s < 0.99 else -0.01), (0.01 if abs(beta) < 1.5 else -0.01)
+
+
 @step_jit
-def slip_damping(mode, P, s_ax, b_ax, w_ax, vals, odd, s, beta, W, h, at_state, work):
-    """(∂Fx/∂s, ∂Fy/∂β) at the current wheel state, by a one-sided difference away from
-    the nearer bound (table lookups, or the kernel at the current sinkage into ``work``).
-    ``at_state``: the table's outputs at (s, β, W), :func:`wheel_wrench`'s lookup (table mode)."""
-    ds = 0.01 if s < 0.99 else -0.01
-    db = 0.01 if abs(beta) < 1.5 else -0.01
+def table_slip_damping(s_ax, b_ax, w_ax, vals, odd, s, beta, W, at_state):
+    """(∂Fx/∂s, ∂Fy/∂β) at the wheel's state (s, β, W) from the table, by one-sided differences
+    (:func:`slip_steps`); ``at_state``: the table's outputs at (s, β, W), the wrench's own lookup.
+    Not the wheel's model: numba passes its 58 fields one by one at each call."""
+    ds, db = slip_steps(s, beta)
     sb = beta if beta >= 0.0 else -beta
-    if mode is not None and mode == MODE_DIRECT:
-        fx0, fy0, fx1, fy1 = kernel_slip_forces(P, s, sb, h, ds, db, work)
-    else:  # the lookups in a function of their own: inlined here, LLVM made them 3x slower
-        fx0 = at_state[T_FX]
-        fy0 = at_state[T_FY] if beta >= 0.0 else -at_state[T_FY]  # Fy at |β| (odd in β)
-        fx1, fy1 = table_slip_forces(s_ax, b_ax, w_ax, vals, odd, s, sb, W, ds, db)
+    fx0 = at_state[T_FX]
+    fy0 = at_state[T_FY] if beta >= 0.0 else -at_state[T_FY]  # Fy at |β| (odd in β)
+    # the lookups in a function of their own: inlined here, LLVM made them 3x slower
+    fx1, fy1 = table_slip_forces(s_ax, b_ax, w_ax, vals, odd, s, sb, W, ds, db)
+    return abs((fx1 - fx0) / ds), abs((fy1 - fy0) / db)
+
+
+@step_jit
+def kernel_slip_damping(P, s, beta, h, work):
+    """(∂Fx/∂s, ∂Fy/∂β) at the wheel's state from the kernel at the current sinkage h, by one-sided
+    differences (:func:`slip_steps`); ``work`` receives the kernel's outputs."""
+    ds, db = slip_steps(s, beta)
+    fx0, fy0, fx1, fy1 = kernel_slip_forces(P, s, beta if beta >= 0.0 else -beta, h, ds, db, work)
     return abs((fx1 - fx0) / ds), abs((fy1 - fy0) / db)
 
 
@@ -344,13 +356,10 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
     wrenches are then zeroed). ``st_clip_bogged`` counts clipped lookups [0] and flags a bogged
     wheel [1]; ``record`` writes the wheels' columns into ``rec[n_rec]``. ``first``: no Δs yet.
     """
-    wr = work[0]
+    wr, tab, free, jrow = work[0], work[1], work[2], work[3]
     m_prev = 0  # the model of the last wheel: its parameters and table are rebuilt only on a change
     P = params_at(PF[0], GLX[0], GLW[0])
     sa, ba, wa, va = s_ax[0], b_ax[0], w_ax[0], vals[0]
-    tab = work[1]
-    free = work[2]
-    jrow = work[3]
     c0 = subtree_com[root]
     sum_s = 0.0
     sum_b = 0.0
@@ -400,7 +409,10 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
         sum_b += abs(b_i)
         if update_d:
             # linearly implicit slip forces (implicit_slip): stable where the explicit step is not
-            dfx, dfy = slip_damping(mode, P, sa, ba, wa, va, odd, s_i, b_i, W, wr[5], tab, free)
+            if mode is not None and mode == MODE_DIRECT:
+                dfx, dfy = kernel_slip_damping(P, s_i, b_i, wr[5], free)
+            else:
+                dfx, dfy = table_slip_damping(sa, ba, wa, va, odd, s_i, b_i, W, tab)
             frame = (xcx, xcy, xcz, ycx, ycy, ycz, nx, ny, nz, ax, ay, az)
             implicit_slip(dmp, implicit * dfx / max(max(abs(P.r_e * om), abs(vx)), v_eps),
                           implicit * dfy / max(abs(vx), v_eps), P.r_e, frame, b, root, root_dof, wi[i, WI_DOF],
