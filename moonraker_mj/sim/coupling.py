@@ -324,13 +324,14 @@ def record_wheel(r, o, s, beta, W, wr, om, ws_i):
     r[o + W_SOIL] = ws_i[WS_SOIL]
 
 
-@step_jit
+@step_jit(inline="always")
 def implicit_slip(dmp, cx, cy, r_e, frame, b, root, root_dof, wdof, chain, xpos, xmat, xaxis, xanchor, jnt_type,
                   jnt_dofadr, jrow):
     """The slip damping of one wheel into ``dmp`` (:func:`add_slip_damping`), as implicit dof damping
     the caller cancels explicitly: c_x along x_c at the point r_e below its centre (the
     longitudinal slip velocity vx − r_e ω is that point's, a point of the wheel body), c_y along y_c
-    at its centre (the lateral vy is the centre's); ``frame`` = x_c, y_c, n, axle."""
+    at its centre (the lateral vy is the centre's); ``frame`` = x_c, y_c, n, axle. Inlined into
+    :func:`soil_step` by numba: one function and one level of the call tree less to compile."""
     xcx, xcy, xcz, ycx, ycy, ycz, nx, ny, nz, ax, ay, az = frame
     add_slip_damping(dmp, cx, r_e, xcx, xcy, xcz, nx, ny, nz, ax, ay, az, b, root, root_dof, wdof, chain,
                      xpos, xmat, xaxis, xanchor, jnt_type, jnt_dofadr, jrow)
