@@ -12,7 +12,9 @@ Contact frame per wheel: x_c = normalize(a × n) (forward, in the ground's plane
 
 :func:`soil_step` does one step of every wheel; the compiled loop (:mod:`moonraker_mj.sim.loop`)
 and a user's own loop (:class:`moonraker_mj.sim.Terrain`) call the same function, so both give
-the same trajectory.
+the same trajectory. Its small helpers (``inline="always"``) are inlined into it by numba: each
+compiled function costs numba's pipeline and LLVM's code of its callees once more, and the loop's
+compile is most of a first run (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -203,7 +205,7 @@ def soil_at(codes, geo, x, y):
     return int(geo[4])
 
 
-@step_jit
+@step_jit(inline="always")
 def contact_frame(ax, ay, az, nx, ny, nz):
     """(x_c, y_c) of the contact frame, x_c = normalize(a × n), y_c = n × x_c; (nrm, …) with
     nrm < 1e-6 when the axle stands along the normal (a wheel on its side)."""
@@ -219,7 +221,7 @@ def contact_frame(ax, ay, az, nx, ny, nz):
     return nrm, xcx, xcy, xcz, ny * xcz - nz * xcy, nz * xcx - nx * xcz, nx * xcy - ny * xcx
 
 
-@step_jit
+@step_jit(inline="always")
 def ground_contact(sensordata, adr, ws_i):
     """(W, nx, ny, nz, px, py, pz) of a wheel from its net-force contact sensor: W = |F|, the ground's
     normal n = −F/W (the sensor's force points from the wheel into the ground), the contact point;
@@ -289,7 +291,7 @@ def add_slip_damping(dmp, ck, depth, ex, ey, ez, nx, ny, nz, ax, ay, az, b, root
     dmp[wdof] += ck * abs(jrow[6 + nc]) * rs
 
 
-@step_jit
+@step_jit(inline="always")
 def wheel_velocity(cvel, xpos, c0, b, xcx, xcy, xcz, ycx, ycy, ycz, ax, ay, az):
     """(vx, vy, ω): the wheel centre's velocity along x_c and y_c (from ``cvel`` at the centre, as
     ``mj_objectVelocity(mjOBJ_XBODY)``) and its spin relative to the ground, ω_world · a."""
@@ -339,7 +341,7 @@ def implicit_slip(dmp, cx, cy, r_e, frame, b, root, root_dof, wdof, chain, xpos,
                      xpos, xmat, xaxis, xanchor, jnt_type, jnt_dofadr, jrow)
 
 
-@step_jit
+@step_jit(inline="always")
 def finite_wrench(wr):
     """Whether the forces and moments of a wrench (Fx, Fy, Mx, My, Mz, …) are finite."""
     return (math.isfinite(wr[0]) and math.isfinite(wr[1]) and math.isfinite(wr[2]) and math.isfinite(wr[3])
