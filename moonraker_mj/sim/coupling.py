@@ -192,7 +192,7 @@ def kernel_slip_forces(P, s, sb, h, ds, db, tab):
     return fx0, fy0, fx1, tab[K.I_FY]
 
 
-@step_jit
+@step_jit(inline="always")
 def soil_at(codes, geo, x, y):
     """The soil code of the raster ``codes`` (rows along y from y0, columns along x from x0, cells
     dx × dy: ``geo`` = x0, y0, dx, dy, default) at (x, y); the default outside it."""
@@ -307,7 +307,7 @@ def wheel_velocity(cvel, xpos, c0, b, xcx, xcy, xcz, ycx, ycy, ycz, ax, ay, az):
     return (vxw * xcx + vyw * xcy + vzw * xcz, vxw * ycx + vyw * ycy + vzw * ycz, wx * ax + wy * ay + wz * az)
 
 
-@step_jit
+@step_jit(inline="always")
 def record_wheel(r, o, s, beta, W, wr, om, ws_i):
     """A wheel's soil columns of a record row from column ``o`` on: slip, slip angle, load, the
     wrench and sinkage, ω, the contact point, the ground's normal and the soil code."""
@@ -431,7 +431,7 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
     return True, sum_s, sum_b, jump, wmax
 
 
-@step_jit
+@step_jit(inline="always")
 def cancel_damping(cdofs, wheel_dof, torque_input, dof_damping, model_damping, qvel, qfrc):
     """Cancel the damping the coupling added (dof_damping − the model's own) explicitly, as mj_step1
     applied it: the root's, the passive chain's and the wheels' dofs (``cdofs``; the wheels', under
@@ -445,7 +445,7 @@ def cancel_damping(cdofs, wheel_dof, torque_input, dof_damping, model_damping, q
             qfrc[d] = f
 
 
-@step_jit
+@step_jit(inline="always")
 def set_damping(cdofs, base_damping, dmp, dof_damping):
     """The damping MuJoCo integrates implicitly in the next mj_step2: base (the model's own, plus
     the wheels' hinge damping under torque input) + the slip damping of this step."""

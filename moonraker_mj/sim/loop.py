@@ -2,7 +2,8 @@
 run checks, step 2 and the record, with no Python per step (docs/performance.md).
 
 ``cp`` holds the run's control parameters (``CP_*``), ``st`` its scalar state (``ST_*``), the
-per-wheel arrays are :mod:`moonraker_mj.sim.coupling`'s (``wi``, ``wf``, ``ws``).
+per-wheel arrays are :mod:`moonraker_mj.sim.coupling`'s (``wi``, ``wf``, ``ws``). The small helpers
+(``inline="always"``) are inlined by numba: a function less to compile each, and no call a step.
 """
 
 from __future__ import annotations
@@ -64,7 +65,7 @@ def _profile_rate(prof, t, i, st):
     return prof[j, 1 + i] + u * (prof[j + 1, 1 + i] - prof[j, 1 + i])
 
 
-@step_jit
+@step_jit(inline="always")
 def horizon_attitude(xmat, root, qvel, root_dof, cp, with_yaw):
     """(γ, v_long): yaw from x_h toward y_h of the chassis's forward axis, and the speed along it;
     γ = 0 unless ``with_yaw`` (the open loop without a record needs none: an atan2 saved)."""
@@ -78,7 +79,7 @@ def horizon_attitude(xmat, root, qvel, root_dof, cp, with_yaw):
     return math.atan2(fy, fx) if with_yaw else 0.0, vxh * fx + vyh * fy
 
 
-@step_jit
+@step_jit(inline="always")
 def needs_yaw(cp):
     """Whether the commands use the yaw γ: a feedback law, the heading hold or a turn."""
     return cp[CP_LAW] != LAW_OPEN_LOOP or cp[CP_HOLD] > 0.0 or cp[CP_TURN_MODE] != TURN_NONE
