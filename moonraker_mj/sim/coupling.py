@@ -12,7 +12,9 @@ Contact frame per wheel: x_c = normalize(a × n) (forward, in the ground's plane
 
 :func:`soil_step` does one step of every wheel; the compiled loop (:mod:`moonraker_mj.sim.loop`)
 and a user's own loop (:class:`moonraker_mj.sim.Terrain`) call the same function, so both give
-the same trajectory.
+the same trajectory. Its small helpers (``inline="always"``) are inlined into it by numba: each
+compiled function costs numba's pipeline and LLVM's code of its callees once more, and the loop's
+compile is most of a first run (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -141,20 +143,32 @@ def table_wrench(r_e, k_speed, v_ref, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega
     return s, beta, clipped, False
 
 
+@step_jit(inline="always")
+def slip_steps(s, beta):
+    """(ds, dβ) of the implicit slip damping's one-sided differences, away from the nearer bound."""
+    return (0.01 if s < 0.99 else -0.01), (0.01 if abs(beta) < 1.5 else -0.01)
+
+
 @step_jit
-def slip_damping(mode, P, s_ax, b_ax, w_ax, vals, odd, s, beta, W, h, at_state, work):
-    """(∂Fx/∂s, ∂Fy/∂β) at the current wheel state, by a one-sided difference away from
-    the nearer bound (table lookups, or the kernel at the current sinkage into ``work``).
-    ``at_state``: the table's outputs at (s, β, W), :func:`wheel_wrench`'s lookup (table mode)."""
-    ds = 0.01 if s < 0.99 else -0.01
-    db = 0.01 if abs(beta) < 1.5 else -0.01
+def table_slip_damping(s_ax, b_ax, w_ax, vals, odd, s, beta, W, at_state):
+    """(∂Fx/∂s, ∂Fy/∂β) at the wheel's state (s, β, W) from the table, by one-sided differences
+    (:func:`slip_steps`); ``at_state``: the table's outputs at (s, β, W), the wrench's own lookup.
+    Not the wheel's model: numba passes its 58 fields one by one at each call."""
+    ds, db = slip_steps(s, beta)
     sb = beta if beta >= 0.0 else -beta
-    if mode is not None and mode == MODE_DIRECT:
-        fx0, fy0, fx1, fy1 = kernel_slip_forces(P, s, sb, h, ds, db, work)
-    else:  # the lookups in a function of their own: inlined here, LLVM made them 3x slower
-        fx0 = at_state[T_FX]
-        fy0 = at_state[T_FY] if beta >= 0.0 else -at_state[T_FY]  # Fy at |β| (odd in β)
-        fx1, fy1 = table_slip_forces(s_ax, b_ax, w_ax, vals, odd, s, sb, W, ds, db)
+    fx0 = at_state[T_FX]
+    fy0 = at_state[T_FY] if beta >= 0.0 else -at_state[T_FY]  # Fy at |β| (odd in β)
+    # the lookups in a function of their own: inlined here, LLVM made them 3x slower
+    fx1, fy1 = table_slip_forces(s_ax, b_ax, w_ax, vals, odd, s, sb, W, ds, db)
+    return abs((fx1 - fx0) / ds), abs((fy1 - fy0) / db)
+
+
+@step_jit
+def kernel_slip_damping(P, s, beta, h, work):
+    """(∂Fx/∂s, ∂Fy/∂β) at the wheel's state from the kernel at the current sinkage h, by one-sided
+    differences (:func:`slip_steps`); ``work`` receives the kernel's outputs."""
+    ds, db = slip_steps(s, beta)
+    fx0, fy0, fx1, fy1 = kernel_slip_forces(P, s, beta if beta >= 0.0 else -beta, h, ds, db, work)
     return abs((fx1 - fx0) / ds), abs((fy1 - fy0) / db)
 
 
@@ -178,7 +192,7 @@ def kernel_slip_forces(P, s, sb, h, ds, db, tab):
     return fx0, fy0, fx1, tab[K.I_FY]
 
 
-@step_jit
+@step_jit(inline="always")
 def soil_at(codes, geo, x, y):
     """The soil code of the raster ``codes`` (rows along y from y0, columns along x from x0, cells
     dx × dy: ``geo`` = x0, y0, dx, dy, default) at (x, y); the default outside it."""
@@ -191,7 +205,7 @@ def soil_at(codes, geo, x, y):
     return int(geo[4])
 
 
-@step_jit
+@step_jit(inline="always")
 def contact_frame(ax, ay, az, nx, ny, nz):
     """(x_c, y_c) of the contact frame, x_c = normalize(a × n), y_c = n × x_c; (nrm, …) with
     nrm < 1e-6 when the axle stands along the normal (a wheel on its side)."""
@@ -207,7 +221,7 @@ def contact_frame(ax, ay, az, nx, ny, nz):
     return nrm, xcx, xcy, xcz, ny * xcz - nz * xcy, nz * xcx - nx * xcz, nx * xcy - ny * xcx
 
 
-@step_jit
+@step_jit(inline="always")
 def ground_contact(sensordata, adr, ws_i):
     """(W, nx, ny, nz, px, py, pz) of a wheel from its net-force contact sensor: W = |F|, the ground's
     normal n = −F/W (the sensor's force points from the wheel into the ground), the contact point;
@@ -277,7 +291,7 @@ def add_slip_damping(dmp, ck, depth, ex, ey, ez, nx, ny, nz, ax, ay, az, b, root
     dmp[wdof] += ck * abs(jrow[6 + nc]) * rs
 
 
-@step_jit
+@step_jit(inline="always")
 def wheel_velocity(cvel, xpos, c0, b, xcx, xcy, xcz, ycx, ycy, ycz, ax, ay, az):
     """(vx, vy, ω): the wheel centre's velocity along x_c and y_c (from ``cvel`` at the centre, as
     ``mj_objectVelocity(mjOBJ_XBODY)``) and its spin relative to the ground, ω_world · a."""
@@ -293,7 +307,7 @@ def wheel_velocity(cvel, xpos, c0, b, xcx, xcy, xcz, ycx, ycy, ycz, ax, ay, az):
     return (vxw * xcx + vyw * xcy + vzw * xcz, vxw * ycx + vyw * ycy + vzw * ycz, wx * ax + wy * ay + wz * az)
 
 
-@step_jit
+@step_jit(inline="always")
 def record_wheel(r, o, s, beta, W, wr, om, ws_i):
     """A wheel's soil columns of a record row from column ``o`` on: slip, slip angle, load, the
     wrench and sinkage, ω, the contact point, the ground's normal and the soil code."""
@@ -312,13 +326,14 @@ def record_wheel(r, o, s, beta, W, wr, om, ws_i):
     r[o + W_SOIL] = ws_i[WS_SOIL]
 
 
-@step_jit
+@step_jit(inline="always")
 def implicit_slip(dmp, cx, cy, r_e, frame, b, root, root_dof, wdof, chain, xpos, xmat, xaxis, xanchor, jnt_type,
                   jnt_dofadr, jrow):
     """The slip damping of one wheel into ``dmp`` (:func:`add_slip_damping`), as implicit dof damping
     the caller cancels explicitly: c_x along x_c at the point r_e below its centre (the
     longitudinal slip velocity vx − r_e ω is that point's, a point of the wheel body), c_y along y_c
-    at its centre (the lateral vy is the centre's); ``frame`` = x_c, y_c, n, axle."""
+    at its centre (the lateral vy is the centre's); ``frame`` = x_c, y_c, n, axle. Inlined into
+    :func:`soil_step` by numba: one function and one level of the call tree less to compile."""
     xcx, xcy, xcz, ycx, ycy, ycz, nx, ny, nz, ax, ay, az = frame
     add_slip_damping(dmp, cx, r_e, xcx, xcy, xcz, nx, ny, nz, ax, ay, az, b, root, root_dof, wdof, chain,
                      xpos, xmat, xaxis, xanchor, jnt_type, jnt_dofadr, jrow)
@@ -326,7 +341,7 @@ def implicit_slip(dmp, cx, cy, r_e, frame, b, root, root_dof, wdof, chain, xpos,
                      xpos, xmat, xaxis, xanchor, jnt_type, jnt_dofadr, jrow)
 
 
-@step_jit
+@step_jit(inline="always")
 def finite_wrench(wr):
     """Whether the forces and moments of a wrench (Fx, Fy, Mx, My, Mz, …) are finite."""
     return (math.isfinite(wr[0]) and math.isfinite(wr[1]) and math.isfinite(wr[2]) and math.isfinite(wr[3])
@@ -344,13 +359,10 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
     wrenches are then zeroed). ``st_clip_bogged`` counts clipped lookups [0] and flags a bogged
     wheel [1]; ``record`` writes the wheels' columns into ``rec[n_rec]``. ``first``: no Δs yet.
     """
-    wr = work[0]
+    wr, tab, free, jrow = work[0], work[1], work[2], work[3]
     m_prev = 0  # the model of the last wheel: its parameters and table are rebuilt only on a change
     P = params_at(PF[0], GLX[0], GLW[0])
     sa, ba, wa, va = s_ax[0], b_ax[0], w_ax[0], vals[0]
-    tab = work[1]
-    free = work[2]
-    jrow = work[3]
     c0 = subtree_com[root]
     sum_s = 0.0
     sum_b = 0.0
@@ -400,7 +412,10 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
         sum_b += abs(b_i)
         if update_d:
             # linearly implicit slip forces (implicit_slip): stable where the explicit step is not
-            dfx, dfy = slip_damping(mode, P, sa, ba, wa, va, odd, s_i, b_i, W, wr[5], tab, free)
+            if mode is not None and mode == MODE_DIRECT:
+                dfx, dfy = kernel_slip_damping(P, s_i, b_i, wr[5], free)
+            else:
+                dfx, dfy = table_slip_damping(sa, ba, wa, va, odd, s_i, b_i, W, tab)
             frame = (xcx, xcy, xcz, ycx, ycy, ycz, nx, ny, nz, ax, ay, az)
             implicit_slip(dmp, implicit * dfx / max(max(abs(P.r_e * om), abs(vx)), v_eps),
                           implicit * dfy / max(abs(vx), v_eps), P.r_e, frame, b, root, root_dof, wi[i, WI_DOF],
@@ -416,7 +431,7 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
     return True, sum_s, sum_b, jump, wmax
 
 
-@step_jit
+@step_jit(inline="always")
 def cancel_damping(cdofs, wheel_dof, torque_input, dof_damping, model_damping, qvel, qfrc):
     """Cancel the damping the coupling added (dof_damping − the model's own) explicitly, as mj_step1
     applied it: the root's, the passive chain's and the wheels' dofs (``cdofs``; the wheels', under
@@ -430,7 +445,7 @@ def cancel_damping(cdofs, wheel_dof, torque_input, dof_damping, model_damping, q
             qfrc[d] = f
 
 
-@step_jit
+@step_jit(inline="always")
 def set_damping(cdofs, base_damping, dmp, dof_damping):
     """The damping MuJoCo integrates implicitly in the next mj_step2: base (the model's own, plus
     the wheels' hinge damping under torque input) + the slip damping of this step."""
