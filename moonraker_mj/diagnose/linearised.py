@@ -180,15 +180,27 @@ def refine(problem, s: Screened):
     the same point; its χ² is at least that fit's (a conservative BIC). Returns a
     :class:`~.fitting.Fit` (:func:`~.fitting.fit_at`)."""
     fun, (params, _, _, _) = residual_function(problem, s.causes)
-    z, r, h = s.z, s.resid, fd_step(problem)
-    if not np.all(np.isfinite(r)):
+    h = fd_step(problem)
+    if not np.all(np.isfinite(s.resid)):
         return fit_causes(problem, list(s.causes), start=s.values)
+    z, r = refine_rounds(fun, s.z, s.resid, len(params), h)
+    return fit_at(problem, s.causes, z, r, jacobian_at(fun, z, r, range(len(params)), h))
+
+
+def refine_rounds(fun, z, r, k, h, rtol=1e-7, floor=0.0, stationary=0.0):
+    """At most :data:`REFINE_ROUNDS` rounds of ``fun``'s Jacobian (k parameters, step h) differenced
+    afresh at z and :func:`descend` on it (``rtol``, ``floor``, ``stationary`` as there), until a
+    round lowers χ² by less than :data:`REFINE_RTOL` or, where a ``floor`` is given, χ² is at most
+    it. Returns (z, residuals there)."""
     for _ in range(REFINE_ROUNDS):
         chi2 = float(r @ r)
-        z, r, _, _ = descend(fun, z, r, jacobian_at(fun, z, r, range(len(params)), h), evals=REFINE_STEPS, rtol=1e-7)
+        if floor and chi2 <= floor:
+            break
+        J = jacobian_at(fun, z, r, range(k), h)
+        z, r, _, _ = descend(fun, z, r, J, evals=REFINE_STEPS, rtol=rtol, floor=floor, stationary=stationary)
         if chi2 - float(r @ r) < REFINE_RTOL * chi2:
             break
-    return fit_at(problem, s.causes, z, r, jacobian_at(fun, z, r, range(len(params)), h))
+    return z, r
 
 
 def can_screen(problem, fit) -> bool:

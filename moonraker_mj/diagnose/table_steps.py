@@ -14,7 +14,7 @@ its evaluations on the thesis's Table 5:
   fold starts from the fit's optimum and its Jacobian restricted to the training runs, takes bounded
   Levenberg–Marquardt steps (a bound is reached in one step; Broyden's update keeps a step at one
   evaluation), then rounds of a Jacobian differenced afresh and steps on it, as
-  :func:`~.linearised.refine` does, until a round lowers χ² by less than REFINE_RTOL or χ² is below
+  :func:`~.linearised.refine` does, until a round lowers χ² by less than :data:`~.linearised.REFINE_RTOL` or χ² is below
   MET_CHI2 (the runs met: nothing is left to fit);
 * **the singles**: each cause is screened from the base model by :func:`~.linearised.screen` (its
   derivative, then Levenberg–Marquardt steps) instead of a short trust-region fit; the leading ones
@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from .fitting import Fit, fd_step, fit_at, n_priors
-from .linearised import REFINE_ROUNDS, REFINE_RTOL, REFINE_STEPS, descend, jacobian_at, residual_function, screen
+from .linearised import descend, refine_rounds, residual_function, screen
 
 MET_CHI2 = 1e-6     # a fold's χ² (σ²) at or below which its runs are met: no step can gain anything the held-out
                     # error could show (its residuals are 0.001 σ; a side slip to 1e-5 of the distance)
@@ -66,13 +66,6 @@ def refit_fold(problem, causes, fit: Fit, train) -> dict:
     z, r = fit.z, fit.resid[rows]
     z, r, _, _ = descend(fun, z, r, fit.jac[rows], evals=FOLD_STEPS, rtol=FOLD_RTOL, floor=MET_CHI2,
                           stationary=FOLD_RTOL)
-    for _ in range(REFINE_ROUNDS):
-        chi2 = float(r @ r)
-        if chi2 <= MET_CHI2:
-            break
-        J = jacobian_at(fun, z, r, range(len(params)), fd_step(problem))
-        z, r, _, _ = descend(fun, z, r, J, evals=REFINE_STEPS, rtol=FOLD_RTOL, floor=MET_CHI2,
-                              stationary=FOLD_RTOL)
-        if chi2 - float(r @ r) < REFINE_RTOL * chi2:
-            break
+    z, _ = refine_rounds(fun, z, r, len(params), fd_step(problem), rtol=FOLD_RTOL, floor=MET_CHI2,
+                         stationary=FOLD_RTOL)
     return values_of(z)
