@@ -85,19 +85,9 @@ params_at = _generate_params_at()
 
 
 @step_jit
-def wheel_wrench(mode, P, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, h_prev, v_eps, out, tab, free):
-    """Soil wrench on one wheel in its contact frame: out = (Fx, Fy, Mx, My, Mz, h).
-
-    Returns (s, β, clipped, bogged): :func:`direct_wrench` or :func:`table_wrench` by the mode."""
-    if mode is not None and mode == MODE_DIRECT:
-        return direct_wrench(P, vx, vy, omega, W, h_prev, v_eps, out, tab)
-    return table_wrench(P.r_e, P.k_speed, P.v_ref, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, v_eps, out, tab,
-                        free)
-
-
-@step_jit
 def direct_wrench(P, vx, vy, omega, W, h_prev, v_eps, out, tab):
-    """:func:`wheel_wrench` from the kernel (velocity form, sinkage solved from h_prev); ``tab``
+    """Soil wrench on one wheel in its contact frame, out = (Fx, Fy, Mx, My, Mz, h), from the kernel
+    (velocity form, sinkage solved from h_prev); returns (s, β, clipped, bogged); ``tab``
     receives the kernel's outputs."""
     s, beta = K.point_velocity(P, vx, vy, omega, W, h_prev, v_eps, tab)
     out[0] = tab[K.I_FX]
@@ -111,7 +101,7 @@ def direct_wrench(P, vx, vy, omega, W, h_prev, v_eps, out, tab):
 
 @step_jit
 def table_wrench(r_e, k_speed, v_ref, s_ax, b_ax, w_ax, vals, odd, vx, vy, omega, W, v_eps, out, tab, free):
-    """:func:`wheel_wrench` from the table at (s, β, W), with the same reverse mirror and standstill
+    """:func:`direct_wrench` from the table at (s, β, W), with the same reverse mirror and standstill
     treatment as the direct (velocity-form) evaluation; ``tab`` keeps the lookup at (s, β, W).
     The model's three numbers it needs (slip radius, rate factor), not the model: a call passes
     its arguments one by one, and the model has 58."""
@@ -389,7 +379,7 @@ def soil_step(k, first, record, n_rec, rec, xpos, xquat, xmat, xaxis, xanchor, c
             P = params_at(PF[m], GLX[m], GLW[m])
             sa, ba, wa, va = s_ax[m], b_ax[m], w_ax[m], vals[m]
             m_prev = m
-        if mode is not None and mode == MODE_DIRECT:  # not wheel_wrench: it takes the model, field by field
+        if mode is not None and mode == MODE_DIRECT:  # table mode without the model: numba passes it field by field
             s_i, b_i, clipped, bogged = direct_wrench(P, vx, vy, om, W, ws[i, WS_H], v_eps, wr, tab)
         else:
             s_i, b_i, clipped, bogged = table_wrench(P.r_e, P.k_speed, P.v_ref, sa, ba, wa, va, odd, vx, vy, om, W,

@@ -11,7 +11,7 @@ import pytest
 from moonraker_mj.cli import main
 from moonraker_mj.forcetable import get_table
 from moonraker_mj.sim import RunConfig, simulate
-from moonraker_mj.sim.coupling import wheel_wrench
+from moonraker_mj.sim.coupling import table_wrench
 from moonraker_mj.terramechanics import WheelSoilModel
 from moonraker_mj.terramechanics import kernel as K
 
@@ -75,7 +75,8 @@ def test_over_spinning_quadrant_continuous_and_same_in_both_modes():
     fx = []
     for om in (-1e-6, 1e-6, 0.1, 0.3, 1.0):
         r, s, _ = model.at_velocity(-0.03, 0.002, om, W=17.0)
-        wheel_wrench(0, model.params, *table.arrays, -0.03, 0.002, om, 17.0, 0.0, 2e-3, out, t1, t2)
+        P = model.params
+        table_wrench(P.r_e, P.k_speed, P.v_ref, *table.arrays, -0.03, 0.002, om, 17.0, 2e-3, out, t1, t2)
         assert out[0] == pytest.approx(float(r.Fx), rel=2e-3)
         assert out[1] == pytest.approx(float(r.Fy), rel=2e-3, abs=1e-3)
         fx.append(float(r.Fx))
