@@ -14,7 +14,7 @@ import numpy as np
 from .. import __version__
 from .._io import check_output_dir
 from .._progress import Progress
-from ..errors import MoonrakerError, SoilCannotCarry
+from ..errors import SoilCannotCarry
 from ..parameters import load_rover
 from ..terramechanics import WheelSoilModel
 from ..terramechanics.kernel import BOGGED

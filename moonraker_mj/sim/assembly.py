@@ -143,7 +143,7 @@ def check_wheel_positions(rover, scene) -> None:
     v = rover.values
     if v.wheel_positions is None:
         return
-    m, d = scene.model, scene.data
+    m = scene.model
     if len(v.wheel_positions) != scene.n_wheels:
         raise MoonrakerError(f"rover {rover.name!r}: its wheel_positions list {len(v.wheel_positions)} wheels but "
                              f"the MJCF ({scene.mjcf}) has {scene.n_wheels}")
